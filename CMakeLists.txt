@@ -1,0 +1,100 @@
+cmake_minimum_required(VERSION 3.25)
+project(forcecap VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(FORCECAP_BUILD_TESTS "build the GoogleTest suite" ON)
+option(FORCECAP_BUILD_BENCH "build the Google Benchmark suite" ON)
+option(FORCECAP_SANITIZE "build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FORCECAP_FUZZ "build libFuzzer targets (needs clang)" OFF)
+
+include(GNUInstallDirs)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(mujoco REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+find_package(Threads REQUIRED)
+
+# strict warnings on project code only
+set(FORCECAP_WARNINGS -Wall -Wextra -Wpedantic -Werror)
+if(FORCECAP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(FORCECAP_FUZZ)
+  # instrument every project object for coverage; fuzz mains come from libFuzzer
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# where models/ and scenarios/ are found when not installed
+set(FORCECAP_SOURCE_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+set(FORCECAP_INSTALL_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/forcecap")
+
+function(forcecap_library name dir)
+  file(GLOB srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cc")
+  add_library(${name} ${srcs})
+  target_compile_options(${name} PRIVATE ${FORCECAP_WARNINGS})
+  target_include_directories(${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/forcecap>)
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${dir})
+  add_library(forcecap::${dir} ALIAS ${name})
+endfunction()
+
+forcecap_library(forcecap_recon recon)
+target_link_libraries(forcecap_recon PUBLIC Eigen3::Eigen mujoco::mujoco nlohmann_json::nlohmann_json
+  PRIVATE NLopt::nlopt opencv_core)
+target_compile_definitions(forcecap_recon PRIVATE
+  FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}"
+  FORCECAP_INSTALL_DATA_DIR="${FORCECAP_INSTALL_DATA_DIR}")
+
+forcecap_library(forcecap_sim sim)
+target_link_libraries(forcecap_sim PUBLIC forcecap_recon PRIVATE yaml-cpp)
+
+forcecap_library(forcecap_hw hw)
+target_link_libraries(forcecap_hw PUBLIC forcecap_recon)
+
+file(GLOB app_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/app/*.cc")
+add_executable(forcecap ${app_srcs})
+target_compile_options(forcecap PRIVATE ${FORCECAP_WARNINGS})
+target_link_libraries(forcecap PRIVATE forcecap_sim forcecap_hw Threads::Threads)
+
+if(FORCECAP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(FORCECAP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(FORCECAP_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
+
+# install: the command, the libraries, the headers, the data and a CMake package
+install(TARGETS forcecap_recon forcecap_sim forcecap_hw EXPORT forcecapTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS forcecap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+foreach(dir recon sim hw)
+  install(DIRECTORY ${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/forcecap/${dir} FILES_MATCHING PATTERN "*.h")
+endforeach()
+install(DIRECTORY models scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/forcecap)
+install(EXPORT forcecapTargets NAMESPACE forcecap:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/forcecap)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/forcecapConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/forcecapConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/forcecap)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/forcecapConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/forcecapConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/forcecapConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/forcecap)

@@ -1,0 +1,111 @@
+// The sensor-sample and pose types: the contract between the sources (sim/, hw/, recorded
+// sessions) and the reconstruction. SI units, world frame z up, x forward (the subject's anterior),
+// y to the subject's left. Every sample carries its own device timestamp in seconds.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace forcecap {
+
+// Board index: the left board is at y > 0.
+enum class BoardSide : int { kLeft = 0, kRight = 1 };
+inline constexpr int kNumBoards = 2;
+
+// Corner order is the Linux kernel's, in the board's own frame: top-right, bottom-right,
+// top-left, bottom-left. The board frame has x to the board's right (TR, BR at x > 0) and y to
+// its top (TR, TL at y > 0), origin at the centre of the sensor rectangle, z up.
+enum Corner : int { kTR = 0, kBR = 1, kTL = 2, kBL = 3 };
+inline constexpr int kNumCorners = 4;
+
+// Sensor rectangle of a Wii Balance Board (FACTS.md): 433 mm left-right, 238 mm top-bottom.
+inline constexpr double kBoardSensorSpanX = 0.433;
+inline constexpr double kBoardSensorSpanY = 0.238;
+
+// One report of one board: the four vertical corner loads in newtons.
+struct BoardSample {
+  double t = 0;                       // device timestamp, s
+  int board = 0;                      // BoardSide as int
+  std::array<double, kNumCorners> load{};  // N, order TR BR TL BL
+};
+
+// PlayStation Move style positions of both hand spheres in the world frame.
+struct HandSample {
+  double t = 0;
+  Eigen::Vector3d left = Eigen::Vector3d::Zero();   // m
+  Eigen::Vector3d right = Eigen::Vector3d::Zero();  // m
+  bool left_valid = true;
+  bool right_valid = true;
+};
+
+// Wiimote accelerometer and gyro of one hand, in the device frame. The accelerometer measures
+// specific force (it reads +9.81 m/s^2 upward at rest).
+struct ImuSample {
+  double t = 0;
+  int hand = 0;                                        // 0 left, 1 right
+  Eigen::Vector3d accel = Eigen::Vector3d::Zero();     // m/s^2
+  Eigen::Vector3d gyro = Eigen::Vector3d::Zero();      // rad/s
+};
+
+// The 15 OpenNI/NiTE skeleton joints, in this order.
+enum class SkeletonJoint : int {
+  kHead, kNeck, kTorso, kLShoulder, kRShoulder, kLElbow, kRElbow, kLHand, kRHand,
+  kLHip, kRHip, kLKnee, kRKnee, kLFoot, kRFoot
+};
+inline constexpr int kNumSkeletonJoints = 15;
+// snake_case names used for columns: head, neck, torso, lshoulder, ...
+const std::array<const char*, kNumSkeletonJoints>& skeleton_joint_names();
+
+struct SkeletonSample {
+  double t = 0;
+  std::array<Eigen::Vector3d, kNumSkeletonJoints> pos{};  // m, world frame
+  std::array<double, kNumSkeletonJoints> confidence{};    // 0..1
+};
+
+// Ground truth from the simulator (or an external mocap). qpos follows the humanoid's joint order
+// (Session::meta.qpos_names); l is the angular momentum about the COM.
+struct TruthRecord {
+  double t = 0;
+  Eigen::VectorXd qpos;
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();     // linear momentum, kg m/s
+  Eigen::Vector3d l = Eigen::Vector3d::Zero();     // angular momentum about the COM, kg m^2/s
+  Eigen::Vector3d lhand = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rhand = Eigen::Vector3d::Zero();
+  Eigen::Vector3d lfoot = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rfoot = Eigen::Vector3d::Zero();
+  Eigen::Vector3d lgrf = Eigen::Vector3d::Zero();  // full contact force on the left board, N
+  Eigen::Vector3d rgrf = Eigen::Vector3d::Zero();
+  bool lcontact = false;
+  bool rcontact = false;
+};
+
+// Flags on a reconstructed pose frame.
+enum PoseFlag : std::uint32_t {
+  kPoseOk = 0,
+  kPoseNoLeftBoard = 1u << 0,   // left board silent: its load was held / taken as zero
+  kPoseNoRightBoard = 1u << 1,
+  kPoseNoHands = 1u << 2,       // hand tracker missing or invalid
+  kPoseBadSample = 1u << 3,     // a NaN or out-of-range sample was dropped in this frame
+  kPoseNotCalibrated = 1u << 4,
+};
+
+// One reconstructed frame: the output of the pipeline.
+struct PoseRecord {
+  double t = 0;
+  Eigen::VectorXd qpos;
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Vector3d l = Eigen::Vector3d::Zero();
+  Eigen::Vector3d lfoot = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rfoot = Eigen::Vector3d::Zero();
+  bool lcontact = false;
+  bool rcontact = false;
+  std::uint32_t flags = kPoseOk;
+};
+
+}  // namespace forcecap

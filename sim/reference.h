@@ -1,0 +1,27 @@
+// Reference motions: the kinematic trajectory the simulated subject tries to follow.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "recon/humanoid.h"
+#include "sim/scenario.h"
+
+namespace forcecap {
+
+struct ReferenceMotion {
+  double dt = 0.01;                      // s between frames
+  std::vector<Eigen::VectorXd> qpos;     // full humanoid qpos (root + hinges) per frame
+  // Per frame and foot (0 left, 1 right): true while the foot is meant to bear load.
+  std::vector<std::array<bool, 2>> support;
+  double duration() const { return dt * static_cast<double>(qpos.empty() ? 0 : qpos.size() - 1); }
+  // Linear interpolation between frames (quaternion part normalized).
+  Eigen::VectorXd at(double t) const;
+};
+
+// Builds the reference of a scenario: calibration T-pose, then every motion segment in order, feet
+// kept on the boards and the COM kept over the support. Throws ScenarioError for a bad segment.
+ReferenceMotion make_reference(const Scenario& scenario, const Humanoid& humanoid);
+
+}  // namespace forcecap

@@ -1,0 +1,24 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# one executable per test file, mirroring the source tree: tests/recon/feet_test.cc -> recon_feet_test
+foreach(area recon sim hw app)
+  file(GLOB tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cc")
+  foreach(src ${tests})
+    get_filename_component(stem ${src} NAME_WE)
+    set(exe ${area}_${stem})
+    add_executable(${exe} ${src})
+    target_compile_options(${exe} PRIVATE ${FORCECAP_WARNINGS})
+    target_link_libraries(${exe} PRIVATE forcecap_sim forcecap_hw GTest::gtest GTest::gtest_main)
+    target_compile_definitions(${exe} PRIVATE
+      FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}"
+      FORCECAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+      FORCECAP_BINARY="$<TARGET_FILE:forcecap>")
+    set(labels unit)
+    if(stem MATCHES "regression")
+      set(labels regression)
+    endif()
+    gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+  endforeach()
+endforeach()
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)

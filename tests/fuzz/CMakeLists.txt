@@ -1,0 +1,8 @@
+# libFuzzer targets: tests/fuzz/<name>_fuzz.cc with a seed corpus in tests/fuzz/corpus/<name>/
+file(GLOB fuzzers CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_fuzz.cc")
+foreach(src ${fuzzers})
+  get_filename_component(stem ${src} NAME_WE)
+  add_executable(${stem} ${src})
+  target_link_options(${stem} PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(${stem} PRIVATE forcecap_sim forcecap_hw)
+endforeach()
