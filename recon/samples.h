@@ -25,6 +25,10 @@ inline constexpr int kNumCorners = 4;
 // Sensor rectangle of a Wii Balance Board (FACTS.md): 433 mm left-right, 238 mm top-bottom.
 inline constexpr double kBoardSensorSpanX = 0.433;
 inline constexpr double kBoardSensorSpanY = 0.238;
+// Outer plate size (board frame x, y) and the height of its top surface above the floor.
+inline constexpr double kBoardPlateSizeX = 0.511;
+inline constexpr double kBoardPlateSizeY = 0.316;
+inline constexpr double kBoardSurfaceHeight = 0.053;
 
 // One report of one board: the four vertical corner loads in newtons.
 struct BoardSample {
