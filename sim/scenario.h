@@ -2,6 +2,7 @@
 // File format and examples: docs/rig.md. Parsing errors name file, line and reason.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -28,21 +29,59 @@ class ScenarioError : public std::runtime_error {
   std::string reason_;
 };
 
-// One motion primitive with its parameters (names and meanings: docs/rig.md).
+// One motion primitive with its parameters (names, meanings and defaults: docs/rig.md and
+// motion_primitives()).
 struct MotionSegment {
   std::string type;                      // quiet_stand, squat, lean, weight_shift, arm_swing,
                                          // torso_twist, reach, one_leg_stand, step_off, freeform, bvh
   double duration = 0;                   // s
-  std::map<std::string, double> params;  // e.g. depth, rate, amplitude, direction
-  std::string text;                      // string parameters: bvh file, joint map, side
+  std::map<std::string, double> params;  // numeric parameters, e.g. depth, rate, amplitude
+  std::map<std::string, std::string> text;  // string parameters, e.g. side, direction, file, map
   int line = 0;                          // where it was declared, for errors
 };
+
+// A numeric parameter of a motion primitive: its default and its accepted range.
+struct PrimitiveParam {
+  std::string name;
+  double default_value = 0;
+  double min = 0;
+  double max = 0;
+};
+
+// A string parameter of a motion primitive: its default and the accepted words (any word when
+// empty; required when the default is empty). A word parameter with numeric_ok also accepts a
+// number, which is stored in MotionSegment::params under the same name.
+struct PrimitiveWord {
+  std::string name;
+  std::string default_value;
+  std::vector<std::string> allowed;
+  bool numeric_ok = false;
+};
+
+// A motion primitive's schema: the parameters it accepts and the shortest duration it can run in.
+struct PrimitiveSpec {
+  std::string type;
+  double min_duration = 0;
+  std::vector<PrimitiveParam> params;
+  std::vector<PrimitiveWord> words;
+};
+
+// Every motion primitive the reference generator knows, in documentation order.
+const std::vector<PrimitiveSpec>& motion_primitives();
+// The schema of one primitive, or nullptr for an unknown type.
+const PrimitiveSpec* find_primitive(const std::string& type);
+// A segment's numeric parameter, or the primitive's default when it was not given.
+double segment_param(const MotionSegment& segment, const std::string& name);
+// A segment's string parameter, or the primitive's default when it was not given.
+std::string segment_word(const MotionSegment& segment, const std::string& name);
 
 struct Scenario {
   std::string name;
   std::filesystem::path file;            // where it was read from (relative paths resolve here)
   Subject subject;
-  std::array<BoardPose, kNumBoards> boards{{{0.0, 0.15, 0.0}, {0.0, -0.15, 0.0}}};
+  // Long side forward, tops facing outward, 34 cm between centres: the plates do not overlap.
+  std::array<BoardPose, kNumBoards> boards{{{0.0, 0.17, 1.5707963267948966},
+                                            {0.0, -0.17, -1.5707963267948966}}};
   CameraPose camera;
   double calibration_s = 3.0;            // T-pose on the boards before the motion
   std::vector<MotionSegment> motion;
