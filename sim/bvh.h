@@ -94,7 +94,9 @@ struct JointMap {
   std::string file;
   std::vector<JointMapEntry> entries;
   int up_axis = 1;                                   // 1: y up, 2: z up
-  Eigen::Vector3d forward = Eigen::Vector3d::UnitZ(); // the subject's anterior in file axes
+  // The subject's anterior in file axes; absent: from the mapped hips (left hip minus right hip,
+  // crossed with up), else +z for y up and -y for z up.
+  std::optional<Eigen::Vector3d> forward;
   std::optional<BvhUnits> units;                     // absent: detected from the skeleton
   // The entry for a humanoid joint group, or nullptr.
   const JointMapEntry* find(const std::string& humanoid) const;
