@@ -114,4 +114,44 @@ class SessionRecorder {
   std::unique_ptr<Impl> impl_;
 };
 
+// The parsers and formatters behind read_session and write_session, one per file, for tools and
+// tests that handle a single stream. Parsers follow the same rules as read_session and append
+// their recoveries to *warnings when it is given; formatters check what the reader checks (finite,
+// increasing timestamps; integer columns in range; qpos widths) and throw SessionError naming
+// the row's line. `file` names the file in errors.
+std::vector<BoardSample> parse_boards_csv(const std::string& text, const std::string& file,
+                                          std::vector<SessionWarning>* warnings);
+std::vector<HandSample> parse_hands_csv(const std::string& text, const std::string& file,
+                                        std::vector<SessionWarning>* warnings = nullptr);
+std::vector<ImuSample> parse_imu_csv(const std::string& text, const std::string& file,
+                                     std::vector<SessionWarning>* warnings = nullptr);
+std::vector<SkeletonSample> parse_skeleton_csv(const std::string& text, const std::string& file,
+                                               std::vector<SessionWarning>* warnings = nullptr);
+std::vector<TruthRecord> parse_truth_csv(const std::string& text, const std::string& file,
+                                         const std::vector<std::string>& qpos_names,
+                                         std::vector<SessionWarning>* warnings = nullptr);
+std::vector<PoseRecord> parse_poses_csv(const std::string& text, const std::string& file,
+                                        const std::vector<std::string>& qpos_names,
+                                        std::vector<SessionWarning>* warnings = nullptr);
+SessionMeta parse_session_json(const std::string& text, const std::string& file);
+
+std::string format_boards_csv(const std::vector<BoardSample>& samples, const std::string& file);
+std::string format_hands_csv(const std::vector<HandSample>& samples, const std::string& file);
+std::string format_imu_csv(const std::vector<ImuSample>& samples, const std::string& file);
+std::string format_skeleton_csv(const std::vector<SkeletonSample>& samples,
+                                const std::string& file);
+std::string format_truth_csv(const std::vector<TruthRecord>& records,
+                             const std::vector<std::string>& qpos_names, const std::string& file);
+std::string format_poses_csv(const std::vector<PoseRecord>& records,
+                             const std::vector<std::string>& qpos_names, const std::string& file);
+// Throws SessionError for metadata the reader would reject (unknown source or device, bad qpos
+// names, calibration_json that is not JSON).
+std::string format_session_json(const SessionMeta& meta);
+
+// The header columns of a stream file ("boards.csv", "hands.csv", "imu.csv", "skeleton.csv",
+// "truth.csv", "poses.csv"); truth and poses include the qpos names. Throws std::invalid_argument
+// for another name.
+std::vector<std::string> session_columns(const std::string& file_name,
+                                         const std::vector<std::string>& qpos_names);
+
 }  // namespace forcecap
