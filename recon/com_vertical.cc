@@ -9,7 +9,8 @@ namespace forcecap {
 ComVertical::ComVertical(const ComVerticalParams& params, double mass_kg, double c0)
     : params_(params), mass_(mass_kg) {
   if (!(mass_kg > 0)) {
-    throw std::invalid_argument("ComVertical: mass must be positive, got " + std::to_string(mass_kg));
+    throw std::invalid_argument("ComVertical: mass must be positive, got " +
+                                std::to_string(mass_kg));
   }
   if (!(params_.dt > 0) || !(params_.accel_sd_mps2 > 0) || !(params_.initial_height_sd_m > 0) ||
       !(params_.zero_velocity_sd_mps > 0)) {
