@@ -1,0 +1,12 @@
+# seeded random sequence, longer pieces
+name: train_freeform_b
+seed: 201
+subject: {height: 1.75, mass: 70, sex: male}
+boards:
+  left: {x: 0.0, y: 0.17, yaw: 90}
+  right: {x: 0.0, y: -0.17, yaw: -90}
+camera: {position: [3, 0, 1.2], look_at: [0, 0, 1]}
+calibration: 3.0
+timestep: 0.001
+motion:
+  - {type: freeform, duration: 20, segment_s: 4}

@@ -1,0 +1,12 @@
+# quiet standing with larger sway
+name: train_quiet_sway
+seed: 110
+subject: {height: 1.60, mass: 55, sex: female}
+boards:
+  left: {x: 0.0, y: 0.17, yaw: 90}
+  right: {x: 0.0, y: -0.17, yaw: -90}
+camera: {position: [3, 0, 1.2], look_at: [0, 0, 1]}
+calibration: 3.0
+timestep: 0.001
+motion:
+  - {type: quiet_stand, duration: 12, sway_cm: 1.5}

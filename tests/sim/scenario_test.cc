@@ -1,0 +1,250 @@
+#include "sim/scenario.h"
+
+#include <cmath>
+#include <set>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace forcecap {
+namespace {
+
+const char* kFull = R"(name: squat_slow
+seed: 7
+subject: {height: 1.62, mass: 55, sex: female}
+boards:
+  left: {x: 0.01, y: 0.18, yaw: 90}
+  right: {x: -0.01, y: -0.18, yaw: -90}
+camera: {position: [3, 0.5, 1.3], look_at: [0, 0, 0.9]}
+calibration: 4.0
+timestep: 0.0005
+devices:
+  boards: {noise_scale: 2.0, dropout_prob: 0.05, median_interval_s: 0.01, mean_interval_s: 0.02,
+           max_gap_s: 0.5, sample_noise_n: 0.9, quantum_kg: 0.01, gain_error_sd: 0.004,
+           offset_error_sd_n: 1.5}
+  move: {enabled: false, noise_m: 0.003, latency_s: 0.02, rate_hz: 30}
+  imu: {enabled: true, rate_hz: 200, accel_noise: 0.06, gyro_noise: 0.004, accel_bias_sd: 0.2,
+        gyro_bias_sd: 0.02}
+  kinect: {enabled: true, rate_hz: 15, noise_m: 0.03, latency_s: 0.1, crouch_failure: false,
+           overlap_failure: true}
+motion:
+  - {type: squat, duration: 6, depth: 0.25, rate: 0.4}
+  - {type: lean, duration: 4, direction: left, amplitude: 12}
+  - {type: lean, duration: 4, direction: 45}
+  - {type: bvh, duration: 3, file: clips/walk.bvh, map: maps/cmu.yaml}
+  - type: quiet_stand
+    duration: 2
+thresholds: {com_rmse_cm_horizontal: 1.5, hand_err_cm: 3}
+)";
+
+TEST(Scenario, FullExampleRoundTripsToTheStruct) {
+  const Scenario s = parse_scenario(kFull, "dir/full.yaml");
+  EXPECT_EQ(s.name, "squat_slow");
+  EXPECT_EQ(s.file, std::filesystem::path("dir/full.yaml"));
+  EXPECT_EQ(s.seed, 7u);
+  EXPECT_DOUBLE_EQ(s.subject.height, 1.62);
+  EXPECT_DOUBLE_EQ(s.subject.mass, 55);
+  EXPECT_EQ(s.subject.sex, Sex::kFemale);
+  EXPECT_DOUBLE_EQ(s.boards[0].x, 0.01);
+  EXPECT_DOUBLE_EQ(s.boards[0].y, 0.18);
+  EXPECT_NEAR(s.boards[0].yaw, M_PI / 2, 1e-12);
+  EXPECT_NEAR(s.boards[1].yaw, -M_PI / 2, 1e-12);
+  EXPECT_DOUBLE_EQ(s.boards[1].y, -0.18);
+  EXPECT_TRUE(s.camera.position.isApprox(Eigen::Vector3d(3, 0.5, 1.3)));
+  EXPECT_TRUE(s.camera.look_at.isApprox(Eigen::Vector3d(0, 0, 0.9)));
+  EXPECT_DOUBLE_EQ(s.calibration_s, 4.0);
+  EXPECT_DOUBLE_EQ(s.timestep, 0.0005);
+
+  EXPECT_DOUBLE_EQ(s.sensors.boards.noise_scale, 2.0);
+  EXPECT_DOUBLE_EQ(s.sensors.boards.dropout_prob, 0.05);
+  EXPECT_DOUBLE_EQ(s.sensors.boards.median_interval_s, 0.01);
+  EXPECT_DOUBLE_EQ(s.sensors.boards.mean_interval_s, 0.02);
+  EXPECT_DOUBLE_EQ(s.sensors.boards.max_gap_s, 0.5);
+  EXPECT_DOUBLE_EQ(s.sensors.boards.sample_noise_n, 0.9);
+  EXPECT_DOUBLE_EQ(s.sensors.boards.gain_error_sd, 0.004);
+  EXPECT_DOUBLE_EQ(s.sensors.boards.offset_error_sd_n, 1.5);
+  EXPECT_FALSE(s.sensors.move.enabled);
+  EXPECT_DOUBLE_EQ(s.sensors.move.noise_m, 0.003);
+  EXPECT_DOUBLE_EQ(s.sensors.move.latency_s, 0.02);
+  EXPECT_DOUBLE_EQ(s.sensors.move.rate_hz, 30);
+  EXPECT_TRUE(s.sensors.imu.enabled);
+  EXPECT_DOUBLE_EQ(s.sensors.imu.rate_hz, 200);
+  EXPECT_DOUBLE_EQ(s.sensors.imu.accel_noise, 0.06);
+  EXPECT_DOUBLE_EQ(s.sensors.imu.gyro_noise, 0.004);
+  EXPECT_DOUBLE_EQ(s.sensors.imu.accel_bias_sd, 0.2);
+  EXPECT_DOUBLE_EQ(s.sensors.imu.gyro_bias_sd, 0.02);
+  EXPECT_TRUE(s.sensors.kinect.enabled);
+  EXPECT_DOUBLE_EQ(s.sensors.kinect.rate_hz, 15);
+  EXPECT_DOUBLE_EQ(s.sensors.kinect.noise_m, 0.03);
+  EXPECT_DOUBLE_EQ(s.sensors.kinect.latency_s, 0.1);
+  EXPECT_FALSE(s.sensors.kinect.crouch_failure);
+  EXPECT_TRUE(s.sensors.kinect.overlap_failure);
+
+  ASSERT_EQ(s.motion.size(), 5u);
+  EXPECT_EQ(s.motion[0].type, "squat");
+  EXPECT_DOUBLE_EQ(s.motion[0].duration, 6);
+  EXPECT_DOUBLE_EQ(s.motion[0].params.at("depth"), 0.25);
+  EXPECT_DOUBLE_EQ(s.motion[0].params.at("rate"), 0.4);
+  EXPECT_EQ(s.motion[0].line, 20);
+  EXPECT_EQ(s.motion[1].text.at("direction"), "left");
+  EXPECT_DOUBLE_EQ(segment_param(s.motion[1], "amplitude"), 12);
+  EXPECT_DOUBLE_EQ(segment_param(s.motion[1], "rate"), 0.25);  // the default
+  EXPECT_DOUBLE_EQ(s.motion[2].params.at("direction"), 45);
+  EXPECT_EQ(s.motion[2].text.count("direction"), 0u);
+  EXPECT_EQ(segment_word(s.motion[3], "file"), "clips/walk.bvh");
+  EXPECT_EQ(segment_word(s.motion[3], "map"), "maps/cmu.yaml");
+  EXPECT_EQ(s.motion[4].type, "quiet_stand");
+  EXPECT_EQ(s.motion[4].line, 24);
+  EXPECT_DOUBLE_EQ(s.duration(), 4.0 + 6 + 4 + 4 + 3 + 2);
+  EXPECT_DOUBLE_EQ(s.thresholds.at("com_rmse_cm_horizontal"), 1.5);
+  EXPECT_DOUBLE_EQ(s.thresholds.at("hand_err_cm"), 3);
+}
+
+TEST(Scenario, MinimalScenarioTakesTheDefaults) {
+  const Scenario s = parse_scenario(
+      "name: m\nsubject: {height: 1.75, mass: 70, sex: male}\nmotion: [{type: quiet_stand, "
+      "duration: 2}]\n",
+      "m.yaml");
+  const Scenario defaults;
+  EXPECT_EQ(s.seed, defaults.seed);
+  EXPECT_DOUBLE_EQ(s.calibration_s, defaults.calibration_s);
+  EXPECT_DOUBLE_EQ(s.timestep, defaults.timestep);
+  EXPECT_DOUBLE_EQ(s.boards[0].y, defaults.boards[0].y);
+  EXPECT_TRUE(s.sensors.move.enabled);
+  EXPECT_FALSE(s.sensors.imu.enabled);
+  EXPECT_DOUBLE_EQ(segment_param(s.motion[0], "sway_cm"), 0.5);
+  EXPECT_DOUBLE_EQ(s.duration(), defaults.calibration_s + 2);
+}
+
+struct Malformed {
+  const char* what;
+  std::string text;
+  int line;
+  const char* reason;  // a substring of the reason
+};
+
+const std::string kHead = "name: bad\nsubject: {height: 1.75, mass: 70, sex: male}\n";
+const std::string kMotion = "motion: [{type: quiet_stand, duration: 2}]\n";
+
+TEST(Scenario, MalformedInputNamesLineAndReason) {
+  const std::vector<Malformed> cases = {
+      {"yaml syntax", kHead + "motion: [{type: squat, duration: 2}\n", 4, "YAML syntax"},
+      {"bad indentation", kHead + "  seed: 3\n" + kMotion, 3, "YAML syntax"},
+      {"unknown top key", kHead + "seeed: 3\n" + kMotion, 3, "unknown key 'seeed'"},
+      {"unknown subject key", "name: a\nsubject: {height: 1.75, mass: 70, sex: male, age: 3}\n" + kMotion,
+       2, "unknown key 'age'"},
+      {"unknown device key", kHead + "devices:\n  move: {enabled: true, noise: 0.1}\n" + kMotion, 4,
+       "unknown key 'noise'"},
+      {"unknown device", kHead + "devices:\n  lidar: {}\n" + kMotion, 4, "unknown key 'lidar'"},
+      {"unknown segment param", kHead + "motion:\n  - {type: squat, duration: 4, dept: 0.2}\n", 4,
+       "unknown key 'dept'"},
+      {"param of another primitive", kHead + "motion:\n  - {type: squat, duration: 4, side: left}\n",
+       4, "unknown key 'side'"},
+      {"unknown motion type", kHead + "motion:\n  - {type: jump, duration: 4}\n", 4,
+       "unknown motion type 'jump'"},
+      {"duplicate key", kHead + "seed: 1\nseed: 2\n" + kMotion, 4, "duplicate key 'seed'"},
+      {"wrong type number", "name: a\nsubject: {height: tall, mass: 70, sex: male}\n" + kMotion, 2,
+       "subject.height"},
+      {"wrong type map", kHead + "camera: [1, 2, 3]\n" + kMotion, 3, "camera: expected a mapping"},
+      {"wrong type bool", kHead + "devices:\n  imu: {enabled: maybe}\n" + kMotion, 4,
+       "expected true or false"},
+      {"wrong type list", kHead + "motion: {type: squat}\n", 3, "non-empty list"},
+      {"bad seed", kHead + "seed: -4\n" + kMotion, 3, "seed"},
+      {"bad word", kHead + "motion:\n  - {type: lean, duration: 4, direction: up}\n", 4,
+       "expected one of forward, back, left, right"},
+      {"height out of range", "name: a\nsubject: {height: 2.5, mass: 70, sex: male}\n" + kMotion, 2,
+       "outside [1.2, 2.2]"},
+      {"mass out of range", "name: a\n\nsubject:\n  height: 1.7\n  mass: 20\n  sex: male\n" + kMotion,
+       5, "subject.mass"},
+      {"timestep too large", kHead + "timestep: 0.005\n" + kMotion, 3, "timestep"},
+      {"negative noise", kHead + "devices:\n  move: {noise_m: -0.1}\n" + kMotion, 4, "noise_m"},
+      {"zero duration", kHead + "motion:\n  - {type: squat, duration: 0}\n", 4, "duration"},
+      {"duration below minimum", kHead + "motion:\n  - {type: one_leg_stand, duration: 2}\n", 4,
+       "at least"},
+      {"param out of range", kHead + "motion:\n  - {type: squat, duration: 4, depth: 0.9}\n", 4,
+       "depth"},
+      {"nan", kHead + "calibration: .nan\n" + kMotion, 3, "finite"},
+      {"missing name", "subject: {height: 1.75, mass: 70, sex: male}\n" + kMotion, 1,
+       "missing required key 'name'"},
+      {"missing mass", "name: a\nsubject: {height: 1.75, sex: male}\n" + kMotion, 2,
+       "missing required key 'mass'"},
+      {"missing duration", kHead + "motion:\n  - {type: squat}\n", 4,
+       "missing required key 'duration'"},
+      {"missing bvh file", kHead + "motion:\n  - {type: bvh, duration: 2, map: m.yaml}\n", 4,
+       "missing required key 'file'"},
+      {"overlapping boards",
+       kHead + "boards:\n  left: {x: 0, y: 0.15, yaw: 0}\n  right: {x: 0, y: -0.15, yaw: 0}\n" + kMotion,
+       4, "overlap"},
+      {"swapped boards",
+       kHead + "boards:\n  left: {x: 0, y: -0.2, yaw: 90}\n  right: {x: 0, y: 0.2, yaw: 90}\n" + kMotion,
+       4, "left board"},
+      {"not a mapping", "- 1\n- 2\n", 1, "must be a mapping"},
+      {"threshold not a number", kHead + kMotion + "thresholds: {mpjpe_cm: big}\n", 4, "mpjpe_cm"},
+  };
+  for (const Malformed& c : cases) {
+    try {
+      parse_scenario(c.text, "bad.yaml");
+      ADD_FAILURE() << c.what << ": accepted";
+    } catch (const ScenarioError& e) {
+      EXPECT_EQ(e.file(), "bad.yaml") << c.what;
+      EXPECT_EQ(e.line(), c.line) << c.what << ": " << e.what();
+      EXPECT_NE(e.reason().find(c.reason), std::string::npos) << c.what << ": " << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.yaml:" + std::to_string(c.line)), std::string::npos);
+    }
+  }
+}
+
+TEST(Scenario, EmptyAndMissingFilesAreErrors) {
+  EXPECT_THROW(parse_scenario("", "e.yaml"), ScenarioError);
+  EXPECT_THROW(parse_scenario("# only a comment\n", "e.yaml"), ScenarioError);
+  try {
+    load_scenario("/nonexistent/none.yaml");
+    ADD_FAILURE() << "a missing file was read";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.line(), 0);
+    EXPECT_EQ(e.file(), "/nonexistent/none.yaml");
+  }
+  EXPECT_THROW(list_suite("/nonexistent/suite"), ScenarioError);
+}
+
+TEST(Scenario, EveryScenarioFileLoads) {
+  const std::filesystem::path root = std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "scenarios";
+  std::set<std::string> names, types;
+  std::set<double> heights;
+  int imu = 0, kinect = 0;
+  const std::map<std::string, std::size_t> minimum = {{"ci", 3}, {"eval", 10}, {"train", 10}};
+  for (const auto& [suite, count] : minimum) {
+    const auto files = list_suite(root / suite);
+    EXPECT_GE(files.size(), count) << suite;
+    for (const auto& file : files) {
+      const Scenario s = load_scenario(file);
+      EXPECT_TRUE(names.insert(s.name).second) << "duplicate scenario name " << s.name;
+      EXPECT_EQ(s.name, file.stem().string()) << file;
+      for (const MotionSegment& m : s.motion) types.insert(m.type);
+      heights.insert(s.subject.height);
+      imu += s.sensors.imu.enabled;
+      kinect += s.sensors.kinect.enabled;
+      const double motion_s = s.duration() - s.calibration_s;
+      if (suite == "ci") {
+        EXPECT_GE(motion_s, 4.0) << file;
+        EXPECT_LE(motion_s, 6.0) << file;
+      } else if (suite == "eval") {
+        EXPECT_GE(motion_s, 10.0) << file;
+        EXPECT_LE(motion_s, 20.0) << file;
+        EXPECT_TRUE(s.sensors.move.enabled) << file;
+      }
+    }
+  }
+  // every primitive is exercised somewhere, by at least three body sizes
+  for (const PrimitiveSpec& spec : motion_primitives()) {
+    if (spec.type != "bvh") {
+      EXPECT_TRUE(types.count(spec.type)) << spec.type << " is never used";
+    }
+  }
+  EXPECT_GE(heights.size(), 3u);
+  EXPECT_GE(imu, 2);
+  EXPECT_GE(kinect, 2);
+}
+
+}  // namespace
+}  // namespace forcecap
