@@ -94,23 +94,25 @@ BoardTimingModel solve_board_timing(const BoardNoiseConfig& cfg) {
   require(cfg.median_interval_s > 0, "boards.median_interval_s must be > 0");
   require(cfg.base_jitter_s >= 0 && cfg.base_jitter_s < cfg.median_interval_s / 2,
           "boards.base_jitter_s must be in [0, median_interval_s / 2)");
-  require(cfg.mean_interval_s > cfg.median_interval_s,
-          "boards.mean_interval_s must exceed median_interval_s");
-  require(cfg.max_gap_s > 2 * cfg.median_interval_s,
-          "boards.max_gap_s must exceed twice median_interval_s");
+  require(cfg.mean_interval_s >= cfg.median_interval_s,
+          "boards.mean_interval_s must be at least median_interval_s");
   require(cfg.gap_tail_exponent > 1, "boards.gap_tail_exponent must be > 1");
   BoardTimingModel m;
   m.jitter_s = cfg.base_jitter_s;
+  m.tick_center_s = cfg.median_interval_s;
   m.gap_min_s = 2 * cfg.median_interval_s;
   m.gap_max_s = cfg.max_gap_s;
   m.gap_exponent = cfg.gap_tail_exponent;
+  // equal median and mean: a plain tick, no gaps
+  if (cfg.mean_interval_s == cfg.median_interval_s) return m;
+  require(cfg.max_gap_s > 2 * cfg.median_interval_s,
+          "boards.max_gap_s must exceed twice median_interval_s");
   const double gap_mean = pareto_mean(m.gap_min_s, m.gap_max_s, m.gap_exponent);
   require(gap_mean > cfg.mean_interval_s,
           "boards.mean_interval_s is beyond what gaps up to max_gap_s can produce");
   // the median sits in the tick part, at its quantile 0.5 / (1 - gap_prob); the mean sets
   // gap_prob; both depend on each other, so iterate (a contraction: gap_prob moves by < 1e-3 per
   // jitter ms)
-  m.tick_center_s = cfg.median_interval_s;
   for (int it = 0; it < 100; ++it) {
     m.gap_prob = (cfg.mean_interval_s - m.tick_center_s) / (gap_mean - m.tick_center_s);
     require(m.gap_prob < 0.5, "boards.mean_interval_s needs gaps in over half the intervals");
@@ -129,7 +131,7 @@ BoardSampler::BoardSampler(const BoardNoiseConfig& cfg, int board, std::uint64_t
       timing_rng_(derive_seed(seed, kTimingStream)),
       noise_rng_(derive_seed(seed, kNoiseStream)),
       dropout_rng_(derive_seed(seed, kDropoutStream)) {
-  require(cfg.quantum_kg > 0, "boards.quantum_kg must be > 0");
+  require(cfg.quantum_kg >= 0, "boards.quantum_kg must be >= 0");
   require(cfg.sample_noise_n >= 0 && cfg.gain_error_sd >= 0 && cfg.offset_error_sd_n >= 0,
           "boards noise SDs must be >= 0");
   require(cfg.noise_scale >= 0, "boards.noise_scale must be >= 0");
@@ -155,22 +157,23 @@ double BoardSampler::draw_interval() {
 
 void BoardSampler::report(double t, const std::array<double, kNumCorners>& ideal_load,
                           std::vector<BoardSample>* out) {
-  // load cells with their per-run errors, white noise, kernel 10 g counts clamped at zero
-  std::array<long long, kNumCorners> counts{};
+  // load cells with their per-run errors, white noise, kernel 10 g counts (none when the
+  // quantum is 0), clamped at zero
+  std::array<double, kNumCorners> value{};
   for (int c = 0; c < kNumCorners; ++c) {
     const double v = ideal_load[c] * gain_[c] + offset_[c] + gaussian(noise_rng_, corner_noise_sd_);
-    counts[c] = std::max(0LL, std::llround(v / quantum_n_));
+    value[c] = std::max(0.0, quantum_n_ > 0 ? static_cast<double>(std::llround(v / quantum_n_)) * quantum_n_ : v);
   }
   const bool lost = std::uniform_real_distribution<double>(0.0, 1.0)(dropout_rng_) < cfg_.dropout_prob;
   // non-continuous mode: the board sends only when a value changed
-  if (cfg_.suppress_unchanged && have_sent_ && counts == last_counts_) return;
+  if (cfg_.suppress_unchanged && have_sent_ && value == last_value_) return;
   have_sent_ = true;
-  last_counts_ = counts;
+  last_value_ = value;
   if (lost) return;
   BoardSample s;
   s.t = t;
   s.board = board_;
-  for (int c = 0; c < kNumCorners; ++c) s.load[c] = static_cast<double>(counts[c]) * quantum_n_;
+  s.load = value;
   out->push_back(s);
 }
 

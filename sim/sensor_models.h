@@ -55,7 +55,8 @@ struct BoardTimingModel {
 BoardTimingModel solve_board_timing(const BoardNoiseConfig& cfg);
 
 // One Wii Balance Board: event-driven reports with per-run gain and offset errors per corner,
-// white sample noise, 10 g quantization, clamping at zero and dropouts.
+// white sample noise, 10 g quantization (none when quantum_kg is 0), clamping at zero and
+// dropouts.
 class BoardSampler {
  public:
   // Throws std::invalid_argument for an inconsistent configuration.
@@ -89,7 +90,7 @@ class BoardSampler {
   double last_t_ = 0;
   std::array<double, kNumCorners> last_load_{};
   bool have_sent_ = false;
-  std::array<long long, kNumCorners> last_counts_{};
+  std::array<double, kNumCorners> last_value_{};
 };
 
 // PlayStation Move tracker: both sphere centres at a fixed rate, gaussian noise per axis, and a

@@ -77,6 +77,30 @@ TEST(BoardTiming, QuietStandingMatchesTheMeasuredRecording) {
   EXPECT_LE(longest, 0.73 + kDt);
 }
 
+TEST(BoardTiming, EqualMedianAndMeanGiveAPlainTick) {
+  BoardNoiseConfig cfg;
+  cfg.mean_interval_s = cfg.median_interval_s;
+  const auto d = intervals(run_board(cfg, 7, 20.0, quiet_standing));
+  ASSERT_GT(d.size(), 1500u);
+  for (double x : d) {
+    EXPECT_GE(x, cfg.median_interval_s - cfg.base_jitter_s - 1e-12);
+    EXPECT_LE(x, cfg.median_interval_s + cfg.base_jitter_s + 1e-12);
+  }
+}
+
+TEST(BoardSamples, ZeroQuantumLeavesLoadsUnquantized) {
+  BoardNoiseConfig cfg;
+  cfg.quantum_kg = 0;
+  const auto s = run_board(cfg, 3, 5.0, quiet_standing);
+  ASSERT_GT(s.size(), 100u);
+  int off_grid = 0;
+  for (const auto& r : s) {
+    const double units = r.load[kTR] / kQuantumN;
+    off_grid += std::abs(units - std::round(units)) > 1e-3;
+  }
+  EXPECT_GT(off_grid, static_cast<int>(s.size()) * 9 / 10);
+}
+
 TEST(BoardSamples, EveryCornerIsAWholeNumberOfTenGramUnits) {
   const auto s = run_board(BoardNoiseConfig{}, 3, 10.0, quiet_standing);
   ASSERT_FALSE(s.empty());
