@@ -20,6 +20,16 @@
 // kin_<name> for the 15 skeleton joints (recon/samples.h order and names), lheel/ltoe/rheel/rtoe
 // (sole level), lfoot/rfoot (sole centre, the foot position of the truth stream).
 // Geoms: only the foot boxes lfoot_geom/rfoot_geom collide with the boards.
+// Signs (right-hand rule about world x forward, y left, z up at qpos zero): lumbar_y, thoracic_y,
+// neck_y > 0 bend forward; shoulder_y < 0 raises the arm forward (flexion), elbow < 0 flexes;
+// hip_y < 0 flexes the hip, knee > 0 flexes, ankle_y > 0 points the toes down; lshoulder_x and
+// lhip_x > 0 abduct the left limb (the right side mirrors x and z). Full table: recon/humanoid.cc.
+// IMU site frame (Wiimote as held): x distal along the hand, y toward the thumb, z = x cross y; at
+// qpos zero x = world -z, y = world +x, z = world -y, both hands. The Move sphere and the IMU sit
+// at the palm centre. kin_ sites: head centre, C7 (neck), mid trunk (torso), shoulder/elbow/hip/knee
+// joint centres, palm centre (hands), ankle joint centre (feet).
+// body_xml gives joint ranges in radians: the enclosing model needs <compiler angle="radian"/>.
+// It carries explicit <inertial> elements (geoms add no mass) and no default classes.
 #pragma once
 
 #include <string>
