@@ -216,6 +216,50 @@ TEST(Humanoid, CompilesWithoutWarningsAndSimulatesStably) {
   EXPECT_TRUE(warnings().empty()) << warnings().front();
 }
 
+TEST(Humanoid, PassiveFallOnAFloorNeverGainsEnergy) {
+  warnings().clear();
+  mju_user_warning = record_warning;
+  const Humanoid h = make_humanoid({1.75, 70.0, Sex::kMale});
+  for (const double timestep : {0.001, 0.002}) {
+    // the standalone body on a plane, gravity on, no actuators: it must collapse without gaining
+    // energy, standing first on the two foot boxes only
+    const std::string xml = "<mujoco><compiler angle=\"radian\"/><option timestep=\"" +
+                            std::to_string(timestep) +
+                            "\"><flag energy=\"enable\"/></option><worldbody>"
+                            "<geom name=\"floor\" type=\"plane\" size=\"5 5 0.1\"/>" +
+                            h.body_xml + "</worldbody></mujoco>";
+    std::string error;
+    mjModel* m = load(xml, error);
+    ASSERT_NE(m, nullptr) << error;
+    mjData* d = mj_makeData(m);
+    mj_forward(m, d);
+    const double e0 = d->energy[0] + d->energy[1];
+    double e_max = e0;
+    int foot_contacts = 0;
+    for (int step = 0; step < static_cast<int>(1.0 / timestep); ++step) {
+      mj_step(m, d);
+      e_max = std::max(e_max, d->energy[0] + d->energy[1]);
+      if (step == static_cast<int>(0.05 / timestep)) {
+        for (int c = 0; c < d->ncon; ++c) {
+          const std::string g1 = mj_id2name(m, mjOBJ_GEOM, d->contact[c].geom1);
+          const std::string g2 = mj_id2name(m, mjOBJ_GEOM, d->contact[c].geom2);
+          EXPECT_EQ(g1, "floor");
+          if (g2 == "lfoot_geom" || g2 == "rfoot_geom") ++foot_contacts;
+        }
+      }
+    }
+    std::printf("timestep %.3f: energy %.3f J at start, max %.3f J, %d foot contacts\n", timestep, e0,
+                e_max, foot_contacts);
+    EXPECT_TRUE(std::isfinite(d->energy[0] + d->energy[1]));
+    EXPECT_LT(e_max - e0, 0.05);
+    EXPECT_GE(foot_contacts, 8);
+    mj_deleteData(d);
+    mj_deleteModel(m);
+  }
+  mju_user_warning = nullptr;
+  EXPECT_TRUE(warnings().empty()) << warnings().front();
+}
+
 TEST(Humanoid, JointNamesAndOrderFollowTheHeader) {
   const std::vector<std::string> expected = {
       "lumbar_x",    "lumbar_y",    "lumbar_z",    "thoracic_x",  "thoracic_y", "thoracic_z",
