@@ -616,7 +616,7 @@ std::string format_session_json(const SessionMeta& meta) {
   }
   try {
     calibration = Json::parse(meta.calibration_json);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {
     throw SessionError(kMetaFile, 0, std::string("calibration_json is not valid JSON: ") + e.what());
   }
 
@@ -666,6 +666,9 @@ SessionMeta parse_session_json(const std::string& text, const std::string& file)
     const int line =
         1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(byte), '\n'));
     throw SessionError(file, line, std::string("invalid JSON: ") + e.what());
+  } catch (const Json::exception& e) {
+    // e.g. a number too large for a double
+    throw SessionError(file, 0, std::string("invalid JSON: ") + e.what());
   }
   const JsonFields f(file);
   if (!j.is_object()) f.fail("top level is not a JSON object");

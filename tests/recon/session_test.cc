@@ -503,6 +503,9 @@ TEST(Session, BadSessionJsonNamesTheProblem) {
       {edit("\"q_lknee\"", "\"q,lknee\""), 0, "qpos_names: 'q,lknee' is not [A-Za-z0-9_]+"},
       {edit("\"height\": 1.8312345678901234", "\"height\": \"tall\""), 0,
        "field 'subject.height': expected a number"},
+      // found by fuzzing: nlohmann throws out_of_range, not parse_error, for a huge number
+      {edit("\"height\": 1.8312345678901234", "\"height\": 1.8e78901234"), 0,
+       "invalid JSON: [json.exception.out_of_range.406] number overflow"},
       {"[1, 2]", 0, "top level is not a JSON object"},
       {"", 1, "invalid JSON: "},
       {std::string(100, '[') + std::string(100, ']'), 0, "JSON nests deeper than 64 levels"},
