@@ -1,0 +1,138 @@
+// forcecap simulate: run scenarios on the simulated rig and write sessions.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "recon/session.h"
+#include "sim/rig.h"
+#include "sim/scenario.h"
+
+namespace forcecap::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+void print_usage() {
+  std::printf(
+      "usage: forcecap simulate SCENARIO.yaml -o DIR\n"
+      "       forcecap simulate --suite SUITE_DIR -o DIR\n\n"
+      "Runs scenarios on the simulated rig (MuJoCo humanoid on two balance boards) and writes one\n"
+      "session per scenario: DIR itself for one scenario, DIR/<name>/ for each scenario of a suite.\n"
+      "Prints per scenario: truth frames, Newton and Euler residuals (percent), fall / foot slide.\n"
+      "Exits 1 when a scenario file is bad or a run fell or slid.\n\n"
+      "options:\n"
+      "  -o, --out DIR        output directory (required)\n"
+      "  --suite DIR          run every *.yaml of DIR, sorted by name\n"
+      "  --truth-rate HZ      truth.csv rows per second (default 100)\n"
+      "  -h, --help           this text\n");
+}
+
+// one scenario: simulate, write (into out, or out/<name> for a suite), report; true when sound
+bool run_one(const fs::path& file, const fs::path& out, bool in_suite, int index, int count,
+             double truth_rate) {
+  Scenario scenario;
+  try {
+    scenario = load_scenario(file);
+  } catch (const ScenarioError& e) {
+    std::fprintf(stderr, "%s:%d: %s\n", e.file().c_str(), e.line(), e.reason().c_str());
+    return false;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const double duration = scenario.duration();
+  SimulateOptions options;
+  options.truth_rate_hz = truth_rate;
+  options.progress = [&](double done) {
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double factor = wall > 0 ? done * duration / wall : 0;
+    std::fprintf(stderr, "\r[%d/%d] %-28s %5.1f %%  %6.1fx real time", index, count,
+                 scenario.name.c_str(), 100 * done, factor);
+    std::fflush(stderr);
+  };
+  Session session;
+  try {
+    session = simulate_scenario(scenario, options);
+  } catch (const ScenarioError& e) {
+    std::fprintf(stderr, "\n%s:%d: %s\n", e.file().c_str(), e.line(), e.reason().c_str());
+    return false;
+  }
+  std::fprintf(stderr, "\n");
+  write_session(in_suite ? out / scenario.name : out, session);
+  const PhysicsChecks& c = session.meta.physics;
+  const bool sound = !c.fell && !c.foot_slid;
+  std::printf("%s: frames %zu, newton %.4f %%, euler %.4f %%, fell %s, slid %s%s%s\n",
+              scenario.name.c_str(), session.truth.size(), c.newton_residual_pct_bw,
+              c.euler_residual_pct, c.fell ? "YES" : "no", c.foot_slid ? "YES" : "no",
+              sound ? "" : "  FAILED: ", c.failure.c_str());
+  std::fflush(stdout);
+  if (!sound) {
+    std::fprintf(stderr, "forcecap simulate: %s FAILED: %s\n", scenario.name.c_str(), c.failure.c_str());
+  }
+  return sound;
+}
+
+int run_simulate(const std::vector<std::string>& args) {
+  std::string scenario_file, suite, out;
+  double truth_rate = 100;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    const bool has_value = i + 1 < args.size();
+    if (a == "-h" || a == "--help") {
+      print_usage();
+      return 0;
+    } else if (a == "-o" || a == "--out") {
+      if (!has_value) return usage_error("simulate", a + " needs a directory");
+      out = args[++i];
+    } else if (a == "--suite") {
+      if (!has_value) return usage_error("simulate", "--suite needs a directory");
+      suite = args[++i];
+    } else if (a == "--truth-rate") {
+      if (!has_value) return usage_error("simulate", "--truth-rate needs a number");
+      try {
+        truth_rate = std::stod(args[++i]);
+      } catch (const std::exception&) {
+        return usage_error("simulate", "--truth-rate: not a number: " + args[i]);
+      }
+      if (!(truth_rate > 0)) return usage_error("simulate", "--truth-rate must be > 0");
+    } else if (!a.empty() && a[0] == '-') {
+      return usage_error("simulate", "unknown option " + a);
+    } else if (scenario_file.empty()) {
+      scenario_file = a;
+    } else {
+      return usage_error("simulate", "one scenario file at a time (or --suite DIR)");
+    }
+  }
+  if (out.empty()) return usage_error("simulate", "missing -o DIR");
+  if (scenario_file.empty() == suite.empty()) {
+    return usage_error("simulate", "give either SCENARIO.yaml or --suite DIR");
+  }
+
+  if (!scenario_file.empty()) return run_one(scenario_file, out, false, 1, 1, truth_rate) ? 0 : 1;
+
+  if (!fs::is_directory(suite)) return usage_error("simulate", "not a directory: " + suite);
+  const std::vector<fs::path> files = list_suite(suite);
+  if (files.empty()) return usage_error("simulate", "no *.yaml scenarios in " + suite);
+  int failed = 0;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    if (!run_one(files[i], out, true, static_cast<int>(i + 1), static_cast<int>(files.size()),
+                 truth_rate)) {
+      ++failed;
+    }
+  }
+  if (failed > 0) {
+    std::fprintf(stderr, "forcecap simulate: %d of %zu scenarios failed\n", failed, files.size());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+static const bool registered =
+    register_command({"simulate", "run scenarios on the simulated rig and write sessions", &run_simulate});
+
+}  // namespace forcecap::app

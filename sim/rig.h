@@ -1,0 +1,24 @@
+// The scenario runner: a simulated subject on two simulated boards, tracking the scenario's
+// reference motion, observed by the simulated devices, with ground truth and physics checks.
+#pragma once
+
+#include <functional>
+
+#include "recon/session.h"
+#include "sim/scenario.h"
+
+namespace forcecap {
+
+struct SimulateOptions {
+  double truth_rate_hz = 100;                           // truth.csv rows per second
+  std::function<void(double done_fraction)> progress;   // called about every 1 % (may be empty)
+};
+
+// Runs one scenario for scenario.duration() and returns the session: sensor streams from
+// sim/sensor_models.h, truth records at truth_rate_hz, and meta with the physics checks (Newton and
+// Euler residuals, fall, foot slide; docs/rig.md "Physics checks"). A fall stops the run early;
+// meta.physics.failure then says what happened and when. Throws ScenarioError for a bad motion
+// segment and std::invalid_argument for an impossible rig (e.g. overlapping boards).
+Session simulate_scenario(const Scenario& scenario, const SimulateOptions& options = {});
+
+}  // namespace forcecap
