@@ -15,28 +15,49 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-// heap calls in this process, counted while g_count_allocations is set (forwarded to glibc)
+// heap calls in this process, counted while g_count_allocations is set: through the sanitizer's
+// allocation hook in an AddressSanitizer build, else by wrapping glibc's malloc family
 namespace {
 std::atomic<bool> g_count_allocations{false};
 std::atomic<long> g_allocations{0};
+void count_allocation() {
+  if (g_count_allocations) ++g_allocations;
+}
 }  // namespace
+#if defined(__SANITIZE_ADDRESS__)
+#define FORCECAP_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define FORCECAP_TEST_ASAN 1
+#endif
+#endif
+#ifdef FORCECAP_TEST_ASAN
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+                                                         void (*free_hook)(const volatile void*));
+namespace {
+void malloc_hook(const volatile void*, std::size_t) { count_allocation(); }
+void free_hook(const volatile void*) {}
+[[maybe_unused]] const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(malloc_hook, free_hook);
+}  // namespace
+#else
 extern "C" {
 void* __libc_malloc(std::size_t size);
 void* __libc_calloc(std::size_t count, std::size_t size);
 void* __libc_realloc(void* p, std::size_t size);
 void* malloc(std::size_t size) noexcept {
-  if (g_count_allocations) ++g_allocations;
+  count_allocation();
   return __libc_malloc(size);
 }
 void* calloc(std::size_t count, std::size_t size) noexcept {
-  if (g_count_allocations) ++g_allocations;
+  count_allocation();
   return __libc_calloc(count, size);
 }
 void* realloc(void* p, std::size_t size) noexcept {
-  if (g_count_allocations) ++g_allocations;
+  count_allocation();
   return __libc_realloc(p, size);
 }
 }
+#endif
 
 namespace forcecap {
 namespace {
