@@ -44,7 +44,7 @@ const std::vector<PrimitiveSpec>& motion_primitives() {
        {{"height", "high", {"high", "low"}, false}, {"side", "right", {"left", "right", "both"}, false}}},
       {"one_leg_stand", 5.0, {{"lift", 0.08, 0.03, 0.2}},
        {{"side", "left", {"left", "right"}, false}}},
-      {"step_off", 7.0, {},
+      {"step_off", 9.0, {},
        {{"side", "left", {"left", "right"}, false}, {"direction", "out", {"out", "back"}, false}}},
       {"freeform", 4.0, {{"segment_s", 3.0, 2.0, 6.0}}, {}},
       {"bvh", 0.5, {}, {{"file", "", {}, false}, {"map", "", {}, false}}},
