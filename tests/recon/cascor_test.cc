@@ -57,7 +57,7 @@ TEST(Cascor, LearnsSineFarBetterThanLinear) {
   const double mse_lin = cascor_mse(linear_only(x, sin_targets(x)), xt, sin_targets(xt));
   std::printf("sin: linear test MSE %.3e, cascor test MSE %.3e with %d hidden units\n", mse_lin,
               mse_net, net.n_hidden());
-  EXPECT_GT(mse_lin, 0.05);  // the best line leaves about 0.095
+  EXPECT_GT(mse_lin, 0.15);  // the best line leaves 1/2 - 3/pi^2 = 0.196
   EXPECT_LT(mse_net, 1e-3);
   EXPECT_LT(mse_net, 0.01 * mse_lin);
   EXPECT_GE(net.n_hidden(), 1);
