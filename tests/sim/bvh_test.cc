@@ -440,6 +440,32 @@ TEST_F(BvhTest, RandomPosesGiveTheSameSegmentDirectionsInBothLayouts) {
               e2);
 }
 
+TEST_F(BvhTest, ClampsToLimitsAndLeavesUnmappedJointsAtZero) {
+  Pose p;
+  p.rotation["LeftLeg"] = rot(Eigen::Vector3d::UnitY(), -40);       // knee hyperextended
+  p.rotation["RightForeArm"] = rot(Eigen::Vector3d::UnitZ(), -30);  // elbow bent backwards
+  p.rotation["Neck"] = rot(Eigen::Vector3d::UnitX(), 30);
+  p.rotation["Neck1"] = rot(Eigen::Vector3d::UnitY(), 20);
+  const BvhClip clip = parse_bvh(write_bvh(cmu31(), {p}, 1, 0.0254, 1.0 / 120), "clamp.bvh");
+  std::string text = read_text(kSource / "models/bvh/cmu31.map");
+  text.replace(text.find("neck       Neck"), 15, "");
+  const JointMap map = parse_joint_map(text, "no_neck.map");
+  const std::vector<Eigen::VectorXd> q = retarget_bvh(clip, map, humanoid_, 0.01);
+  ASSERT_EQ(q.size(), 1u);
+  Kinematics kin(humanoid_);
+  const auto limit = [&](const std::string& name, bool upper) {
+    for (const HumanoidJoint& j : humanoid_.joints) {
+      if (j.name == name) return upper ? j.upper : j.lower;
+    }
+    ADD_FAILURE() << name;
+    return 0.0;
+  };
+  // the limits as compiled from the MJCF's 12 written digits
+  EXPECT_NEAR(q[0][kin.qpos("lknee")], limit("lknee", false), 1e-10);
+  EXPECT_NEAR(q[0][kin.qpos("relbow")], limit("relbow", true), 1e-10);
+  for (const char* j : {"neck_x", "neck_y", "neck_z"}) EXPECT_EQ(q[0][kin.qpos(j)], 0.0) << j;
+}
+
 TEST_F(BvhTest, YUpAndZUpVersionsGiveTheSameQpos) {
   const std::vector<Pose> poses = random_poses(cmu_map_, 10, 25, 5);
   const BvhClip y_up = parse_bvh(write_bvh(cmu31(), poses, 1, 0.0254, 1.0 / 120), "y.bvh");
