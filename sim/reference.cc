@@ -294,9 +294,21 @@ Pose step_off(const Stage& st, const MotionSegment& seg, double u) {
   p.foot[m] = (1 - away) * st.board_foot(m) + away * floor + Eigen::Vector3d(0, 0, 0.08 * clear);
   p.bearing[m] = ((u > 1.8 && u < 3.0) || (u > d - 3.0 && u < d - 1.8)) ? 0.0 : 1.0;
   // a little hip and spine flexion keeps the stance shank upright while the pelvis sinks
-  p.pelvis_rpy.y() += 0.15 * away;
-  st.add(p, "lumbar_y", 0.5 * away);
-  p.com.x() -= 0.04 * away;
+  // and a side bend toward the stance foot lets the pelvis sit closer to the moving one
+  // (out), or a deeper forward bend and a pelvis turn let it sit behind the stance foot (back)
+  const bool out = segment_word(seg, "direction") == "out";
+  p.pelvis_rpy.y() += (out ? 0.15 : 0.3) * away;
+  st.add(p, "lumbar_y", (out ? 0.6 : 0.8) * away);
+  st.add(p, "thoracic_y", (out ? 0.2 : 0.4) * away);
+  if (out) {
+    st.add(p, "lumbar_x", (m == 0 ? 0.2 : -0.2) * away);
+    st.add(p, "thoracic_x", (m == 0 ? 0.15 : -0.15) * away);
+  } else {
+    p.pelvis_rpy.z() += (m == 0 ? 0.25 : -0.25) * away;
+    st.add(p, "lumbar_z", (m == 0 ? -0.12 : 0.12) * away);
+    st.add(p, "thoracic_z", (m == 0 ? -0.13 : 0.13) * away);
+  }
+  p.com.x() -= (out ? 0.04 : 0.06) * away;
   st.add(p, "lshoulder_x", 0.25 * to_stance);
   st.add(p, "rshoulder_x", -0.25 * to_stance);
   return p;
