@@ -12,6 +12,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -318,12 +319,15 @@ TEST(Humanoid, LeftAndRightMirror) {
     EXPECT_EQ(right->max_torque, h.joints[i].max_torque);
   }
   // sites mirror in y at qpos zero
-  for (const char* pair : {"kin_%sshoulder", "kin_%selbow", "kin_%shand", "kin_%ship", "kin_%sknee",
-                           "kin_%sfoot", "%sheel", "%stoe", "%sfoot", "%shand_move", "%shand_imu"}) {
-    char left[64];
-    char right[64];
-    std::snprintf(left, sizeof(left), pair, "l");
-    std::snprintf(right, sizeof(right), pair, "r");
+  const std::vector<std::pair<const char*, const char*>> pairs = {
+      {"kin_", "shoulder"}, {"kin_", "elbow"}, {"kin_", "hand"}, {"kin_", "hip"},
+      {"kin_", "knee"},     {"kin_", "foot"},  {"", "heel"},     {"", "toe"},
+      {"", "foot"},         {"", "hand_move"}, {"", "hand_imu"}};
+  for (const auto& [prefix, suffix] : pairs) {
+    const std::string left_name = std::string(prefix).append("l").append(suffix);
+    const std::string right_name = std::string(prefix).append("r").append(suffix);
+    const char* left = left_name.c_str();
+    const char* right = right_name.c_str();
     const int a = mj_name2id(c.m, mjOBJ_SITE, left);
     const int b = mj_name2id(c.m, mjOBJ_SITE, right);
     ASSERT_GE(a, 0) << left;
