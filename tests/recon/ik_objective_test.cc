@@ -1,0 +1,249 @@
+// The Eq. 6 objective: zero cost at the true pose, the closed-form root translation, and every row
+// block of the tangent-space Jacobian against central finite differences.
+#include "recon/ik_objective.h"
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "recon/humanoid.h"
+#include "recon/kinematics.h"
+#include "recon/pose_space.h"
+
+namespace forcecap {
+namespace {
+
+using Eigen::VectorXd;
+
+// hinge names of the humanoid, in qpos order
+std::vector<std::string> hinge_names(const Humanoid& h) {
+  std::vector<std::string> names;
+  for (const HumanoidJoint& j : h.joints) names.push_back(j.name);
+  return names;
+}
+
+// a random pose: every hinge uniform in the middle half of its range, a tilted root
+VectorXd random_pose(const BodyModel& model, std::mt19937_64& rng) {
+  const Humanoid& h = model.humanoid();
+  VectorXd q = VectorXd::Zero(model.nq());
+  std::uniform_real_distribution<double> u(-1, 1);
+  q.head<3>() << 0.1 * u(rng), 0.1 * u(rng), h.standing_root_height;
+  Eigen::Vector4d quat(1, 0.1 * u(rng), 0.1 * u(rng), 0.3 * u(rng));
+  q.segment<4>(3) = quat.normalized();
+  for (const HumanoidJoint& j : h.joints) {
+    const double mid = 0.5 * (j.lower + j.upper);
+    q(model.qpos_index(j.name)) = mid + 0.25 * (j.upper - j.lower) * u(rng);
+  }
+  return q;
+}
+
+// a pose space fitted to random poses, so that the mean rows have something to test
+PoseSpace random_space(const BodyModel& model, std::mt19937_64& rng) {
+  const Humanoid& h = model.humanoid();
+  Eigen::MatrixXd poses(40, static_cast<Eigen::Index>(h.joints.size()));
+  for (Eigen::Index r = 0; r < poses.rows(); ++r) {
+    const VectorXd q = random_pose(model, rng);
+    poses.row(r) = q.tail(poses.cols()).transpose();
+  }
+  return fit_pose_space(poses, hinge_names(h));
+}
+
+// targets read from the body at q with the previous pose q_prev
+IkTargets targets_of(const BodyModel& model, const VectorXd& q, const VectorXd& q_prev, double dt) {
+  BodyData data(model);
+  VectorXd v(model.nv());
+  qpos_difference(model, q, q_prev, v);
+  set_state(model, data, q, v / dt);
+  IkTargets t;
+  t.dt = dt;
+  t.com = com(model, data);
+  t.linear_momentum = linear_momentum(model, data);
+  t.angular_momentum = angular_momentum(model, data);
+  for (int s = 0; s < kIkSiteCount; ++s) {
+    t.sites[s] = site_position(model, data, model.site(kIkSiteNames[s]));
+  }
+  return t;
+}
+
+// the previous pose: q moved back by a random tangent step of the given size
+VectorXd previous_of(const BodyModel& model, const VectorXd& q, double step, std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0, 1);
+  VectorXd v(model.nv());
+  for (Eigen::Index i = 0; i < v.size(); ++i) v(i) = step * n(rng);
+  VectorXd q_prev = q;
+  qpos_integrate(model, q_prev, v, -1.0);
+  return q_prev;
+}
+
+// central differences of the weighted residual along every tangent direction
+Eigen::MatrixXd numeric_jacobian(IkObjective& objective, const VectorXd& q) {
+  const BodyModel& model = objective.model();
+  constexpr double kStep = 1e-6;
+  Eigen::MatrixXd j(objective.residual_size(), model.nv());
+  VectorXd dv = VectorXd::Zero(model.nv());
+  for (int i = 0; i < model.nv(); ++i) {
+    dv.setZero();
+    dv(i) = kStep;
+    VectorXd plus = q;
+    VectorXd minus = q;
+    qpos_integrate(model, plus, dv);
+    qpos_integrate(model, minus, dv, -1.0);
+    objective.evaluate(plus);
+    const VectorXd rp = objective.residual();
+    objective.evaluate(minus);
+    j.col(i) = (rp - objective.residual()) / (2 * kStep);
+  }
+  return j;
+}
+
+struct Block {
+  const char* name;
+  int row;
+  int rows;
+};
+
+class IkObjectiveTest : public ::testing::Test {
+ protected:
+  IkObjectiveTest() : model(make_humanoid(Subject{})), rng(20261212), space(random_space(model, rng)) {}
+
+  std::vector<Block> blocks() const {
+    return {{"com", IkObjective::kComRow, 3},
+            {"linear momentum", IkObjective::kLinearMomentumRow, 3},
+            {"angular momentum", IkObjective::kAngularMomentumRow, 3},
+            {"sites", IkObjective::kSiteRow, 3 * kIkSiteCount},
+            {"previous", IkObjective::kPreviousRow, model.nv()},
+            {"mean", IkObjective::kPreviousRow + model.nv(), space.n_dof()}};
+  }
+
+  // largest block error of the analytic Jacobian relative to the block's finite-difference norm
+  void compare(IkObjective& objective, const VectorXd& q, double tol_exact, double tol_momentum,
+               double tol_previous) {
+    const Eigen::MatrixXd numeric = numeric_jacobian(objective, q);
+    objective.evaluate_with_jacobian(q);
+    const Eigen::MatrixXd analytic = objective.jacobian();
+    for (const Block& b : blocks()) {
+      const Eigen::MatrixXd n = numeric.middleRows(b.row, b.rows);
+      const Eigen::MatrixXd a = analytic.middleRows(b.row, b.rows);
+      const double rel = (a - n).norm() / std::max(n.norm(), 1e-12);
+      std::printf("  %-17s |J - J_fd| / |J_fd| = %.3e (|J_fd| = %.3e)\n", b.name, rel, n.norm());
+      const std::string name = b.name;
+      const double tol = name.find("momentum") != std::string::npos ? tol_momentum
+                         : name == "previous"                      ? tol_previous
+                                                                   : tol_exact;
+      EXPECT_LT(rel, tol) << b.name;
+    }
+  }
+
+  BodyModel model;
+  std::mt19937_64 rng;
+  PoseSpace space;
+};
+
+TEST_F(IkObjectiveTest, CostIsZeroAtTheTruePose) {
+  IkWeights w;
+  w.previous = 0;
+  w.mean = 0;
+  IkObjective objective(model, space, w);
+  for (int trial = 0; trial < 5; ++trial) {
+    const VectorXd q = random_pose(model, rng);
+    const VectorXd q_prev = previous_of(model, q, 0.02, rng);
+    objective.set_frame(targets_of(model, q, q_prev, 1.0 / 60), q_prev);
+    const double cost = objective.evaluate(q);
+    std::printf("cost at the true pose: %.3e\n", cost);
+    EXPECT_LT(cost, 1e-20);
+    // a moved pose costs more
+    EXPECT_GT(objective.evaluate(previous_of(model, q, 0.01, rng)), 1e-3);
+  }
+}
+
+TEST_F(IkObjectiveTest, JacobianIsExactAtRest) {
+  // at q = q_prev the momentum rows are exactly A / h and the previous rows the identity
+  IkObjective objective(model, space, IkWeights{});
+  for (int trial = 0; trial < 3; ++trial) {
+    const VectorXd q = random_pose(model, rng);
+    const VectorXd target_pose = random_pose(model, rng);
+    objective.set_frame(targets_of(model, target_pose, q, 1.0 / 60), q);
+    std::printf("at rest, trial %d:\n", trial);
+    compare(objective, q, 1e-6, 1e-6, 1e-6);
+  }
+}
+
+TEST_F(IkObjectiveTest, JacobianApproximationIsFirstOrderInTheFrameStep) {
+  // moving by about 0.02 rad per DOF in one frame: the neglected dA/dq and quaternion terms
+  IkObjective objective(model, space, IkWeights{});
+  for (int trial = 0; trial < 3; ++trial) {
+    const VectorXd q = random_pose(model, rng);
+    const VectorXd q_prev = previous_of(model, q, 0.02, rng);
+    const VectorXd target_pose = random_pose(model, rng);
+    objective.set_frame(targets_of(model, target_pose, q_prev, 1.0 / 60), q_prev);
+    std::printf("moving, trial %d:\n", trial);
+    compare(objective, q, 1e-6, 0.1, 0.02);
+  }
+}
+
+TEST_F(IkObjectiveTest, BestTranslationIsExactAndOptimal) {
+  IkObjective objective(model, space, IkWeights{});
+  const VectorXd q = random_pose(model, rng);
+  const VectorXd q_prev = previous_of(model, q, 0.02, rng);
+  const VectorXd truth = random_pose(model, rng);
+  objective.set_frame(targets_of(model, truth, q_prev, 1.0 / 60), q_prev);
+  objective.evaluate(q);
+  const Eigen::Vector3d d = objective.best_translation();
+  const double predicted = objective.cost_translated(d);
+  // the translated pose evaluated with kinematics costs what the affine model says
+  VectorXd moved = q;
+  moved.head<3>() += d;
+  const double actual = objective.evaluate(moved);
+  std::printf("translated cost: predicted %.12e, evaluated %.12e\n", predicted, actual);
+  EXPECT_NEAR(predicted, actual, 1e-9 * actual);
+  // and no nearby translation does better
+  for (int k = 0; k < 3; ++k) {
+    for (const double s : {-1e-4, 1e-4}) {
+      VectorXd other = moved;
+      other(k) += s;
+      EXPECT_GT(objective.evaluate(other), actual);
+    }
+  }
+  // and the translation does not change the angular momentum
+  objective.evaluate(q);
+  const Eigen::Vector3d l0 = objective.residual().segment<3>(IkObjective::kAngularMomentumRow);
+  objective.evaluate(moved);
+  EXPECT_LT((objective.residual().segment<3>(IkObjective::kAngularMomentumRow) - l0).norm(), 1e-9);
+}
+
+TEST_F(IkObjectiveTest, ZeroWeightsDisableTerms) {
+  IkObjective objective(model, space, IkWeights{});
+  const VectorXd q = random_pose(model, rng);
+  const VectorXd q_prev = previous_of(model, q, 0.02, rng);
+  IkTargets t = targets_of(model, random_pose(model, rng), q_prev, 1.0 / 60);
+  t.angular_momentum_weight = 0;
+  t.site_weight[kLeftHand] = 0;
+  objective.set_frame(t, q_prev);
+  objective.evaluate_with_jacobian(q);
+  EXPECT_EQ(objective.residual().segment<3>(IkObjective::kAngularMomentumRow).norm(), 0.0);
+  EXPECT_EQ(objective.residual().segment<3>(IkObjective::kSiteRow).norm(), 0.0);
+  EXPECT_EQ(objective.jacobian().middleRows<3>(IkObjective::kAngularMomentumRow).norm(), 0.0);
+  EXPECT_GT(objective.residual().segment<3>(IkObjective::kSiteRow + 3).norm(), 0.0);
+}
+
+TEST_F(IkObjectiveTest, RejectsBadInput) {
+  IkWeights bad;
+  bad.com = -1;
+  EXPECT_THROW(IkObjective(model, space, bad), std::invalid_argument);
+  PoseSpace wrong = space;
+  wrong.joint_names[0] = "no_such_joint";
+  EXPECT_THROW(IkObjective(model, wrong, IkWeights{}), std::invalid_argument);
+  IkObjective objective(model, space, IkWeights{});
+  IkTargets t;
+  t.dt = 0;
+  EXPECT_THROW(objective.set_frame(t, VectorXd::Zero(model.nq())), std::invalid_argument);
+  t.dt = 0.01;
+  EXPECT_THROW(objective.set_frame(t, VectorXd::Zero(3)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace forcecap
