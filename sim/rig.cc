@@ -27,6 +27,7 @@ constexpr double kContactLoadN = 20.0;      // a foot or board is "in contact" a
 constexpr double kSlideLimitM = 0.02;       // a loaded foot may not move further from its landing
 constexpr double kFallHeightFraction = 0.6; // pelvis below this fraction of its standing height
 constexpr double kFallTiltRad = M_PI / 4;   // trunk tilt beyond this is a fall
+constexpr double kSettleS = 0.3;            // settling on the boards before t = 0
 
 Eigen::Map<const Eigen::Vector3d> vec3(const mjtNum* p) { return Eigen::Map<const Eigen::Vector3d>(p); }
 
@@ -124,6 +125,15 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
     std::copy(q0.data(), q0.data() + m->nq, d->qpos);
     std::copy(v0.data(), v0.data() + m->nv, d->qvel);
   }
+  // settle onto the boards before the clock starts, holding the first frame, so that the session
+  // does not begin with the drop into the contacts' equilibrium depth
+  for (int k = 0; k < static_cast<int>(kSettleS / h); ++k) {
+    d->time = 0;
+    mj_step1(m, d);
+    controller.step(m, d);
+    mj_step2(m, d);
+  }
+  d->time = 0;
   mj_forward(m, d);
   const double standing_pelvis = d->xpos[3 * pelvis + 2] - kBoardSurfaceHeight;
 

@@ -1,0 +1,201 @@
+#include "sim/rig.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "recon/board_geometry.h"
+#include "sim/controller.h"
+#include "sim/reference.h"
+#include "sim/scene.h"
+
+namespace forcecap {
+namespace {
+
+namespace fs = std::filesystem;
+
+// a subject on the CI board layout, every noise term off and a negligible quantum
+Scenario base_scenario(const std::string& name) {
+  Scenario s;
+  s.name = name;
+  s.file = name + ".yaml";
+  s.boards = {{{0.0, 0.17, M_PI / 2}, {0.0, -0.17, -M_PI / 2}}};
+  s.calibration_s = 1.0;
+  s.seed = 11;
+  s.timestep = 0.001;
+  s.sensors.boards.noise_scale = 0;
+  s.sensors.boards.quantum_kg = 1e-6;
+  s.sensors.boards.dropout_prob = 0;
+  s.sensors.imu.enabled = true;
+  return s;
+}
+
+Scenario quiet_stand() {
+  Scenario s = base_scenario("test_quiet_stand");
+  MotionSegment seg;
+  seg.type = "quiet_stand";
+  seg.duration = 2.0;
+  s.motion = {seg};
+  return s;
+}
+
+Scenario short_squat() {
+  Scenario s = base_scenario("test_short_squat");
+  MotionSegment seg;
+  seg.type = "squat";
+  seg.duration = 2.0;
+  seg.params = {{"depth", 0.08}, {"rate", 0.5}};
+  s.motion = {seg};
+  return s;
+}
+
+void expect_sound(const Session& session) {
+  const PhysicsChecks& c = session.meta.physics;
+  EXPECT_FALSE(c.fell) << c.failure;
+  EXPECT_FALSE(c.foot_slid) << c.failure;
+  EXPECT_TRUE(c.failure.empty()) << c.failure;
+  EXPECT_LT(c.newton_residual_pct_bw, 1.0);
+  EXPECT_LT(c.euler_residual_pct, 1.0);
+  EXPECT_GT(c.newton_residual_pct_bw, 0.0);
+  std::printf("%s: newton %.5f %%, euler %.5f %%\n", session.meta.scenario.c_str(),
+              c.newton_residual_pct_bw, c.euler_residual_pct);
+}
+
+// the truth momentum against the mass times the backward difference of the truth COM: MuJoCo's
+// semi-implicit Euler moves positions with the new velocity, c(k) = c(k-1) + h v(k) up to an O(h)
+// curvature term (measured under 0.009 kg m/s at 1 ms; a one-step offset gives 0.05)
+void expect_momentum_matches_com(const Session& session, double mass, double tolerance) {
+  ASSERT_GT(session.truth.size(), 10u);
+  double worst = 0, worst_t = 0, peak = 0;
+  for (std::size_t i = 1; i < session.truth.size(); ++i) {
+    const TruthRecord& a = session.truth[i - 1];
+    const TruthRecord& b = session.truth[i];
+    const Eigen::Vector3d fd = mass * (b.com - a.com) / (b.t - a.t);
+    peak = std::max(peak, session.truth[i].p.norm());
+    if ((fd - session.truth[i].p).norm() > worst) {
+      worst = (fd - session.truth[i].p).norm();
+      worst_t = session.truth[i].t;
+    }
+  }
+  std::printf("momentum vs m dCOM/dt: worst %.5f kg m/s at t %.3f, peak |p| %.4f\n", worst, worst_t, peak);
+  EXPECT_LT(worst, tolerance);
+}
+
+TEST(Rig, QuietStandIsSoundAndCornerLoadsSumToTheTruth) {
+  const Scenario scenario = quiet_stand();
+  SimulateOptions options;
+  options.truth_rate_hz = 1000;  // one truth row per step, to pair with every board report
+  const Session session = simulate_scenario(scenario, options);
+  expect_sound(session);
+  const Humanoid humanoid = make_humanoid(scenario.subject);
+  double mass = 0;
+  for (const Segment& s : humanoid.segments) mass += s.mass;
+  expect_momentum_matches_com(session, mass, 0.01);
+
+  // each report carries the load of the latest step at or before it: the vertical GRF of that step
+  ASSERT_GT(session.boards.size(), 50u);
+  double worst = 0;
+  for (const BoardSample& b : session.boards) {
+    const auto it = std::upper_bound(session.truth.begin(), session.truth.end(), b.t + 1e-9,
+                                     [](double t, const TruthRecord& r) { return t < r.t; });
+    ASSERT_NE(it, session.truth.begin());
+    const TruthRecord& r = *std::prev(it);
+    const double fz = b.board == 0 ? r.lgrf.z() : r.rgrf.z();
+    worst = std::max(worst, std::abs(total_load(b.load) - fz));
+  }
+  std::printf("corner sum vs truth vertical GRF: worst %.6f N\n", worst);
+  EXPECT_LT(worst, 0.1);
+
+  // standing still: both boards carry the body, and together its weight
+  const TruthRecord& last = session.truth.back();
+  EXPECT_TRUE(last.lcontact && last.rcontact);
+  EXPECT_NEAR(last.lgrf.z() + last.rgrf.z(), mass * 9.81, 0.01 * mass * 9.81);
+  EXPECT_EQ(session.meta.qpos_names.size(), static_cast<std::size_t>(last.qpos.size()));
+  EXPECT_FALSE(session.imu.empty());
+  EXPECT_FALSE(session.hands.empty());
+}
+
+TEST(Rig, ShortSquatIsSound) {
+  const Scenario scenario = short_squat();
+  SimulateOptions options;
+  options.truth_rate_hz = 1000;  // one truth row per step
+  const Session session = simulate_scenario(scenario, options);
+  expect_sound(session);
+  const Humanoid humanoid = make_humanoid(scenario.subject);
+  double mass = 0;
+  for (const Segment& s : humanoid.segments) mass += s.mass;
+  expect_momentum_matches_com(session, mass, 0.01);
+  // the body really squats: the COM goes down by a good part of the requested depth
+  double top = -INFINITY, bottom = INFINITY;
+  for (const TruthRecord& r : session.truth) {
+    top = std::max(top, r.com.z());
+    bottom = std::min(bottom, r.com.z());
+  }
+  EXPECT_GT(top - bottom, 0.04);
+}
+
+std::string file_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+TEST(Rig, SameScenarioAndSeedGiveBitIdenticalSessions) {
+  Scenario scenario = quiet_stand();
+  scenario.motion[0].duration = 1.0;
+  scenario.sensors.boards.noise_scale = 1;
+  scenario.sensors.boards.quantum_kg = 0.01;
+  const fs::path root = fs::path(FORCECAP_TEST_TMP) / "rig_determinism";
+  fs::remove_all(root);
+  write_session(root / "a", simulate_scenario(scenario));
+  write_session(root / "b", simulate_scenario(scenario));
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(root / "a")) {
+    const fs::path other = root / "b" / entry.path().filename();
+    ASSERT_TRUE(fs::exists(other)) << other;
+    EXPECT_EQ(file_bytes(entry.path()), file_bytes(other)) << entry.path().filename();
+    ++files;
+  }
+  EXPECT_GE(files, 3);
+  // a different seed changes the board stream
+  scenario.seed += 1;
+  write_session(root / "c", simulate_scenario(scenario));
+  EXPECT_NE(file_bytes(root / "a" / "boards.csv"), file_bytes(root / "c" / "boards.csv"));
+}
+
+TEST(Rig, ControllerActsOnHingesOnly) {
+  const Scenario scenario = short_squat();
+  const Humanoid humanoid = make_humanoid(scenario.subject);
+  const ReferenceMotion reference = make_reference(scenario, humanoid);
+  const ModelPtr model = compile_mjcf(scene_mjcf(humanoid, scenario));
+  const mjModel* m = model.get();
+  TrackingController controller(m, humanoid, reference);
+  DataPtr data(mj_makeData(m));
+  std::copy(reference.qpos[0].data(), reference.qpos[0].data() + m->nq, data->qpos);
+  ASSERT_EQ(m->nu, static_cast<int>(humanoid.joints.size()));
+  double largest = 0;
+  for (int k = 0; k < 1500; ++k) {
+    mj_step1(m, data.get());
+    controller.step(m, data.get());
+    for (int a = 0; a < m->nu; ++a) {
+      ASSERT_GE(data->ctrl[a], m->actuator_ctrlrange[2 * a]);
+      ASSERT_LE(data->ctrl[a], m->actuator_ctrlrange[2 * a + 1]);
+      largest = std::max(largest, std::abs(data->ctrl[a]));
+    }
+    mj_step2(m, data.get());
+    for (int i = 0; i < 6; ++i) {
+      ASSERT_EQ(data->qfrc_actuator[i], 0.0) << "root dof " << i << " at step " << k;
+      ASSERT_EQ(data->qfrc_passive[i], 0.0) << "root dof " << i << " at step " << k;
+    }
+  }
+  for (int i = 0; i < 6 * m->nbody; ++i) ASSERT_EQ(data->xfrc_applied[i], 0.0);
+  // the motors do work: the legs carry the body
+  EXPECT_GT(largest, 10.0);
+}
+
+}  // namespace
+}  // namespace forcecap
