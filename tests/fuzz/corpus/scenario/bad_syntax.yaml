@@ -1,0 +1,2 @@
+name: bad
+motion: [{type: squat, duration: 2}
