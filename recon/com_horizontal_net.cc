@@ -115,6 +115,40 @@ ComHorizontalNets train_com_horizontal(const std::vector<ComSequence>& sequences
   return nets;
 }
 
+void save_com_horizontal_nets(const ComHorizontalNets& nets, const std::filesystem::path& file) {
+  nlohmann::json j;
+  j["format"] = "forcecap.com_horizontal_nets";
+  j["version"] = 1;
+  j["x"] = cascor_to_json(nets.net[0]);
+  j["y"] = cascor_to_json(nets.net[1]);
+  write_model_json(j, file);
+}
+
+ComHorizontalNets load_com_horizontal_nets(const std::filesystem::path& file) {
+  const nlohmann::json j = read_model_json(file);
+  ComHorizontalNets nets;
+  try {
+    if (!j.is_object() || j.value("format", "") != "forcecap.com_horizontal_nets")
+      throw ModelFileError(file, "not a horizontal COM nets file "
+                                 "(format must be 'forcecap.com_horizontal_nets')");
+    if (j.at("version").get<int>() != 1)
+      throw ModelFileError(file, "unsupported version " + j.at("version").dump());
+    nets.net[0] = cascor_from_json(j.at("x"), file);
+    nets.net[1] = cascor_from_json(j.at("y"), file);
+  } catch (const nlohmann::json::exception& e) {
+    throw ModelFileError(file, std::string("malformed horizontal COM nets: ") + e.what());
+  }
+  for (int a = 0; a < 2; ++a) {
+    const CascorNet& n = nets.net[static_cast<std::size_t>(a)];
+    if (n.n_in != kComNetInputs || n.n_out != 1)
+      throw ModelFileError(file, std::string("net '") + (a == 0 ? "x" : "y") + "' has " +
+                                     std::to_string(n.n_in) + " inputs and " +
+                                     std::to_string(n.n_out) + " outputs, expected " +
+                                     std::to_string(kComNetInputs) + " and 1");
+  }
+  return nets;
+}
+
 ComHorizontalEstimator::ComHorizontalEstimator(const ComHorizontalNets& nets, double body_weight_n)
     : nets_(&nets), inv_weight_(1.0 / body_weight_n) {
   if (!(body_weight_n > 0))

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <array>
+#include <filesystem>
 #include <vector>
 
 #include <Eigen/Core>
@@ -66,6 +67,13 @@ void build_com_training(const std::vector<ComSequence>& sequences, int axis,
 // rows of closed-loop rollouts and retrain. Throws std::invalid_argument on bad sequences.
 ComHorizontalNets train_com_horizontal(const std::vector<ComSequence>& sequences,
                                        const ComTrainOptions& options);
+
+// Writes both nets as one JSON file: {"format": "forcecap.com_horizontal_nets", "version": 1,
+// "x": <network>, "y": <network>} with each network as in recon/cascor.h (own checksum).
+void save_com_horizontal_nets(const ComHorizontalNets& nets, const std::filesystem::path& file);
+// Reads such a file; throws ModelFileError naming the file on I/O failure, malformed content, a
+// bad checksum, or a net that does not take kComNetInputs inputs to 1 output.
+ComHorizontalNets load_com_horizontal_nets(const std::filesystem::path& file);
 
 // Streaming estimator: holds the nets by reference and its own history, sized at construction.
 class ComHorizontalEstimator {

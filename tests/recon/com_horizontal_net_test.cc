@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <string>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -197,6 +199,40 @@ TEST(ComHorizontalNet, StepAllocatesNothing) {
   for (std::size_t t = 0; t < s.seq.com.size(); ++t) sum += est.step(s.seq.loads[t], s.seq.com[t].z());
   EXPECT_EQ(testing::allocation_count(), before);
   EXPECT_TRUE(sum.allFinite());
+}
+
+TEST(ComHorizontalNet, SaveLoadRoundTripGivesTheSameEstimates) {
+  const ComHorizontalNets nets = train_com_horizontal({make_sway(10, 10.0).seq}, train_options(0));
+  const std::filesystem::path dir(FORCECAP_TEST_TMP);
+  save_com_horizontal_nets(nets, dir / "com_nets_rt.json");
+  const ComHorizontalNets back = load_com_horizontal_nets(dir / "com_nets_rt.json");
+  for (int a = 0; a < 2; ++a) EXPECT_EQ(cascor_checksum(back.net[a]), cascor_checksum(nets.net[a]));
+  const Sway s = make_sway(11, 2.0);
+  ComHorizontalEstimator e1(nets, s.seq.body_weight_n), e2(back, s.seq.body_weight_n);
+  e1.reset(s.seq.com[0].head<2>(), s.seq.loads[0]);
+  e2.reset(s.seq.com[0].head<2>(), s.seq.loads[0]);
+  for (std::size_t t = 0; t < s.seq.com.size(); ++t) {
+    const Eigen::Vector2d a = e1.step(s.seq.loads[t], s.seq.com[t].z());
+    const Eigen::Vector2d b = e2.step(s.seq.loads[t], s.seq.com[t].z());
+    ASSERT_TRUE((a.array() == b.array()).all()) << "frame " << t;
+  }
+
+  // a net of the wrong shape is refused, naming the file
+  Eigen::MatrixXd x(50, 3);
+  for (int r = 0; r < 50; ++r)
+    for (int c = 0; c < 3; ++c) x(r, c) = std::sin(1.7 * r + 0.9 * c);
+  const Eigen::MatrixXd y = x.col(0);
+  ComHorizontalNets wrong = nets;
+  CascorOptions co;
+  co.max_hidden = 0;
+  wrong.net[1] = train_cascor(x, y, co);
+  save_com_horizontal_nets(wrong, dir / "com_nets_wrong.json");
+  try {
+    load_com_horizontal_nets(dir / "com_nets_wrong.json");
+    FAIL() << "wrong-shaped net loaded";
+  } catch (const ModelFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("com_nets_wrong.json"), std::string::npos);
+  }
 }
 
 TEST(ComHorizontalNet, RejectsMismatchedNetsAndSequences) {
