@@ -636,8 +636,8 @@ std::vector<Eigen::VectorXd> retarget_bvh(const BvhClip& clip, const JointMap& m
   // file axes -> world axes: rows are forward, left = up x forward, up
   const std::vector<Eigen::Isometry3d> rest = clip.global_poses(-1);
   const Eigen::Vector3d up = Eigen::Vector3d::Unit(map.up_axis);
-  Eigen::Vector3d forward =
-      map.up_axis == 1 ? Eigen::Vector3d(Eigen::Vector3d::UnitZ()) : Eigen::Vector3d(-Eigen::Vector3d::UnitY());
+  Eigen::Vector3d forward = Eigen::Vector3d::UnitZ();
+  if (map.up_axis == 2) forward = -Eigen::Vector3d::UnitY();
   if (map.forward) {
     forward = *map.forward;
   } else {
@@ -774,28 +774,22 @@ std::vector<Eigen::VectorXd> retarget_bvh(const BvhClip& clip, const JointMap& m
   const int nf = clip.num_frames();
   std::vector<char> needed(nj, 0);
   for (int b = 1; b < m->nbody; ++b) {
-    for (int j = rig[static_cast<size_t>(b)].bvh; j >= 0; j = clip.joints[static_cast<size_t>(j)].parent) {
+    for (int j = rig[static_cast<size_t>(b)].bvh; j >= 0;
+         j = clip.joints[static_cast<size_t>(j)].parent) {
       needed[static_cast<size_t>(j)] = 1;
     }
   }
-
-  // heading: the root's initial forward turned to +x
-  const Eigen::Matrix3d root0 =
-      to_world * clip.local_rotation(0, root.bvh).toRotationMatrix() * to_world.transpose();
-  const Eigen::Vector3d heading = root0.col(0);
-  const double yaw = std::hypot(heading.x(), heading.y()) > 1e-9
-                         ? std::atan2(heading.y(), heading.x())
-                         : 0.0;
-  const Eigen::Matrix3d turn = axis_rotation(Eigen::Vector3d::UnitZ(), -yaw);
-  const Eigen::Vector3d start = turn * to_world * clip.local_translation(0, root.bvh) * scale;
 
   const int n_out = static_cast<int>(std::floor(duration / dt_out + 1e-9)) + 1;
   std::vector<Eigen::VectorXd> out;
   out.reserve(static_cast<size_t>(n_out));
   std::vector<Eigen::Matrix3d> bvh_global(nj);
+  std::vector<Eigen::Vector3d> bvh_position(nj);
   std::vector<Eigen::Matrix3d> world(static_cast<size_t>(m->nbody), Eigen::Matrix3d::Identity());
+  Eigen::Matrix3d turn = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();
   for (int k = 0; k < n_out; ++k) {
-    // interpolate the clip at this time
+    // interpolate the clip's chains at this time
     const double pos = std::min(k * dt_out / clip.frame_time, static_cast<double>(nf - 1));
     const int f0 = std::min(static_cast<int>(std::floor(pos)), nf - 1);
     const int f1 = std::min(f0 + 1, nf - 1);
@@ -805,12 +799,30 @@ std::vector<Eigen::VectorXd> retarget_bvh(const BvhClip& clip, const JointMap& m
       const int jj = static_cast<int>(j);
       const Eigen::Quaterniond q =
           clip.local_rotation(f0, jj).slerp(s, clip.local_rotation(f1, jj));
+      const Eigen::Vector3d t =
+          (1 - s) * clip.local_translation(f0, jj) + s * clip.local_translation(f1, jj);
       const int p = clip.joints[j].parent;
-      bvh_global[j] = p < 0 ? q.toRotationMatrix()
-                            : Eigen::Matrix3d(bvh_global[static_cast<size_t>(p)] * q);
+      if (p < 0) {
+        bvh_global[j] = q.toRotationMatrix();
+        bvh_position[j] = t;
+      } else {
+        const size_t pp = static_cast<size_t>(p);
+        bvh_global[j] = bvh_global[pp] * q;
+        bvh_position[j] = bvh_position[pp] + bvh_global[pp] * t;
+      }
     }
-    const Eigen::Vector3d root_file = (1 - s) * clip.local_translation(f0, root.bvh) +
-                                      s * clip.local_translation(f1, root.bvh);
+    const Eigen::Vector3d root_file = bvh_position[static_cast<size_t>(root.bvh)];
+
+    // heading: the root's initial forward turned to +x, its initial position to x = y = 0
+    if (k == 0) {
+      const Eigen::Vector3d heading = to_world * bvh_global[static_cast<size_t>(root.bvh)] *
+                                      to_world.transpose() * Eigen::Vector3d::UnitX();
+      const double yaw = std::hypot(heading.x(), heading.y()) > 1e-9
+                             ? std::atan2(heading.y(), heading.x())
+                             : 0.0;
+      turn = axis_rotation(Eigen::Vector3d::UnitZ(), -yaw);
+      start = turn * to_world * root_file * scale;
+    }
 
     // each body's rotation from its rest pose, in tree order, from the achieved parent rotation
     Eigen::VectorXd qpos = Eigen::VectorXd::Zero(m->nq);

@@ -430,8 +430,8 @@ TEST_F(BvhTest, KnownRotationsGiveTheSameSegmentDirections) {
 TEST_F(BvhTest, RandomPosesGiveTheSameSegmentDirectionsInBothLayouts) {
   const std::vector<Pose> cmu_poses = random_poses(cmu_map_, 12, -70, 3);
   const BvhClip cmu = parse_bvh(write_bvh(cmu31(), cmu_poses, 1, 0.0254, 1.0 / 120), "cmu.bvh");
-  const double e1 = max_direction_error(cmu, cmu_map_, humanoid_,
-                                        retarget_bvh(cmu, cmu_map_, humanoid_, cmu.frame_time), -70);
+  const double e1 = max_direction_error(
+      cmu, cmu_map_, humanoid_, retarget_bvh(cmu, cmu_map_, humanoid_, cmu.frame_time), -70);
   const std::vector<Pose> game_poses = random_poses(game_map_, 12, 140, 4);
   const BvhClip game = parse_bvh(write_bvh(game22(), game_poses, 2, 1.0, 1.0 / 30), "game.bvh");
   const double e2 = max_direction_error(
@@ -464,6 +464,37 @@ TEST_F(BvhTest, ClampsToLimitsAndLeavesUnmappedJointsAtZero) {
   EXPECT_NEAR(q[0][kin.qpos("lknee")], limit("lknee", false), 1e-10);
   EXPECT_NEAR(q[0][kin.qpos("relbow")], limit("relbow", true), 1e-10);
   for (const char* j : {"neck_x", "neck_y", "neck_z"}) EXPECT_EQ(q[0][kin.qpos(j)], 0.0) << j;
+}
+
+TEST_F(BvhTest, RootMappedBelowAMovingReferenceJoint) {
+  // the same motion with the hips under a rotated, translated "Reference" root joint
+  const std::vector<Pose> poses = random_poses(cmu_map_, 6, 20, 7);
+  Layout layout = cmu31();
+  const Eigen::Vector3d hips_offset(0, 0, 0.1);
+  layout.bones.front().parent = "Reference";
+  layout.bones.front().offset = hips_offset;
+  layout.bones.insert(layout.bones.begin(), Bone{"Reference", "", Eigen::Vector3d::Zero()});
+  std::vector<Pose> moved = poses;
+  const Eigen::Matrix3d r = rot(Eigen::Vector3d(0.2, 0.1, 1.0), 40);
+  for (Pose& p : moved) {
+    p.rotation["Reference"] = r;
+    p.rotation["Hips"] = r.transpose() * p.rotation["Hips"];
+    p.root = p.root - r * hips_offset;
+  }
+  const BvhClip plain = parse_bvh(write_bvh(cmu31(), poses, 1, 0.0254, 1.0 / 120), "plain.bvh");
+  const BvhClip nested = parse_bvh(write_bvh(layout, moved, 1, 0.0254, 1.0 / 120), "ref.bvh");
+  const auto a = retarget_bvh(plain, cmu_map_, humanoid_, 0.01);
+  const auto b = retarget_bvh(nested, cmu_map_, humanoid_, 0.01);
+  ASSERT_EQ(a.size(), b.size());
+  double worst = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    Eigen::VectorXd d = a[i] - b[i];
+    if (a[i].segment<4>(3).dot(b[i].segment<4>(3)) < 0) {
+      d.segment<4>(3) = a[i].segment<4>(3) + b[i].segment<4>(3);
+    }
+    worst = std::max(worst, d.cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-6);
 }
 
 TEST_F(BvhTest, YUpAndZUpVersionsGiveTheSameQpos) {
@@ -614,7 +645,8 @@ TEST(BvhParse, EveryMalformedVariantNamesItsLine) {
   expect_error_at(s.substr(0, s.find("Frame Time")), 18, "truncated header");
 
   // a hierarchy nested deeper than the limit fails cleanly
-  std::string deep = "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n";
+  std::string deep =
+      "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n";
   for (int i = 1; i < 300; ++i) {
     deep += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 0 0\nCHANNELS 0\n";
   }
