@@ -20,7 +20,7 @@ find_package(mujoco REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Threads REQUIRED)
 
 # strict warnings on project code only
@@ -63,10 +63,18 @@ target_link_libraries(forcecap_sim PUBLIC forcecap_recon PRIVATE yaml-cpp)
 forcecap_library(forcecap_hw hw)
 target_link_libraries(forcecap_hw PUBLIC forcecap_recon)
 
+# the subcommands, report and rendering: an object library so that tests/app links the same objects
+find_library(OSMESA_LIBRARY OSMesa REQUIRED)
 file(GLOB app_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/app/*.cc")
-add_executable(forcecap ${app_srcs})
+list(REMOVE_ITEM app_srcs "${CMAKE_CURRENT_SOURCE_DIR}/app/main.cc")
+add_library(forcecap_app OBJECT ${app_srcs})
+target_compile_options(forcecap_app PRIVATE ${FORCECAP_WARNINGS})
+target_link_libraries(forcecap_app PUBLIC forcecap_sim forcecap_hw ${OSMESA_LIBRARY} opencv_core opencv_imgproc
+  opencv_imgcodecs Threads::Threads)
+target_compile_definitions(forcecap_app PRIVATE FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}")
+add_executable(forcecap app/main.cc)
 target_compile_options(forcecap PRIVATE ${FORCECAP_WARNINGS})
-target_link_libraries(forcecap PRIVATE forcecap_sim forcecap_hw Threads::Threads)
+target_link_libraries(forcecap PRIVATE forcecap_app)
 
 if(FORCECAP_BUILD_TESTS)
   enable_testing()

@@ -10,6 +10,9 @@ foreach(area recon sim hw app)
     add_executable(${exe} ${src})
     target_compile_options(${exe} PRIVATE ${FORCECAP_WARNINGS})
     target_link_libraries(${exe} PRIVATE forcecap_sim forcecap_hw GTest::gtest GTest::gtest_main)
+    if(area STREQUAL "app")
+      target_link_libraries(${exe} PRIVATE forcecap_app)
+    endif()
     target_compile_definitions(${exe} PRIVATE
       FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}"
       FORCECAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
