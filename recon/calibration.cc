@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
 
 #include "recon/board_geometry.h"
 
@@ -18,7 +19,64 @@ std::string fmt(double v) {
   return s.str();
 }
 
+nlohmann::json vec3_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+Eigen::Vector3d vec3_from(const nlohmann::json& j) {
+  return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()};
+}
+
 }  // namespace
+
+std::string calibration_to_json(const Calibration& cal) {
+  nlohmann::json j;
+  j["weight_n"] = cal.weight_n;
+  j["mass_kg"] = cal.mass_kg;
+  j["force_sd_n"] = cal.force_sd_n;
+  j["single_board"] = cal.single_board;
+  for (int b = 0; b < kNumBoards; ++b) {
+    nlohmann::json board;
+    board["tare"] = cal.tare[b];
+    board["pose"] = {cal.boards[b].x, cal.boards[b].y, cal.boards[b].yaw};
+    board["used"] = cal.board_used[b];
+    board["load_n"] = cal.board_load_n[b];
+    board["cop_world"] = vec3_json(cal.cop_world[b]);
+    board["foot_world"] = vec3_json(cal.foot_world[b]);
+    j["boards"].push_back(board);
+  }
+  return j.dump();
+}
+
+Calibration calibration_from_json(const std::string& text, const std::string& file) {
+  Calibration cal;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    cal.weight_n = j.at("weight_n").get<double>();
+    cal.mass_kg = j.at("mass_kg").get<double>();
+    cal.force_sd_n = j.at("force_sd_n").get<double>();
+    cal.single_board = j.at("single_board").get<bool>();
+    const nlohmann::json& boards = j.at("boards");
+    if (!boards.is_array() || boards.size() != kNumBoards) {
+      throw CalibrationError(file + ": \"boards\" must be an array of " +
+                             std::to_string(kNumBoards));
+    }
+    for (int b = 0; b < kNumBoards; ++b) {
+      const nlohmann::json& board = boards.at(b);
+      cal.tare[b] = board.at("tare").get<std::array<double, kNumCorners>>();
+      const auto pose = board.at("pose").get<std::array<double, 3>>();
+      cal.boards[b] = BoardPose{pose[0], pose[1], pose[2]};
+      cal.board_used[b] = board.at("used").get<bool>();
+      cal.board_load_n[b] = board.at("load_n").get<double>();
+      cal.cop_world[b] = vec3_from(board.at("cop_world"));
+      cal.foot_world[b] = vec3_from(board.at("foot_world"));
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw CalibrationError(file + ": malformed calibration: " + e.what());
+  }
+  if (!(cal.weight_n > 0) || !(cal.mass_kg > 0)) {
+    throw CalibrationError(file + ": calibration weight and mass must be positive");
+  }
+  return cal;
+}
 
 std::array<double, kNumCorners> tared_load(const Calibration& cal, int board,
                                            const std::array<double, kNumCorners>& load) {

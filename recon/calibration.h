@@ -75,6 +75,13 @@ Calibration calibrate_tpose(const CalibrationParams& params,
                             const std::vector<ResampledFrame>& standing,
                             const std::vector<ResampledFrame>& empty = {});
 
+// The calibration as JSON text, for SessionMeta::calibration_json.
+std::string calibration_to_json(const Calibration& cal);
+
+// Reads calibration_to_json's text back. Throws CalibrationError naming `file` and the reason for
+// malformed JSON, a missing field or a non-positive weight.
+Calibration calibration_from_json(const std::string& text, const std::string& file);
+
 // Corner loads with the calibration's tare of that board removed.
 std::array<double, kNumCorners> tared_load(const Calibration& cal, int board,
                                            const std::array<double, kNumCorners>& load);

@@ -113,6 +113,31 @@ TEST(Calibration, SingleBoardPutsBothFeetOnIt) {
   EXPECT_NEAR(cal.foot_world[0].x(), cal.cop_world[0].x(), 1e-12);
 }
 
+TEST(Calibration, JsonRoundTrip) {
+  const std::array<Eigen::Vector2d, 2> cop = {Eigen::Vector2d(0.02, -0.03),
+                                              Eigen::Vector2d(-0.01, 0.015)};
+  const auto empty = standing_frames(1.0, {0.0, 0.0}, cop, 2.0, 0.4, 10);
+  const Calibration cal =
+      calibrate_tpose({}, kRig, standing_frames(3.0, {360.0, 330.0}, cop, 2.0, 0.4, 11), empty);
+  const Calibration back = calibration_from_json(calibration_to_json(cal), "session.json");
+  EXPECT_EQ(back.weight_n, cal.weight_n);
+  EXPECT_EQ(back.mass_kg, cal.mass_kg);
+  EXPECT_EQ(back.single_board, cal.single_board);
+  for (int b = 0; b < 2; ++b) {
+    EXPECT_EQ(back.tare[b], cal.tare[b]);
+    EXPECT_EQ(back.boards[b].yaw, cal.boards[b].yaw);
+    EXPECT_EQ(back.cop_world[b], cal.cop_world[b]);
+    EXPECT_EQ(back.foot_world[b], cal.foot_world[b]);
+  }
+  try {
+    calibration_from_json("{\"weight_n\": 700}", "session.json");
+    FAIL() << "a calibration without its fields was accepted";
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("session.json"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(calibration_from_json("not json", "session.json"), CalibrationError);
+}
+
 TEST(CameraCalibration, RecoversARandomTransform) {
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
