@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <string>
@@ -17,6 +18,7 @@
 #include "recon/board_geometry.h"
 #include "recon/kinematics.h"
 #include "recon/samples.h"
+#include "sim/bvh.h"
 
 namespace forcecap {
 
@@ -365,6 +367,107 @@ std::vector<MotionSegment> expand_freeform(const MotionSegment& seg, std::uint64
   return out;
 }
 
+// A retargeted BVH clip as poses at the reference rate: the clip's upper body and pelvis tilt, its
+// stance feet pinned to the boards, its swing feet moved relative to where they left the ground
+// and lifted by the board height, the COM over the feet that stay down.
+using Track = std::vector<Pose>;
+
+std::shared_ptr<const Track> bvh_track(const Stage& st, const MotionSegment& seg) {
+  const Scenario& scenario = st.scenario();
+  const std::filesystem::path dir = scenario.file.parent_path();
+  std::vector<Eigen::VectorXd> frames;
+  try {
+    const BvhClip clip = load_bvh(dir / segment_word(seg, "file"));
+    const JointMap map = load_joint_map(dir / segment_word(seg, "map"));
+    frames = retarget_bvh(clip, map, st.humanoid(), kDt);
+  } catch (const std::exception& e) {
+    throw ScenarioError(scenario.file.string(), seg.line, std::string("bvh segment: ") + e.what());
+  }
+  if (frames.empty()) throw ScenarioError(scenario.file.string(), seg.line, "bvh segment: the clip has no frames");
+
+  // sole positions in the clip, their lowest heights and which frames are stance
+  const BodyModel model(st.humanoid());
+  BodyData data(model);
+  const int sites[2] = {model.site("lfoot"), model.site("rfoot")};
+  const std::size_t n = frames.size();
+  std::array<std::vector<Eigen::Vector3d>, 2> sole;
+  std::array<double, 2> lowest{1e9, 1e9};
+  for (const Eigen::VectorXd& q : frames) {
+    set_state(model, data, q);
+    for (int f = 0; f < 2; ++f) {
+      sole[f].push_back(site_position(model, data, sites[f]));
+      lowest[f] = std::min(lowest[f], sole[f].back().z());
+    }
+  }
+  std::array<std::vector<bool>, 2> stance;
+  for (int f = 0; f < 2; ++f)
+    for (std::size_t k = 0; k < n; ++k) stance[f].push_back(sole[f][k].z() - lowest[f] < 0.02);
+
+  // a swing foot moves by its displacement since it last stood (or before it first stands)
+  const auto anchor = [&](int f, std::size_t k) {
+    for (std::size_t j = k + 1; j-- > 0;)
+      if (stance[f][j]) return sole[f][j];
+    for (std::size_t j = k; j < n; ++j)
+      if (stance[f][j]) return sole[f][j];
+    return sole[f][0];
+  };
+  // the COM target leaves a foot 0.6 s before it lifts, then is smoothed over 0.5 s twice
+  constexpr std::size_t kLead = 60, kHalf = 25;
+  std::vector<Eigen::Vector2d> com(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    bool down[2];
+    for (int f = 0; f < 2; ++f) {
+      down[f] = true;
+      for (std::size_t j = k; j < std::min(n, k + kLead); ++j) down[f] = down[f] && stance[f][j];
+    }
+    if (down[0] == down[1]) {
+      com[k] = st.neutral().com;
+    } else {
+      com[k] = st.board_foot(down[0] ? 0 : 1).head<2>();
+    }
+  }
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<Eigen::Vector2d> smooth(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+      for (std::size_t j = k >= kHalf ? k - kHalf : 0; j <= std::min(n - 1, k + kHalf); ++j) sum += com[j];
+      const std::size_t count = std::min(n - 1, k + kHalf) - (k >= kHalf ? k - kHalf : 0) + 1;
+      smooth[k] = sum / static_cast<double>(count);
+    }
+    com = smooth;
+  }
+
+  auto track = std::make_shared<Track>();
+  const Eigen::Index hinges = static_cast<Eigen::Index>(st.humanoid().joints.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::VectorXd& q = frames[k];
+    Pose p = st.neutral();
+    p.hinges = q.segment(7, hinges);
+    const double w = q(3), x = q(4), y = q(5), z = q(6);
+    p.pelvis_rpy = Eigen::Vector3d(std::atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+                                   std::asin(std::clamp(2 * (w * y - z * x), -1.0, 1.0)),
+                                   std::atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)));
+    p.pelvis_drop = 0.02 + st.humanoid().standing_root_height - q(2);
+    p.com = com[k];
+    for (int f = 0; f < 2; ++f) {
+      p.bearing[f] = stance[f][k] ? 1.0 : 0.0;
+      if (stance[f][k]) continue;
+      Eigen::Vector2d moved = (sole[f][k] - anchor(f, k)).head<2>();
+      if (moved.norm() > 0.25) moved *= 0.25 / moved.norm();
+      p.foot[f] = st.board_foot(f) + Eigen::Vector3d(moved.x(), moved.y(), sole[f][k].z() - lowest[f]);
+    }
+    track->push_back(std::move(p));
+  }
+  return track;
+}
+
+Pose track_pose(const Track& track, double u) {
+  const double x = std::clamp(u / kDt, 0.0, static_cast<double>(track.size() - 1));
+  const std::size_t i = static_cast<std::size_t>(std::floor(x));
+  if (i + 1 >= track.size()) return track.back();
+  return blend(track[i], track[i + 1], x - static_cast<double>(i));
+}
+
 Pose evaluate(const Stage& st, const MotionSegment& seg, double u) {
   if (seg.type == "quiet_stand") return quiet_stand(st, seg, u);
   if (seg.type == "squat") return squat(st, seg, u);
@@ -572,29 +675,29 @@ ReferenceMotion make_reference(const Scenario& scenario, const Humanoid& humanoi
   struct Leaf {
     MotionSegment segment;
     double start = 0;
+    std::shared_ptr<const Track> track;  // bvh segments only
   };
   std::vector<Leaf> leaves;
   double start = scenario.calibration_s;
   for (std::size_t i = 0; i < scenario.motion.size(); ++i) {
     const MotionSegment& seg = scenario.motion[i];
     check_segment(scenario, seg);
-    if (seg.type == "bvh")
-      throw ScenarioError(scenario.file.string(), seg.line,
-                          "bvh segments are not supported by this reference generator");
     if (seg.type == "freeform") {
       double t = start;
       for (MotionSegment& piece : expand_freeform(seg, scenario.seed, i)) {
         const double d = piece.duration;
-        leaves.push_back({std::move(piece), t});
+        leaves.push_back({std::move(piece), t, nullptr});
         t += d;
       }
     } else {
-      leaves.push_back({seg, start});
+      leaves.push_back({seg, start, nullptr});
     }
     start += seg.duration;
   }
 
   const Stage stage(scenario, humanoid);
+  for (Leaf& leaf : leaves)
+    if (leaf.segment.type == "bvh") leaf.track = bvh_track(stage, leaf.segment);
   Solver solver(humanoid);
   ReferenceMotion ref;
   ref.dt = kDt;
@@ -612,7 +715,8 @@ ReferenceMotion make_reference(const Scenario& scenario, const Humanoid& humanoi
       const double from = i == 0 ? leaves[i].start : leaves[i].start - 0.5 * kBlendS;
       const double w = smoothstep((t - from) / window);
       if (w <= 0) break;
-      const Pose next = evaluate(stage, leaves[i].segment, t - leaves[i].start);
+      const double u = t - leaves[i].start;
+      const Pose next = leaves[i].track ? track_pose(*leaves[i].track, u) : evaluate(stage, leaves[i].segment, u);
       pose = w >= 1 ? next : blend(pose, next, w);
       active = &leaves[i];
     }

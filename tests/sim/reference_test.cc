@@ -224,6 +224,42 @@ TEST(Reference, BadSegmentNamesItsLine) {
   EXPECT_THROW(make_reference(s, h), ScenarioError);
 }
 
+TEST(Reference, BvhClipDrivesTheUpperBodyWithTheFeetOnTheBoards) {
+  const Scenario s =
+      load_scenario(std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "scenarios/train/train_bvh_arms.yaml");
+  Fixture f(s);
+  const int lsx = f.model.qpos_index("lshoulder_x");
+  const std::size_t begin = static_cast<std::size_t>(std::lround((s.calibration_s + 2.5) / 0.01));
+  const std::size_t end = static_cast<std::size_t>(std::lround((s.calibration_s + 5.8) / 0.01));
+  double lo = 1e9, hi = -1e9, worst = 0;
+  for (std::size_t k = begin; k < end; ++k) {
+    lo = std::min(lo, f.ref.qpos[k](lsx));
+    hi = std::max(hi, f.ref.qpos[k](lsx));
+    set_state(f.model, f.data, f.ref.qpos[k]);
+    for (int b = 0; b < 2; ++b) {
+      ASSERT_TRUE(f.ref.support[k][static_cast<std::size_t>(b)]);
+      const BoardPose& board = s.boards[static_cast<std::size_t>(b)];
+      worst = std::max(worst, (site_position(f.model, f.data, f.model.site(b == 0 ? "lfoot" : "rfoot")) -
+                               Eigen::Vector3d(board.x, board.y, kBoardSurfaceHeight)).norm());
+    }
+  }
+  // the clip holds the arms 30 degrees below horizontal and waves them by 15 degrees
+  EXPECT_GT(lo, 0.2);
+  EXPECT_GT(hi - lo, 0.3);
+  EXPECT_LT(worst, 1e-3);
+}
+
+TEST(Reference, MissingBvhFileNamesTheSegmentLine) {
+  Scenario s = scenario("  - {type: bvh, duration: 2, file: none.bvh, map: none.map}\n");
+  try {
+    make_reference(s, make_humanoid(s.subject));
+    ADD_FAILURE() << "a missing clip was accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.line(), 6);
+    EXPECT_NE(e.reason().find("none.bvh"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Reference, EverySuiteScenarioBuilds) {
   for (const char* suite : {"ci", "eval", "train"}) {
     for (const auto& file : list_suite(std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "scenarios" / suite)) {

@@ -236,11 +236,8 @@ TEST(Scenario, EveryScenarioFileLoads) {
     }
   }
   // every primitive is exercised somewhere, by at least three body sizes
-  for (const PrimitiveSpec& spec : motion_primitives()) {
-    if (spec.type != "bvh") {
-      EXPECT_TRUE(types.count(spec.type)) << spec.type << " is never used";
-    }
-  }
+  for (const PrimitiveSpec& spec : motion_primitives())
+    EXPECT_TRUE(types.count(spec.type)) << spec.type << " is never used";
   EXPECT_GE(heights.size(), 3u);
   EXPECT_GE(imu, 2);
   EXPECT_GE(kinect, 2);
