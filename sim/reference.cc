@@ -113,7 +113,6 @@ class Stage {
   void add(Pose& p, const std::string& joint, double value) const {
     p.hinges(hinge_.at(joint)) += value;
   }
-  int hinge(const std::string& joint) const { return hinge_.at(joint); }
   const Scenario& scenario() const { return scenario_; }
   const Humanoid& humanoid() const { return humanoid_; }
   const Pose& neutral() const { return neutral_; }

@@ -21,7 +21,9 @@ struct ReferenceMotion {
 };
 
 // Builds the reference of a scenario: calibration T-pose, then every motion segment in order, feet
-// kept on the boards and the COM kept over the support. Throws ScenarioError for a bad segment.
+// kept on the boards and the COM kept over the support (method: docs/rig.md, "Reference motions").
+// Throws ScenarioError naming the segment's line for a bad segment, an unreadable BVH clip or joint
+// map, or a pose whose feet cannot reach their targets within 1 mm.
 ReferenceMotion make_reference(const Scenario& scenario, const Humanoid& humanoid);
 
 }  // namespace forcecap
