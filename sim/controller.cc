@@ -202,7 +202,6 @@ void TrackingController::step(const mjModel* m, mjData* d) {
   wrench.head<3>() = tau_.head<3>();
   wrench.tail<3>() = body_rotation(d, pelvis_) * tau_.segment<3>(3);
   const double lever2 = config_.moment_lever * config_.moment_lever;
-  Eigen::Matrix<double, 6, 6> gram = Eigen::Matrix<double, 6, 6>::Zero();
   std::array<Eigen::Matrix<double, 6, 6>, 2> map;  // foot wrench (at its site) -> root wrench
   for (int f = 0; f < 2; ++f) {
     const Eigen::Vector3d r = vec3(d->site_xpos + 3 * foot_site_[f]) - root_pos;
@@ -210,20 +209,33 @@ void TrackingController::step(const mjModel* m, mjData* d) {
     cross << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
     map[f].setIdentity();
     map[f].block<3, 3>(3, 0) = cross;
-    if (!support_now_[f]) continue;
-    // inverse weight of the foot's wrench: forces 1, moments lever^2
+  }
+  // minimum-norm split over the given feet; inverse weights: forces 1, moments lever^2
+  std::array<Eigen::Matrix<double, 6, 1>, 2> foot_wrench;
+  const auto split = [&](const std::array<bool, 2>& feet) {
+    Eigen::Matrix<double, 6, 6> gram = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 6> inv_weight = Eigen::Matrix<double, 6, 6>::Identity();
     inv_weight.block<3, 3>(3, 3) *= lever2;
-    gram += map[f] * inv_weight * map[f].transpose();
+    for (int f = 0; f < 2; ++f) {
+      if (feet[f]) gram += map[f] * inv_weight * map[f].transpose();
+    }
+    const Eigen::Matrix<double, 6, 1> multiplier = gram.ldlt().solve(wrench);
+    for (int f = 0; f < 2; ++f) {
+      foot_wrench[f].setZero();
+      if (feet[f]) foot_wrench[f] = inv_weight * map[f].transpose() * multiplier;
+    }
+  };
+  std::array<bool, 2> feet = support_now_;
+  if (feet[0] || feet[1]) split(feet);
+  // feet only push: a foot planned to pull leaves the other to carry everything
+  if (feet[0] && feet[1] && std::min(foot_wrench[0](2), foot_wrench[1](2)) < 0) {
+    feet[foot_wrench[0](2) < foot_wrench[1](2) ? 0 : 1] = false;
+    split(feet);
   }
-  const bool supported = support_now_[0] || support_now_[1];
-  const Eigen::Matrix<double, 6, 1> multiplier =
-      supported ? Eigen::Matrix<double, 6, 1>(gram.ldlt().solve(wrench)) : Eigen::Matrix<double, 6, 1>::Zero();
 
   for (int f = 0; f < 2; ++f) {
-    if (!support_now_[f]) continue;
-    Eigen::Matrix<double, 6, 1> w = map[f].transpose() * multiplier;
-    w.tail<3>() *= lever2;
+    if (!feet[f]) continue;
+    const Eigen::Matrix<double, 6, 1>& w = foot_wrench[f];
     Eigen::Vector3d ff = w.head<3>();
     Eigen::Vector3d mf = w.tail<3>();
     // keep the planned wrench realizable: pushing only, inside the friction cone, COP on the sole

@@ -1,0 +1,60 @@
+// Speed of the simulated rig: the default subject squatting on two boards with every device on.
+// Counters: realtime_factor (simulated seconds per wall second) and realtime_factor_cpu (per
+// second of this thread's CPU time, which is what one free core would give).
+#include <chrono>
+#include <ctime>
+
+#include <benchmark/benchmark.h>
+
+#include "sim/rig.h"
+#include "sim/scenario.h"
+
+namespace forcecap {
+namespace {
+
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+Scenario squat_scenario(double timestep) {
+  Scenario s;
+  s.name = "bench_squat";
+  s.file = "bench_squat.yaml";
+  s.boards = {{{0.0, 0.17, M_PI / 2}, {0.0, -0.17, -M_PI / 2}}};
+  s.calibration_s = 1.0;
+  s.timestep = timestep;
+  s.seed = 5;
+  s.sensors.move.enabled = true;
+  s.sensors.imu.enabled = true;
+  s.sensors.kinect.enabled = true;
+  MotionSegment seg;
+  seg.type = "squat";
+  seg.duration = 3.0;
+  seg.params = {{"depth", 0.1}, {"rate", 0.5}};
+  s.motion = {seg};
+  return s;
+}
+
+// one whole run per iteration: humanoid, reference, scene, physics, controller, sensors, truth
+void BM_SimulateSquat(benchmark::State& state) {
+  const Scenario scenario = squat_scenario(static_cast<double>(state.range(0)) * 1e-3);
+  double simulated = 0, wall = 0, cpu = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = thread_cpu_seconds();
+    Session session = simulate_scenario(scenario);
+    benchmark::DoNotOptimize(session);
+    cpu += thread_cpu_seconds() - cpu_start;
+    wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    simulated += scenario.duration();
+    if (session.meta.physics.fell) state.SkipWithError(session.meta.physics.failure.c_str());
+  }
+  state.counters["realtime_factor"] = simulated / wall;
+  state.counters["realtime_factor_cpu"] = simulated / cpu;
+}
+BENCHMARK(BM_SimulateSquat)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+}  // namespace
+}  // namespace forcecap
