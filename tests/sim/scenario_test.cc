@@ -235,6 +235,21 @@ TEST(Scenario, EveryScenarioFileLoads) {
       }
     }
   }
+  // no training scenario repeats an evaluation one (same subject, seed and motion)
+  const auto signature = [](const Scenario& s) {
+    std::string out = std::to_string(s.subject.height) + "/" + std::to_string(s.subject.mass) + "/" +
+                      std::to_string(s.seed);
+    for (const MotionSegment& m : s.motion) {
+      out += "|" + m.type + ":" + std::to_string(m.duration);
+      for (const auto& [k, v] : m.params) out += "," + k + "=" + std::to_string(v);
+      for (const auto& [k, v] : m.text) out += "," + k + "=" + v;
+    }
+    return out;
+  };
+  std::set<std::string> eval_signatures;
+  for (const auto& file : list_suite(root / "eval")) eval_signatures.insert(signature(load_scenario(file)));
+  for (const auto& file : list_suite(root / "train"))
+    EXPECT_FALSE(eval_signatures.count(signature(load_scenario(file)))) << file << " repeats an eval scenario";
   // every primitive is exercised somewhere, by at least three body sizes
   for (const PrimitiveSpec& spec : motion_primitives())
     EXPECT_TRUE(types.count(spec.type)) << spec.type << " is never used";
