@@ -13,6 +13,7 @@
 #include "sim/controller.h"
 #include "sim/reference.h"
 #include "sim/scene.h"
+#include "tests/recon/alloc_counter.h"
 
 namespace forcecap {
 namespace {
@@ -167,7 +168,7 @@ TEST(Rig, SameScenarioAndSeedGiveBitIdenticalSessions) {
   EXPECT_NE(file_bytes(root / "a" / "boards.csv"), file_bytes(root / "c" / "boards.csv"));
 }
 
-TEST(Rig, ControllerActsOnHingesOnly) {
+TEST(Rig, ControllerActsOnHingesOnlyAndAllocatesNothing) {
   const Scenario scenario = short_squat();
   const Humanoid humanoid = make_humanoid(scenario.subject);
   const ReferenceMotion reference = make_reference(scenario, humanoid);
@@ -178,9 +179,12 @@ TEST(Rig, ControllerActsOnHingesOnly) {
   std::copy(reference.qpos[0].data(), reference.qpos[0].data() + m->nq, data->qpos);
   ASSERT_EQ(m->nu, static_cast<int>(humanoid.joints.size()));
   double largest = 0;
+  long allocations = 0;
   for (int k = 0; k < 1500; ++k) {
     mj_step1(m, data.get());
+    const long before = testing::allocation_count();
     controller.step(m, data.get());
+    allocations += testing::allocation_count() - before;
     for (int a = 0; a < m->nu; ++a) {
       ASSERT_GE(data->ctrl[a], m->actuator_ctrlrange[2 * a]);
       ASSERT_LE(data->ctrl[a], m->actuator_ctrlrange[2 * a + 1]);
@@ -193,6 +197,7 @@ TEST(Rig, ControllerActsOnHingesOnly) {
     }
   }
   for (int i = 0; i < 6 * m->nbody; ++i) ASSERT_EQ(data->xfrc_applied[i], 0.0);
+  EXPECT_EQ(allocations, 0) << "the controller's step allocated";
   // the motors do work: the legs carry the body
   EXPECT_GT(largest, 10.0);
 }
