@@ -17,9 +17,9 @@ FootskateCleanup::FootskateCleanup(const BodyModel& model, const FootskateOption
       heel_jac_(Jacobian3::Zero(3, model.nv())),
       toe_jac_(Jacobian3::Zero(3, model.nv())) {
   if (!(options.foot_weight > 0) || !(options.stay_weight >= 0) || options.max_evaluations < 1 ||
-      !(options.relative_tolerance >= 0)) {
+      !(options.relative_tolerance >= 0) || !(options.absolute_tolerance >= 0)) {
     throw std::invalid_argument("FootskateOptions: foot_weight > 0, stay_weight >= 0, "
-                                "max_evaluations >= 1, relative_tolerance >= 0");
+                                "max_evaluations >= 1, tolerances >= 0");
   }
   const mjModel* m = model.model();
   const std::array<const char*, 6> joints = {"hip_x", "hip_y", "hip_z", "knee", "ankle_x", "ankle_y"};
@@ -47,6 +47,7 @@ FootskateCleanup::FootskateCleanup(const BodyModel& model, const FootskateOption
     nlopt_set_min_objective(opt, &FootskateCleanup::leg_cost, this);
     nlopt_set_maxeval(opt, options.max_evaluations);
     nlopt_set_ftol_rel(opt, options.relative_tolerance);
+    nlopt_set_ftol_abs(opt, options.absolute_tolerance);
   }
 }
 

@@ -49,7 +49,8 @@ struct FootskateOptions {
   double foot_weight = 1000.0;   // 1/m on heel and toe positions (1 mm costs one unit)
   double stay_weight = 0.1;      // 1/rad toward the main solution's leg angles
   int max_evaluations = 60;      // nlopt calls per leg
-  double relative_tolerance = 1e-12;
+  double relative_tolerance = 1e-12;  // on the leg cost
+  double absolute_tolerance = 0;      // on the leg cost (0.5 is 1 mm of foot error); 0 = off
 };
 
 struct IkOptions {
