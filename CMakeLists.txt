@@ -30,9 +30,11 @@ if(FORCECAP_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(FORCECAP_FUZZ)
+  if(NOT FORCECAP_SANITIZE OR NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FORCECAP_FUZZ needs clang and FORCECAP_SANITIZE=ON")
+  endif()
   # instrument every project object for coverage; fuzz mains come from libFuzzer
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
-  add_link_options(-fsanitize=address,undefined)
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # where models/ and scenarios/ are found when not installed

@@ -5,15 +5,15 @@ cd "$(dirname "$0")/.."
 seconds=${1:-30}
 shopt -s nullglob
 status=0
-for exe in build-fuzz/tests/fuzz/*_fuzz; do
+for exe in build-san/tests/fuzz/*_fuzz; do
   name=$(basename "$exe" _fuzz)
   corpus=tests/fuzz/corpus/$name
   work=$(mktemp -d)
   cp -r "$corpus"/. "$work"/ 2>/dev/null || true
   echo "fuzz: $name for ${seconds}s"
-  if ! "$exe" -max_total_time="$seconds" -max_len=65536 -artifact_prefix="build-fuzz/$name-" "$work" > "build-fuzz/$name.log" 2>&1; then
-    echo "fuzz: $name FAILED; see build-fuzz/$name.log and the crash artifact beside it" >&2
-    tail -n 30 "build-fuzz/$name.log" >&2
+  if ! "$exe" -max_total_time="$seconds" -max_len=65536 -artifact_prefix="build-san/$name-" "$work" > "build-san/$name.log" 2>&1; then
+    echo "fuzz: $name FAILED; see build-san/$name.log and the crash artifact beside it" >&2
+    tail -n 30 "build-san/$name.log" >&2
     status=1
   fi
   rm -rf "$work"

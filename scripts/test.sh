@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# The test job: install, build, run every test (unit and regression), then the same tests under
-# AddressSanitizer + UndefinedBehaviorSanitizer, then each fuzzer for a bounded time.
+# The test job: install, build, run every test (unit, regression, install), then the unit tests
+# again under AddressSanitizer + UndefinedBehaviorSanitizer, then each fuzzer for a bounded time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+start=$(date +%s)
 bash scripts/install-deps.sh
 bash scripts/build.sh release
 (cd build && ctest --output-on-failure -j "$(nproc)")
-bash scripts/build.sh asan
-(cd build-asan && ctest --output-on-failure -j "$(nproc)" -LE regression)
-bash scripts/build.sh fuzz
+bash scripts/build.sh sanitize
+(cd build-san && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest --output-on-failure -j "$(nproc)" -L unit)
 bash scripts/fuzz.sh "${FORCECAP_FUZZ_SECONDS:-30}"
+echo "test.sh: all stages passed in $(( $(date +%s) - start )) s"

@@ -25,3 +25,8 @@ foreach(area recon sim hw app)
   endforeach()
 endforeach()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+
+# cmake --install and find_package(forcecap) from another project
+add_test(NAME install.find_package
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-check)
+set_tests_properties(install.find_package PROPERTIES LABELS install TIMEOUT 600)
