@@ -11,9 +11,9 @@ GaussNewtonIk::GaussNewtonIk(const BodyModel& model, const PoseSpace& space, con
     : objective_(model, space, options.weights), options_(options.gauss_newton) {
   const GaussNewtonOptions& o = options_;
   if (o.iterations < 1 || o.max_retries < 0 || !(o.initial_damping > 0) || !(o.min_damping > 0) ||
-      !(o.max_damping >= o.min_damping)) {
+      !(o.max_damping >= o.min_damping) || !(o.relative_tolerance >= 0)) {
     throw std::invalid_argument("GaussNewtonOptions: iterations >= 1, max_retries >= 0, "
-                                "damping factors positive and min <= max");
+                                "damping factors positive, min <= max, relative_tolerance >= 0");
   }
   const int n = 6 + space.n_kept();
   const int rows = objective_.residual_size();
@@ -52,6 +52,7 @@ double GaussNewtonIk::solve(const IkTargets& targets, const Eigen::VectorXd& q_p
     jz_.noalias() = objective_.jacobian() * map_;
     hessian_.noalias() = jz_.transpose() * jz_;
     gradient_.noalias() = jz_.transpose() * objective_.residual();
+    const double start_cost = cost;
     bool accepted = false;
     for (int retry = 0; retry <= options_.max_retries && !accepted; ++retry) {
       system_ = hessian_;
@@ -73,7 +74,8 @@ double GaussNewtonIk::solve(const IkTargets& targets, const Eigen::VectorXd& q_p
         damping = std::min(damping * 4.0, options_.max_damping);
       }
     }
-    if (!accepted) break;
+    // converged: the step no longer pays for another Jacobian
+    if (!accepted || start_cost - cost <= options_.relative_tolerance * start_cost) break;
   }
   return cost;
 }

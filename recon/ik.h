@@ -33,6 +33,7 @@ struct FibonacciOptions {
 struct GaussNewtonOptions {
   int iterations = 4;            // Jacobian evaluations per frame
   int max_retries = 4;           // damping increases per iteration before giving up the step
+  double relative_tolerance = 1e-4;  // stop when a step lowers the cost by less than this fraction
   double initial_damping = 1e-3; // Marquardt factor on the diagonal of J^T J
   double min_damping = 1e-7;
   double max_damping = 1e6;
