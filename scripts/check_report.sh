@@ -25,9 +25,10 @@ if [ -z "$browser" ]; then
 fi
 
 # the page itself: inline plots and stills, nothing fetched from elsewhere
-svgs=$(grep -o '<svg' "$html" | wc -l)
-imgs=$(grep -o '<img src="data:image/png;base64,' "$html" | wc -l)
-external=$(grep -Eo '(src|href)="(https?:|//)[^"]*' "$html" | wc -l)
+# grep exits 1 on no match: count with || true so that zero is a count, not a failure
+svgs=$({ grep -o '<svg' "$html" || true; } | wc -l)
+imgs=$({ grep -o '<img src="data:image/png;base64,' "$html" || true; } | wc -l)
+external=$({ grep -Eo '(src|href)="(https?:|//)[^"]*' "$html" || true; } | wc -l)
 echo "check_report: $html: $(wc -c <"$html") bytes, $svgs inline SVG plots, $imgs inline PNG stills, $external external references"
 if [ "$external" -ne 0 ]; then
   echo "check_report: FAILED: the report refers to external files" >&2

@@ -1,0 +1,118 @@
+// forcecap report: merge the evaluation files of shards into one table and one HTML report.
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "app/evaluation.h"
+#include "app/report.h"
+#include "recon/session.h"
+
+namespace forcecap::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+void print_usage() {
+  std::printf(
+      "usage: forcecap report DIR|FILE.json... -o OUT_DIR\n\n"
+      "Merges evaluation files (DIR/evaluation.json, as each `forcecap evaluate --shard I/N` run\n"
+      "writes) into one: prints the table of every scenario with mean rows (and a comparison of\n"
+      "methods when there are several), writes OUT_DIR/evaluation.json and OUT_DIR/index.html.\n"
+      "Scenarios whose session directory is still there get plots and stills (docs/report.md).\n"
+      "Exits 1 when a file is unreadable or two shards hold the same scenario and method.\n\n"
+      "options:\n"
+      "  -o, --out DIR    output directory (required)\n"
+      "  --title TEXT     report title (default \"forcecap evaluation\")\n"
+      "  --stills N       worst frames rendered per scenario (default 3, 0 for none)\n"
+      "  -h, --help       this text\n");
+}
+
+// loads truth and poses of the scenarios whose session directory exists
+void attach_sessions(std::vector<ScenarioEvaluation>& evaluations) {
+  for (auto& e : evaluations) {
+    if (e.session.empty()) continue;
+    if (!fs::is_directory(e.session)) {
+      std::fprintf(stderr, "forcecap report: %s: session %s is gone: no plots\n", e.name.c_str(),
+                   e.session.string().c_str());
+      continue;
+    }
+    try {
+      Session s = read_session(e.session);
+      e.truth = std::move(s.truth);
+      e.poses = std::move(s.poses);
+      e.qpos_names = s.meta.qpos_names;
+      e.boards = s.meta.boards;
+    } catch (const SessionError& err) {
+      std::fprintf(stderr, "forcecap report: %s:%d: %s (no plots for %s)\n", err.file().c_str(), err.line(),
+                   err.reason().c_str(), e.name.c_str());
+    }
+  }
+}
+
+int run_report(const std::vector<std::string>& args) {
+  std::vector<std::string> inputs;
+  std::string out;
+  ReportOptions options;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    const bool has_value = i + 1 < args.size();
+    if (a == "-h" || a == "--help") {
+      print_usage();
+      return 0;
+    } else if (a == "-o" || a == "--out") {
+      if (!has_value) return usage_error("report", a + " needs a directory");
+      out = args[++i];
+    } else if (a == "--title") {
+      if (!has_value) return usage_error("report", "--title needs text");
+      options.title = args[++i];
+    } else if (a == "--stills") {
+      if (!has_value) return usage_error("report", "--stills needs a number");
+      try {
+        options.stills = std::stoi(args[++i]);
+      } catch (const std::logic_error&) {
+        return usage_error("report", "--stills: not a number: " + args[i]);
+      }
+      if (options.stills < 0) return usage_error("report", "--stills must be >= 0");
+    } else if (!a.empty() && a[0] == '-') {
+      return usage_error("report", "unknown option " + a);
+    } else {
+      inputs.push_back(a);
+    }
+  }
+  if (inputs.empty()) return usage_error("report", "give at least one DIR or evaluation JSON file");
+  if (out.empty()) return usage_error("report", "missing -o OUT_DIR");
+
+  std::vector<std::vector<ScenarioEvaluation>> shards;
+  for (const std::string& input : inputs) {
+    const fs::path file = fs::is_directory(input) ? fs::path(input) / "evaluation.json" : fs::path(input);
+    shards.push_back(read_evaluation_json(file));
+    std::fprintf(stderr, "forcecap report: %s: %zu scenario(s)\n", file.string().c_str(), shards.back().size());
+  }
+  std::vector<ScenarioEvaluation> merged = merge_evaluations(shards);
+  if (merged.empty()) return usage_error("report", "the evaluation files hold no scenario");
+  attach_sessions(merged);
+
+  std::printf("%s", metrics_table(merged).c_str());
+  const std::vector<CompareRow> rows = compare_rows(merged);
+  if (rows.size() > 1) {
+    std::printf("\n%s", compare_table(rows).c_str());
+    options.extra_sections.emplace_back("Methods compared", compare_table_html(rows));
+  }
+  fs::create_directories(out);
+  write_evaluation_json(fs::path(out) / "evaluation.json", merged);
+  const ReportResult result = write_report(out, merged, options);
+  for (const std::string& w : result.warnings) std::fprintf(stderr, "forcecap report: %s\n", w.c_str());
+  std::fprintf(stderr, "forcecap report: %s: %zu scenario(s), %d plots, %d stills\n",
+               result.index.string().c_str(), merged.size(), result.plots, result.stills);
+  return 0;
+}
+
+}  // namespace
+
+static const bool registered =
+    register_command({"report", "merge evaluation shards into one table and HTML report", &run_report});
+
+}  // namespace forcecap::app
