@@ -137,6 +137,10 @@ std::string plot_svg(const std::vector<PlotSeries>& series, const PlotOptions& o
       ++total;
     }
   }
+  if (!yr.empty() && yr.hi - yr.lo < options.min_y_span) {
+    const double mid = 0.5 * (yr.lo + yr.hi);
+    yr = {mid - 0.5 * options.min_y_span, mid + 0.5 * options.min_y_span};
+  }
   xr = usable(xr, 0.0);
   yr = usable(yr, 0.05);
   const double w = options.width, h = options.height;

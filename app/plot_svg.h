@@ -26,6 +26,9 @@ struct PlotOptions {
   // Series longer than this are thinned per pixel column to their minimum and maximum, which keeps
   // every peak while bounding the file size.
   int max_points = 1500;
+  // The y axis spans at least this much (in y units), centred on the data, so that a flat series
+  // with numerical noise reads as flat instead of filling the plot with its noise.
+  double min_y_span = 0;
 };
 
 // Renders the series into an <svg> element. Throws std::invalid_argument when a series' x and y

@@ -88,8 +88,10 @@ class StillRenderer {
 };
 
 std::string svg_block(const std::vector<PlotSeries>& series, const std::string& title,
-                      const std::string& y_label, int& plots, int width = 440, int height = 260) {
+                      const std::string& y_label, double min_y_span, int& plots, int width = 440,
+                      int height = 260) {
   PlotOptions o;
+  o.min_y_span = min_y_span;
   o.title = title;
   o.x_label = "time (s)";
   o.y_label = y_label;
@@ -117,7 +119,7 @@ void plots_and_stills(const ScenarioEvaluation& e, const ReportOptions& options,
   for (int a = 0; a < 3; ++a) {
     html << svg_block({{"true", series.t, series.com_true[a], kTruthColour, false},
                        {"reconstructed", series.t, series.com_pose[a], kPoseColour, false}},
-                      std::string("COM ") + axes[a], std::string("c_") + axes[a] + " (m)", out.plots);
+                      std::string("COM ") + axes[a], std::string("c_") + axes[a] + " (m)", 0.02, out.plots);
   }
   html << "</div>\n";
 
@@ -134,7 +136,7 @@ void plots_and_stills(const ScenarioEvaluation& e, const ReportOptions& options,
     }
     joints << svg_block({{"true", series.t, degrees(q_true), kTruthColour, false},
                          {"reconstructed", series.t, degrees(q_pose), kPoseColour, false}},
-                        joint.substr(0, 2) == "q_" ? joint.substr(2) : joint, "angle (deg)", out.plots, 340,
+                        joint.substr(0, 2) == "q_" ? joint.substr(2) : joint, "angle (deg)", 2.0, out.plots, 340,
                         220);
   }
   if (!joints.str().empty()) html << "<h3>Joint angles</h3>\n<div class=\"plots\">\n" << joints.str() << "</div>\n";
@@ -143,9 +145,9 @@ void plots_and_stills(const ScenarioEvaluation& e, const ReportOptions& options,
   html << "<h3>Errors over time</h3>\n<div class=\"plots\">\n";
   html << svg_block({{"horizontal", series.t, series.com_err_h_cm, "#1f77b4", false},
                      {"vertical", series.t, series.com_err_v_cm, "#2ca02c", true}},
-                    "COM error", "error (cm)", out.plots, 660);
-  html << svg_block({{"MPJPE", series.t, series.mpjpe_cm, "#d62728", false}}, "MPJPE per frame", "error (cm)",
-                    out.plots, 660);
+                    "COM error", "error (cm)", 0.5, out.plots, 660);
+  html << svg_block({{"MPJPE", series.t, series.mpjpe_cm, "#d62728", false}}, "MPJPE per frame",
+                    "error (cm)", 0.5, out.plots, 660);
   html << "</div>\n";
 
   // stills at the worst frames

@@ -324,6 +324,21 @@ TEST(PlotSvg, LongSeriesAreThinnedButKeepTheirPeak) {
   EXPECT_NE(svg.find(needle), std::string::npos) << needle;
 }
 
+TEST(PlotSvg, MinimumSpanKeepsNoiseFlat) {
+  // a flat series with 1e-8 m of noise: without a minimum span its ticks need eight decimals
+  std::vector<double> x, y;
+  for (int i = 0; i < 50; ++i) {
+    x.push_back(i);
+    y.push_back(1e-8 * std::sin(i));
+  }
+  PlotOptions o;
+  EXPECT_NE(plot_svg({{"y", x, y, "#000", false}}, o).find("0.00000001"), std::string::npos);
+  o.min_y_span = 0.02;
+  const std::string svg = plot_svg({{"y", x, y, "#000", false}}, o);
+  EXPECT_EQ(svg.find("0.0000"), std::string::npos);
+  EXPECT_NE(svg.find(">0.010<"), std::string::npos) << svg;
+}
+
 TEST(PlotSvg, NiceTicksAreRoundAndInside) {
   const auto t = nice_ticks(-0.13, 0.92, 5);
   ASSERT_GE(t.size(), 4u);
