@@ -343,6 +343,7 @@ TEST_F(Arms, WiimoteNetClosedLoopOnUnseenMotionAndBaseline) {
   WiimoteArmNets nets;
   nets.frame_dt = kFrameDt;
   nets.net[0] = train_arm_net(train, 0, topt, &report);
+  // only the left arm is evaluated; the file needs a right net too
   nets.net[1] = nets.net[0];
   std::printf("arm net: %d hidden units, validation MSE %.3g (linear %.3g)\n", report.kept_hidden,
               report.validation_mse[static_cast<std::size_t>(report.kept_hidden)],
