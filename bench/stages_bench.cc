@@ -6,7 +6,7 @@
 // its state is snapshotted, and every iteration times one batch of the motion frames after the
 // snapshot was restored (outside the timing). items_per_second is frames per CPU second and
 // us_per_frame its inverse in microseconds. The IK solvers themselves are timed in
-// bench/ik_bench.cc; here only the objective they call.
+// bench/ik_bench.cc; here only the objective they call, and the whole pipeline per method.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -31,6 +31,7 @@
 #include "recon/humanoid.h"
 #include "recon/ik_objective.h"
 #include "recon/kinematics.h"
+#include "recon/pipeline.h"
 #include "recon/pose_space.h"
 #include "recon/resample.h"
 #include "recon/session.h"
@@ -293,6 +294,15 @@ void run_calls(benchmark::State& state, const Recording& rec, Prepare prepare, C
     for (int i = 0; i < kCallsPerBatch; ++i) call(k);
   }
   report_frames(state, kCallsPerBatch);
+}
+
+// The samples of one stream that frame k takes: those after frame k - 1 up to frame k.
+template <typename T>
+void frame_slice(const std::vector<T>& v, const std::vector<std::size_t>& end, std::size_t k,
+                 const T** first, int* count) {
+  const std::size_t begin = k == 0 ? 0 : end[k - 1];
+  *first = v.data() + begin;
+  *count = static_cast<int>(end[k] - begin);
 }
 
 void BM_BoardResampler(benchmark::State& state) {
@@ -585,11 +595,7 @@ void run_arms(benchmark::State& state, WiimoteMethod method) {
     ArmFrameInput in;
     in.t = rec.frames[k].t;
     if (rec.hands_end[k] > 0) in.hands = &rec.hands[rec.hands_end[k] - 1];
-    const std::size_t imu_begin = k == 0 ? 0 : rec.imu_end[k - 1];
-    if (rec.imu_end[k] > imu_begin) {
-      in.imu = &rec.imu[imu_begin];
-      in.imu_count = static_cast<int>(rec.imu_end[k] - imu_begin);
-    }
+    frame_slice(rec.imu, rec.imu_end, k, &in.imu, &in.imu_count);
     if (rec.skeleton_end[k] > 0) in.skeleton = &rec.skeleton[rec.skeleton_end[k] - 1];
     in.body_pose = &rec.qpos(k);
     return in;
@@ -626,6 +632,42 @@ void BM_IkObjectiveEvaluate(benchmark::State& state) { run_ik_objective(state, f
 void BM_IkObjectiveJacobian(benchmark::State& state) { run_ik_objective(state, true); }
 BENCHMARK(BM_IkObjectiveEvaluate);
 BENCHMARK(BM_IkObjectiveJacobian);
+
+// the whole pipeline (recon/pipeline.h) per method over every frame of the session, the T-pose
+// included; a Pipeline keeps references into itself and cannot be copied, so each batch starts
+// from reset()
+void BM_Pipeline(benchmark::State& state, const std::string& method) {
+  const Recording& rec = recording();
+  const PipelineOptions options = parse_method(method);
+  std::optional<WiimoteArmNets> arm_nets;
+  if (method_needs_arm_nets(options)) arm_nets = rec.arm_nets;
+  const PipelineModel model(rec.scenario.subject, rec.cal, rec.com_nets, rec.space, arm_nets,
+                            options);
+  Pipeline pipeline(model);
+  std::vector<FrameInput> inputs(rec.frames.size());
+  for (std::size_t k = 0; k < rec.frames.size(); ++k) {
+    FrameInput& in = inputs[k];
+    in.t = rec.frames[k].t;
+    frame_slice(rec.boards, rec.boards_end, k, &in.boards, &in.board_count);
+    frame_slice(rec.hands, rec.hands_end, k, &in.hands, &in.hand_count);
+    frame_slice(rec.imu, rec.imu_end, k, &in.imu, &in.imu_count);
+    frame_slice(rec.skeleton, rec.skeleton_end, k, &in.skeleton, &in.skeleton_count);
+  }
+  for (auto _ : state) {
+    state.PauseTiming();
+    pipeline.reset();
+    state.ResumeTiming();
+    for (const FrameInput& in : inputs) benchmark::DoNotOptimize(pipeline.step(in).qpos.data());
+  }
+  report_frames(state, static_cast<double>(inputs.size()));
+}
+BENCHMARK_CAPTURE(BM_Pipeline, paper, std::string("paper"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Pipeline, no_cleanup, std::string("no_cleanup"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Pipeline, gauss_newton, std::string("gauss_newton+no_cleanup"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Pipeline, physics_com, std::string("physics_com+no_cleanup"))
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace forcecap
