@@ -87,6 +87,7 @@ int run_report(const std::vector<std::string>& args) {
 
   std::vector<std::vector<ScenarioEvaluation>> shards;
   for (const std::string& input : inputs) {
+    if (!fs::exists(input)) return usage_error("report", input + ": no such shard directory or evaluation file");
     const fs::path file = fs::is_directory(input) ? fs::path(input) / "evaluation.json" : fs::path(input);
     shards.push_back(read_evaluation_json(file));
     std::fprintf(stderr, "forcecap report: %s: %zu scenario(s)\n", file.string().c_str(), shards.back().size());
