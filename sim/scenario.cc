@@ -8,12 +8,14 @@
 #include <fstream>
 #include <functional>
 #include <set>
+#include <stdexcept>
 #include <sstream>
 #include <utility>
 
 #include <yaml-cpp/yaml.h>
 
 #include "recon/samples.h"
+#include "sim/sensor_models.h"
 
 namespace forcecap {
 
@@ -287,11 +289,27 @@ void read_devices(const Reader& r, const YAML::Node& node, SensorConfig* sensors
         {"offset_error_sd_n", [&](const YAML::Node& v) { c.offset_error_sd_n = r.non_negative(v, w + "offset_error_sd_n", 100.0); }},
         {"dropout_prob", [&](const YAML::Node& v) { c.dropout_prob = r.number_in(v, w + "dropout_prob", 0.0, 0.9); }},
         {"noise_scale", [&](const YAML::Node& v) { c.noise_scale = r.non_negative(v, w + "noise_scale", 100.0); }},
+        {"base_jitter_s", [&](const YAML::Node& v) { c.base_jitter_s = r.non_negative(v, w + "base_jitter_s", 1.0); }},
+        {"gap_tail_exponent", [&](const YAML::Node& v) { c.gap_tail_exponent = r.number_in(v, w + "gap_tail_exponent", 1.0, 10.0); }},
+        {"suppress_unchanged", [&](const YAML::Node& v) { c.suppress_unchanged = r.boolean(v, w + "suppress_unchanged"); }},
     });
+    // the timing model's own constraints (sim/sensor_models.cc, solve_board_timing)
     if (c.mean_interval_s < c.median_interval_s)
       r.fail(n, "devices.boards: mean_interval_s must be at least median_interval_s");
     if (c.max_gap_s < c.mean_interval_s)
       r.fail(n, "devices.boards: max_gap_s must be at least mean_interval_s");
+    if (!(c.base_jitter_s < c.median_interval_s / 2))
+      r.fail(n, "devices.boards: base_jitter_s must be below half of median_interval_s");
+    if (!(c.gap_tail_exponent > 1))
+      r.fail(n, "devices.boards: gap_tail_exponent must be > 1 (a Pareto tail with a finite mean)");
+    if (c.mean_interval_s > c.median_interval_s && !(c.max_gap_s > 2 * c.median_interval_s))
+      r.fail(n, "devices.boards: max_gap_s must exceed twice median_interval_s when mean_interval_s "
+                "is above median_interval_s (gaps run from 2 x median to max_gap_s)");
+    try {
+      solve_board_timing(c);
+    } catch (const std::invalid_argument& e) {
+      r.fail(n, std::string("devices.boards: no timing model fits: ") + e.what());
+    }
   }
   if (const YAML::Node n = node["move"]) {
     MoveConfig& c = sensors->move;
@@ -313,7 +331,12 @@ void read_devices(const Reader& r, const YAML::Node& node, SensorConfig* sensors
         {"gyro_noise", [&](const YAML::Node& v) { c.gyro_noise = r.non_negative(v, w + "gyro_noise", 10.0); }},
         {"accel_bias_sd", [&](const YAML::Node& v) { c.accel_bias_sd = r.non_negative(v, w + "accel_bias_sd", 10.0); }},
         {"gyro_bias_sd", [&](const YAML::Node& v) { c.gyro_bias_sd = r.non_negative(v, w + "gyro_bias_sd", 10.0); }},
+        {"accel_counts_per_g", [&](const YAML::Node& v) { c.accel_counts_per_g = r.positive(v, w + "accel_counts_per_g", 1e5); }},
+        {"gyro_slow_range_dps", [&](const YAML::Node& v) { c.gyro_slow_range_dps = r.positive(v, w + "gyro_slow_range_dps", 1e4); }},
+        {"gyro_fast_range_dps", [&](const YAML::Node& v) { c.gyro_fast_range_dps = r.positive(v, w + "gyro_fast_range_dps", 1e4); }},
     });
+    if (c.gyro_fast_range_dps < c.gyro_slow_range_dps)
+      r.fail(n, "devices.imu: gyro_fast_range_dps must be at least gyro_slow_range_dps");
   }
   if (const YAML::Node n = node["kinect"]) {
     KinectConfig& c = sensors->kinect;
@@ -325,7 +348,15 @@ void read_devices(const Reader& r, const YAML::Node& node, SensorConfig* sensors
         {"latency_s", [&](const YAML::Node& v) { c.latency_s = r.non_negative(v, w + "latency_s", 1.0); }},
         {"crouch_failure", [&](const YAML::Node& v) { c.crouch_failure = r.boolean(v, w + "crouch_failure"); }},
         {"overlap_failure", [&](const YAML::Node& v) { c.overlap_failure = r.boolean(v, w + "overlap_failure"); }},
+        {"crouch_drop_fraction", [&](const YAML::Node& v) { c.crouch_drop_fraction = r.number_in(v, w + "crouch_drop_fraction", 0.0, 1.0); }},
+        {"crouch_pull", [&](const YAML::Node& v) { c.crouch_pull = r.number_in(v, w + "crouch_pull", 0.0, 1.0); }},
+        {"focal_px", [&](const YAML::Node& v) { c.focal_px = r.positive(v, w + "focal_px", 1e5); }},
+        {"torso_radius_m", [&](const YAML::Node& v) { c.torso_radius_m = r.positive(v, w + "torso_radius_m", 1.0); }},
+        {"limb_radius_m", [&](const YAML::Node& v) { c.limb_radius_m = r.positive(v, w + "limb_radius_m", 1.0); }},
+        {"overlap_merge_depth_m", [&](const YAML::Node& v) { c.overlap_merge_depth_m = r.non_negative(v, w + "overlap_merge_depth_m", 2.0); }},
     });
+    if (!(c.crouch_drop_fraction > 0 && c.crouch_drop_fraction < 1))
+      r.fail(n, "devices.kinect: crouch_drop_fraction must be strictly between 0 and 1");
   }
 }
 
@@ -383,7 +414,7 @@ MotionSegment read_segment(const Reader& r, const YAML::Node& node, std::size_t 
 Scenario read_document(const Reader& r, const YAML::Node& root, const std::filesystem::path& file) {
   if (!root.IsMap()) r.fail(root, "a scenario must be a mapping of keys (name, subject, motion, ...)");
   r.check_map(root, "the scenario",
-              {"name", "seed", "subject", "boards", "camera", "calibration", "timestep", "devices",
+              {"name", "seed", "subject", "boards", "camera", "calibration", "timestep", "friction", "devices",
                "motion", "thresholds"},
               {"name", "subject", "motion"});
   Scenario s;
@@ -400,6 +431,7 @@ Scenario read_document(const Reader& r, const YAML::Node& root, const std::files
   if (root["camera"]) read_camera(r, root["camera"], &s.camera);
   if (root["calibration"])
     s.calibration_s = r.number_in(root["calibration"], "calibration (s of T-pose)", 0.5, 60.0);
+  if (root["friction"]) s.friction = r.number_in(root["friction"], "friction", 0.01, 3.0);
   if (root["timestep"]) {
     s.timestep = r.number(root["timestep"], "timestep (s)");
     if (!(s.timestep >= 1e-5 && s.timestep <= 0.002))

@@ -87,7 +87,8 @@ struct Scenario {
   std::vector<MotionSegment> motion;
   SensorConfig sensors;
   std::uint64_t seed = 1;
-  double timestep = 0.001;               // MuJoCo timestep, s (at most 0.002)
+  double timestep = 0.002;               // MuJoCo timestep, s (at most 0.002)
+  double friction = 1.1;                 // sliding friction of soles, plates and floor (ContactParams)
   std::map<std::string, double> thresholds;  // regression thresholds (metric name -> max value)
   double duration() const;               // calibration + all motion segments
 };

@@ -106,14 +106,15 @@ std::string scene_mjcf(const Humanoid& humanoid, const Scenario& scenario) {
   if (!(scenario.timestep > 0 && scenario.timestep <= 0.002)) {
     throw std::invalid_argument("scenario timestep must be in (0, 0.002] s");
   }
-  const ContactParams contact;
+  ContactParams contact;
+  contact.friction = scenario.friction;
   std::ostringstream s;
   s.precision(17);
   s << "<mujoco model=\"forcecap_rig\">\n"
     << "  <compiler angle=\"radian\"/>\n"
     << "  <option timestep=\"" << scenario.timestep
     << "\" gravity=\"0 0 -9.81\" integrator=\"Euler\" solver=\"Newton\" iterations=\"50\""
-       " tolerance=\"1e-10\" noslip_iterations=\"5\"/>\n"
+       " tolerance=\"1e-8\" noslip_iterations=\"5\"/>\n"
     << "  <size nconmax=\"200\" njmax=\"600\"/>\n"
     // every geom (feet included) gets the rig's contact parameters unless it says otherwise
     << "  <default>\n    <geom " << contact_attributes(contact) << "/>\n  </default>\n"

@@ -7,6 +7,6 @@ boards:
   right: {x: 0.0, y: -0.17, yaw: -90}
 camera: {position: [3, 0, 1.2], look_at: [0, 0, 1]}
 calibration: 2.0
-timestep: 0.001
+timestep: 0.002
 motion:
   - {type: squat, duration: 4, depth: 0.15, rate: 0.5}

@@ -7,6 +7,6 @@ boards:
   right: {x: 0.0, y: -0.17, yaw: -90}
 camera: {position: [3, 0, 1.2], look_at: [0, 0, 1]}
 calibration: 2.0
-timestep: 0.001
+timestep: 0.002
 motion:
   - {type: weight_shift, duration: 5, amplitude: 0.3, rate: 0.4}

@@ -1,7 +1,10 @@
 #include "sim/rig.h"
 
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -19,6 +22,10 @@ namespace forcecap {
 namespace {
 
 namespace fs = std::filesystem;
+
+// COM second-difference route of Newton on the 8 cm squat at 1 ms, percent of body weight
+// (measured 0.0014; the same route with the force one step early gives 0.019)
+constexpr double kComRouteLimitPct = 0.005;
 
 // a subject on the CI board layout, every noise term off and a negligible quantum
 Scenario base_scenario(const std::string& name) {
@@ -200,6 +207,135 @@ TEST(Rig, ControllerActsOnHingesOnlyAndAllocatesNothing) {
   EXPECT_EQ(allocations, 0) << "the controller's step allocated";
   // the motors do work: the legs carry the body
   EXPECT_GT(largest, 10.0);
+}
+
+// both routes of Newton's law from the truth at one row per step: F(k) the board forces of the
+// step k -> k+1 (no floor contact in these scenarios), p the momentum, c the COM
+struct NewtonRoutes {
+  double momentum_pct = 0;  // RMS |(p(k+1) - p(k)) / h - m g - F(k)|, percent of body weight
+  double com_pct = 0;       // RMS |m (c(k+1) - 2 c(k) + c(k-1)) / h^2 - m g - F(k)|, same units
+};
+
+NewtonRoutes newton_routes(const Session& session, double mass, double h) {
+  const Eigen::Vector3d gravity(0, 0, -9.81);
+  const std::vector<TruthRecord>& r = session.truth;
+  double sq_p = 0, sq_c = 0;
+  std::size_t n_p = 0, n_c = 0;
+  for (std::size_t k = 0; k + 1 < r.size(); ++k) {
+    const Eigen::Vector3d force = r[k].lgrf + r[k].rgrf;
+    sq_p += ((r[k + 1].p - r[k].p) / h - mass * gravity - force).squaredNorm();
+    ++n_p;
+    if (k == 0) continue;
+    const Eigen::Vector3d accel = (r[k + 1].com - 2 * r[k].com + r[k - 1].com) / (h * h);
+    sq_c += (mass * accel - mass * gravity - force).squaredNorm();
+    ++n_c;
+  }
+  const double weight = mass * 9.81;
+  return {100 * std::sqrt(sq_p / static_cast<double>(n_p)) / weight,
+          100 * std::sqrt(sq_c / static_cast<double>(n_c)) / weight};
+}
+
+TEST(Rig, NewtonHoldsByTheMomentumAndByTheComSecondDifference) {
+  const Scenario scenario = short_squat();
+  SimulateOptions options;
+  options.truth_rate_hz = 1.0 / scenario.timestep;  // one truth row per step
+  const Session session = simulate_scenario(scenario, options);
+  expect_sound(session);
+  double mass = 0;
+  for (const Segment& seg : make_humanoid(scenario.subject).segments) mass += seg.mass;
+  const NewtonRoutes routes = newton_routes(session, mass, scenario.timestep);
+  std::printf("newton: metadata %.5f %%, momentum route %.5f %%, COM route %.5f %%\n",
+              session.meta.physics.newton_residual_pct_bw, routes.momentum_pct, routes.com_pct);
+  // the momentum route from the truth is the metadata's own computation (feet only on boards),
+  // less its last step, for which the truth has no row (measured: 2e-4 relative)
+  EXPECT_NEAR(routes.momentum_pct, session.meta.physics.newton_residual_pct_bw,
+              1e-3 * session.meta.physics.newton_residual_pct_bw);
+  // the COM route carries the O(h) curvature term of positions moved by the new velocity
+  EXPECT_LT(routes.com_pct, kComRouteLimitPct);
+  // a one-step error in the force would show: pairing F(k - 1) instead is far worse
+  double sq = 0;
+  for (std::size_t k = 1; k + 1 < session.truth.size(); ++k) {
+    const TruthRecord &a = session.truth[k - 1], &b = session.truth[k], &c = session.truth[k + 1];
+    const Eigen::Vector3d accel = (c.com - 2 * b.com + a.com) / (scenario.timestep * scenario.timestep);
+    sq += (mass * accel - mass * Eigen::Vector3d(0, 0, -9.81) - (a.lgrf + a.rgrf)).squaredNorm();
+  }
+  const double shifted = 100 * std::sqrt(sq / static_cast<double>(session.truth.size() - 2)) / (mass * 9.81);
+  std::printf("newton, COM route with the force one step early: %.5f %%\n", shifted);
+  EXPECT_GT(shifted, 2 * routes.com_pct);
+}
+
+// a weight shift far beyond what the feet can hold: the COM swings 0.14 m at 1 Hz
+Scenario infeasible_shift() {
+  Scenario s = base_scenario("test_infeasible_shift");
+  MotionSegment seg;
+  seg.type = "weight_shift";
+  seg.duration = 4.0;
+  seg.params = {{"amplitude", 0.4}, {"rate", 1.0}};
+  s.motion = {seg};
+  return s;
+}
+
+TEST(Rig, InfeasibleMotionFallsAndSaysWhen) {
+  const Scenario scenario = infeasible_shift();
+  const Session session = simulate_scenario(scenario);
+  const PhysicsChecks& c = session.meta.physics;
+  ASSERT_TRUE(c.fell);
+  EXPECT_NE(c.failure.find("fell: "), std::string::npos) << c.failure;
+  EXPECT_NE(c.failure.find(" at t = "), std::string::npos) << c.failure;
+  // the run stops at the fall
+  ASSERT_FALSE(session.truth.empty());
+  EXPECT_LT(session.truth.back().t, scenario.duration() - 0.1);
+  std::printf("infeasible shift: %s\n", c.failure.c_str());
+}
+
+TEST(Rig, SimulateCommandExitsNonZeroOnAFall) {
+  const fs::path dir = fs::path(FORCECAP_TEST_TMP) / "rig_fall";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path file = dir / "test_fall.yaml";
+  std::ofstream(file) << "name: test_fall\n"
+                         "subject: {height: 1.75, mass: 70, sex: male}\n"
+                         "calibration: 1.0\n"
+                         "motion:\n"
+                         "  - {type: weight_shift, duration: 4, amplitude: 0.4, rate: 1.0}\n";
+  const std::string quiet = " > " + (dir / "out.txt").string() + " 2>&1";
+  const int fall = std::system((std::string(FORCECAP_BINARY) + " simulate " + file.string() + " -o " +
+                                (dir / "session").string() + quiet).c_str());
+  ASSERT_NE(fall, -1);
+  EXPECT_TRUE(WIFEXITED(fall));
+  EXPECT_EQ(WEXITSTATUS(fall), 1);
+  EXPECT_NE(file_bytes(dir / "out.txt").find("FAILED"), std::string::npos);
+  // the same command on a sound scenario exits 0
+  std::ofstream(dir / "test_stand.yaml") << "name: test_stand\n"
+                                            "subject: {height: 1.75, mass: 70, sex: male}\n"
+                                            "calibration: 1.0\n"
+                                            "motion:\n"
+                                            "  - {type: quiet_stand, duration: 1}\n";
+  const int stand = std::system((std::string(FORCECAP_BINARY) + " simulate " +
+                                 (dir / "test_stand.yaml").string() + " -o " +
+                                 (dir / "stand").string() + quiet).c_str());
+  EXPECT_TRUE(WIFEXITED(stand));
+  EXPECT_EQ(WEXITSTATUS(stand), 0);
+}
+
+TEST(Rig, SlipperyBoardsLetALoadedFootSlide) {
+  Scenario scenario = base_scenario("test_slippery");
+  scenario.friction = 0.02;  // ice: the shear of this weight shift is about 6 % of the load
+  MotionSegment seg;
+  seg.type = "weight_shift";
+  seg.duration = 5.0;  // two cycles at 0.4 Hz
+  seg.params = {{"amplitude", 0.3}, {"rate", 0.4}};
+  scenario.motion = {seg};
+  const Session session = simulate_scenario(scenario);
+  const PhysicsChecks& c = session.meta.physics;
+  EXPECT_TRUE(c.foot_slid) << c.failure;
+  EXPECT_NE(c.failure.find("foot slid"), std::string::npos) << c.failure;
+  std::printf("slippery: %s\n", c.failure.c_str());
+  // the same motion on the rig's friction holds
+  scenario.friction = Scenario().friction;
+  const Session sound = simulate_scenario(scenario);
+  EXPECT_FALSE(sound.meta.physics.foot_slid) << sound.meta.physics.failure;
+  EXPECT_FALSE(sound.meta.physics.fell) << sound.meta.physics.failure;
 }
 
 }  // namespace

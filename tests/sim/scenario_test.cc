@@ -194,6 +194,80 @@ TEST(Scenario, MalformedInputNamesLineAndReason) {
   }
 }
 
+TEST(Scenario, SensorModelFieldsAndFrictionParse) {
+  const Scenario s = parse_scenario(
+      kHead + "friction: 0.6\n"
+              "devices:\n"
+              "  boards: {base_jitter_s: 0.001, gap_tail_exponent: 1.5, suppress_unchanged: false}\n"
+              "  imu: {accel_counts_per_g: 200, gyro_slow_range_dps: 300, gyro_fast_range_dps: 1800}\n"
+              "  kinect: {crouch_drop_fraction: 0.3, crouch_pull: 0.4, focal_px: 600,\n"
+              "           torso_radius_m: 0.15, limb_radius_m: 0.06, overlap_merge_depth_m: 0.2}\n" +
+          kMotion,
+      "fields.yaml");
+  EXPECT_DOUBLE_EQ(s.friction, 0.6);
+  EXPECT_DOUBLE_EQ(s.sensors.boards.base_jitter_s, 0.001);
+  EXPECT_DOUBLE_EQ(s.sensors.boards.gap_tail_exponent, 1.5);
+  EXPECT_FALSE(s.sensors.boards.suppress_unchanged);
+  EXPECT_DOUBLE_EQ(s.sensors.imu.accel_counts_per_g, 200);
+  EXPECT_DOUBLE_EQ(s.sensors.imu.gyro_slow_range_dps, 300);
+  EXPECT_DOUBLE_EQ(s.sensors.imu.gyro_fast_range_dps, 1800);
+  EXPECT_DOUBLE_EQ(s.sensors.kinect.crouch_drop_fraction, 0.3);
+  EXPECT_DOUBLE_EQ(s.sensors.kinect.crouch_pull, 0.4);
+  EXPECT_DOUBLE_EQ(s.sensors.kinect.focal_px, 600);
+  EXPECT_DOUBLE_EQ(s.sensors.kinect.torso_radius_m, 0.15);
+  EXPECT_DOUBLE_EQ(s.sensors.kinect.limb_radius_m, 0.06);
+  EXPECT_DOUBLE_EQ(s.sensors.kinect.overlap_merge_depth_m, 0.2);
+  // the defaults are sensor_config.h's
+  const Scenario d = parse_scenario(kHead + kMotion, "defaults.yaml");
+  EXPECT_DOUBLE_EQ(d.friction, Scenario().friction);
+  EXPECT_DOUBLE_EQ(d.sensors.boards.gap_tail_exponent, BoardNoiseConfig().gap_tail_exponent);
+  EXPECT_TRUE(d.sensors.boards.suppress_unchanged);
+  EXPECT_DOUBLE_EQ(d.sensors.imu.gyro_fast_range_dps, ImuConfig().gyro_fast_range_dps);
+  EXPECT_DOUBLE_EQ(d.sensors.kinect.focal_px, KinectConfig().focal_px);
+}
+
+TEST(Scenario, SensorModelConstraintsAreErrors) {
+  const std::vector<Malformed> cases = {
+      {"jitter above half the median", kHead + "devices:\n  boards: {base_jitter_s: 0.006}\n" + kMotion, 4,
+       "base_jitter_s must be below half"},
+      {"tail exponent 1", kHead + "devices:\n  boards: {gap_tail_exponent: 1}\n" + kMotion, 4,
+       "gap_tail_exponent must be > 1"},
+      {"tail exponent out of range", kHead + "devices:\n  boards: {gap_tail_exponent: 0.5}\n" + kMotion, 4,
+       "gap_tail_exponent"},
+      {"gaps no longer than twice the median",
+       kHead + "devices:\n  boards: {median_interval_s: 0.01, mean_interval_s: 0.015, max_gap_s: 0.02}\n" +
+           kMotion,
+       4, "max_gap_s must exceed twice median_interval_s"},
+      {"mean beyond the gaps",
+       kHead + "devices:\n  boards: {median_interval_s: 0.01, mean_interval_s: 0.2, max_gap_s: 0.25}\n" +
+           kMotion,
+       4, "no timing model fits"},
+      {"suppress not a bool", kHead + "devices:\n  boards: {suppress_unchanged: often}\n" + kMotion, 4,
+       "expected true or false"},
+      {"zero accel counts", kHead + "devices:\n  imu: {accel_counts_per_g: 0}\n" + kMotion, 4,
+       "accel_counts_per_g"},
+      {"fast range below slow", kHead + "devices:\n  imu: {gyro_slow_range_dps: 500, gyro_fast_range_dps: 400}\n" +
+           kMotion,
+       4, "gyro_fast_range_dps must be at least"},
+      {"crouch fraction 1", kHead + "devices:\n  kinect: {crouch_drop_fraction: 1}\n" + kMotion, 4,
+       "crouch_drop_fraction must be strictly between"},
+      {"crouch pull above 1", kHead + "devices:\n  kinect: {crouch_pull: 1.5}\n" + kMotion, 4, "crouch_pull"},
+      {"zero focal length", kHead + "devices:\n  kinect: {focal_px: 0}\n" + kMotion, 4, "focal_px"},
+      {"negative merge depth", kHead + "devices:\n  kinect: {overlap_merge_depth_m: -0.1}\n" + kMotion, 4,
+       "overlap_merge_depth_m"},
+      {"friction out of range", kHead + "friction: 0\n" + kMotion, 3, "friction"},
+  };
+  for (const Malformed& c : cases) {
+    try {
+      parse_scenario(c.text, "bad.yaml");
+      ADD_FAILURE() << c.what << ": accepted";
+    } catch (const ScenarioError& e) {
+      EXPECT_EQ(e.line(), c.line) << c.what << ": " << e.what();
+      EXPECT_NE(e.reason().find(c.reason), std::string::npos) << c.what << ": " << e.what();
+    }
+  }
+}
+
 TEST(Scenario, EmptyAndMissingFilesAreErrors) {
   EXPECT_THROW(parse_scenario("", "e.yaml"), ScenarioError);
   EXPECT_THROW(parse_scenario("# only a comment\n", "e.yaml"), ScenarioError);
