@@ -1,9 +1,12 @@
 // forcecap simulate: run scenarios on the simulated rig and write sessions.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "app/commands.h"
 #include "recon/session.h"
@@ -15,6 +18,8 @@ namespace forcecap::app {
 namespace {
 
 namespace fs = std::filesystem;
+
+constexpr double kProgressIntervalS = 0.25;  // at most four progress updates a second
 
 void print_usage() {
   std::printf(
@@ -43,24 +48,39 @@ bool run_one(const fs::path& file, const fs::path& out, bool in_suite, int index
   }
   const auto start = std::chrono::steady_clock::now();
   const double duration = scenario.duration();
+  // a terminal gets one line rewritten at most four times a second; a pipe or a log gets one line
+  // per scenario when it is done
+  const bool terminal = isatty(fileno(stderr)) != 0;
+  double last_shown = -1;
+  const auto seconds_since_start = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  const auto show = [&](double done, double wall, const char* end) {
+    const double factor = wall > 0 ? done * duration / wall : 0;
+    std::fprintf(stderr, "%s[%d/%d] %-28s %5.1f %%  %6.1fx real time%s", terminal ? "\r" : "",
+                 index, count, scenario.name.c_str(), 100 * done, factor, end);
+    std::fflush(stderr);
+  };
   SimulateOptions options;
   options.truth_rate_hz = truth_rate;
   options.progress = [&](double done) {
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const double factor = wall > 0 ? done * duration / wall : 0;
-    std::fprintf(stderr, "\r[%d/%d] %-28s %5.1f %%  %6.1fx real time", index, count,
-                 scenario.name.c_str(), 100 * done, factor);
-    std::fflush(stderr);
+    if (!terminal || done >= 1.0) return;
+    const double wall = seconds_since_start();
+    if (last_shown >= 0 && wall - last_shown < kProgressIntervalS) return;
+    last_shown = wall;
+    show(done, wall, "");
   };
   Session session;
   try {
     session = simulate_scenario(scenario, options);
   } catch (const ScenarioError& e) {
-    std::fprintf(stderr, "\n%s:%d: %s\n", e.file().c_str(), e.line(), e.reason().c_str());
+    if (terminal && last_shown >= 0) std::fprintf(stderr, "\n");
+    std::fprintf(stderr, "%s:%d: %s\n", e.file().c_str(), e.line(), e.reason().c_str());
     return false;
   }
-  std::fprintf(stderr, "\n");
+  // the last figure: the whole run (or as far as it got before a fall), ended with a newline
+  const bool stopped = session.meta.physics.fell && !session.truth.empty();
+  show(stopped ? std::min(1.0, session.truth.back().t / duration) : 1.0, seconds_since_start(), "\n");
   write_session(in_suite ? out / scenario.name : out, session);
   const PhysicsChecks& c = session.meta.physics;
   const bool sound = !c.fell && !c.foot_slid;
