@@ -43,6 +43,14 @@ constexpr double kBlendS = 0.5;        // between segments
 constexpr double kFromTPoseS = 1.0;    // from the calibration T-pose to the first segment
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kFootTolerance = 1e-3;  // m: a stance foot further off its target is an error
+// step_off timing, s: weight shift onto the stance foot, pause, step, weight shared
+constexpr double kShiftS = 1.3;
+constexpr double kStepStartS = 1.85;
+constexpr double kStepS = 1.2;
+constexpr double kShareS = 1.1;
+constexpr double kPauseS = 0.25;
+constexpr double kStepClearance = 0.04;  // m: a stepping sole passes this far above the plate top
+constexpr double kMinPlannedShare = 0.075;  // a foot with less of the weight leaves the support plan
 
 // quintic smoothstep: 0 -> 1 with zero first and second derivatives at both ends
 double smoothstep(double u) {
@@ -52,13 +60,6 @@ double smoothstep(double u) {
 
 // progress of a phase that starts at t0 and lasts len
 double phase(double u, double t0, double len) { return smoothstep((u - t0) / len); }
-
-// a bump 0 -> 1 -> 0 over [t0, t0 + len], zero slope at the ends
-double arc(double u, double t0, double len) {
-  if (u <= t0 || u >= t0 + len) return 0.0;
-  const double s = std::sin(M_PI * (u - t0) / len);
-  return s * s;
-}
 
 // What a primitive asks for at one instant.
 struct Pose {
@@ -279,21 +280,51 @@ Pose one_leg_stand(const Stage& st, const MotionSegment& seg, double u) {
   return p;
 }
 
-// side is the moving foot: weight to the other foot, step to the floor, share the weight, step back
+// a foot carried from one spot to another over [t0, t0 + len]: it rises straight up to
+// kStepClearance above the higher of the two, crosses, and comes straight down, so that its sole
+// clears the plate edge on the way off a board and on the way back onto it
+Eigen::Vector3d foot_transfer(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double u,
+                              double t0, double len) {
+  const double top = std::max(from.z(), to.z()) + kStepClearance;
+  const double rise = phase(u, t0, 0.4 * len);
+  const double cross = phase(u, t0 + 0.2 * len, 0.6 * len);
+  const double fall = phase(u, t0 + 0.6 * len, 0.4 * len);
+  Eigen::Vector3d p = from + cross * (to - from);
+  p.z() = from.z() + (top - from.z()) * rise - (top - to.z()) * fall;
+  return p;
+}
+
+// side is the moving foot: weight to the other foot, a pause, the step to the floor, the weight
+// shared as soon as the foot is down, then back: the weight off the floor foot, a pause, the step
+// onto the board and the weight back at once (the minimum duration, 9 s, holds the shared weight
+// for 0.45 s)
 Pose step_off(const Stage& st, const MotionSegment& seg, double u) {
   Pose p = st.neutral();
   const int m = side_index(segment_word(seg, "side")), s = 1 - m;
   const double d = seg.duration;
   const Eigen::Vector3d floor = st.floor_foot(m, segment_word(seg, "direction") == "out");
+  const Eigen::Vector3d board = st.board_foot(m);
   const Eigen::Vector2d stance = st.board_foot(s).head<2>();
   const Eigen::Vector2d shared = 0.5 * (stance + floor.head<2>());
-  const double to_stance = phase(u, 0.3, 1.5) - phase(u, d - 1.8, 1.5);
-  const double to_shared = phase(u, 3.0, 1.2) - phase(u, d - 4.2, 1.2);
-  const double away = phase(u, 1.8, 1.2) - phase(u, d - 3.0, 1.2);
-  const double clear = arc(u, 1.8, 1.2) + arc(u, d - 3.0, 1.2);
+  // lift-off and touch-down of both steps
+  const double off1 = kStepStartS, down1 = off1 + kStepS;
+  const double down2 = d - kStepStartS, off2 = down2 - kStepS;
+  const double to_stance = phase(u, 0.3, kShiftS) - phase(u, down2, kShiftS);
+  const double to_shared = phase(u, down1, kShareS) - phase(u, off2 - kPauseS - kShareS, kShareS);
+  const double away = phase(u, off1, kStepS) - phase(u, off2, kStepS);
   p.com += to_stance * (stance - p.com) + to_shared * (shared - stance);
-  p.foot[m] = (1 - away) * st.board_foot(m) + away * floor + Eigen::Vector3d(0, 0, 0.08 * clear);
-  p.bearing[m] = ((u > 1.8 && u < 3.0) || (u > d - 3.0 && u < d - 1.8)) ? 0.0 : 1.0;
+  p.foot[m] = u < 0.5 * d ? foot_transfer(board, floor, u, off1, kStepS)
+                          : foot_transfer(floor, board, u, off2, kStepS);
+  // the moving foot leaves the support plan once almost all the weight has left it (a foot kept
+  // in the plan with almost no load cannot realize its planned shear, and the unbalanced roll
+  // tipped the trunk) and joins it again the moment it touches down, before any weight comes to it
+  const double share = 0.5 * (1 - to_stance) + 0.5 * to_shared;
+  const bool planned = u < off1 ? share > kMinPlannedShare
+                     : u < down1 ? false
+                     : u < 0.5 * d ? true
+                     : u < off2 ? share > kMinPlannedShare
+                     : u >= down2;
+  p.bearing[m] = planned ? 1.0 : 0.0;
   // a little hip and spine flexion keeps the stance shank upright while the pelvis sinks
   // and a side bend toward the stance foot lets the pelvis sit closer to the moving one
   // (out), or a deeper forward bend and a pelvis turn let it sit behind the stance foot (back)
