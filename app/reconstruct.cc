@@ -1,0 +1,111 @@
+// forcecap reconstruct: run the pipeline over a recorded session and write poses.csv.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "recon/cascor.h"
+#include "recon/data_paths.h"
+#include "recon/reconstruct.h"
+#include "recon/session.h"
+
+namespace forcecap::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+void print_usage() {
+  std::printf(
+      "usage: forcecap reconstruct SESSION_DIR [-o DIR] [--method M] [--models DIR]\n\n"
+      "Calibrates from the session's T-pose, runs the reconstruction pipeline at 100 Hz over every\n"
+      "frame and writes poses.csv into the session (or into DIR). Prints the frame count, flagged\n"
+      "frames and the per-frame step time (p50 / p99).\n\n"
+      "options:\n"
+      "  -o, --out DIR     write poses.csv into DIR instead of the session\n"
+      "  --method M        stage variants (default paper); words, joined by '+':\n%s"
+      "  --models DIR      trained models (default models/trained of the data directory)\n"
+      "  -h, --help        this text\n",
+      method_help());
+}
+
+int run_reconstruct(const std::vector<std::string>& args) {
+  std::string session_dir, out, method = "paper", models;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    const bool has_value = i + 1 < args.size();
+    if (a == "-h" || a == "--help") {
+      print_usage();
+      return 0;
+    } else if (a == "-o" || a == "--out") {
+      if (!has_value) return usage_error("reconstruct", a + " needs a directory");
+      out = args[++i];
+    } else if (a == "--method") {
+      if (!has_value) return usage_error("reconstruct", "--method needs a method string");
+      method = args[++i];
+    } else if (a == "--models") {
+      if (!has_value) return usage_error("reconstruct", "--models needs a directory");
+      models = args[++i];
+    } else if (!a.empty() && a[0] == '-') {
+      return usage_error("reconstruct", "unknown option " + a);
+    } else if (session_dir.empty()) {
+      session_dir = a;
+    } else {
+      return usage_error("reconstruct", "one session at a time");
+    }
+  }
+  if (session_dir.empty()) return usage_error("reconstruct", "missing SESSION_DIR");
+  if (!fs::is_directory(session_dir)) return usage_error("reconstruct", "not a directory: " + session_dir);
+
+  ReconstructOptions options;
+  try {
+    options.pipeline = parse_method(method);
+  } catch (const std::invalid_argument& e) {
+    return usage_error("reconstruct", e.what());
+  }
+  try {
+    const fs::path model_dir = models.empty() ? model_path("trained") : fs::path(models);
+    const TrainedModels trained = load_trained_models(model_dir);
+    const Session session = read_session(session_dir);
+    for (const SessionWarning& w : session.warnings)
+      std::fprintf(stderr, "%s:%d: warning: %s\n", w.file.c_str(), w.line, w.reason.c_str());
+    options.progress = [](double done) {
+      std::fprintf(stderr, "\rreconstruct %5.1f %%", 100 * done);
+      std::fflush(stderr);
+    };
+    const ReconstructResult result = reconstruct_session(session, trained, options);
+    std::fprintf(stderr, "\n");
+
+    const fs::path dir = out.empty() ? fs::path(session_dir) : fs::path(out);
+    fs::create_directories(dir);
+    const fs::path file = dir / "poses.csv";
+    std::ofstream os(file, std::ios::binary);
+    os << format_poses_csv(result.poses, session.meta.qpos_names, file.string());
+    if (!os) {
+      std::fprintf(stderr, "forcecap reconstruct: %s: cannot write\n", file.c_str());
+      return 1;
+    }
+    long flagged = 0;
+    for (const PoseRecord& p : result.poses) flagged += p.flags != kPoseOk ? 1 : 0;
+    std::printf("%s: %zu frames (%ld flagged), method %s, step p50 %.0f us, p99 %.0f us -> %s\n",
+                session_dir.c_str(), result.poses.size(), flagged, method.c_str(),
+                percentile(result.step_us, 50), percentile(result.step_us, 99), file.c_str());
+    return 0;
+  } catch (const SessionError& e) {
+    std::fprintf(stderr, "forcecap reconstruct: %s:%d: %s\n", e.file().c_str(), e.line(),
+                 e.reason().c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "forcecap reconstruct: %s\n", e.what());
+  }
+  return 1;
+}
+
+}  // namespace
+
+static const bool registered = register_command(
+    {"reconstruct", "run the reconstruction pipeline over a session and write poses.csv",
+     &run_reconstruct});
+
+}  // namespace forcecap::app

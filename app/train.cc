@@ -1,0 +1,141 @@
+// forcecap train: simulate the training suite, train the pipeline's learned parts, write them.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "recon/cascor.h"
+#include "recon/data_paths.h"
+#include "recon/session.h"
+#include "recon/training.h"
+#include "sim/rig.h"
+#include "sim/scenario.h"
+
+namespace forcecap::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+void print_usage() {
+  std::printf(
+      "usage: forcecap train [--suite DIR] [-o DIR] [--cache DIR]\n\n"
+      "Simulates every scenario of the suite on the rig, builds the training data exactly as the\n"
+      "pipeline sees it (board loads resampled and tared at 100 Hz, truth COM and poses) and trains\n"
+      "the horizontal COM nets, the PCA pose space (90 s of example poses) and, when the suite has\n"
+      "Wiimote IMU data, the arm nets. Writes com_nets.json, pose_space.json, arm_nets.json and\n"
+      "manifest.json. The same suite gives the same bytes.\n\n"
+      "options:\n"
+      "  --suite DIR    training scenarios (default scenarios/train of the data directory)\n"
+      "  -o, --out DIR  output directory (default models/trained of the data directory)\n"
+      "  --cache DIR    keep simulated sessions in DIR/<scenario>/ and reuse those whose scenario\n"
+      "                 name and seed match (delete it after changing the rig)\n"
+      "  -h, --help     this text\n");
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// one scenario's session: from the cache when it holds this scenario and seed, else simulated;
+// none when the simulation fell or a foot slid (its truth is not a motion to learn from)
+std::optional<Session> usable(Session session, const Scenario& scenario) {
+  const PhysicsChecks& c = session.meta.physics;
+  if (!c.fell && !c.foot_slid) return session;
+  std::fprintf(stderr, "forcecap train: %s: skipped, the simulation failed (%s)\n",
+               scenario.file.c_str(), c.failure.c_str());
+  return std::nullopt;
+}
+
+std::optional<Session> session_of(const Scenario& scenario, const fs::path& cache, int index, int count) {
+  const fs::path dir = cache.empty() ? fs::path() : cache / scenario.name;
+  if (!cache.empty() && fs::exists(dir / "session.json")) {
+    Session cached = read_session(dir);
+    if (cached.meta.scenario == scenario.name && cached.meta.seed == scenario.seed) {
+      std::fprintf(stderr, "[%d/%d] %-28s cached\n", index, count, scenario.name.c_str());
+      return usable(std::move(cached), scenario);
+    }
+  }
+  const auto start = std::chrono::steady_clock::now();
+  SimulateOptions options;
+  options.progress = [&](double done) {
+    std::fprintf(stderr, "\r[%d/%d] %-28s %5.1f %%", index, count, scenario.name.c_str(), 100 * done);
+    std::fflush(stderr);
+  };
+  Session session = simulate_scenario(scenario, options);
+  std::fprintf(stderr, "\n");
+  std::fprintf(stderr, "[%d/%d] %-28s simulated in %.0f s\n", index, count,
+               scenario.name.c_str(), seconds_since(start));
+  if (!cache.empty()) write_session(dir, session);
+  return usable(std::move(session), scenario);
+}
+
+int run_train(const std::vector<std::string>& args) {
+  std::string suite, out, cache;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    const bool has_value = i + 1 < args.size();
+    if (a == "-h" || a == "--help") {
+      print_usage();
+      return 0;
+    } else if (a == "-o" || a == "--out") {
+      if (!has_value) return usage_error("train", a + " needs a directory");
+      out = args[++i];
+    } else if (a == "--suite") {
+      if (!has_value) return usage_error("train", "--suite needs a directory");
+      suite = args[++i];
+    } else if (a == "--cache") {
+      if (!has_value) return usage_error("train", "--cache needs a directory");
+      cache = args[++i];
+    } else {
+      return usage_error("train", "unknown argument " + a);
+    }
+  }
+  try {
+    const fs::path suite_dir = suite.empty() ? data_dir() / "scenarios" / "train" : fs::path(suite);
+    const fs::path out_dir = out.empty() ? model_path("trained") : fs::path(out);
+    if (!fs::is_directory(suite_dir)) return usage_error("train", "not a directory: " + suite_dir.string());
+    const std::vector<fs::path> files = list_suite(suite_dir);
+    if (files.empty()) return usage_error("train", "no *.yaml scenarios in " + suite_dir.string());
+
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<Session> sessions;
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      const Scenario scenario = load_scenario(files[i]);
+      std::optional<Session> s =
+          session_of(scenario, cache, static_cast<int>(i + 1), static_cast<int>(files.size()));
+      if (s) sessions.push_back(std::move(*s));
+    }
+    std::fprintf(stderr, "simulation: %.0f s, %zu of %zu scenarios usable\n", seconds_since(start),
+                 sessions.size(), files.size());
+    if (sessions.empty()) throw std::runtime_error("no usable training session");
+
+    const TrainingOptions options;
+    const auto train_start = std::chrono::steady_clock::now();
+    const TrainingSet set = build_training_set(sessions, options);
+    const TrainedSet trained = train_models(set, options, [&](const std::string& line) {
+      std::fprintf(stderr, "[%6.0f s] %s\n", seconds_since(train_start), line.c_str());
+    });
+    write_trained_models(trained, out_dir);
+    std::printf("trained on %zu scenarios in %.0f s (training %.0f s) -> %s\n", sessions.size(),
+                seconds_since(start), seconds_since(train_start), out_dir.c_str());
+    return 0;
+  } catch (const ScenarioError& e) {
+    std::fprintf(stderr, "forcecap train: %s:%d: %s\n", e.file().c_str(), e.line(), e.reason().c_str());
+  } catch (const SessionError& e) {
+    std::fprintf(stderr, "forcecap train: %s:%d: %s\n", e.file().c_str(), e.line(), e.reason().c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "forcecap train: %s\n", e.what());
+  }
+  return 1;
+}
+
+}  // namespace
+
+static const bool registered = register_command(
+    {"train", "simulate the training suite and train the nets and the pose space", &run_train});
+
+}  // namespace forcecap::app

@@ -1,0 +1,249 @@
+// The reconstruction pipeline: every stage of recon/ wired into one streaming loop (paper sections
+// 4-6). A const PipelineModel (body, calibration, trained nets, pose space, options) and a Pipeline
+// holding every stage's state, sized once; step() takes the samples that arrived since the last
+// frame and returns that frame's pose, allocating nothing on the heap for the methods whose solvers
+// allocate nothing (every method but nlopt_full and the footskate cleanup, whose nlopt calls
+// allocate inside nlopt). Details: docs/algorithms.md, "Pipeline".
+//
+//   PipelineModel model(subject, calibration, nets, space, arm_nets, parse_method("paper"));
+//   Pipeline pipeline(model);
+//   pipeline.reset();
+//   for each frame: const PoseRecord& pose = pipeline.step(input);
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "recon/angular_momentum.h"
+#include "recon/arms.h"
+#include "recon/calibration.h"
+#include "recon/com_horizontal_net.h"
+#include "recon/com_horizontal_physics.h"
+#include "recon/com_vertical.h"
+#include "recon/feet.h"
+#include "recon/humanoid.h"
+#include "recon/ik.h"
+#include "recon/kinematics.h"
+#include "recon/pose_space.h"
+#include "recon/resample.h"
+#include "recon/samples.h"
+
+namespace forcecap {
+
+// Which variant of each stage runs. Every combination goes through the same Pipeline::step.
+struct PipelineOptions {
+  // Horizontal COM: the paper's cascade-correlation nets, the ZMP Kalman filter, or their blend
+  // c = w c_nets + (1 - w) c_physics with w = fusion_net_weight.
+  enum class HorizontalCom { kNets, kPhysics, kFusion };
+  // IK solver of Eq. 6: the paper's Fibonacci search, Levenberg-Marquardt in the same PCA
+  // coordinates, or nlopt over the full joint space.
+  enum class Ik { kFibonacci, kGaussNewton, kNloptFull };
+  // Hand and arm source: Move spheres (the paper's main set-up), Wiimote IMU nets, Kinect
+  // skeleton, or none (the arms follow the pose space alone).
+  enum class Hands { kMove, kWiimote, kKinect, kNone };
+
+  HorizontalCom com = HorizontalCom::kNets;
+  Ik ik = Ik::kFibonacci;
+  Hands hands = Hands::kMove;
+  // The angular momentum term of Eq. 6 (Eq. 3 integrated); off zeroes its IK weight.
+  bool angular_momentum = true;
+  // The hip-to-foot footskate cleanup after the main IK.
+  bool footskate_cleanup = true;
+  // Pipeline frame rate, Hz (the resampled board clock).
+  double rate_hz = 100;
+  // Weight of the nets in the fusion blend. 0.5: on the train suite the two estimators' errors
+  // are of the same size and weakly correlated, so the even blend is close to the best fixed one.
+  double fusion_net_weight = 0.5;
+  // The nets' closed loop is re-anchored to the ZMP filter's estimate when the two differ by more
+  // than this, m, or the nets' output is not finite: a net that runs away on loads unlike its
+  // training data (a board lost, a jump) recovers instead of taking the pose with it. 10 cm is
+  // several times the largest difference seen on the train suite.
+  double nets_max_gap_m = 0.10;
+  // Time constant of the low-pass on the horizontal COM velocity taken by differencing the COM
+  // estimate, s (the linear momentum target of Eq. 6).
+  double velocity_tau_s = 0.05;
+  // The method string this came from (parse_method), for descriptions.
+  std::string method = "paper";
+
+  // stage settings; dt fields are overwritten from rate_hz when the pipeline is built
+  ResampleParams resample;
+  ComVerticalParams vertical;
+  ComHorizontalPhysicsParams physics;
+  AngularMomentumParams angular;
+  FeetParams feet;
+  ArmOptions arms;
+  IkOptions ik_options;
+};
+
+// Parses a method string: "paper" (nets, Fibonacci, Move hands, angular momentum, cleanup) or
+// "paper" modified by words joined with '+', or one word alone, which modifies "paper":
+//   no_angmom     drop the angular momentum term
+//   no_cleanup    drop the footskate cleanup
+//   physics_com   ZMP Kalman filter instead of the nets
+//   fusion_com    blend of nets and ZMP filter
+//   gauss_newton  Levenberg-Marquardt IK in the PCA space
+//   nlopt_full    nlopt IK over the full joint space
+//   wiimote       Wiimote IMU arm nets instead of Move hands
+//   wiimote_gyro  Wiimote IMU by the gyro-gravity baseline
+//   kinect        Kinect skeleton hands
+//   no_hands      no hand targets
+// e.g. "physics_com+no_cleanup". Throws std::invalid_argument naming the unknown word.
+PipelineOptions parse_method(const std::string& method);
+
+// The words parse_method accepts, one per line with their meaning, for help texts.
+const char* method_help();
+
+// Whether a method needs the trained horizontal COM nets / the Wiimote arm nets.
+bool method_needs_com_nets(const PipelineOptions& options);
+bool method_needs_arm_nets(const PipelineOptions& options);
+
+// The constant part of the pipeline. Not copyable or movable (the stages keep references into
+// it); hold it by unique_ptr when it must travel.
+class PipelineModel {
+ public:
+  // Builds the body of `subject` and keeps the calibration, nets, pose space and options. A
+  // calibration with weight_n <= 0 means "not calibrated yet": the pipeline then outputs the
+  // T-pose flagged kPoseNotCalibrated. Throws std::invalid_argument when the method needs nets
+  // that are empty, or the pose space does not match the body.
+  PipelineModel(const Subject& subject, const Calibration& calibration, ComHorizontalNets com_nets,
+                PoseSpace pose_space, std::optional<WiimoteArmNets> arm_nets,
+                const PipelineOptions& options);
+  PipelineModel(const PipelineModel&) = delete;
+  PipelineModel& operator=(const PipelineModel&) = delete;
+
+  const Humanoid& humanoid() const { return humanoid_; }
+  const BodyModel& body() const { return body_; }
+  const Calibration& calibration() const { return calibration_; }
+  const ComHorizontalNets& com_nets() const { return com_nets_; }
+  const PoseSpace& pose_space() const { return pose_space_; }
+  const WiimoteArmNets* arm_nets() const { return arm_nets_ ? &*arm_nets_ : nullptr; }
+  const PipelineOptions& options() const { return options_; }
+  bool calibrated() const { return calibration_.weight_n > 0; }
+  // Frame period, s.
+  double dt() const { return 1.0 / options_.rate_hz; }
+  // The starting pose (size nq): T-pose, soles on the board surface, the pelvis above the middle
+  // of the calibrated feet.
+  const Eigen::VectorXd& initial_pose() const { return initial_pose_; }
+  // COM of the initial pose, world, m.
+  const Eigen::Vector3d& initial_com() const { return initial_com_; }
+  // Heel and toe site of foot b (0 left) minus its sole-centre site in the initial pose, m: the
+  // feet stage's sole-centre targets become heel and toe targets by these offsets (the feet keep
+  // the heading of the calibration stance).
+  const Eigen::Vector3d& heel_offset(int b) const { return heel_offset_[b]; }
+  const Eigen::Vector3d& toe_offset(int b) const { return toe_offset_[b]; }
+
+ private:
+  Humanoid humanoid_;
+  BodyModel body_;
+  Calibration calibration_;
+  ComHorizontalNets com_nets_;
+  PoseSpace pose_space_;
+  std::optional<WiimoteArmNets> arm_nets_;
+  PipelineOptions options_;
+  Eigen::VectorXd initial_pose_;
+  Eigen::Vector3d initial_com_ = Eigen::Vector3d::Zero();
+  std::array<Eigen::Vector3d, kNumBoards> heel_offset_{};
+  std::array<Eigen::Vector3d, kNumBoards> toe_offset_{};
+};
+
+// The samples that arrived since the last frame, each stream in time order, and the frame time.
+// Pointers may be null when their count is 0.
+struct FrameInput {
+  double t = 0;  // frame time, s; strictly increasing from frame to frame
+  const BoardSample* boards = nullptr;
+  int board_count = 0;
+  const HandSample* hands = nullptr;
+  int hand_count = 0;
+  const ImuSample* imu = nullptr;
+  int imu_count = 0;
+  const SkeletonSample* skeleton = nullptr;
+  int skeleton_count = 0;
+};
+
+// Frames of step timing kept, most recent last.
+inline constexpr int kPipelineTimingFrames = 4096;
+// Most IMU samples used per frame (more are dropped and flagged kPoseBadSample).
+inline constexpr int kPipelineMaxImuPerFrame = 32;
+
+// The streaming pipeline: every stage's state, sized at construction.
+class Pipeline {
+ public:
+  // The model must outlive the pipeline. Throws std::invalid_argument from the stages' checks.
+  explicit Pipeline(const PipelineModel& model);
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  // Starts a new sequence at the model's initial pose (every stage at rest, no board history).
+  void reset();
+
+  // One frame: takes the samples since the last frame and returns the pose at input.t. Samples
+  // with NaN or infinite values are dropped and flag the frame kPoseBadSample; a board silent for
+  // longer than the resampler's stale time flags kPoseNoLeftBoard / kPoseNoRightBoard (its last
+  // load is held). Throws std::invalid_argument for a frame time not after the previous one.
+  const PoseRecord& step(const FrameInput& input);
+
+  // The last frame's pose.
+  const PoseRecord& pose() const { return out_; }
+  // Wall time of the last step, microseconds.
+  double last_step_us() const { return last_us_; }
+  // Step times of the last timing_count() frames, microseconds, oldest first after
+  // timing_start(): entry i is timing()[(timing_start() + i) % kPipelineTimingFrames].
+  const std::array<float, kPipelineTimingFrames>& timing() const { return timing_; }
+  int timing_count() const { return timing_count_; }
+  int timing_start() const { return timing_count_ < kPipelineTimingFrames ? 0 : timing_next_; }
+  // Board samples the resampler dropped since reset (NaN, negative, out of order).
+  long dropped_samples() const { return resampler_->dropped_total(); }
+  // The last frame's intermediate results, for tests and plots.
+  const ResampledFrame& resampled() const { return frame_; }
+  const ArmTargets& arm_targets() const { return arms_.targets(); }
+  const IkTargets& ik_targets() const { return targets_; }
+  const Eigen::Vector3d& com_physics() const { return com_physics_; }
+  const Eigen::Vector3d& com_nets() const { return com_nets_; }
+  // Times the nets were re-anchored to the ZMP filter since reset (nets_max_gap_m).
+  long nets_reanchored() const { return nets_reanchored_; }
+
+ private:
+  void compute(const FrameInput& input);
+  void record_time(double us);
+
+  const PipelineModel& model_;
+  const double dt_;
+  std::optional<BoardResampler> resampler_;
+  ComVertical vertical_;
+  ComHorizontalPhysics physics_;
+  std::optional<ComHorizontalEstimator> nets_;
+  AngularMomentum angular_;
+  Feet feet_;
+  ArmModel arm_model_;
+  ArmTracker arms_;
+  IkSolver ik_;
+
+  ResampledFrame frame_;
+  IkTargets targets_;
+  PoseRecord out_;
+  Eigen::Vector3d com_physics_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d com_nets_ = Eigen::Vector3d::Zero();
+  Eigen::Vector2d com_xy_prev_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d vel_xy_ = Eigen::Vector2d::Zero();
+  long nets_reanchored_ = 0;
+  bool first_frame_ = true;
+  double last_t_ = 0;
+  // latest valid samples of the hand tracker and the skeleton, and this frame's valid IMU samples
+  HandSample hand_;
+  bool have_hand_ = false;
+  SkeletonSample skeleton_;
+  bool have_skeleton_ = false;
+  std::array<ImuSample, kPipelineMaxImuPerFrame> imu_{};
+
+  std::array<float, kPipelineTimingFrames> timing_{};
+  int timing_count_ = 0;
+  int timing_next_ = 0;
+  double last_us_ = 0;
+};
+
+}  // namespace forcecap

@@ -1,0 +1,143 @@
+// Offline driver of the pipeline: calibration from the session, frames at the pipeline rate.
+#include "recon/reconstruct.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+namespace forcecap {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string session_name(const Session& s) {
+  return s.meta.scenario.empty() ? std::string("session") : "session '" + s.meta.scenario + "'";
+}
+
+// the session's calibration JSON holds a calibration (the rig writes an empty object)
+bool has_session_calibration(const std::string& text) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  return !j.is_discarded() && j.is_object() && !j.empty();
+}
+
+// the last timestamp of every stream, ignoring non-finite ones
+template <class Sample>
+double last_time(const std::vector<Sample>& samples, double t) {
+  for (const Sample& s : samples)
+    if (std::isfinite(s.t)) t = std::max(t, s.t);
+  return t;
+}
+
+// samples [*begin, end) with t <= frame time; non-finite timestamps go with the frame they sit in
+template <class Sample>
+void take(const std::vector<Sample>& samples, double t, std::size_t* next, const Sample** first,
+          int* count) {
+  const std::size_t begin = *next;
+  std::size_t i = begin;
+  while (i < samples.size() && !(samples[i].t > t)) ++i;
+  *next = i;
+  *first = i > begin ? &samples[begin] : nullptr;
+  *count = static_cast<int>(i - begin);
+}
+
+}  // namespace
+
+TrainedModels load_trained_models(const fs::path& dir) {
+  TrainedModels m;
+  const fs::path space = dir / "pose_space.json";
+  if (!fs::exists(space)) {
+    throw ReconstructError(space.string() + ": missing (run forcecap train, or pass --models)");
+  }
+  m.pose_space = load_pose_space(space);
+  if (fs::exists(dir / "com_nets.json")) m.com_nets = load_com_horizontal_nets(dir / "com_nets.json");
+  if (fs::exists(dir / "arm_nets.json")) m.arm_nets = load_wiimote_arm_nets(dir / "arm_nets.json");
+  return m;
+}
+
+Calibration calibrate_session(const Session& session, const ReconstructOptions& options) {
+  if (session.boards.empty()) {
+    throw ReconstructError(session_name(session) +
+                           ": no balance-board samples (boards.csv is empty or missing); the "
+                           "reconstruction needs at least one board");
+  }
+  if (options.use_session_calibration && has_session_calibration(session.meta.calibration_json)) {
+    try {
+      return calibration_from_json(session.meta.calibration_json, "session.json");
+    } catch (const CalibrationError& e) {
+      throw ReconstructError(session_name(session) + ": " + e.what());
+    }
+  }
+  double t0 = std::numeric_limits<double>::infinity();
+  for (const BoardSample& s : session.boards)
+    if (std::isfinite(s.t)) t0 = std::min(t0, s.t);
+  if (!std::isfinite(t0)) throw ReconstructError(session_name(session) + ": no finite board timestamp");
+  ResampleParams rp = options.pipeline.resample;
+  rp.rate_hz = options.pipeline.rate_hz;
+  rp.stale_s = options.calibration_stale_s;
+  const std::vector<ResampledFrame> frames =
+      resample_stream(rp, session.boards, t0 + options.calibration_start_s, t0 + options.calibration_end_s);
+  try {
+    return calibrate_tpose(options.calibration, session.meta.boards, frames);
+  } catch (const CalibrationError& e) {
+    throw ReconstructError(session_name(session) + ": T-pose window " +
+                           std::to_string(options.calibration_start_s) + " .. " +
+                           std::to_string(options.calibration_end_s) + " s: " + e.what());
+  }
+}
+
+ReconstructResult reconstruct_session(const Session& session, const TrainedModels& models,
+                                      const ReconstructOptions& options) {
+  ReconstructResult result;
+  result.calibration = calibrate_session(session, options);
+  const PipelineModel model(session.meta.subject, result.calibration, models.com_nets,
+                            models.pose_space, models.arm_nets, options.pipeline);
+  Pipeline pipeline(model);
+
+  // frames on the grid k / rate from the first board sample to the last sample of any stream
+  const double dt = model.dt();
+  double t_first = std::numeric_limits<double>::infinity();
+  for (const BoardSample& s : session.boards)
+    if (std::isfinite(s.t)) t_first = std::min(t_first, s.t);
+  double t_last = last_time(session.boards, t_first);
+  t_last = last_time(session.hands, t_last);
+  t_last = last_time(session.imu, t_last);
+  t_last = last_time(session.skeleton, t_last);
+  const long k0 = static_cast<long>(std::ceil(t_first / dt - 1e-9));
+  const long k1 = static_cast<long>(std::floor(t_last / dt + 1e-9));
+  const long frames = std::max(0L, k1 - k0 + 1);
+  result.poses.reserve(static_cast<std::size_t>(frames));
+  result.step_us.reserve(static_cast<std::size_t>(frames));
+
+  std::size_t nb = 0, nh = 0, ni = 0, ns = 0;
+  long reported = -1;
+  for (long k = k0; k <= k1; ++k) {
+    FrameInput in;
+    in.t = static_cast<double>(k) * dt;
+    take(session.boards, in.t, &nb, &in.boards, &in.board_count);
+    take(session.hands, in.t, &nh, &in.hands, &in.hand_count);
+    take(session.imu, in.t, &ni, &in.imu, &in.imu_count);
+    take(session.skeleton, in.t, &ns, &in.skeleton, &in.skeleton_count);
+    result.poses.push_back(pipeline.step(in));
+    result.step_us.push_back(static_cast<float>(pipeline.last_step_us()));
+    const long percent = frames > 0 ? 100 * (k - k0 + 1) / frames : 100;
+    if (options.progress && percent != reported) {
+      reported = percent;
+      options.progress(static_cast<double>(percent) / 100.0);
+    }
+  }
+  result.dropped_samples = pipeline.dropped_samples();
+  return result;
+}
+
+double percentile(std::vector<float> values, double p) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  const double rank = std::ceil(p / 100.0 * static_cast<double>(values.size()));
+  const std::size_t i = static_cast<std::size_t>(std::clamp(rank, 1.0, static_cast<double>(values.size()))) - 1;
+  return values[i];
+}
+
+}  // namespace forcecap

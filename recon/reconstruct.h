@@ -1,0 +1,83 @@
+// Offline reconstruction of a recorded session: calibrate from the session, cut its streams into
+// frames at the pipeline rate, run the pipeline (recon/pipeline.h) over every frame.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "recon/arms.h"
+#include "recon/calibration.h"
+#include "recon/com_horizontal_net.h"
+#include "recon/pipeline.h"
+#include "recon/pose_space.h"
+#include "recon/session.h"
+
+namespace forcecap {
+
+// A session that cannot be reconstructed (no boards, no usable calibration window); what() says
+// why and names the session.
+class ReconstructError : public std::runtime_error {
+ public:
+  explicit ReconstructError(const std::string& reason) : std::runtime_error(reason) {}
+};
+
+// The trained inputs of the pipeline model (models/trained/).
+struct TrainedModels {
+  ComHorizontalNets com_nets;         // empty nets (n_in 0) when absent
+  PoseSpace pose_space;
+  std::optional<WiimoteArmNets> arm_nets;
+};
+
+// Loads com_nets.json, pose_space.json and, when present, arm_nets.json from dir. A missing
+// com_nets.json leaves the nets empty (methods that need them then fail with a clear error);
+// a missing pose_space.json throws ReconstructError. Malformed files throw ModelFileError.
+TrainedModels load_trained_models(const std::filesystem::path& dir);
+
+struct ReconstructOptions {
+  PipelineOptions pipeline;
+  // The T-pose window the calibration averages, s from the session's first board sample, used
+  // when session.json carries no calibration. The rig stands in a T-pose for the scenario's
+  // calibration time (2 s in the shortest scenarios) after settling; 0.2 .. 1.8 s stays inside
+  // it with a margin at both ends.
+  double calibration_start_s = 0.2;
+  double calibration_end_s = 1.8;
+  CalibrationParams calibration;
+  // A board with no report for longer than this inside the calibration window is silent, s. The
+  // board reports only on change and a still T-pose changes little: gaps up to 0.73 s were
+  // measured in quiet standing (FACTS.md), so the window uses 1 s rather than the pipeline's
+  // 0.25 s.
+  double calibration_stale_s = 1.0;
+  // Use session.json's calibration when it holds one (weight > 0).
+  bool use_session_calibration = true;
+  // Called about every 1 % with the fraction done (may be empty).
+  std::function<void(double done_fraction)> progress;
+};
+
+struct ReconstructResult {
+  std::vector<PoseRecord> poses;
+  std::vector<float> step_us;      // wall time of each frame's step, microseconds
+  Calibration calibration;
+  long dropped_samples = 0;        // board samples the resampler dropped (NaN, negative, late)
+};
+
+// Calibrates the session: session.json's calibration when present and wanted, else the T-pose
+// window of the board stream. Throws ReconstructError (no board samples, a window the calibration
+// rejects, with its reason).
+Calibration calibrate_session(const Session& session, const ReconstructOptions& options);
+
+// Reconstructs every frame from the first board sample to the last sample of any stream. A board
+// that goes silent gives flagged frames (kPoseNoLeftBoard / kPoseNoRightBoard) with its last load
+// held; NaN samples are dropped and their frames flagged kPoseBadSample. Throws ReconstructError
+// for a session without board samples or without a usable calibration, and std::invalid_argument
+// when the models do not fit the method.
+ReconstructResult reconstruct_session(const Session& session, const TrainedModels& models,
+                                      const ReconstructOptions& options);
+
+// The p-th percentile (0..100) of a set of step times, by the nearest rank; 0 for an empty set.
+double percentile(std::vector<float> values, double p);
+
+}  // namespace forcecap

@@ -1,0 +1,247 @@
+// Training data from sessions with truth, training of every learned part, the model files.
+#include "recon/training.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <stdexcept>
+
+#include "recon/calibration.h"
+#include "recon/cascor.h"
+#include "recon/humanoid.h"
+#include "recon/resample.h"
+
+namespace forcecap {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// nearest truth record to t, advancing *i over a time-ordered stream
+const TruthRecord& nearest_truth(const std::vector<TruthRecord>& truth, double t, std::size_t* i) {
+  while (*i + 1 < truth.size() && std::abs(truth[*i + 1].t - t) <= std::abs(truth[*i].t - t)) ++*i;
+  return truth[*i];
+}
+
+// qpos column of each name in the session's qpos layout
+std::vector<int> columns_of(const Session& s, const std::vector<std::string>& names,
+                            const std::string& prefix) {
+  std::vector<int> cols;
+  for (const std::string& n : names) {
+    const auto it = std::find(s.meta.qpos_names.begin(), s.meta.qpos_names.end(), prefix + n);
+    if (it == s.meta.qpos_names.end()) {
+      throw std::invalid_argument("session '" + s.meta.scenario + "': truth has no column " +
+                                  prefix + n);
+    }
+    cols.push_back(static_cast<int>(it - s.meta.qpos_names.begin()));
+  }
+  return cols;
+}
+
+std::string suite_description(const TrainingSet& set) {
+  std::string d;
+  for (std::size_t i = 0; i < set.names.size(); ++i) {
+    d += (i ? ", " : "") + set.names[i] + " (seed " + std::to_string(set.seeds[i]) + ")";
+  }
+  return d;
+}
+
+nlohmann::json cascor_options_json(const CascorOptions& o) {
+  return {{"max_hidden", o.max_hidden},
+          {"pool_size", o.pool_size},
+          {"candidate_epochs", o.candidate_epochs},
+          {"candidate_learning_rate", o.candidate_learning_rate},
+          {"ridge", o.ridge},
+          {"validation_fraction", o.validation_fraction},
+          {"patience", o.patience},
+          {"min_relative_gain", o.min_relative_gain},
+          {"seed", o.seed}};
+}
+
+void write_text(const fs::path& file, const std::string& text) {
+  std::ofstream out(file, std::ios::binary);
+  out << text;
+  if (!out) throw ModelFileError(file, "cannot write");
+}
+
+}  // namespace
+
+TrainingSet build_training_set(const std::vector<Session>& sessions, const TrainingOptions& options) {
+  TrainingSet set;
+  const double rate = options.reconstruct.pipeline.rate_hz;
+  const double dt = 1.0 / rate;
+  const Humanoid reference = make_humanoid(Subject{});
+  for (const HumanoidJoint& j : reference.joints) set.joint_names.push_back(j.name);
+
+  // every (session, truth record) pair, for the evenly spaced pose examples
+  std::vector<std::pair<std::size_t, std::size_t>> pose_rows;
+  std::vector<std::vector<int>> hinge_cols;
+  for (std::size_t si = 0; si < sessions.size(); ++si) {
+    const Session& s = sessions[si];
+    if (s.truth.size() < 4) {
+      throw std::invalid_argument("session '" + s.meta.scenario + "': no truth to train on");
+    }
+    set.names.push_back(s.meta.scenario);
+    set.seeds.push_back(s.meta.seed);
+    const Calibration cal = calibrate_session(s, options.reconstruct);
+
+    // the pipeline's frame clock over the span that has truth
+    double t_first = std::numeric_limits<double>::infinity();
+    for (const BoardSample& b : s.boards)
+      if (std::isfinite(b.t)) t_first = std::min(t_first, b.t);
+    const long k0 = static_cast<long>(std::ceil(t_first / dt - 1e-9));
+    const long k1 = static_cast<long>(std::floor(s.truth.back().t / dt + 1e-9));
+    ResampleParams rp = options.reconstruct.pipeline.resample;
+    rp.rate_hz = rate;
+    const std::vector<ResampledFrame> frames =
+        resample_stream(rp, s.boards, static_cast<double>(k0) * dt, static_cast<double>(k1) * dt);
+
+    // COM sequence: loads of frame k with the true COM of frame k - 1
+    ComSequence seq;
+    seq.body_weight_n = cal.weight_n;
+    std::size_t ti = 0;
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      FrameLoads loads{};
+      for (int b = 0; b < kNumBoards; ++b) {
+        const auto tared = tared_load(cal, b, frames[k].load[b]);
+        for (int c = 0; c < kNumCorners; ++c) loads[kNumCorners * b + c] = tared[c];
+      }
+      seq.loads.push_back(loads);
+      seq.com.push_back(nearest_truth(s.truth, frames[k].t - dt, &ti).com);
+    }
+    set.com.push_back(std::move(seq));
+
+    hinge_cols.push_back(columns_of(s, set.joint_names, "q_"));
+    for (std::size_t r = 0; r < s.truth.size(); ++r) pose_rows.emplace_back(si, r);
+
+    // Wiimote arm sequences: true arm angles on the frame clock and that hand's IMU samples
+    for (int hand = 0; hand < 2; ++hand) {
+      ArmSequence arm;
+      arm.hand = hand;
+      arm.dt = dt;
+      for (const ImuSample& m : s.imu)
+        if (m.hand == hand && std::isfinite(m.t) && m.accel.allFinite() && m.gyro.allFinite())
+          arm.imu.push_back(m);
+      if (arm.imu.empty()) continue;
+      std::vector<std::string> names;
+      for (const char* n : arm_joint_names(hand)) names.emplace_back(n);
+      const std::vector<int> cols = columns_of(s, names, "q_");
+      arm.t0 = frames.empty() ? 0 : frames.front().t;
+      std::size_t ai = 0;
+      for (const ResampledFrame& f : frames) {
+        const TruthRecord& tr = nearest_truth(s.truth, f.t, &ai);
+        ArmAngles q;
+        for (int j = 0; j < kArmJoints; ++j) q(j) = tr.qpos(cols[static_cast<std::size_t>(j)]);
+        arm.q.push_back(q);
+      }
+      set.arms.push_back(std::move(arm));
+    }
+  }
+
+  // pose examples: pose_examples_s worth of frames, evenly spaced over every truth frame
+  const std::size_t total = pose_rows.size();
+  const std::size_t wanted = std::min(
+      total, static_cast<std::size_t>(std::llround(options.pose_examples_s * rate)));
+  set.poses.resize(static_cast<Eigen::Index>(wanted),
+                   static_cast<Eigen::Index>(set.joint_names.size()));
+  for (std::size_t i = 0; i < wanted; ++i) {
+    const auto [si, r] = pose_rows[i * total / wanted];
+    const TruthRecord& tr = sessions[si].truth[r];
+    for (std::size_t j = 0; j < set.joint_names.size(); ++j)
+      set.poses(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = tr.qpos(hinge_cols[si][j]);
+  }
+  return set;
+}
+
+TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
+                        const std::function<void(const std::string&)>& progress) {
+  const auto say = [&](const std::string& line) {
+    if (progress) progress(line);
+  };
+  TrainedSet out;
+  const std::string suite = suite_description(set);
+
+  // horizontal COM nets
+  say("horizontal COM nets: " + std::to_string(set.com.size()) + " sequences");
+  ComTrainOptions com = options.com;
+  com.cascor.description = "horizontal COM net, trained on " + suite;
+  out.com_nets = train_com_horizontal(set.com, com);
+  say("horizontal COM nets: " + std::to_string(out.com_nets.net[0].n_hidden()) + " / " +
+      std::to_string(out.com_nets.net[1].n_hidden()) + " hidden units (x / y)");
+
+  // pose space
+  PoseSpaceOptions ps = options.pose_space;
+  ps.description = std::to_string(set.poses.rows()) + " example poses (" +
+                   std::to_string(options.pose_examples_s) + " s) evenly spaced over " + suite;
+  out.pose_space = fit_pose_space(set.poses, set.joint_names, ps);
+  say("pose space: " + std::to_string(out.pose_space.n_kept()) + " of " +
+      std::to_string(out.pose_space.n_dof()) + " components");
+
+  // Wiimote arm nets, when both hands have IMU data
+  bool both = false;
+  for (int hand = 0; hand < 2; ++hand) {
+    bool any = false;
+    for (const ArmSequence& a : set.arms) any = any || a.hand == hand;
+    both = hand == 0 ? any : both && any;
+  }
+  if (options.train_arm_nets && both) {
+    WiimoteArmNets arms;
+    arms.frame_dt = 1.0 / options.reconstruct.pipeline.rate_hz;
+    for (int hand = 0; hand < 2; ++hand) {
+      say(std::string("Wiimote arm net, ") + (hand == 0 ? "left" : "right"));
+      ArmTrainOptions ao = options.arms;
+      ao.cascor.description = "Wiimote arm net, trained on " + suite;
+      arms.net[static_cast<std::size_t>(hand)] = train_arm_net(set.arms, hand, ao);
+    }
+    out.arm_nets = std::move(arms);
+  }
+
+  // manifest
+  nlohmann::json training = nlohmann::json::array();
+  for (std::size_t i = 0; i < set.names.size(); ++i) {
+    training.push_back({{"scenario", set.names[i]},
+                        {"seed", set.seeds[i]},
+                        {"frames", set.com[i].loads.size()}});
+  }
+  nlohmann::json files = {
+      {"com_nets.json",
+       {{"x", cascor_checksum(out.com_nets.net[0])}, {"y", cascor_checksum(out.com_nets.net[1])}}},
+      {"pose_space.json", pose_space_checksum(out.pose_space)}};
+  if (out.arm_nets) {
+    files["arm_nets.json"] = {{"left", cascor_checksum(out.arm_nets->net[0])},
+                              {"right", cascor_checksum(out.arm_nets->net[1])}};
+  }
+  const ReconstructOptions& r = options.reconstruct;
+  out.manifest = {
+      {"format", "forcecap.trained_models"},
+      {"version", 1},
+      {"training_set", training},
+      {"files", files},
+      {"options",
+       {{"rate_hz", r.pipeline.rate_hz},
+        {"calibration_window_s", {r.calibration_start_s, r.calibration_end_s}},
+        {"pose_examples_s", options.pose_examples_s},
+        {"pose_space", {{"variance_fraction", options.pose_space.variance_fraction},
+                        {"max_components", options.pose_space.max_components}}},
+        {"com_nets", {{"cascor", cascor_options_json(options.com.cascor)},
+                      {"feedback_passes", options.com.feedback_passes},
+                      {"max_drift_m", options.com.max_drift_m}}},
+        {"arm_nets", {{"trained", out.arm_nets.has_value()},
+                      {"cascor", cascor_options_json(options.arms.cascor)},
+                      {"feedback_passes", options.arms.feedback_passes},
+                      {"max_drift_rad", options.arms.max_drift_rad}}}}}};
+  return out;
+}
+
+void write_trained_models(const TrainedSet& trained, const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw ModelFileError(dir, "cannot create directory: " + ec.message());
+  save_com_horizontal_nets(trained.com_nets, dir / "com_nets.json");
+  save_pose_space(trained.pose_space, dir / "pose_space.json");
+  if (trained.arm_nets) save_wiimote_arm_nets(*trained.arm_nets, dir / "arm_nets.json");
+  write_text(dir / "manifest.json", trained.manifest.dump(1) + "\n");
+}
+
+}  // namespace forcecap
