@@ -14,6 +14,8 @@ namespace forcecap {
 
 namespace {
 
+constexpr double kMinShare = 0.05;  // least weight of a planned foot's shear and moments
+
 Eigen::Map<const Eigen::Vector3d> vec3(const mjtNum* p) { return Eigen::Map<const Eigen::Vector3d>(p); }
 
 // world-from-local rotation of a body (MuJoCo stores xmat row-major)
@@ -210,27 +212,36 @@ void TrackingController::step(const mjModel* m, mjData* d) {
     map[f].setIdentity();
     map[f].block<3, 3>(3, 0) = cross;
   }
-  // minimum-norm split over the given feet; inverse weights: forces 1, moments lever^2
+  // minimum-norm split over the given feet; inverse weights: vertical force 1, shear `share`,
+  // moments lever^2 x share, where share is the foot's part of the vertical load (friction and
+  // the COP range scale with the normal force: a nearly unloaded foot cannot hold shear or moment)
   std::array<Eigen::Matrix<double, 6, 1>, 2> foot_wrench;
-  const auto split = [&](const std::array<bool, 2>& feet) {
+  const auto split = [&](const std::array<bool, 2>& feet, const std::array<double, 2>& share) {
     Eigen::Matrix<double, 6, 6> gram = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 6> inv_weight = Eigen::Matrix<double, 6, 6>::Identity();
-    inv_weight.block<3, 3>(3, 3) *= lever2;
+    std::array<Eigen::Matrix<double, 6, 1>, 2> inv_weight;
     for (int f = 0; f < 2; ++f) {
-      if (feet[f]) gram += map[f] * inv_weight * map[f].transpose();
+      inv_weight[f] << share[f], share[f], 1.0, lever2 * share[f], lever2 * share[f], lever2 * share[f];
+      if (feet[f]) gram += map[f] * inv_weight[f].asDiagonal() * map[f].transpose();
     }
     const Eigen::Matrix<double, 6, 1> multiplier = gram.ldlt().solve(wrench);
     for (int f = 0; f < 2; ++f) {
       foot_wrench[f].setZero();
-      if (feet[f]) foot_wrench[f] = inv_weight * map[f].transpose() * multiplier;
+      if (feet[f]) foot_wrench[f] = inv_weight[f].asDiagonal() * map[f].transpose() * multiplier;
     }
   };
   std::array<bool, 2> feet = support_now_;
-  if (feet[0] || feet[1]) split(feet);
+  if (feet[0] || feet[1]) split(feet, {1.0, 1.0});
+  // second pass: shear and moments in proportion to the vertical load of the first
+  if (feet[0] && feet[1]) {
+    const double f0 = std::max(foot_wrench[0](2), 0.0), f1 = std::max(foot_wrench[1](2), 0.0);
+    if (f0 + f1 > 0) {
+      split(feet, {std::max(kMinShare, f0 / (f0 + f1)), std::max(kMinShare, f1 / (f0 + f1))});
+    }
+  }
   // feet only push: a foot planned to pull leaves the other to carry everything
   if (feet[0] && feet[1] && std::min(foot_wrench[0](2), foot_wrench[1](2)) < 0) {
     feet[foot_wrench[0](2) < foot_wrench[1](2) ? 0 : 1] = false;
-    split(feet);
+    split(feet, {1.0, 1.0});
   }
 
   for (int f = 0; f < 2; ++f) {

@@ -47,8 +47,9 @@ constexpr double kFootTolerance = 1e-3;  // m: a stance foot further off its tar
 constexpr double kShiftS = 1.3;
 constexpr double kStepStartS = 1.85;
 constexpr double kStepS = 1.2;
-constexpr double kShareS = 1.1;
+constexpr double kShareS = 1.3;
 constexpr double kPauseS = 0.25;
+constexpr double kSharedFraction = 0.3;  // of the way from the stance foot to the floor foot
 constexpr double kStepClearance = 0.04;  // m: a stepping sole passes this far above the plate top
 constexpr double kMinPlannedShare = 0.075;  // a foot with less of the weight leaves the support plan
 
@@ -297,7 +298,7 @@ Eigen::Vector3d foot_transfer(const Eigen::Vector3d& from, const Eigen::Vector3d
 // side is the moving foot: weight to the other foot, a pause, the step to the floor, the weight
 // shared as soon as the foot is down, then back: the weight off the floor foot, a pause, the step
 // onto the board and the weight back at once (the minimum duration, 9 s, holds the shared weight
-// for 0.45 s)
+// for 0.05 s)
 Pose step_off(const Stage& st, const MotionSegment& seg, double u) {
   Pose p = st.neutral();
   const int m = side_index(segment_word(seg, "side")), s = 1 - m;
@@ -305,7 +306,7 @@ Pose step_off(const Stage& st, const MotionSegment& seg, double u) {
   const Eigen::Vector3d floor = st.floor_foot(m, segment_word(seg, "direction") == "out");
   const Eigen::Vector3d board = st.board_foot(m);
   const Eigen::Vector2d stance = st.board_foot(s).head<2>();
-  const Eigen::Vector2d shared = 0.5 * (stance + floor.head<2>());
+  const Eigen::Vector2d shared = stance + kSharedFraction * (floor.head<2>() - stance);
   // lift-off and touch-down of both steps
   const double off1 = kStepStartS, down1 = off1 + kStepS;
   const double down2 = d - kStepStartS, off2 = down2 - kStepS;
@@ -318,7 +319,7 @@ Pose step_off(const Stage& st, const MotionSegment& seg, double u) {
   // the moving foot leaves the support plan once almost all the weight has left it (a foot kept
   // in the plan with almost no load cannot realize its planned shear, and the unbalanced roll
   // tipped the trunk) and joins it again the moment it touches down, before any weight comes to it
-  const double share = 0.5 * (1 - to_stance) + 0.5 * to_shared;
+  const double share = 0.5 * (1 - to_stance) + kSharedFraction * to_shared;
   const bool planned = u < off1 ? share > kMinPlannedShare
                      : u < down1 ? false
                      : u < 0.5 * d ? true
