@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -152,6 +153,33 @@ TEST(Reference, StepOffPutsTheFootOnTheFloorBesideTheBoard) {
   set_state(f.model, f.data, f.ref.qpos.back());
   EXPECT_LT((site_position(f.model, f.data, f.model.site("lfoot")) -
              Eigen::Vector3d(s.boards[0].x, s.boards[0].y, kBoardSurfaceHeight)).norm(), 1e-3);
+}
+
+TEST(Reference, SteppingSoleClearsThePlateAndTheStepIsSmooth) {
+  const Scenario s = scenario("  - {type: step_off, duration: 9, side: left, direction: out}\n");
+  Fixture f(s);
+  const double top = kBoardSurfaceHeight, inner_half = 0.5 * kBoardPlateSizeY;
+  double lowest_over_plate = INFINITY, highest = -INFINITY, worst = 0;
+  for (std::size_t k = 0; k < f.ref.qpos.size(); ++k) {
+    set_state(f.model, f.data, f.ref.qpos[k]);
+    const Eigen::Vector3d foot = site_position(f.model, f.data, f.model.site("lfoot"));
+    highest = std::max(highest, foot.z());
+    // any part of the sole above the left plate (it moves along +y, out of the board)
+    if (foot.y() - 0.5 * f.humanoid.foot_width < s.boards[0].y + inner_half) {
+      lowest_over_plate = std::min(lowest_over_plate, foot.z());
+    }
+    if (k > 0 && k + 1 < f.ref.qpos.size()) {
+      const Eigen::VectorXd dd = f.ref.qpos[k + 1] - 2 * f.ref.qpos[k] + f.ref.qpos[k - 1];
+      worst = std::max(worst, dd.cwiseAbs().maxCoeff());
+    }
+  }
+  std::printf("step_off: sole over the plate at least %.4f m, highest %.4f m, second difference %.5f\n",
+              lowest_over_plate, highest, worst);
+  // the sole never dips below the plate top while any of it is over the plate, and the step
+  // lifts it by the clearance (4 cm above the top)
+  EXPECT_GT(lowest_over_plate, top - 1e-3);
+  EXPECT_NEAR(highest, top + 0.04, 2e-3);
+  EXPECT_LT(worst, 8e-3);
 }
 
 TEST(Reference, StartsInTPoseAndIsSmooth) {
