@@ -520,7 +520,10 @@ void check_segment(const Scenario& scenario, const MotionSegment& seg) {
   if (spec == nullptr) fail("unknown motion type");
   if (!(seg.duration >= spec->min_duration) || seg.duration > 600)
     fail("duration must be between " + std::to_string(spec->min_duration) + " and 600 s");
-  for (const auto& [name, value] : seg.params) {
+  for (const auto& entry : seg.params) {
+    // named copies: lambdas may not capture structured bindings before C++20 in clang 14
+    const std::string& name = entry.first;
+    const double value = entry.second;
     const auto p = std::find_if(spec->params.begin(), spec->params.end(),
                                 [&](const PrimitiveParam& q) { return q.name == name; });
     const auto w = std::find_if(spec->words.begin(), spec->words.end(),
@@ -530,7 +533,9 @@ void check_segment(const Scenario& scenario, const MotionSegment& seg) {
       fail("parameter '" + name + "' out of range");
     if (!std::isfinite(value)) fail("parameter '" + name + "' is not finite");
   }
-  for (const auto& [name, value] : seg.text) {
+  for (const auto& entry : seg.text) {
+    const std::string& name = entry.first;
+    const std::string& value = entry.second;
     const auto w = std::find_if(spec->words.begin(), spec->words.end(),
                                 [&](const PrimitiveWord& q) { return q.name == name; });
     if (w == spec->words.end()) fail("unknown parameter '" + name + "'");
