@@ -179,6 +179,7 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
   BodyData data(body_);
   set_state(body_, data, initial_pose_);
   initial_com_ = com(body_, data);
+  initial_com_.z() += options_.stance_com_offset_m;
   const std::array<const char*, kNumBoards> sole = {"lfoot", "rfoot"};
   const std::array<const char*, kNumBoards> heel = {"lheel", "rheel"};
   const std::array<const char*, kNumBoards> toe = {"ltoe", "rtoe"};
@@ -238,6 +239,7 @@ void Pipeline::reset() {
   com_xy_prev_ = c0;
   vel_xy_.setZero();
   nets_reanchored_ = 0;
+  l_low_.setZero();
   first_frame_ = true;
   have_hand_ = false;
   have_skeleton_ = false;
@@ -339,19 +341,20 @@ void Pipeline::compute(const FrameInput& in) {
   // vertical COM (Eq. 2)
   vertical_.step(fz[0] + fz[1]);
   const ComVerticalState& vz = vertical_.state();
+  const double c_z = vz.c;
 
   // horizontal COM: the ZMP filter always runs (its acceleration feeds Eq. 3), the nets when used
   ComHorizontalPhysicsInput pin;
   pin.cop = cop;
   pin.fz = fz;
-  pin.com_z = vz.c - kBoardSurfaceHeight;
+  pin.com_z = c_z - kBoardSurfaceHeight;
   pin.com_z_acc = vz.a;
   physics_.step(pin);
   const ComHorizontalPhysicsState& ps = physics_.state();
-  com_physics_ << ps.c, vz.c;
+  com_physics_ << ps.c, c_z;
   if (nets_) {
     if (first_frame_) nets_->reset(ps.c, loads);
-    com_nets_ << nets_->step(loads, vz.c), vz.c;
+    com_nets_ << nets_->step(loads, c_z), c_z;
     if (!com_nets_.allFinite() || (com_nets_.head<2>() - ps.c).norm() > o.nets_max_gap_m) {
       nets_->reset(ps.c, loads);
       com_nets_ = com_physics_;
@@ -376,7 +379,7 @@ void Pipeline::compute(const FrameInput& in) {
     vel_xy_ += alpha * ((c_xy - com_xy_prev_) / dt_ - vel_xy_);
   }
   com_xy_prev_ = c_xy;
-  const Eigen::Vector3d c(c_xy.x(), c_xy.y(), vz.c);
+  const Eigen::Vector3d c(c_xy.x(), c_xy.y(), c_z);
   const double mass = cal.mass_kg;
 
   // angular momentum about the COM (Eq. 3)
@@ -386,6 +389,11 @@ void Pipeline::compute(const FrameInput& in) {
   ain.com = c;
   ain.com_acc << ps.a, vz.a;
   angular_.step(ain);
+  Eigen::Vector3d l = angular_.state().l;
+  if (o.angular_momentum_highpass_s > 0) {
+    l_low_ += dt_ / (o.angular_momentum_highpass_s + dt_) * (l - l_low_);
+    l -= l_low_;
+  }
 
   // feet
   FeetInput fin;
@@ -410,7 +418,7 @@ void Pipeline::compute(const FrameInput& in) {
   targets_.dt = dt_;
   targets_.com = c;
   targets_.linear_momentum << mass * vel_xy_, mass * vz.v;
-  targets_.angular_momentum = angular_.state().l;
+  targets_.angular_momentum = l;
   targets_.angular_momentum_weight = o.angular_momentum ? 1.0 : 0.0;
   for (int b = 0; b < kNumBoards; ++b) {
     const FootState& f = feet.foot[b];
@@ -436,7 +444,7 @@ void Pipeline::compute(const FrameInput& in) {
   out_.qpos = q;
   out_.com = c;
   out_.p = targets_.linear_momentum;
-  out_.l = angular_.state().l;
+  out_.l = l;
   out_.lfoot = feet.foot[0].pos;
   out_.rfoot = feet.foot[1].pos;
   out_.lcontact = feet.foot[0].contact;

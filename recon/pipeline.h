@@ -58,6 +58,17 @@ struct PipelineOptions {
   // Weight of the nets in the fusion blend. 0.5: on the train suite the two estimators' errors
   // are of the same size and weakly correlated, so the even blend is close to the best fixed one.
   double fusion_net_weight = 0.5;
+  // Standing COM height minus that of the straight-legged T-pose, m: a subject stands with soft
+  // knees. Measured on scenarios/train: the truth's T-pose COM sits 2.0 cm below the body
+  // model's straight-legged one.
+  double stance_com_offset_m = -0.02;
+  // Time constant of a high-pass on the integrated angular momentum, s (0: off). Eq. 3 turns a
+  // horizontal COM error into a torque bias (1 cm at 700 N is 7 N m), above the decay's stillness
+  // threshold during motion, so the integral ramps without bound (74 kg m^2/s RMS on one-leg
+  // standing) and the IK twists the body to follow it; the high-pass keeps the swings of L and
+  // bounds a constant bias b to b * tau. 0.2 s: on scenarios/train (paper method) MPJPE averaged
+  // 27.7 cm without it, 22.4 cm at 0.2 s, 24.4 cm at 0.5 s, 26.2 cm at 1.5 s.
+  double angular_momentum_highpass_s = 0.2;
   // The nets' closed loop is re-anchored to the ZMP filter's estimate when the two differ by more
   // than this, m, or the nets' output is not finite: a net that runs away on loads unlike its
   // training data (a board lost, a jump) recovers instead of taking the pose with it. 10 cm is
@@ -128,7 +139,8 @@ class PipelineModel {
   // The starting pose (size nq): T-pose, soles on the board surface, the pelvis above the middle
   // of the calibrated feet.
   const Eigen::VectorXd& initial_pose() const { return initial_pose_; }
-  // COM of the initial pose, world, m.
+  // COM at the start, world, m: horizontally that of the initial pose, vertically the standing
+  // height (the initial pose's plus stance_com_offset_m).
   const Eigen::Vector3d& initial_com() const { return initial_com_; }
   // Heel and toe site of foot b (0 left) minus its sole-centre site in the initial pose, m: the
   // feet stage's sole-centre targets become heel and toe targets by these offsets (the feet keep
@@ -231,6 +243,7 @@ class Pipeline {
   Eigen::Vector2d com_xy_prev_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d vel_xy_ = Eigen::Vector2d::Zero();
   long nets_reanchored_ = 0;
+  Eigen::Vector3d l_low_ = Eigen::Vector3d::Zero();  // low-passed integral of Eq. 3
   bool first_frame_ = true;
   double last_t_ = 0;
   // latest valid samples of the hand tracker and the skeleton, and this frame's valid IMU samples
