@@ -1,0 +1,259 @@
+// Tests of the streaming pipeline on a short simulated session (3 s T-pose, 3 s weight shift):
+// no heap allocation per frame, clear errors and flags for bad input, single-board mode, and
+// Eq. 3 angular momentum against the rig's truth.
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <Eigen/Core>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "recon/pipeline.h"
+#include "recon/reconstruct.h"
+#include "recon/training.h"
+#include "sim/rig.h"
+#include "sim/scenario.h"
+#include "tests/recon/alloc_counter.h"
+
+namespace forcecap {
+namespace {
+
+// RMSE of the reconstructed angular momentum about the COM, kg m^2/s: measured 2.34 with the
+// small nets trained below, plus 25 %.
+constexpr double kAngularMomentumTolerance = 2.9;
+
+// the simulated session, trained models and calibration shared by every test
+struct Fixture {
+  Session session;
+  TrainedModels models;
+  Calibration calibration;
+};
+
+const Fixture& fixture() {
+  static const std::unique_ptr<Fixture> f = [] {
+    auto out = std::make_unique<Fixture>();
+    Scenario scenario;
+    scenario.name = "pipeline_test_weight_shift";
+    scenario.calibration_s = 3.0;
+    MotionSegment shift;
+    shift.type = "weight_shift";
+    shift.duration = 3.0;
+    shift.params["amplitude"] = 0.3;
+    shift.params["rate"] = 0.4;
+    scenario.motion.push_back(shift);
+    scenario.seed = 11;
+    out->session = simulate_scenario(scenario);
+
+    // small nets and a pose space from the session itself: enough to run every stage
+    TrainingOptions topt;
+    topt.com.cascor.max_hidden = 2;
+    topt.com.cascor.pool_size = 2;
+    topt.com.cascor.candidate_epochs = 40;
+    topt.train_arm_nets = false;
+    const TrainingSet set = build_training_set({out->session}, topt);
+    const TrainedSet trained = train_models(set, topt);
+    out->models.com_nets = trained.com_nets;
+    out->models.pose_space = trained.pose_space;
+    out->calibration = calibrate_session(out->session, ReconstructOptions{});
+    return out;
+  }();
+  return *f;
+}
+
+// every sample of the session replayed `times` times back to back, and the frames over them
+struct Replay {
+  std::vector<BoardSample> boards;
+  std::vector<HandSample> hands;
+  std::vector<FrameInput> frames;
+};
+
+Replay make_replay(const Session& s, int times, double dt) {
+  Replay r;
+  const double span = std::ceil((s.boards.back().t + dt) / dt) * dt;
+  for (int k = 0; k < times; ++k) {
+    for (BoardSample b : s.boards) {
+      b.t += k * span;
+      r.boards.push_back(b);
+    }
+    for (HandSample h : s.hands) {
+      h.t += k * span;
+      r.hands.push_back(h);
+    }
+  }
+  std::size_t nb = 0, nh = 0;
+  const long frames = static_cast<long>(std::floor(times * span / dt)) - 1;
+  for (long k = 1; k <= frames; ++k) {
+    FrameInput in;
+    in.t = static_cast<double>(k) * dt;
+    const std::size_t b0 = nb, h0 = nh;
+    while (nb < r.boards.size() && r.boards[nb].t <= in.t) ++nb;
+    while (nh < r.hands.size() && r.hands[nh].t <= in.t) ++nh;
+    in.boards = nb > b0 ? &r.boards[b0] : nullptr;
+    in.board_count = static_cast<int>(nb - b0);
+    in.hands = nh > h0 ? &r.hands[h0] : nullptr;
+    in.hand_count = static_cast<int>(nh - h0);
+    r.frames.push_back(in);
+  }
+  return r;
+}
+
+void expect_finite(const std::vector<PoseRecord>& poses) {
+  for (const PoseRecord& p : poses) {
+    ASSERT_TRUE(p.qpos.allFinite()) << "t = " << p.t;
+    ASSERT_TRUE(p.com.allFinite()) << "t = " << p.t;
+    ASSERT_TRUE(p.l.allFinite()) << "t = " << p.t;
+  }
+}
+
+TEST(PipelineTest, MethodStrings) {
+  EXPECT_EQ(parse_method("paper").com, PipelineOptions::HorizontalCom::kNets);
+  const PipelineOptions o = parse_method("physics_com+no_cleanup+gauss_newton+kinect");
+  EXPECT_EQ(o.com, PipelineOptions::HorizontalCom::kPhysics);
+  EXPECT_FALSE(o.footskate_cleanup);
+  EXPECT_EQ(o.ik, PipelineOptions::Ik::kGaussNewton);
+  EXPECT_EQ(o.hands, PipelineOptions::Hands::kKinect);
+  EXPECT_FALSE(parse_method("no_angmom").angular_momentum);
+  EXPECT_THROW(parse_method("paper+fast"), std::invalid_argument);
+  EXPECT_THROW(parse_method(""), std::invalid_argument);
+}
+
+// thousands of frames of the nets + Fibonacci pipeline (without the nlopt cleanup, which
+// allocates inside nlopt) allocate nothing on the heap
+TEST(PipelineTest, StepAllocatesNothing) {
+  const Fixture& f = fixture();
+  for (const char* method : {"paper+no_cleanup", "physics_com+no_cleanup+gauss_newton",
+                             "fusion_com+no_cleanup"}) {
+    const PipelineOptions options = parse_method(method);
+    const PipelineModel model(f.session.meta.subject, f.calibration, f.models.com_nets,
+                              f.models.pose_space, std::nullopt, options);
+    Pipeline pipeline(model);
+    const Replay replay = make_replay(f.session, 5, model.dt());
+    ASSERT_GT(replay.frames.size(), 2500u);
+    for (int k = 0; k < 10; ++k) pipeline.step(replay.frames[static_cast<std::size_t>(k)]);
+    const long before = testing::allocation_count();
+    Eigen::internal::set_is_malloc_allowed(false);
+    for (std::size_t k = 10; k < replay.frames.size(); ++k) pipeline.step(replay.frames[k]);
+    Eigen::internal::set_is_malloc_allowed(true);
+    EXPECT_EQ(testing::allocation_count() - before, 0) << method;
+    EXPECT_TRUE(pipeline.pose().qpos.allFinite()) << method;
+    EXPECT_EQ(pipeline.timing_count(),
+              std::min<int>(kPipelineTimingFrames, static_cast<int>(replay.frames.size())));
+  }
+}
+
+TEST(PipelineTest, SessionWithoutBoardsIsAClearError) {
+  Session s = fixture().session;
+  s.boards.clear();
+  try {
+    reconstruct_session(s, fixture().models, ReconstructOptions{});
+    FAIL() << "no error";
+  } catch (const ReconstructError& e) {
+    EXPECT_NE(std::string(e.what()).find("no balance-board samples"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PipelineTest, BoardSilentMidSessionIsFlagged) {
+  Session s = fixture().session;
+  std::vector<BoardSample> kept;
+  for (const BoardSample& b : s.boards)
+    if (!(b.board == 0 && b.t > 4.0)) kept.push_back(b);
+  s.boards = kept;
+  ReconstructOptions options;
+  options.pipeline = parse_method("paper+no_cleanup");
+  const ReconstructResult r = reconstruct_session(s, fixture().models, options);
+  expect_finite(r.poses);
+  int flagged = 0, late = 0;
+  for (const PoseRecord& p : r.poses) {
+    if (p.t > 4.3) {
+      ++late;
+      if (p.flags & kPoseNoLeftBoard) ++flagged;
+    }
+    if (p.t < 3.9) {
+      EXPECT_FALSE(p.flags & kPoseNoLeftBoard) << p.t;
+    }
+  }
+  EXPECT_GT(late, 100);
+  EXPECT_EQ(flagged, late);
+}
+
+TEST(PipelineTest, NanSamplesAreFlagged) {
+  Session s = fixture().session;
+  std::vector<double> bad_times;
+  long bad_boards = 0;
+  for (std::size_t i = 400; i < s.boards.size(); i += 97) {
+    s.boards[i].load[kBR] = std::nan("");
+    bad_times.push_back(s.boards[i].t);
+    ++bad_boards;
+  }
+  s.hands[300].left.x() = std::nan("");
+  bad_times.push_back(s.hands[300].t);
+  ReconstructOptions options;
+  options.pipeline = parse_method("paper+no_cleanup");
+  const ReconstructResult r = reconstruct_session(s, fixture().models, options);
+  expect_finite(r.poses);
+  const double dt = 1.0 / options.pipeline.rate_hz;
+  for (double t : bad_times) {
+    // the frame that closes over the sample
+    const PoseRecord* hit = nullptr;
+    for (const PoseRecord& p : r.poses)
+      if (p.t >= t - 1e-9 && p.t < t + dt - 1e-9) hit = &p;
+    ASSERT_NE(hit, nullptr) << t;
+    EXPECT_TRUE(hit->flags & kPoseBadSample) << t;
+  }
+  EXPECT_EQ(r.dropped_samples, bad_boards);
+}
+
+// the whole load on the left board (the right one reports zero): the balance-study set-up
+TEST(PipelineTest, OneBoardUnderBothFeetRuns) {
+  Session s = fixture().session;
+  std::vector<BoardSample> merged;
+  for (BoardSample b : s.boards) {
+    if (b.board == 0) {
+      for (double& c : b.load) c *= 2;
+    } else {
+      b.load = {0, 0, 0, 0};
+    }
+    merged.push_back(b);
+  }
+  s.boards = merged;
+  ReconstructOptions options;
+  options.pipeline = parse_method("physics_com+no_cleanup");
+  const ReconstructResult r = reconstruct_session(s, fixture().models, options);
+  EXPECT_TRUE(r.calibration.single_board);
+  expect_finite(r.poses);
+  ASSERT_FALSE(r.poses.empty());
+  for (const PoseRecord& p : r.poses) {
+    EXPECT_TRUE(p.lcontact && p.rcontact) << p.t;
+    EXPECT_LT((p.com.head<2>() - r.poses.front().com.head<2>()).norm(), 0.3) << p.t;
+  }
+}
+
+// Eq. 3 integrated by the pipeline against the rig's true angular momentum about the COM
+TEST(PipelineTest, AngularMomentumMatchesTruth) {
+  const Fixture& f = fixture();
+  ReconstructOptions options;
+  options.pipeline = parse_method("paper+no_cleanup");
+  const ReconstructResult r = reconstruct_session(f.session, f.models, options);
+  double err2 = 0, truth2 = 0;
+  int n = 0;
+  std::size_t ti = 0;
+  for (const PoseRecord& p : r.poses) {
+    while (ti + 1 < f.session.truth.size() && f.session.truth[ti + 1].t <= p.t + 1e-9) ++ti;
+    const TruthRecord& tr = f.session.truth[ti];
+    if (std::abs(tr.t - p.t) > 0.005) continue;
+    err2 += (p.l - tr.l).squaredNorm();
+    truth2 += tr.l.squaredNorm();
+    ++n;
+  }
+  ASSERT_GT(n, 400);
+  const double rmse = std::sqrt(err2 / n);
+  const double rms_truth = std::sqrt(truth2 / n);
+  std::printf("angular momentum: RMSE %.4f kg m^2/s, RMS of truth %.4f kg m^2/s\n", rmse, rms_truth);
+  EXPECT_LT(rmse, kAngularMomentumTolerance);
+}
+
+}  // namespace
+}  // namespace forcecap
