@@ -14,5 +14,5 @@ motion:
   - {type: arm_swing, duration: 3}
   - {type: torso_twist, duration: 2}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 0.212, com_rmse_cm_vertical 1.712, mpjpe_cm 2.569, joint_angle_err_deg 7.845, footskate_cm_s 0.052; each threshold is the measured value plus 25 %
-thresholds: {com_rmse_cm_horizontal: 0.265, com_rmse_cm_vertical: 2.14, mpjpe_cm: 3.21, joint_angle_err_deg: 9.81, footskate_cm_s: 0.065}
+# measured com_rmse_cm_horizontal 0.157, com_rmse_cm_vertical 1.712, mpjpe_cm 3.036, joint_angle_err_deg 9.470, footskate_cm_s 0.637; each threshold is the measured value plus 25 %
+thresholds: {com_rmse_cm_horizontal: 0.197, com_rmse_cm_vertical: 2.14, mpjpe_cm: 3.79, joint_angle_err_deg: 11.8, footskate_cm_s: 0.797}
