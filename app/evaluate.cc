@@ -19,6 +19,7 @@
 #include "app/plot_svg.h"
 #include "app/report.h"
 #include "recon/data_paths.h"
+#include "recon/kinect_alone.h"
 #include "recon/reconstruct.h"
 #include "recon/session.h"
 #include "sim/metrics.h"
@@ -31,6 +32,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
+constexpr const char* kKinectAlone = "kinect_alone";
+
 void print_usage() {
   std::printf(
       "usage: forcecap evaluate [SUITE_DIR] [options]\n\n"
@@ -40,7 +43,8 @@ void print_usage() {
       "options:\n"
       "  --suite DIR        the suite (default scenarios/eval)\n"
       "  --method M         reconstruction method (default paper; see below)\n"
-      "  --compare          run every method side by side on the same sessions (all devices on)\n"
+      "  --compare          run every method side by side on the same sessions (all devices on),\n"
+      "                     with the camera-only baseline kinect_alone (no boards; Fig. 7)\n"
       "  --sweep NAME       robustness sweep: noise (board noise x0.5..x4), subjects (sizes not in\n"
       "                     training), board_offset (a board 2 cm off its calibrated place), or all\n"
       "  --json FILE        write the scores (default OUT/evaluation.json)\n"
@@ -112,7 +116,7 @@ Sweep board_offset_sweep() {
 const std::vector<std::string>& compare_methods() {
   static const std::vector<std::string> methods = {
       "paper", "no_angmom", "no_cleanup", "physics_com", "fusion_com", "gauss_newton", "nlopt_full",
-      "wiimote", "kinect"};
+      "wiimote", "kinect", "kinect_alone"};
   return methods;
 }
 
@@ -193,9 +197,15 @@ TaskResult run_task(const Task& task, const std::vector<std::string>& methods, b
   const Humanoid humanoid = make_humanoid(session.meta.subject);
   const BodyModel body(humanoid);
   for (const auto& method : methods) {
-    ReconstructOptions options;
-    options.pipeline = parse_method(method);
-    const ReconstructResult result = reconstruct_session(session, models, options);
+    // "kinect_alone" is the camera-only baseline of the paper's Fig. 7: no boards at all
+    ReconstructResult result;
+    if (method == kKinectAlone) {
+      result = reconstruct_kinect_alone(session, humanoid);
+    } else {
+      ReconstructOptions options;
+      options.pipeline = parse_method(method);
+      result = reconstruct_session(session, models, options);
+    }
     std::string label = method;
     if (!task.variant.label.empty()) label = method == "paper" ? task.variant.label : task.variant.label + "+" + method;
     out.evaluations.push_back(score_one(scenario, session, result, body, label));
@@ -317,7 +327,7 @@ int run_evaluate(const std::vector<std::string>& args) {
   if (s.json.empty()) s.json = s.out / "evaluation.json";
   if (s.report.empty()) s.report = s.out / "report";
   if (s.jobs <= 0) s.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  parse_method(s.method);  // reject a bad method before any work
+  if (s.method != kKinectAlone) parse_method(s.method);  // reject a bad method before any work
 
   std::vector<fs::path> files = list_suite(s.suite);
   if (files.empty()) return usage_error("evaluate", "no *.yaml scenarios in " + s.suite.string());
@@ -390,6 +400,14 @@ int run_evaluate(const std::vector<std::string>& args) {
     const auto rows = compare_rows(compared);
     std::printf("\nmethods side by side (best marked *):\n%s", compare_table(rows).c_str());
     report.extra_sections.push_back({"Methods side by side", compare_table_html(rows)});
+    // the paper's Fig. 7: the camera alone against the camera with the boards, per scenario
+    std::vector<ScenarioEvaluation> camera;
+    for (const auto& ev : compared) {
+      if (ev.method == "kinect" || ev.method == kKinectAlone) camera.push_back(ev);
+    }
+    std::printf("\nKinect with boards (kinect) vs Kinect alone (kinect_alone), per scenario:\n%s",
+                metrics_table(camera).c_str());
+    report.extra_sections.push_back({"Kinect alone vs Kinect with boards (Fig. 7)", metrics_table_html(camera)});
   }
   for (size_t w = 0; w < sweeps.size(); ++w) {
     std::printf("\nsweep %s:\n%s", sweeps[w].name.c_str(), compare_table(compare_rows(swept[w])).c_str());
