@@ -7,6 +7,9 @@ start=$(date +%s)
 bash scripts/install-deps.sh
 bash scripts/build.sh release
 (cd build && ctest --output-on-failure -j "$(nproc)")
+# the report as a person sees it: a short evaluation, opened in headless Chromium
+build/forcecap evaluate scenarios/ci -o build/eval-ci > build/eval-ci.log 2>&1 || { cat build/eval-ci.log; exit 1; }
+bash scripts/check_report.sh build/eval-ci/report/index.html
 bash scripts/build.sh sanitize
 (cd build-san && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   LSAN_OPTIONS=suppressions="$PWD/../tests/lsan.supp" ctest --output-on-failure -j "$(nproc)" -L unit)
