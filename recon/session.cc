@@ -19,12 +19,6 @@ namespace forcecap {
 namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
-SessionError::SessionError(std::string file, int line, std::string reason)
-    : std::runtime_error(file + ":" + std::to_string(line) + ": " + reason),
-      file_(std::move(file)),
-      line_(line),
-      reason_(std::move(reason)) {}
-
 namespace {
 
 constexpr const char* kMetaFile = "session.json";

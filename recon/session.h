@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "recon/file_error.h"
 #include "recon/humanoid.h"
 #include "recon/samples.h"
 
@@ -19,17 +20,9 @@ namespace forcecap {
 inline constexpr int kSessionFormatVersion = 1;
 
 // Error in a session file: names the file, the 1-based line (0 when not line-specific) and why.
-class SessionError : public std::runtime_error {
+class SessionError : public FileError {
  public:
-  SessionError(std::string file, int line, std::string reason);
-  const std::string& file() const { return file_; }
-  int line() const { return line_; }
-  const std::string& reason() const { return reason_; }
-
- private:
-  std::string file_;
-  int line_;
-  std::string reason_;
+  using FileError::FileError;
 };
 
 struct BoardPose {

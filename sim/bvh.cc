@@ -239,12 +239,6 @@ std::string read_file(const std::filesystem::path& path) {
 
 }  // namespace
 
-BvhError::BvhError(std::string file, int line, std::string reason)
-    : std::runtime_error(file + ":" + std::to_string(line) + ": " + reason),
-      file_(std::move(file)),
-      line_(line),
-      reason_(std::move(reason)) {}
-
 int BvhClip::find_joint(const std::string& name) const {
   for (size_t i = 0; i < joints.size(); ++i) {
     if (joints[i].name == name) return static_cast<int>(i);

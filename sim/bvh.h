@@ -12,23 +12,16 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "recon/file_error.h"
 #include "recon/humanoid.h"
 
 namespace forcecap {
 
 // A malformed BVH or joint-map file, or a joint map that does not fit its clip.
 // what() is "FILE:LINE: REASON".
-class BvhError : public std::runtime_error {
+class BvhError : public FileError {
  public:
-  BvhError(std::string file, int line, std::string reason);
-  const std::string& file() const { return file_; }
-  int line() const { return line_; }
-  const std::string& reason() const { return reason_; }
-
- private:
-  std::string file_;
-  int line_;
-  std::string reason_;
+  using FileError::FileError;
 };
 
 // One BVH channel: a translation along or a rotation about a local axis.

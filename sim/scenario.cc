@@ -19,12 +19,6 @@
 
 namespace forcecap {
 
-ScenarioError::ScenarioError(std::string file, int line, std::string reason)
-    : std::runtime_error(file + ":" + std::to_string(line) + ": " + reason),
-      file_(std::move(file)),
-      line_(line),
-      reason_(std::move(reason)) {}
-
 double Scenario::duration() const {
   double total = calibration_s;
   for (const MotionSegment& segment : motion) total += segment.duration;

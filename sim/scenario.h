@@ -10,23 +10,16 @@
 #include <string>
 #include <vector>
 
+#include "recon/file_error.h"
 #include "recon/humanoid.h"
 #include "recon/session.h"
 #include "sim/sensor_config.h"
 
 namespace forcecap {
 
-class ScenarioError : public std::runtime_error {
+class ScenarioError : public FileError {
  public:
-  ScenarioError(std::string file, int line, std::string reason);
-  const std::string& file() const { return file_; }
-  int line() const { return line_; }
-  const std::string& reason() const { return reason_; }
-
- private:
-  std::string file_;
-  int line_;
-  std::string reason_;
+  using FileError::FileError;
 };
 
 // One motion primitive with its parameters (names, meanings and defaults: docs/rig.md and
