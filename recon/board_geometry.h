@@ -1,7 +1,8 @@
 // Balance-board geometry: board frame <-> world, corner loads <-> total force and centre of
 // pressure (FACTS.md). Used by the rig (to make corner loads) and the reconstruction (to read them).
 //
-// Board frame: origin at the centre of the sensor rectangle on the top surface, x to the board's
+// Board frame: origin at the centre of the sensor rectangle (in plan; board_to_world keeps z, so
+// its origin maps to floor level and points on the plate carry kBoardSurfaceHeight), x to the board's
 // right (TR, BR at x = +0.2165), y to its top (TR, TL at y = +0.119), z up. A board at yaw 0 has
 // its top toward the world +x (the subject's front) and its right toward the world -y (the
 // subject's right), so a subject standing on it faces the same way as the board.
@@ -21,7 +22,8 @@ Eigen::Vector2d corner_position(int corner);
 
 // Rotation taking board-frame vectors to the world frame.
 Eigen::Matrix3d board_rotation(const BoardPose& pose);
-// Board-frame point (z up) to world; the board's top surface is at world z = surface_z.
+// Board-frame point (z up) to world. z is carried over unchanged: the board frame's origin is at
+// world z = 0, so callers add kBoardSurfaceHeight for points on the top surface.
 Eigen::Vector3d board_to_world(const BoardPose& pose, const Eigen::Vector3d& p_board);
 Eigen::Vector3d world_to_board(const BoardPose& pose, const Eigen::Vector3d& p_world);
 
