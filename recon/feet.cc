@@ -8,6 +8,20 @@
 
 namespace forcecap {
 
+Eigen::Vector3d foot_forward_on_board(const BoardPose& pose) {
+  // the board axis with the largest world +x component
+  const Eigen::Matrix3d r = board_rotation(pose);
+  Eigen::Vector3d best = r.col(0);
+  for (int axis = 0; axis < 2; ++axis) {
+    for (const double sign : {1.0, -1.0}) {
+      const Eigen::Vector3d d = sign * r.col(axis);
+      if (d.x() > best.x()) best = d;
+    }
+  }
+  best.z() = 0;
+  return best.normalized();
+}
+
 Feet::Feet(const FeetParams& params, const Calibration& cal) : params_(params), cal_(cal) {
   if (!(params_.dt > 0) || !(params_.land_blend_s > 0) || !(params_.lift_min_s >= 0)) {
     throw std::invalid_argument("Feet: dt and land_blend_s must be positive, lift_min_s >= 0");
@@ -16,9 +30,8 @@ Feet::Feet(const FeetParams& params, const Calibration& cal) : params_(params), 
   blend_total_ = std::max(1, static_cast<int>(std::lround(params_.land_blend_s / params_.dt)));
   for (int b = 0; b < kNumBoards; ++b) {
     offset_[b] = cal_.foot_world[b] - cal_.cop_world[b];
-    // the board's top (+y) is the subject's front
     const int board = cal_.single_board ? (cal_.board_used[0] ? 0 : 1) : b;
-    forward_[b] = board_rotation(cal_.boards[board]) * Eigen::Vector3d::UnitY();
+    forward_[b] = foot_forward_on_board(cal_.boards[board]);
   }
   reset();
 }

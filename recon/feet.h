@@ -3,6 +3,11 @@
 // targets rise by 15 cm; on landing they blend to the new COP-based position, the board's COP plus
 // the foot's offset from that COP at calibration. With one board under both feet (the
 // balance-study set-up) the feet stay where the calibration put them, both in contact.
+//
+// A foot's heel-to-toe direction is the board axis nearest the subject's front (world +x): the
+// board's top when the board faces the subject (yaw near 0, the balance-study set-up), its long
+// side when the board is turned across (yaw near +-90 degrees, one foot per board, the default
+// rig), the board's own yaw beyond that (a board turned by 10 degrees turns the foot by 10).
 #pragma once
 
 #include <array>
@@ -62,6 +67,10 @@ struct FeetState {
   std::array<FootState, kNumBoards> foot{};
 };
 
+// Unit heel-to-toe direction (world, z = 0) of a foot standing on a board at this pose: of the
+// board's four in-plane axes (+-x, +-y of the board frame), the one nearest the world +x.
+Eigen::Vector3d foot_forward_on_board(const BoardPose& pose);
+
 // COP-driven foot tracker. Allocates nothing after construction.
 class Feet {
  public:
@@ -76,6 +85,8 @@ class Feet {
   void step(const FeetInput& in);
 
   const FeetState& state() const { return state_; }
+  // Unit heel-to-toe direction of foot b (foot_forward_on_board of its board).
+  const Eigen::Vector3d& forward(int b) const { return forward_[b]; }
   const FeetParams& params() const { return params_; }
 
  private:

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "recon/board_geometry.h"
 #include "tests/recon/alloc_counter.h"
 
 namespace forcecap {
@@ -124,6 +125,77 @@ TEST(Feet, LandingUsesTheCalibratedOffset) {
   for (int k = 0; k < 40; ++k) feet.step(in);
   EXPECT_NEAR((feet.state().foot[0].pos - Eigen::Vector3d(0.17, 0.18, kBoardSurfaceHeight)).norm(),
               0.0, 1e-12);
+}
+
+// the heading a board at yaw psi gives: psi itself wrapped into (-45, 45] degrees, since the four
+// board axes are 90 degrees apart and the one nearest the front is taken
+double expected_heading_deg(double yaw_deg) {
+  double h = std::fmod(yaw_deg, 90.0);
+  if (h > 45.0) h -= 90.0;
+  if (h <= -45.0) h += 90.0;
+  return h;
+}
+
+TEST(Feet, ForwardIsTheBoardAxisNearestTheFront) {
+  for (const double yaw_deg : {0.0, 20.0, -30.0, 90.0, -90.0, 100.0, -70.0, 180.0, 135.5}) {
+    const BoardPose pose{0.1, 0.2, yaw_deg * M_PI / 180};
+    const Eigen::Vector3d f = foot_forward_on_board(pose);
+    EXPECT_NEAR(f.norm(), 1.0, 1e-12) << yaw_deg;
+    EXPECT_NEAR(f.z(), 0.0, 1e-12) << yaw_deg;
+    EXPECT_NEAR(std::atan2(f.y(), f.x()) * 180 / M_PI, expected_heading_deg(yaw_deg), 1e-9)
+        << yaw_deg;
+    // it is one of the board's axes: along board x or y, nothing across
+    const Eigen::Vector3d in_board = board_rotation(pose).transpose() * f;
+    EXPECT_NEAR(std::abs(in_board.x()) * std::abs(in_board.y()), 0.0, 1e-12) << yaw_deg;
+  }
+}
+
+TEST(Feet, DefaultRigFeetPointForward) {
+  // the default rig: boards turned across at yaw +90 (left) and -90 (right)
+  Calibration cal = two_boards();
+  cal.boards = {BoardPose{0.0, 0.17, M_PI / 2}, BoardPose{0.0, -0.17, -M_PI / 2}};
+  const FeetParams p;
+  Feet feet(p, cal);
+  for (int b = 0; b < 2; ++b) {
+    const FootState& f = feet.state().foot[b];
+    EXPECT_NEAR((f.toe - f.heel - Eigen::Vector3d(p.foot_length_m, 0, 0)).norm(), 0.0, 1e-12) << b;
+    EXPECT_NEAR((0.5 * (f.toe + f.heel) - f.pos).norm(), 0.0, 1e-12) << b;
+  }
+  // a left board turned 15 degrees further turns the left foot 15 degrees to the left
+  cal.boards[0].yaw = M_PI / 2 + 15 * M_PI / 180;
+  Feet turned(p, cal);
+  const FootState& f = turned.state().foot[0];
+  const Eigen::Vector3d d = (f.toe - f.heel) / p.foot_length_m;
+  EXPECT_NEAR(std::atan2(d.y(), d.x()) * 180 / M_PI, 15.0, 1e-9);
+  EXPECT_NEAR((turned.forward(0) - d).norm(), 0.0, 1e-12);
+}
+
+TEST(Feet, LoadBetweenThresholdsNeitherLandsNorLifts) {
+  // hysteresis: after a lift, a load that wanders between the lift and land thresholds (a toe
+  // brushing the plate) keeps the foot lifted; on a planted foot, the same load is not a lift
+  const Calibration cal = two_boards();
+  const FeetParams p;
+  Feet feet(p, cal);
+  FeetInput in = standing(cal);
+  in.fz = {700.0, 0.0};
+  for (int k = 0; k < 20; ++k) feet.step(in);
+  ASSERT_EQ(feet.state().foot[1].phase, FootPhase::kLifted);
+  const double mid = 0.5 * (p.lift_threshold_n + p.land_threshold_n);
+  const double swing = 0.45 * (p.land_threshold_n - p.lift_threshold_n);
+  for (int k = 0; k < 300; ++k) {
+    in.fz = {700.0 - mid, mid + swing * std::sin(0.7 * k)};
+    feet.step(in);
+    ASSERT_EQ(feet.state().foot[1].phase, FootPhase::kLifted) << k;
+  }
+  // land, finish the blend, then the same wandering load keeps the foot planted
+  in.fz = {350.0, 350.0};
+  for (int k = 0; k < 40; ++k) feet.step(in);
+  ASSERT_EQ(feet.state().foot[1].phase, FootPhase::kStance);
+  for (int k = 0; k < 300; ++k) {
+    in.fz = {700.0 - mid, mid + swing * std::sin(0.7 * k)};
+    feet.step(in);
+    ASSERT_TRUE(feet.state().foot[1].contact) << k;
+  }
 }
 
 TEST(Feet, SingleBoardKeepsBothFeetInContact) {
