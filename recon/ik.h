@@ -45,10 +45,22 @@ struct NloptFullOptions {
   double relative_tolerance = 1e-10;  // on the cost
 };
 
-// Hip-to-foot IK on each loaded leg after the main solve.
+// Hip-to-foot IK on each loaded leg after the main solve: the same bounded least-squares problem
+// by one of two solvers. kDampedLeastSquares (the default) is box-constrained Levenberg-Marquardt
+// on the six leg hinges and allocates nothing; kNlopt is nlopt's LD_SLSQP, the original solver, kept
+// to compare against: nlopt_optimize allocates its work arrays on every call, which broke the
+// allocation-free frame of the paper method.
 struct FootskateOptions {
+  enum Solver { kDampedLeastSquares, kNlopt };
+  Solver solver = kDampedLeastSquares;
   double foot_weight = 1000.0;   // 1/m on heel and toe positions (1 mm costs one unit)
   double stay_weight = 0.1;      // 1/rad toward the main solution's leg angles
+  // damped least squares
+  int max_iterations = 20;       // kinematics passes per leg, rejected steps included
+  double cost_tolerance = 1e-8;  // stop when a step is predicted to lower the cost by less than
+                                 // this fraction of it
+  double initial_damping = 1e-4; // Marquardt factor on the diagonal of J^T J
+  // nlopt
   int max_evaluations = 60;      // nlopt calls per leg
   double relative_tolerance = 1e-12;  // on the leg cost
   double absolute_tolerance = 0;      // on the leg cost (0.5 is 1 mm of foot error); 0 = off
@@ -71,7 +83,8 @@ class NloptIk;
 class FootskateCleanup;
 
 // Streaming IK. The body and the pose space must outlive the solver. solve allocates nothing for
-// kFibonacci and kGaussNewton; kNloptFull and the footskate cleanup allocate inside nlopt only.
+// kFibonacci and kGaussNewton, with or without the default footskate cleanup; kNloptFull and the
+// FootskateOptions::kNlopt cleanup allocate inside nlopt only.
 class IkSolver {
  public:
   // Throws std::invalid_argument on a pose space that does not match the body or bad options.

@@ -122,12 +122,13 @@ TEST(PipelineTest, MethodStrings) {
   EXPECT_THROW(parse_method(""), std::invalid_argument);
 }
 
-// thousands of frames of the nets + Fibonacci pipeline (without the nlopt cleanup, which
-// allocates inside nlopt) allocate nothing on the heap
+// thousands of frames allocate nothing on the heap, neither by operator new nor on the C heap
+// (malloc inside MuJoCo or nlopt would count): the paper method with its default (damped
+// least-squares) footskate cleanup, Gauss-Newton with and without it, the fusion COM
 TEST(PipelineTest, StepAllocatesNothing) {
   const Fixture& f = fixture();
-  for (const char* method : {"paper+no_cleanup", "physics_com+no_cleanup+gauss_newton",
-                             "fusion_com+no_cleanup"}) {
+  for (const char* method : {"paper", "paper+no_cleanup", "gauss_newton",
+                             "physics_com+no_cleanup+gauss_newton", "fusion_com+no_cleanup"}) {
     const PipelineOptions options = parse_method(method);
     const PipelineModel model(f.session.meta.subject, f.calibration, f.models.com_nets,
                               f.models.pose_space, std::nullopt, options);
@@ -136,10 +137,15 @@ TEST(PipelineTest, StepAllocatesNothing) {
     ASSERT_GT(replay.frames.size(), 2500u);
     for (int k = 0; k < 10; ++k) pipeline.step(replay.frames[static_cast<std::size_t>(k)]);
     const long before = testing::allocation_count();
+    const long new_before = testing::new_count();
     Eigen::internal::set_is_malloc_allowed(false);
     for (std::size_t k = 10; k < replay.frames.size(); ++k) pipeline.step(replay.frames[k]);
     Eigen::internal::set_is_malloc_allowed(true);
-    EXPECT_EQ(testing::allocation_count() - before, 0) << method;
+    // read both before any assertion, whose failure message allocates
+    const long heap = testing::allocation_count() - before;
+    const long news = testing::new_count() - new_before;
+    EXPECT_EQ(heap, 0) << method;
+    EXPECT_EQ(news, 0) << method;
     EXPECT_TRUE(pipeline.pose().qpos.allFinite()) << method;
     EXPECT_EQ(pipeline.timing_count(),
               std::min<int>(kPipelineTimingFrames, static_cast<int>(replay.frames.size())));
