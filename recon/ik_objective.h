@@ -51,10 +51,18 @@ struct IkTargets {
 // 20 kg m/s of linear momentum (about 1 cm of COM displacement per 60 Hz frame at 70 kg), 2 kg m^2/s
 // of angular momentum, 20 rad of change from the previous frame and 100 rad from the PCA mean each
 // cost one unit: the regularizers only pick among poses that fit the data equally well.
+//
+// The angular momentum term saturates: with r = angular_momentum * |L(q) - L| and
+// c = angular_momentum * angular_momentum_saturation it costs 0.5 c^2 log(1 + r^2 / c^2) (a Cauchy
+// loss) instead of 0.5 r^2. Errors well under the saturation cost as before; a target far beyond
+// it (Eq. 3's integral drifts by several kg m^2/s during a one-leg stance, while a standing body
+// carries under 1.5) stops pulling the pose, which could only follow it by moving every frame.
+// Infinity gives the plain quadratic.
 struct IkWeights {
   double com = 100.0;              // 1/m
   double linear_momentum = 0.05;   // 1/(kg m/s)
   double angular_momentum = 0.5;   // 1/(kg m^2/s)
+  double angular_momentum_saturation = 1.0;  // kg m^2/s
   double hand = 50.0;              // 1/m
   double foot = 100.0;             // 1/m
   double previous = 0.05;          // 1/rad, 1/m for the root translation
@@ -80,16 +88,19 @@ class IkObjective {
   // non-positive dt or a wrong size.
   void set_frame(const IkTargets& targets, const Eigen::Ref<const Eigen::VectorXd>& q_prev);
 
-  // Residual r(q) and cost 0.5 |r|^2 (returned).
+  // Residual r(q) and cost 0.5 |r|^2 (returned). The angular momentum rows carry the saturated
+  // residual: the weighted error scaled so that half its squared norm is the Cauchy cost.
   double evaluate(const Eigen::Ref<const Eigen::VectorXd>& q);
-  // Same, then the Jacobian dr/dq in the tangent space (residual_size() x nv).
+  // Same, then the Jacobian dr/dq in the tangent space (residual_size() x nv); the angular
+  // momentum rows include the derivative of the saturation scale.
   double evaluate_with_jacobian(const Eigen::Ref<const Eigen::VectorXd>& q);
 
   // Root translation d (world, m) minimizing the cost of the last evaluated pose shifted by d. Every
   // term is affine in the root translation (COM and sites shift by d, the linear momentum by
   // m d / h, the previous-frame translation rows by d, the rest not at all), so d is exact.
   Eigen::Vector3d best_translation() const;
-  // Cost of the last evaluated pose with its root translated by d, without kinematics.
+  // Cost of the last evaluated pose with its root translated by d, without kinematics (the
+  // angular momentum rows do not depend on d).
   double cost_translated(const Eigen::Vector3d& d) const;
 
   // The weighted residual of the last evaluation.
@@ -137,6 +148,10 @@ class IkObjective {
   Eigen::VectorXd shift_gain_;
   std::vector<int> shift_axis_;
   Eigen::VectorXd residual_;
+  // saturation of the angular momentum rows at the last evaluation: scale and its derivative with
+  // respect to the squared weighted error
+  double angular_scale_ = 1.0;
+  double angular_scale_slope_ = 0.0;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_;
   Jacobian3 jac3_;
   Jacobian6 centroidal_;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -230,7 +231,59 @@ TEST_F(IkObjectiveTest, ZeroWeightsDisableTerms) {
   EXPECT_GT(objective.residual().segment<3>(IkObjective::kSiteRow + 3).norm(), 0.0);
 }
 
+TEST_F(IkObjectiveTest, AngularMomentumTermIsTheCauchyLoss) {
+  // only the angular momentum term: its cost against 0.5 c^2 log(1 + r^2 / c^2) computed from the
+  // body's own angular momentum
+  IkWeights w;
+  w.com = w.linear_momentum = w.hand = w.foot = w.previous = w.mean = 0;
+  const VectorXd q = random_pose(model, rng);
+  const VectorXd q_prev = previous_of(model, q, 0.02, rng);
+  BodyData data(model);
+  VectorXd v(model.nv());
+  qpos_difference(model, q, q_prev, v);
+  set_state(model, data, q, v * 60.0);
+  const Eigen::Vector3d l = angular_momentum(model, data);
+  for (const double error : {0.01, 0.3, 3.0, 30.0}) {
+    IkTargets t = targets_of(model, q, q_prev, 1.0 / 60);
+    t.angular_momentum = l + error * Eigen::Vector3d(0.6, -0.8, 0.0);
+    const double r2 = std::pow(w.angular_momentum * error, 2);
+    const double c = w.angular_momentum * w.angular_momentum_saturation;
+    IkObjective objective(model, space, w);
+    objective.set_frame(t, q_prev);
+    const double cost = objective.evaluate(q);
+    const double cauchy = 0.5 * c * c * std::log1p(r2 / (c * c));
+    std::printf("L error %5.2f: cost %.9e, cauchy %.9e, quadratic %.9e\n", error, cost, cauchy,
+                0.5 * r2);
+    EXPECT_NEAR(cost, cauchy, 1e-9 * cauchy) << error;
+    // the saturated residual points along the error
+    const Eigen::Vector3d r = objective.residual().segment<3>(IkObjective::kAngularMomentumRow);
+    EXPECT_NEAR(r.normalized().dot(Eigen::Vector3d(-0.6, 0.8, 0.0)), 1.0, 1e-9) << error;
+    // infinite saturation: the plain quadratic
+    IkWeights plain = w;
+    plain.angular_momentum_saturation = std::numeric_limits<double>::infinity();
+    IkObjective quadratic(model, space, plain);
+    quadratic.set_frame(t, q_prev);
+    EXPECT_NEAR(quadratic.evaluate(q), 0.5 * r2, 1e-9 * r2) << error;
+  }
+}
+
+TEST_F(IkObjectiveTest, SaturatedJacobianMatchesFiniteDifferences) {
+  // an angular momentum target 50 saturations away: the scale's derivative matters
+  IkWeights w;
+  w.angular_momentum_saturation = 0.2;
+  IkObjective objective(model, space, w);
+  const VectorXd q = random_pose(model, rng);
+  IkTargets t = targets_of(model, q, q, 1.0 / 60);
+  t.angular_momentum += Eigen::Vector3d(4.0, -8.0, 5.0);
+  objective.set_frame(t, q);
+  std::printf("saturated, at rest:\n");
+  compare(objective, q, 1e-6, 1e-6, 1e-6);
+}
+
 TEST_F(IkObjectiveTest, RejectsBadInput) {
+  IkWeights no_saturation;
+  no_saturation.angular_momentum_saturation = 0;
+  EXPECT_THROW(IkObjective(model, space, no_saturation), std::invalid_argument);
   IkWeights bad;
   bad.com = -1;
   EXPECT_THROW(IkObjective(model, space, bad), std::invalid_argument);
