@@ -32,8 +32,10 @@ struct FeetParams {
   // A lifted foot lands when its board carries at least this, N (hysteresis above the lift
   // threshold so that noise around it does not land and lift the foot again).
   double land_threshold_n = 40.0;
-  // Rise of the sole, heel and toe targets while lifted, m (the paper's 15 cm).
-  double lift_height_m = 0.15;
+  // Rise of the sole, heel and toe targets while lifted, m. The paper says 15 cm; the rig's
+  // one-leg stances lift 8-10 cm, and on scenarios/train a 10 cm target halves the lifted foot's
+  // error against 15 cm (train_one_leg_right: foot error 1.93 -> 0.98 cm, MPJPE 6.2 -> 5.5 cm).
+  double lift_height_m = 0.10;
   // Time to blend from the lifted target to the new position on landing, s.
   double land_blend_s = 0.20;
   // Heel-to-toe distance of the targets, m (about 0.15 of body height for a 1.75 m subject).

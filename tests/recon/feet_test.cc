@@ -68,7 +68,8 @@ TEST(Feet, StancePositionIgnoresCopMotion) {
 
 TEST(Feet, LiftedTargetsAreLiftHeightAbove) {
   const Calibration cal = two_boards();
-  const FeetParams p;
+  FeetParams p;
+  p.lift_height_m = 0.12;
   Feet feet(p, cal);
   const FootState before = feet.state().foot[1];
   FeetInput in = standing(cal);
@@ -76,9 +77,9 @@ TEST(Feet, LiftedTargetsAreLiftHeightAbove) {
   for (int k = 0; k < 20; ++k) feet.step(in);
   const FootState& f = feet.state().foot[1];
   ASSERT_EQ(f.phase, FootPhase::kLifted);
-  EXPECT_NEAR(f.pos.z() - before.pos.z(), 0.15, 1e-12);
-  EXPECT_NEAR(f.heel.z() - before.heel.z(), 0.15, 1e-12);
-  EXPECT_NEAR(f.toe.z() - before.toe.z(), 0.15, 1e-12);
+  EXPECT_NEAR(f.pos.z() - before.pos.z(), 0.12, 1e-12);
+  EXPECT_NEAR(f.heel.z() - before.heel.z(), 0.12, 1e-12);
+  EXPECT_NEAR(f.toe.z() - before.toe.z(), 0.12, 1e-12);
   EXPECT_NEAR((f.pos - before.pos).head<2>().norm(), 0.0, 1e-12);
   // heel behind, toe ahead (forward is +x at yaw 0), foot_length apart
   EXPECT_NEAR(f.toe.x() - f.heel.x(), p.foot_length_m, 1e-12);
