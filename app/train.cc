@@ -25,14 +25,18 @@ void print_usage() {
       "usage: forcecap train [--suite DIR] [-o DIR] [--cache DIR]\n\n"
       "Simulates every scenario of the suite on the rig, builds the training data exactly as the\n"
       "pipeline sees it (board loads resampled and tared at 100 Hz, truth COM and poses) and trains\n"
-      "the horizontal COM nets, the PCA pose space (90 s of example poses) and, when the suite has\n"
-      "Wiimote IMU data, the arm nets. Writes com_nets.json, pose_space.json, arm_nets.json and\n"
-      "manifest.json. The same suite gives the same bytes.\n\n"
+      "the horizontal COM nets, the PCA pose space (90 s of example poses) and the Wiimote arm\n"
+      "nets. Every scenario is simulated with the Wiimote IMUs on, whatever its devices say (the\n"
+      "IMU has its own random stream and no effect on the physics, so the board loads and the\n"
+      "truth are those of the scenario as written): the arm nets learn from the IMU streams of\n"
+      "the whole suite, with the true arm joint angles as targets. Writes com_nets.json,\n"
+      "pose_space.json, arm_nets.json and manifest.json. The same suite gives the same bytes.\n\n"
       "options:\n"
       "  --suite DIR    training scenarios (default scenarios/train of the data directory)\n"
       "  -o, --out DIR  output directory (default models/trained of the data directory)\n"
       "  --cache DIR    keep simulated sessions in DIR/<scenario>/ and reuse those whose scenario\n"
-      "                 name and seed match (delete it after changing the rig)\n"
+      "                 name and seed match and that have IMU samples (delete it after changing\n"
+      "                 the rig)\n"
       "  -h, --help     this text\n");
 }
 
@@ -54,7 +58,8 @@ std::optional<Session> session_of(const Scenario& scenario, const fs::path& cach
   const fs::path dir = cache.empty() ? fs::path() : cache / scenario.name;
   if (!cache.empty() && fs::exists(dir / "session.json")) {
     Session cached = read_session(dir);
-    if (cached.meta.scenario == scenario.name && cached.meta.seed == scenario.seed) {
+    if (cached.meta.scenario == scenario.name && cached.meta.seed == scenario.seed &&
+        !cached.imu.empty()) {
       std::fprintf(stderr, "[%d/%d] %-28s cached\n", index, count, scenario.name.c_str());
       return usable(std::move(cached), scenario);
     }
@@ -104,7 +109,9 @@ int run_train(const std::vector<std::string>& args) {
     const auto start = std::chrono::steady_clock::now();
     std::vector<Session> sessions;
     for (std::size_t i = 0; i < files.size(); ++i) {
-      const Scenario scenario = load_scenario(files[i]);
+      // the scenario as written, observed by the Wiimote IMUs too (its own noise settings)
+      Scenario scenario = load_scenario(files[i]);
+      scenario.sensors.imu.enabled = true;
       std::optional<Session> s =
           session_of(scenario, cache, static_cast<int>(i + 1), static_cast<int>(files.size()));
       if (s) sessions.push_back(std::move(*s));

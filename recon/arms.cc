@@ -7,6 +7,8 @@
 
 #include <Eigen/Geometry>
 
+#include "recon/humanoid.h"
+
 namespace forcecap {
 
 namespace {
@@ -58,6 +60,13 @@ Eigen::MatrixXd to_matrix(const std::vector<double>& v, Eigen::Index cols) {
       v.data(), rows, cols);
 }
 
+// the reference body whose arm kinematics the training uses (any subject gives the same
+// rotational kinematics)
+struct ReferenceArms {
+  Humanoid humanoid = make_humanoid(Subject{});
+  BodyModel body{humanoid};
+};
+
 void fill_input(const ArmAngles& q, const Eigen::Vector3d& accel, const Eigen::Vector3d& gyro,
                 double* row) {
   for (int i = 0; i < kArmJoints; ++i) row[i] = q(i);
@@ -68,6 +77,40 @@ void fill_input(const ArmAngles& q, const Eigen::Vector3d& accel, const Eigen::V
 }
 
 }  // namespace
+
+ArmKinematics::ArmKinematics(const BodyModel& body)
+    : body_(body),
+      data_(body),
+      pose_(Eigen::VectorXd::Zero(body.nq())),
+      jacp_(3, body.nv()),
+      jacr_(3, body.nv()) {
+  pose_(body.qpos_index("root") + 3) = 1.0;
+  for (int h = 0; h < 2; ++h) {
+    imu_site_[h] = body.site(h == 0 ? "lhand_imu" : "rhand_imu");
+    for (int j = 0; j < kArmJoints; ++j) {
+      const char* name = arm_joint_names(h)[static_cast<std::size_t>(j)];
+      qpos_[h][j] = body.qpos_index(name);
+      dof_[h][j] = body.dof_index(name);
+    }
+  }
+}
+
+ArmAngles ArmKinematics::increment(int hand, const ArmAngles& q, const Eigen::Vector3d& gyro,
+                                   double dt) {
+  // the hand's frame and rotational Jacobian on the canonical trunk
+  for (int j = 0; j < kArmJoints; ++j) pose_(qpos_[hand][j]) = q(j);
+  set_state(body_, data_, pose_);
+  site_jacobian(body_, data_, imu_site_[hand], jacp_, &jacr_);
+  Eigen::Matrix<double, 3, kArmJoints> jr;
+  for (int j = 0; j < kArmJoints; ++j) jr.col(j) = jacr_.col(dof_[hand][j]);
+  // the gyro turned into the trunk frame, then the damped least-squares step
+  const Eigen::Vector3d w = site_rotation(data_, imu_site_[hand]) * (gyro * dt);
+  Eigen::Matrix<double, kArmJoints, kArmJoints> normal = jr.transpose() * jr;
+  normal.diagonal().head<3>().array() += kDamping;
+  normal(3, 3) += kElbowDamping;
+  for (int j = 0; j < kArmJoints; ++j) pose_(qpos_[hand][j]) = 0;
+  return normal.ldlt().solve(jr.transpose() * w);
+}
 
 const std::array<const char*, kArmJoints>& arm_joint_names(int hand) {
   static const std::array<const char*, kArmJoints> left = {"lshoulder_x", "lshoulder_y",
@@ -116,6 +159,7 @@ ArmModel::ArmModel(const BodyModel& body, const ArmOptions& options, const Wiimo
 ArmTracker::ArmTracker(const ArmModel& model)
     : model_(model),
       data_(model.body()),
+      kinematics_(model.body()),
       body_pose_(Eigen::VectorXd::Zero(model.body().nq())),
       work_(Eigen::VectorXd::Zero(model.body().nq())),
       jacp_(3, model.body().nv()),
@@ -251,8 +295,10 @@ void ArmTracker::step_net(int h) {
   std::array<double, kArmJoints> delta{};
   fill_input(angles_[h], accel_[h], gyro_[h], in.data());
   cascor_predict(net, in.data(), delta.data(), scratch_.data());
+  const ArmAngles kin = kinematics_.increment(h, angles_[h], gyro_[h], model_.options().frame_dt);
   for (int j = 0; j < kArmJoints; ++j)
-    angles_[h](j) = std::clamp(angles_[h](j) + delta[j], model_.lower(h)(j), model_.upper(h)(j));
+    angles_[h](j) = std::clamp(angles_[h](j) + kin(j) + delta[j], model_.lower(h)(j),
+                               model_.upper(h)(j));
   out_.pointing[h].setZero();
 }
 
@@ -369,7 +415,8 @@ void average_imu_per_frame(const ArmSequence& seq, std::vector<Eigen::Vector3d>*
 }
 
 void append_arm_rows(const ArmSequence& seq, const std::vector<ArmAngles>& history,
-                     std::vector<double>* inputs, std::vector<double>* targets) {
+                     ArmKinematics& kinematics, std::vector<double>* inputs,
+                     std::vector<double>* targets) {
   check_sequence(seq, 0);
   if (history.size() != seq.q.size())
     throw std::invalid_argument("append_arm_rows: history and sequence lengths differ");
@@ -379,24 +426,31 @@ void append_arm_rows(const ArmSequence& seq, const std::vector<ArmAngles>& histo
   for (std::size_t k = 0; k + 1 < seq.q.size(); ++k) {
     fill_input(history[k], accel[k + 1], gyro[k + 1], row.data());
     inputs->insert(inputs->end(), row.begin(), row.end());
-    for (int j = 0; j < kArmJoints; ++j) targets->push_back(seq.q[k + 1](j) - history[k](j));
+    const ArmAngles kin = kinematics.increment(seq.hand, history[k], gyro[k + 1], seq.dt);
+    for (int j = 0; j < kArmJoints; ++j)
+      targets->push_back(seq.q[k + 1](j) - history[k](j) - kin(j));
   }
 }
 
 void build_arm_training(const std::vector<ArmSequence>& sequences, int hand,
                         Eigen::MatrixXd* inputs, Eigen::MatrixXd* targets) {
+  const ReferenceArms reference;
+  ArmKinematics kinematics(reference.body);
   std::vector<double> in, out;
   for (std::size_t i = 0; i < sequences.size(); ++i) {
     check_sequence(sequences[i], i);
-    if (sequences[i].hand == hand) append_arm_rows(sequences[i], sequences[i].q, &in, &out);
+    if (sequences[i].hand == hand)
+      append_arm_rows(sequences[i], sequences[i].q, kinematics, &in, &out);
   }
   if (out.empty()) throw std::invalid_argument("build_arm_training: no sequence of that hand");
   *inputs = to_matrix(in, kArmNetInputs);
   *targets = to_matrix(out, kArmJoints);
 }
 
-std::vector<ArmAngles> rollout_arm_net(const CascorNet& net, const ArmSequence& seq,
-                                       double max_drift_rad) {
+namespace {
+
+std::vector<ArmAngles> rollout(const CascorNet& net, const ArmSequence& seq, double max_drift_rad,
+                               ArmKinematics& kinematics) {
   check_sequence(seq, 0);
   if (net.n_in != kArmNetInputs || net.n_out != kArmJoints)
     throw std::invalid_argument("rollout_arm_net: net has the wrong size");
@@ -410,11 +464,21 @@ std::vector<ArmAngles> rollout_arm_net(const CascorNet& net, const ArmSequence& 
   for (std::size_t k = 0; k + 1 < seq.q.size(); ++k) {
     fill_input(held[k], accel[k + 1], gyro[k + 1], in.data());
     cascor_predict(net, in.data(), delta.data(), scratch.data());
-    ArmAngles next = held[k] + Eigen::Map<const ArmAngles>(delta.data());
+    ArmAngles next = held[k] + kinematics.increment(seq.hand, held[k], gyro[k + 1], seq.dt) +
+                     Eigen::Map<const ArmAngles>(delta.data());
     if ((next - seq.q[k + 1]).cwiseAbs().maxCoeff() > max_drift_rad) next = seq.q[k + 1];
     held[k + 1] = next;
   }
   return held;
+}
+
+}  // namespace
+
+std::vector<ArmAngles> rollout_arm_net(const CascorNet& net, const ArmSequence& seq,
+                                       double max_drift_rad) {
+  const ReferenceArms reference;
+  ArmKinematics kinematics(reference.body);
+  return rollout(net, seq, max_drift_rad, kinematics);
 }
 
 CascorNet train_arm_net(const std::vector<ArmSequence>& sequences, int hand,
@@ -422,11 +486,13 @@ CascorNet train_arm_net(const std::vector<ArmSequence>& sequences, int hand,
   if (hand != 0 && hand != 1) throw std::invalid_argument("train_arm_net: hand must be 0 or 1");
   if (options.feedback_passes < 0 || !(options.max_drift_rad > 0))
     throw std::invalid_argument("train_arm_net: bad feedback options");
+  const ReferenceArms reference;
+  ArmKinematics kinematics(reference.body);
   std::vector<double> teacher_in, teacher_out;
   for (std::size_t i = 0; i < sequences.size(); ++i) {
     check_sequence(sequences[i], i);
     if (sequences[i].hand == hand)
-      append_arm_rows(sequences[i], sequences[i].q, &teacher_in, &teacher_out);
+      append_arm_rows(sequences[i], sequences[i].q, kinematics, &teacher_in, &teacher_out);
   }
   if (teacher_out.empty()) throw std::invalid_argument("train_arm_net: no sequence of that hand");
   CascorNet net;
@@ -436,7 +502,8 @@ CascorNet train_arm_net(const std::vector<ArmSequence>& sequences, int hand,
     if (pass > 0)
       for (const ArmSequence& seq : sequences)
         if (seq.hand == hand)
-          append_arm_rows(seq, rollout_arm_net(net, seq, options.max_drift_rad), &in, &out);
+          append_arm_rows(seq, rollout(net, seq, options.max_drift_rad, kinematics), kinematics,
+                          &in, &out);
     CascorOptions co = options.cascor;
     co.seed = options.cascor.seed + static_cast<std::uint64_t>(pass);
     net = train_cascor(to_matrix(in, kArmNetInputs), to_matrix(out, kArmJoints), co,
@@ -448,7 +515,7 @@ CascorNet train_arm_net(const std::vector<ArmSequence>& sequences, int hand,
 void save_wiimote_arm_nets(const WiimoteArmNets& nets, const std::filesystem::path& file) {
   nlohmann::json j;
   j["format"] = "forcecap.wiimote_arm_nets";
-  j["version"] = 1;
+  j["version"] = 2;
   j["frame_dt"] = nets.frame_dt;
   j["left"] = cascor_to_json(nets.net[0]);
   j["right"] = cascor_to_json(nets.net[1]);
@@ -462,7 +529,10 @@ WiimoteArmNets load_wiimote_arm_nets(const std::filesystem::path& file) {
     if (!j.is_object() || j.value("format", "") != "forcecap.wiimote_arm_nets")
       throw ModelFileError(file, "not a Wiimote arm nets file "
                                  "(format must be 'forcecap.wiimote_arm_nets')");
-    if (j.at("version").get<int>() != 1)
+    if (j.at("version").get<int>() == 1)
+      throw ModelFileError(file, "version 1 nets predict without the kinematic skip of version 2; "
+                                 "retrain them with forcecap train");
+    if (j.at("version").get<int>() != 2)
       throw ModelFileError(file, "unsupported version " + j.at("version").dump());
     nets.frame_dt = j.at("frame_dt").get<double>();
     nets.net[0] = cascor_from_json(j.at("left"), file);

@@ -74,8 +74,43 @@ struct ArmTargets {
   std::uint32_t flags = kArmOk;
 };
 
+// Rotational kinematics of the arms on the canonical trunk (root at the origin, every joint but
+// the arm's at zero), the skip connection of the Wiimote nets: the arm angle increment that turns
+// the IMU (hand) frame by the measured gyro over one frame, relative to the chest,
+//   dq = (Jr^T Jr + D)^-1 Jr^T (R gyro dt),   D = diag(kDamping x 3, kElbowDamping),
+// with R the IMU frame and Jr the rotational Jacobian of the IMU site over the 4 arm joints, both
+// at q. It depends on the joint axes only, not on the segment lengths, so every subject gives the
+// same increment. The trunk's own rotation is not in it (the per-arm nets cannot see the trunk).
+class ArmKinematics {
+ public:
+  // Throws std::invalid_argument for a body without the arm joints or the IMU sites.
+  explicit ArmKinematics(const BodyModel& body);
+  // The increment of one hand's angles (net order) for a gyro (device frame, rad/s) held over dt
+  // seconds. Allocates nothing.
+  ArmAngles increment(int hand, const ArmAngles& q, const Eigen::Vector3d& gyro, double dt);
+
+  // Tikhonov damping of the shoulder angles in the 3 x 4 least-squares step (the arm has one more
+  // angle than the orientation has degrees of freedom).
+  static constexpr double kDamping = 1e-3;
+  // Damping of the elbow (chosen on the training sequences: the step's residual there is 0.20 of
+  // the true increments' norm at 0.1, 0.58 at 1e-3): a hand turning about an axis the elbow
+  // shares with the shoulder is credited to the shoulder, and the elbow is left to the net.
+  static constexpr double kElbowDamping = 0.1;
+
+ private:
+  const BodyModel& body_;
+  BodyData data_;
+  Eigen::VectorXd pose_;
+  Jacobian3 jacp_;
+  Jacobian3 jacr_;
+  std::array<int, 2> imu_site_{};
+  std::array<std::array<int, kArmJoints>, 2> qpos_{};
+  std::array<std::array<int, kArmJoints>, 2> dof_{};
+};
+
 // The trained Wiimote nets, one per arm (0 left, 1 right), and the frame step they were trained
-// at (the closed loop must run at the same rate).
+// at (the closed loop must run at the same rate). Each net predicts the residual of the frame's
+// increment over the kinematic gyro step of ArmKinematics.
 struct WiimoteArmNets {
   std::array<CascorNet, 2> net;
   double frame_dt = 0.01;  // s
@@ -185,6 +220,7 @@ class ArmTracker {
 
   const ArmModel& model_;
   BodyData data_;
+  ArmKinematics kinematics_;
   Eigen::VectorXd body_pose_;
   Eigen::VectorXd work_;
   Jacobian3 jacp_;
@@ -228,17 +264,22 @@ void average_imu_per_frame(const ArmSequence& seq, std::vector<Eigen::Vector3d>*
 
 // Appends the rows of one sequence with the angle history `history` (the truth for teacher forcing,
 // or fed-back predictions; n entries): rows k = 0 .. n - 2 with X = [history(k), accel, gyro] and
-// target q(k + 1) - history(k), where accel and gyro are the averages of frame k + 1, i.e. over
-// (t_k, t_k+1]: the IMU "at t" of the paper's X is what the device measures from t to the next
-// frame, which the streaming stage has at t + h, so its output q(t + 1) is the current frame's
-// angles, with neither lag nor lead. Each net predicts the increment (the stage adds history(k)
-// back): the paper's map q_a(t+1) with a skip connection, whose target scales with the step, not
-// with the range of motion. Throws std::invalid_argument on a bad sequence.
+// target q(k + 1) - history(k) - kin(history(k), gyro), where accel and gyro are the averages of
+// frame k + 1, i.e. over (t_k, t_k+1], and kin is the kinematic gyro step of `kinematics`: the IMU
+// "at t" of the paper's X is what the device measures from t to the next frame, which the
+// streaming stage has at t + h, so its output q(t + 1) is the current frame's angles, with
+// neither lag nor lead. Each net predicts the residual over history(k) + kin (the stage adds both
+// back): the paper's map q_a(t+1) with a kinematic skip connection, so that the net learns what
+// the gyro step cannot know (the elbow / shoulder split, the drift the accelerometer reveals, the
+// motion statistics). Throws std::invalid_argument on a bad sequence.
 void append_arm_rows(const ArmSequence& seq, const std::vector<ArmAngles>& history,
-                     std::vector<double>* inputs, std::vector<double>* targets);
+                     ArmKinematics& kinematics, std::vector<double>* inputs,
+                     std::vector<double>* targets);
 
 // Teacher-forced training matrices of every sequence of one hand: rows x kArmNetInputs and
-// rows x kArmJoints. Throws std::invalid_argument on a bad sequence or no rows.
+// rows x kArmJoints, with the kinematics of the reference body (make_humanoid(Subject{}); the
+// increment does not depend on the subject). Throws std::invalid_argument on a bad sequence or no
+// rows.
 void build_arm_training(const std::vector<ArmSequence>& sequences, int hand,
                         Eigen::MatrixXd* inputs, Eigen::MatrixXd* targets);
 
@@ -253,8 +294,9 @@ struct ArmTrainOptions {
 };
 
 // Closed-loop run of one net over a sequence from its first true angles: history(k + 1) =
-// history(k) + net(history(k), accel(k + 1), gyro(k + 1)), re-anchored to the truth when it strays farther
-// than max_drift_rad (infinity never re-anchors). Returns n angle vectors.
+// history(k) + kin(history(k), gyro(k + 1)) + net(history(k), accel(k + 1), gyro(k + 1)),
+// re-anchored to the truth when it strays farther than max_drift_rad (infinity never
+// re-anchors), kin from the reference body. Returns n angle vectors.
 std::vector<ArmAngles> rollout_arm_net(const CascorNet& net, const ArmSequence& seq,
                                        double max_drift_rad);
 
@@ -263,11 +305,11 @@ std::vector<ArmAngles> rollout_arm_net(const CascorNet& net, const ArmSequence& 
 CascorNet train_arm_net(const std::vector<ArmSequence>& sequences, int hand,
                         const ArmTrainOptions& options, CascorReport* report = nullptr);
 
-// Writes both nets as one JSON file: {"format": "forcecap.wiimote_arm_nets", "version": 1,
+// Writes both nets as one JSON file: {"format": "forcecap.wiimote_arm_nets", "version": 2,
 // "frame_dt": s, "left": <network>, "right": <network>} (networks as in recon/cascor.h).
 void save_wiimote_arm_nets(const WiimoteArmNets& nets, const std::filesystem::path& file);
 // Reads such a file; throws ModelFileError naming the file on I/O failure, malformed content, a
-// bad checksum or nets of the wrong size.
+// bad checksum, nets of the wrong size or version 1 (nets without the kinematic skip).
 WiimoteArmNets load_wiimote_arm_nets(const std::filesystem::path& file);
 
 }  // namespace forcecap

@@ -30,7 +30,13 @@ struct TrainingOptions {
   double pose_examples_s = 90;
   PoseSpaceOptions pose_space;
   ComTrainOptions com;
-  ArmTrainOptions arms;
+  // the arm nets stop at 8 hidden units, which keeps forcecap train under 4 minutes (12 units
+  // were not consistently better on validation scenarios outside every suite, docs/arms.md)
+  ArmTrainOptions arms = [] {
+    ArmTrainOptions o;
+    o.cascor.max_hidden = 8;
+    return o;
+  }();
   // Train the Wiimote arm nets when some session has IMU samples.
   bool train_arm_nets = true;
 };

@@ -13,6 +13,8 @@
 
 #include "recon/humanoid.h"
 #include "recon/kinematics.h"
+#include "sim/rig.h"
+#include "sim/scenario.h"
 #include "tests/recon/alloc_counter.h"
 
 namespace forcecap {
@@ -331,6 +333,38 @@ TEST_F(Arms, KinectConfidentJointsPassThroughOthersGetWeightZero) {
   EXPECT_EQ(a.hand_weight[0], 0.0);
 }
 
+TEST_F(Arms, KinematicStepTurnsTheHandByTheGyroForEverySubject) {
+  // the skip connection of the nets: on two other subjects the increment is the same (joint axes
+  // only), and the hand frame it gives, by forward kinematics, is turned by the gyro rotation
+  const Humanoid small = make_humanoid({1.60, 55.0, Sex::kFemale});
+  const Humanoid tall = make_humanoid({1.90, 95.0, Sex::kMale});
+  const BodyModel small_body(small), tall_body(tall);
+  ArmKinematics kin(body), kin_small(small_body), kin_tall(tall_body);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double dt = 1e-3;
+  double worst = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const int hand = trial % 2;
+    const ArmAngles q = ArmMotion(50 + trial, hand).q(0.3 * trial);
+    // a gyro that the shoulder alone can produce: the hand's device-frame rate for a shoulder rate
+    const ArmAngles qd(u(rng), u(rng), u(rng), 0);
+    const Eigen::Matrix3d r0 = site_rotation(hand, q);
+    const Eigen::Matrix3d r1 = site_rotation(hand, q + qd * dt);
+    const Eigen::AngleAxisd turn(r0.transpose() * r1);
+    const Eigen::Vector3d gyro = turn.axis() * turn.angle() / dt;
+    const ArmAngles dq = kin.increment(hand, q, gyro, dt);
+    EXPECT_LT((kin_small.increment(hand, q, gyro, dt) - dq).norm(), 1e-12);
+    EXPECT_LT((kin_tall.increment(hand, q, gyro, dt) - dq).norm(), 1e-12);
+    // the increment's hand rotation against the gyro's, relative to the gyro's
+    const Eigen::Matrix3d r2 = site_rotation(hand, q + dq);
+    worst = std::max(worst, Eigen::AngleAxisd(r1.transpose() * r2).angle() / turn.angle());
+  }
+  std::printf("kinematic step: worst hand-rotation error %.3g of the gyro rotation\n", worst);
+  // measured 0.0031 (the damping leaves a small part of the turn out)
+  EXPECT_LT(worst, 0.01);
+}
+
 TEST_F(Arms, WiimoteNetClosedLoopOnUnseenMotionAndBaseline) {
   // train the left arm on 3 x 40 s, test on an unseen 30 s motion
   std::vector<ArmSequence> train;
@@ -366,8 +400,8 @@ TEST_F(Arms, WiimoteNetClosedLoopOnUnseenMotionAndBaseline) {
               "%.2f deg mean %.2f deg max; holding the start pose %.2f deg\n",
               net.angle_rmse_deg, base.angle_rmse_deg, base.pointing_mean_deg,
               base.pointing_max_deg, hold_deg);
-  // measured: net 11.9 deg (15.5 holding the start pose; teacher forcing alone diverges to
-  // 79 deg), baseline pointing 0.95 deg mean, 3.05 deg max (docs/arms.md)
+  // measured: net 11.3 deg (15.5 holding the start pose, baseline 13.0 deg), baseline pointing
+  // 0.95 deg mean, 3.05 deg max (docs/arms.md)
   EXPECT_LT(net.angle_rmse_deg, 13.5);
   EXPECT_LT(net.angle_rmse_deg, 0.85 * hold_deg);
   EXPECT_LT(base.pointing_mean_deg, 1.5);
@@ -380,6 +414,74 @@ TEST_F(Arms, WiimoteNetClosedLoopOnUnseenMotionAndBaseline) {
   const WiimoteArmNets loaded = load_wiimote_arm_nets(file);
   EXPECT_EQ(cascor_checksum(loaded.net[0]), cascor_checksum(nets.net[0]));
   EXPECT_EQ(loaded.frame_dt, nets.frame_dt);
+}
+
+// The arm stage alone over a rig session, with the true body pose as the trunk: RMSE of the 8 arm
+// angles (deg) and mean distance of the two Move-site hands (cm).
+struct RigErrors {
+  double angle_deg = 0;
+  double hand_cm = 0;
+};
+
+RigErrors run_on_session(const Session& s, const WiimoteArmNets* nets, WiimoteMethod method) {
+  const Humanoid humanoid = make_humanoid(s.meta.subject);
+  const BodyModel body(humanoid);
+  ArmOptions opt;
+  opt.wiimote = method;
+  const ArmModel model(body, opt, nets);
+  ArmTracker arms(model);
+  BodyData data(body);
+  std::size_t ti = 0, ii = 0;
+  double sa = 0, sh = 0;
+  long na = 0, nh = 0;
+  std::vector<ImuSample> frame;
+  const long frames = static_cast<long>(std::floor(s.truth.back().t / kFrameDt));
+  for (long k = 0; k <= frames; ++k) {
+    const double t = static_cast<double>(k) * kFrameDt;
+    while (ti + 1 < s.truth.size() &&
+           std::abs(s.truth[ti + 1].t - t) <= std::abs(s.truth[ti].t - t))
+      ++ti;
+    const TruthRecord& r = s.truth[ti];
+    if (k == 0) arms.reset(r.qpos);
+    frame.clear();
+    while (ii < s.imu.size() && s.imu[ii].t <= t + 1e-9) frame.push_back(s.imu[ii++]);
+    ArmFrameInput in;
+    in.t = t;
+    in.imu = frame.data();
+    in.imu_count = static_cast<int>(frame.size());
+    in.body_pose = &r.qpos;
+    const ArmTargets& a = arms.step(in);
+    set_state(body, data, r.qpos);
+    for (int h = 0; h < 2; ++h) {
+      for (int j = 0; j < kArmJoints; ++j) {
+        const double e = a.arm_angles[h](j) - r.qpos(model.qpos_index(h)[j]);
+        sa += e * e;
+        ++na;
+      }
+      sh += (a.wiimote_hand[h] - site_position(body, data, model.move_site(h))).norm();
+      ++nh;
+    }
+  }
+  return {std::sqrt(sa / static_cast<double>(na)) * kDeg, 100 * sh / static_cast<double>(nh)};
+}
+
+TEST(ArmsRig, ShippedNetsAgainstTheBaselineOnHeldOutSession) {
+  // ci_arms_imu is in no training suite; the shipped nets were trained by forcecap train
+  const std::filesystem::path root(FORCECAP_SOURCE_DATA_DIR);
+  const Session s = simulate_scenario(load_scenario(root / "scenarios/ci/ci_arms_imu.yaml"));
+  ASSERT_FALSE(s.imu.empty());
+  const WiimoteArmNets nets = load_wiimote_arm_nets(root / "models/trained/arm_nets.json");
+  const RigErrors net = run_on_session(s, &nets, WiimoteMethod::kNet);
+  const RigErrors base = run_on_session(s, nullptr, WiimoteMethod::kGyroGravity);
+  std::printf("ci_arms_imu, arm stage: net %.2f deg %.2f cm; gyro-gravity baseline %.2f deg "
+              "%.2f cm\n",
+              net.angle_deg, net.hand_cm, base.angle_deg, base.hand_cm);
+  // measured: net 7.60 deg 12.18 cm, baseline 6.35 deg 4.78 cm (docs/arms.md: the nets do not
+  // beat the baseline on the rig); thresholds are the measured values plus 25 %
+  EXPECT_LT(net.angle_deg, 9.5);
+  EXPECT_LT(net.hand_cm, 15.2);
+  EXPECT_LT(base.angle_deg, 7.9);
+  EXPECT_LT(base.hand_cm, 6.0);
 }
 
 TEST_F(Arms, StepAllocatesNothing) {
