@@ -16,6 +16,12 @@ ComVertical::ComVertical(const ComVerticalParams& params, double mass_kg, double
       !(params_.zero_velocity_sd_mps > 0)) {
     throw std::invalid_argument("ComVertical: dt and every SD must be positive");
   }
+  if (!(params_.off_boards_s >= 0) || params_.off_boards_s / params_.dt > kComVerticalHistory - 2 ||
+      !(params_.on_boards_s >= 0)) {
+    throw std::invalid_argument("ComVertical: off_boards_s must be in [0, " +
+                                std::to_string((kComVerticalHistory - 2) * params_.dt) +
+                                "] s and on_boards_s non-negative");
+  }
   // constant acceleration over one frame, acceleration noise entering through [h^2/2, h]
   const double h = params_.dt;
   transition_ << 1, h, 0, 1;
@@ -27,16 +33,58 @@ ComVertical::ComVertical(const ComVerticalParams& params, double mass_kg, double
 void ComVertical::reset(double c0) {
   state_ = ComVerticalState{};
   state_.c = c0;
+  c0_ = c0;
   state_.cov(0, 0) = params_.initial_height_sd_m * params_.initial_height_sd_m;
   // the subject starts at rest on the boards
   state_.cov(1, 1) = params_.zero_velocity_sd_mps * params_.zero_velocity_sd_mps;
+  history_next_ = 0;
+  history_count_ = 0;
+}
+
+void ComVertical::push_history() {
+  history_[history_next_] = state_;
+  history_next_ = (history_next_ + 1) % kComVerticalHistory;
+  if (history_count_ < kComVerticalHistory) ++history_count_;
+}
+
+void ComVertical::hold(double fz_total) {
+  // off the boards: the height stays, the velocity is zero, until the load is back
+  const double weight = mass_ * params_.g;
+  if (fz_total >= params_.on_boards_fraction * weight) {
+    state_.high_s += params_.dt;
+  } else {
+    state_.high_s = 0;
+  }
+  state_.v = 0;
+  state_.a = 0;
+  state_.decaying = false;
+  state_.still_s = 0;
+  if (state_.high_s > params_.on_boards_s) {
+    state_.off_boards = false;
+    state_.high_s = 0;
+    state_.low_s = 0;
+  }
+}
+
+void ComVertical::correct(double delta_acc, int frames_ago) {
+  if (state_.off_boards || !std::isfinite(delta_acc) || frames_ago < 0) return;
+  const double h = params_.dt;
+  state_.v += delta_acc * h;
+  state_.c += delta_acc * h * h * (0.5 + frames_ago);
 }
 
 void ComVertical::step(double fz_total) {
+  if (state_.off_boards) {
+    hold(fz_total);
+    push_history();
+    return;
+  }
   // predict with Eq. 2's acceleration
   const double a = (fz_total - mass_ * params_.g) / mass_;
   Eigen::Vector2d x(state_.c, state_.v);
   x = transition_ * x + input_ * a;
+  if (params_.velocity_leak_s > 0) x(1) -= x(1) * params_.dt / params_.velocity_leak_s;
+  if (params_.height_leak_s > 0) x(0) -= (x(0) - c0_) * params_.dt / params_.height_leak_s;
   Eigen::Matrix2d p = transition_ * state_.cov * transition_.transpose() + process_cov_;
 
   // how long the acceleration has stayed near zero
@@ -49,18 +97,47 @@ void ComVertical::step(double fz_total) {
   // zero-velocity pseudo-measurement once the hold time has passed
   state_.decaying = params_.decay && state_.still_s > params_.still_hold_s;
   if (state_.decaying) {
+    // the update touches the velocity alone: a Kalman update would also move the height by
+    // cov(c, v) / var(v) times the velocity, which after a few seconds without stillness is
+    // several decimetres, and the detector fires falsely at a motion's peak speed, where the
+    // acceleration crosses zero (measured on scenarios/train: 65 cm jumps in fast squats)
     const double r = params_.zero_velocity_sd_mps * params_.zero_velocity_sd_mps;
-    const double s = p(1, 1) + r;
-    const Eigen::Vector2d k = p.col(1) / s;
-    x -= k * x(1);
-    p -= k * p.row(1);
-    p = 0.5 * (p + p.transpose());
+    const double k = p(1, 1) / (p(1, 1) + r);
+    x(1) -= k * x(1);
+    p(1, 1) *= 1 - k;
+    p(0, 1) *= 1 - k;
+    p(1, 0) = p(0, 1);
   }
 
   state_.c = x(0);
   state_.v = x(1);
   state_.a = a;
   state_.cov = p;
+
+  // a total load that stays well under the weight: part of it rests off the boards
+  if (fz_total < params_.off_boards_fraction * mass_ * params_.g) {
+    state_.low_s += params_.dt;
+  } else {
+    state_.low_s = 0;
+  }
+  if (params_.off_boards_hold && state_.low_s > params_.off_boards_s) {
+    // rewind to the last frame before the low load began
+    const int back = static_cast<int>(std::lround(state_.low_s / params_.dt));
+    if (back <= history_count_) {
+      const int i = ((history_next_ - back) % kComVerticalHistory + kComVerticalHistory) %
+                    kComVerticalHistory;
+      const ComVerticalState before = history_[i];
+      state_.c = before.c;
+      state_.cov = before.cov;
+    }
+    state_.off_boards = true;
+    state_.high_s = 0;
+    state_.v = 0;
+    state_.a = 0;
+    state_.decaying = false;
+    state_.still_s = 0;
+  }
+  push_history();
 }
 
 }  // namespace forcecap

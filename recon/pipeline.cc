@@ -156,8 +156,9 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
                                 "' needs the trained Wiimote arm nets (arm_nets.json)");
   }
   if (!(options_.fusion_net_weight >= 0 && options_.fusion_net_weight <= 1) ||
-      !(options_.velocity_tau_s > 0)) {
-    throw std::invalid_argument("PipelineOptions: fusion_net_weight in [0, 1], velocity_tau_s > 0");
+      !(options_.velocity_tau_s > 0) || !(options_.board_gap_s > 0)) {
+    throw std::invalid_argument(
+        "PipelineOptions: fusion_net_weight in [0, 1], velocity_tau_s > 0, board_gap_s > 0");
   }
 
   // the T-pose standing on the calibrated feet
@@ -240,6 +241,9 @@ void Pipeline::reset() {
   vel_xy_.setZero();
   nets_reanchored_ = 0;
   l_low_.setZero();
+  fz_before_gap_ = 0;
+  gap_frames_ = 0;
+  was_silent_ = false;
   first_frame_ = true;
   have_hand_ = false;
   have_skeleton_ = false;
@@ -338,10 +342,29 @@ void Pipeline::compute(const FrameInput& in) {
     cop[b] = board_load_cop(cal.boards[b], tared, cal.cop_world[b]);
   }
 
-  // vertical COM (Eq. 2)
-  vertical_.step(fz[0] + fz[1]);
+  // vertical COM (Eq. 2), from the total before a reporting gap while a board is in one
+  bool silent = false;
+  for (int b = 0; b < kNumBoards; ++b) silent = silent || frame_.age[b] > o.board_gap_s;
+  // the frame in which the board reports again still holds its stale load until the report
+  const bool in_gap = silent || was_silent_;
+  was_silent_ = silent;
+  if (first_frame_ || !in_gap) {
+    const double fz_after = fz[0] + fz[1];
+    // a gap just ended: its frames took the total before it; blend them to the total after it
+    const double mass_cal = cal.mass_kg > 0 ? cal.mass_kg : m.humanoid().subject.mass;
+    for (int j = 1; j <= gap_frames_; ++j) {
+      const double delta = (fz_after - fz_before_gap_) * j / (gap_frames_ + 1) / mass_cal;
+      vertical_.correct(delta, gap_frames_ - j);
+    }
+    gap_frames_ = 0;
+    fz_before_gap_ = fz_after;
+  } else {
+    ++gap_frames_;
+  }
+  vertical_.step(fz_before_gap_);
   const ComVerticalState& vz = vertical_.state();
   const double c_z = vz.c;
+  if (vz.off_boards) flags |= kPoseOffBoards;
 
   // horizontal COM: the ZMP filter always runs (its acceleration feeds Eq. 3), the nets when used
   ComHorizontalPhysicsInput pin;

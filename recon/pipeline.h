@@ -74,6 +74,15 @@ struct PipelineOptions {
   // training data (a board lost, a jump) recovers instead of taking the pose with it. 10 cm is
   // several times the largest difference seen on the train suite.
   double nets_max_gap_m = 0.10;
+  // A board silent for longer than this, s, is in a reporting gap: the vertical COM filter then
+  // takes the total load of the last frame before the gap instead of the sum of the held board
+  // loads. The board's held load is stale while the load moves between the boards (a weight
+  // shift), and the sum then jumps by the load that moved: on scenarios/train a 0.38 s gap during
+  // a fast weight shift put 70 kg m/s into the vertical momentum. The total is the smoother
+  // signal, since the body's vertical acceleration changes slowly. When the gap ends, the gap's
+  // frames are corrected after the fact to the linear blend between the totals before and after
+  // it (ComVertical::correct). 25 ms is 2.5 times the measured median report interval (9.9 ms).
+  double board_gap_s = 0.025;
   // Time constant of the low-pass on the horizontal COM velocity taken by differencing the COM
   // estimate, s (the linear momentum target of Eq. 6).
   double velocity_tau_s = 0.05;
@@ -244,6 +253,9 @@ class Pipeline {
   Eigen::Vector2d vel_xy_ = Eigen::Vector2d::Zero();
   long nets_reanchored_ = 0;
   Eigen::Vector3d l_low_ = Eigen::Vector3d::Zero();  // low-passed integral of Eq. 3
+  double fz_before_gap_ = 0;  // total load of the last frame with no board in a reporting gap
+  int gap_frames_ = 0;        // frames of the current reporting gap
+  bool was_silent_ = false;   // a board was in a reporting gap at the previous frame
   bool first_frame_ = true;
   double last_t_ = 0;
   // latest valid samples of the hand tracker and the skeleton, and this frame's valid IMU samples

@@ -69,6 +69,7 @@ void BoardResampler::frame(double t, ResampledFrame* out) {
     Board& b = boards_[bi];
     out->has_data[bi] = b.has;
     out->fresh[bi] = b.has && (t - b.last_sample_t) <= params_.stale_s;
+    out->age[bi] = b.has ? t - b.last_sample_t : 0.0;
     if (!b.has) {
       out->load[bi].fill(0.0);
       continue;

@@ -35,6 +35,7 @@ struct ResampledFrame {
   std::array<std::array<double, kNumCorners>, kNumBoards> load{};  // N, window means
   std::array<bool, kNumBoards> has_data{};  // the board has ever reported
   std::array<bool, kNumBoards> fresh{};     // the board reported within stale_s of t_k
+  std::array<double, kNumBoards> age{};     // t_k minus the board's last report, s (0 before any)
   std::uint32_t flags = kPoseOk;            // kPoseNoLeftBoard / kPoseNoRightBoard / kPoseBadSample
   int dropped = 0;                          // samples dropped since the previous frame
 };

@@ -96,6 +96,7 @@ enum PoseFlag : std::uint32_t {
   kPoseNoHands = 1u << 2,       // hand tracker missing or invalid
   kPoseBadSample = 1u << 3,     // a NaN or out-of-range sample was dropped in this frame
   kPoseNotCalibrated = 1u << 4,
+  kPoseOffBoards = 1u << 5,     // part of the weight rests off the boards: vertical COM held
 };
 
 // One reconstructed frame: the output of the pipeline.

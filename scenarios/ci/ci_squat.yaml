@@ -11,5 +11,6 @@ timestep: 0.002
 motion:
   - {type: squat, duration: 4, depth: 0.15, rate: 0.5}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 1.640, com_rmse_cm_vertical 11.445, mpjpe_cm 11.753, joint_angle_err_deg 25.450, footskate_cm_s 0.742; each threshold is the measured value plus 25 %
-thresholds: {com_rmse_cm_horizontal: 2.05, com_rmse_cm_vertical: 14.3, mpjpe_cm: 14.7, joint_angle_err_deg: 31.8, footskate_cm_s: 0.928}
+# measured com_rmse_cm_horizontal 2.083, com_rmse_cm_vertical 14.806, mpjpe_cm 7.619, joint_angle_err_deg 13.223, footskate_cm_s 0.461; each threshold is the measured value plus 25 %
+# (the vertical COM leaks cost this held squat 11.4 -> 14.8 cm while the eval suite's mean fell 48.6 -> 6.6 cm)
+thresholds: {com_rmse_cm_horizontal: 2.60, com_rmse_cm_vertical: 18.5, mpjpe_cm: 9.52, joint_angle_err_deg: 16.5, footskate_cm_s: 0.576}

@@ -14,6 +14,16 @@ constexpr double kMass = 70.0;
 constexpr double kG = 9.81;
 constexpr double kC0 = 1.0;
 
+// the filter without leaks or off-board hold: Eq. 2 and the zero-velocity rule alone, which the
+// analytic trajectories below test exactly
+ComVerticalParams pure() {
+  ComVerticalParams p;
+  p.velocity_leak_s = 0;
+  p.height_leak_s = 0;
+  p.off_boards_hold = false;
+  return p;
+}
+
 // c_z(t) = c0 - A (1 - cos(w t)): the frame's force is the exact mean of m (g + c_z'') over the
 // frame it is integrated across, plus 0.8 N white noise (the measured sample-to-sample noise)
 double bounce_rmse(const ComVerticalParams& p, double amp, double w, std::uint64_t seed,
@@ -45,8 +55,8 @@ TEST(ComVertical, TracksAnAnalyticBounce) {
   double worst_rmse = 0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     double max_err = 0;
-    const double rmse = bounce_rmse({}, amp, w, seed, &max_err);
-    ComVerticalParams off;
+    const double rmse = bounce_rmse(pure(), amp, w, seed, &max_err);
+    ComVerticalParams off = pure();
     off.decay = false;
     double max_off = 0;
     EXPECT_DOUBLE_EQ(bounce_rmse(off, amp, w, seed, &max_off), rmse) << "decay acted mid-motion";
@@ -58,7 +68,7 @@ TEST(ComVertical, TracksAnAnalyticBounce) {
 
 // drift of the height after 10 s at rest with a constant force bias
 double bias_drift(bool decay, double bias_n) {
-  ComVerticalParams p;
+  ComVerticalParams p = pure();
   p.decay = decay;
   ComVertical f(p, kMass, kC0);
   std::mt19937_64 rng(5);
@@ -72,8 +82,9 @@ TEST(ComVertical, DecayBoundsTheDriftOfAForceBias) {
   const double on = bias_drift(true, 2.0), off = bias_drift(false, 2.0);
   std::printf("2 N bias, 10 s: drift %.2f mm with decay, %.0f mm without\n", on * 1e3, off * 1e3);
   EXPECT_NEAR(off, 0.5 * (2.0 / kMass) * 10.0 * 10.0, 0.05);
-  // with decay the velocity is reset every frame: about bias / m * dt^2 / 2 per frame, 1.5 mm
-  EXPECT_LT(on, 0.004);
+  // with decay the velocity is reset every frame, so the height creeps by about bias / m * dt^2 / 2
+  // per frame, 1.5 mm, plus the frames the noise lifts |a| over the still band
+  EXPECT_LT(on, 0.008);
   EXPECT_GT(off, 100 * on);
 }
 
@@ -94,7 +105,7 @@ TEST(ComVertical, StaysPutAtRest) {
 
 TEST(ComVertical, FreeFallIsExactWithoutDecay) {
   // no board force: c'' = -g exactly, and the filter reproduces c0 - g t^2 / 2
-  ComVertical f({}, kMass, kC0);
+  ComVertical f(pure(), kMass, kC0);
   for (int k = 0; k < 30; ++k) f.step(0.0);
   const double t = 0.30;
   EXPECT_NEAR(f.state().c, kC0 - 0.5 * kG * t * t, 1e-12);
@@ -102,11 +113,104 @@ TEST(ComVertical, FreeFallIsExactWithoutDecay) {
   EXPECT_FALSE(f.state().decaying);
 }
 
+TEST(ComVertical, LeaksBoundTheDriftOfABiasAtTheirSteadyState) {
+  // with the decay off, a constant bias b reaches v = b tau_v and c - c0 = b tau_v tau_h (the
+  // steady state of the two first-order leaks); without leaks it grows as b t^2 / 2
+  ComVerticalParams p;
+  p.decay = false;
+  ComVertical f(p, kMass, kC0);
+  const double bias_n = 2.0, b = bias_n / kMass;
+  for (int k = 0; k < 6000; ++k) f.step(kMass * kG + bias_n);
+  const double expect = b * p.velocity_leak_s * p.height_leak_s;
+  std::printf("2 N bias, 60 s, leaks %.1f s / %.1f s: offset %.2f mm, steady state %.2f mm\n",
+              p.velocity_leak_s, p.height_leak_s, (f.state().c - kC0) * 1e3, expect * 1e3);
+  // the discrete leaks differ from the continuous ones by O(dt / tau), 1 % here
+  EXPECT_NEAR(f.state().c - kC0, expect, 0.03 * expect);
+  EXPECT_NEAR(f.state().v, b * p.velocity_leak_s, 0.03 * b * p.velocity_leak_s);
+}
+
+TEST(ComVertical, ZeroVelocityUpdateLeavesTheHeight) {
+  // 0.2 s at 1 m/s^2 up, then zero acceleration: the body coasts at 0.2 m/s, the stillness rule
+  // fires 0.05 s later and stops the velocity, but the height must not jump in that frame (a full
+  // Kalman update would move it by cov(c, v) / var(v) * v)
+  ComVertical f(pure(), kMass, kC0);
+  for (int k = 0; k < 20; ++k) f.step(kMass * (kG + 1.0));
+  const double v_coast = f.state().v;
+  EXPECT_NEAR(v_coast, 0.2, 1e-9);
+  double prev = f.state().c;
+  bool fired = false;
+  for (int k = 0; k < 20 && !fired; ++k) {
+    f.step(kMass * kG);
+    fired = f.state().decaying;
+    // each frame moves the height by at most the coasting speed times the frame
+    EXPECT_LE(std::abs(f.state().c - prev), v_coast * 0.01 + 1e-12) << k;
+    EXPECT_GE(f.state().c - prev, -1e-12) << k;
+    prev = f.state().c;
+  }
+  EXPECT_TRUE(fired);
+  EXPECT_LT(std::abs(f.state().v), 0.01 * v_coast);
+}
+
+TEST(ComVertical, LateCorrectionEqualsTheTrueStream) {
+  // a ramp of the force over frames 100..119 that a filter saw held at its start value, then
+  // corrected frame by frame once the ramp was known, ends where the filter that saw the ramp
+  // ends (no decay, no leaks: both are linear in the inputs)
+  ComVerticalParams p = pure();
+  p.decay = false;
+  ComVertical truth(p, kMass, kC0), held(p, kMass, kC0);
+  auto force = [](int k) { return k < 100 ? kMass * kG : kMass * kG + 3.0 * (k - 99); };
+  for (int k = 0; k < 120; ++k) {
+    truth.step(force(k));
+    held.step(k < 100 ? force(k) : force(99));
+  }
+  for (int k = 100; k < 120; ++k) held.correct((force(k) - force(99)) / kMass, 119 - k);
+  EXPECT_NEAR(held.state().v, truth.state().v, 1e-12);
+  EXPECT_NEAR(held.state().c, truth.state().c, 1e-12);
+  EXPECT_GT(std::abs(truth.state().c - kC0), 1e-3);
+}
+
+TEST(ComVertical, HoldsTheHeightWhileWeightIsOffTheBoards) {
+  // 2 s standing, 1.5 s with 40 % of the weight on the floor beside the boards, 2 s back on
+  ComVerticalParams p;
+  ComVertical f(p, kMass, kC0);
+  ComVerticalParams no_hold = p;
+  no_hold.off_boards_hold = false;
+  ComVertical g(no_hold, kMass, kC0);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.8);
+  double worst = 0, worst_g = 0;
+  bool flagged = false;
+  for (int k = 0; k < 550; ++k) {
+    const bool off = k >= 200 && k < 350;
+    const double fz = kMass * kG * (off ? 0.6 : 1.0) + noise(rng);
+    f.step(fz);
+    g.step(fz);
+    // from the rewind on (the 0.2 s before the detection fall as Eq. 2 says)
+    if (k > 200 + 21) worst = std::max(worst, std::abs(f.state().c - kC0));
+    worst_g = std::max(worst_g, std::abs(g.state().c - kC0));
+    if (off && k > 200 + 25) {
+      flagged = flagged || f.state().off_boards;
+      EXPECT_TRUE(f.state().off_boards) << k;
+    }
+  }
+  std::printf("40 %% of the weight off the boards for 1.5 s: worst %.2f mm held, %.0f mm not\n",
+              worst * 1e3, worst_g * 1e3);
+  EXPECT_TRUE(flagged);
+  // back on the boards for longer than on_boards_s: integrating again
+  EXPECT_FALSE(f.state().off_boards);
+  // the rewind takes back the 0.2 s of false fall before the detection
+  EXPECT_LT(worst, 0.005);
+  EXPECT_GT(worst_g, 0.05);
+}
+
 TEST(ComVertical, RejectsBadSettings) {
   EXPECT_THROW(ComVertical({}, 0.0, 1.0), std::invalid_argument);
   ComVerticalParams p;
   p.dt = 0;
   EXPECT_THROW(ComVertical(p, kMass, 1.0), std::invalid_argument);
+  ComVerticalParams q;
+  q.off_boards_s = kComVerticalHistory * q.dt;
+  EXPECT_THROW(ComVertical(q, kMass, 1.0), std::invalid_argument);
 }
 
 TEST(ComVertical, NoAllocationPerFrame) {

@@ -150,11 +150,15 @@ TEST(Resample, StaleFlagAfterAGap) {
     EXPECT_EQ((f.flags & kPoseNoLeftBoard) != 0, !left_fresh) << k;
     EXPECT_TRUE(f.fresh[1]);
     EXPECT_EQ(f.load[0][kTR], 1.0);  // held across the gap
+    // the age of each board's last report
+    EXPECT_NEAR(f.age[0], k * 0.01, 1e-12) << k;
+    EXPECT_NEAR(f.age[1], 0.005, 1e-12) << k;
   }
   // a new report clears the flag
   r.add(sample(0.405, 0, 1, 1, 1, 1));
   r.frame(0.41, &f);
   EXPECT_TRUE(f.fresh[0]);
+  EXPECT_NEAR(f.age[0], 0.005, 1e-12);
 }
 
 TEST(Resample, BadSamplesAreDroppedAndCounted) {

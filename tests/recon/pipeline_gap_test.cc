@@ -1,0 +1,151 @@
+// The vertical COM through board reporting gaps and with weight off the boards, on a simulated
+// weight shift: a gap in one board's reports while the load moves between the boards must not put
+// the moved load into the vertical momentum, and a total load that stays far under the weight is
+// flagged kPoseOffBoards with the height held.
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "recon/pipeline.h"
+#include "recon/reconstruct.h"
+#include "recon/training.h"
+#include "sim/rig.h"
+#include "sim/scenario.h"
+
+namespace forcecap {
+namespace {
+
+struct Fixture {
+  Session session;
+  TrainedModels models;
+  double fastest_t = 0;  // time of the fastest load change on the left board, s
+};
+
+const Fixture& fixture() {
+  static const std::unique_ptr<Fixture> f = [] {
+    auto out = std::make_unique<Fixture>();
+    Scenario scenario;
+    scenario.name = "pipeline_gap_test_weight_shift";
+    scenario.calibration_s = 3.0;
+    MotionSegment shift;
+    shift.type = "weight_shift";
+    shift.duration = 4.0;
+    shift.params["amplitude"] = 0.3;
+    shift.params["rate"] = 0.6;
+    scenario.motion.push_back(shift);
+    scenario.seed = 21;
+    out->session = simulate_scenario(scenario);
+
+    TrainingOptions topt;
+    topt.com.cascor.max_hidden = 2;
+    topt.com.cascor.pool_size = 2;
+    topt.com.cascor.candidate_epochs = 40;
+    topt.train_arm_nets = false;
+    const TrainingSet set = build_training_set({out->session}, topt);
+    const TrainedSet trained = train_models(set, topt);
+    out->models.com_nets = trained.com_nets;
+    out->models.pose_space = trained.pose_space;
+
+    // the fastest change of the left board's total after the calibration
+    const BoardSample* prev = nullptr;
+    double fastest = 0;
+    for (const BoardSample& b : out->session.boards) {
+      if (b.board != 0) continue;
+      if (prev != nullptr && b.t > 3.5 && b.t < 6.5 && b.t - prev->t > 1e-4) {
+        double d = 0;
+        for (int c = 0; c < kNumCorners; ++c) d += b.load[c] - prev->load[c];
+        const double rate = std::abs(d) / (b.t - prev->t);
+        if (rate > fastest) {
+          fastest = rate;
+          out->fastest_t = b.t;
+        }
+      }
+      prev = &b;
+    }
+    return out;
+  }();
+  return *f;
+}
+
+std::vector<double> heights(const Session& s, const PipelineOptions& o) {
+  ReconstructOptions options;
+  options.pipeline = o;
+  const ReconstructResult r = reconstruct_session(s, fixture().models, options);
+  std::vector<double> z;
+  for (const PoseRecord& p : r.poses) z.push_back(p.com.z());
+  return z;
+}
+
+double max_gap(const std::vector<double>& a, const std::vector<double>& b) {
+  double worst = 0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+    worst = std::max(worst, std::abs(a[i] - b[i]));
+  return worst;
+}
+
+TEST(PipelineGap, ReportingGapDuringAWeightShiftLeavesTheHeight) {
+  const Fixture& f = fixture();
+  // the left board silent for 0.3 s around its fastest load change
+  Session gap = f.session;
+  std::vector<BoardSample> kept;
+  for (const BoardSample& b : gap.boards)
+    if (!(b.board == 0 && std::abs(b.t - f.fastest_t) < 0.15)) kept.push_back(b);
+  const std::size_t removed = gap.boards.size() - kept.size();
+  gap.boards = kept;
+  ASSERT_GT(removed, 5u);
+
+  const PipelineOptions rule = parse_method("physics_com+no_cleanup");
+  PipelineOptions held = rule;
+  held.board_gap_s = 10.0;  // never a gap: the held board load enters Eq. 2
+  const std::vector<double> full = heights(f.session, rule);
+  const double with_rule = max_gap(heights(gap, rule), full);
+  const double without = max_gap(heights(gap, held), full);
+  std::printf("0.3 s gap at t = %.2f s (%zu reports): height off the full stream by %.1f mm with "
+              "the gap rule, %.1f mm holding the board's load\n",
+              f.fastest_t, removed, with_rule * 1e3, without * 1e3);
+  // measured: 47 mm with the rule (the load's profile inside the gap is unknown; the rule blends
+  // linearly), 561 mm without, in the gcc release build
+  EXPECT_LT(with_rule, 0.08);
+  EXPECT_GT(without, 4 * with_rule);
+}
+
+TEST(PipelineGap, WeightOnTheFloorIsFlaggedAndTheHeightHeld) {
+  const Fixture& f = fixture();
+  // from 4.0 s to 5.0 s 45 % of every corner's load goes to the floor beside the boards
+  Session floor = f.session;
+  for (BoardSample& b : floor.boards) {
+    if (b.t > 4.0 && b.t < 5.0) {
+      for (int c = 0; c < kNumCorners; ++c) b.load[c] *= 0.55;
+    }
+  }
+  ReconstructOptions options;
+  options.pipeline = parse_method("physics_com+no_cleanup");
+  const ReconstructResult r = reconstruct_session(floor, f.models, options);
+  const std::vector<double> full = heights(f.session, options.pipeline);
+  int flagged = 0;
+  double worst = 0;
+  for (std::size_t i = 0; i < r.poses.size(); ++i) {
+    const PoseRecord& p = r.poses[i];
+    if (p.flags & kPoseOffBoards) ++flagged;
+    if (p.t < 3.9) {
+      EXPECT_FALSE(p.flags & kPoseOffBoards) << p.t;
+    }
+    // from the detection on (0.2 s of false fall are rewound) the height stays within a few cm
+    // of the full stream's, which itself moves by +-1 cm meanwhile
+    if (flagged > 0 && i < full.size()) worst = std::max(worst, std::abs(p.com.z() - full[i]));
+    ASSERT_TRUE(std::isfinite(p.com.z()));
+  }
+  std::printf("45 %% of the weight on the floor for 1 s: %d frames flagged, height off the full "
+              "stream by %.1f mm at most after the detection\n", flagged, worst * 1e3);
+  // 1 s minus the 0.2 s detection, plus the 0.3 s back on the boards before the hold ends
+  EXPECT_GE(flagged, 70);
+  EXPECT_LE(flagged, 115);
+  // measured 3.1 cm
+  EXPECT_LT(worst, 0.04);
+}
+
+}  // namespace
+}  // namespace forcecap
