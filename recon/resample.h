@@ -18,7 +18,8 @@ struct ResampleParams {
   // Pipeline frame rate, Hz (DESIGN.md: default 100 Hz).
   double rate_hz = 100.0;
   // Averaging window w in frames: w = window_frames / rate_hz. One frame keeps the latency at one
-  // frame while still using every report that falls inside the frame.
+  // frame while still using every report that falls inside the frame; 3 frames measured slightly
+  // worse in the whole pipeline on scenarios/train (docs/algorithms.md).
   int window_frames = 1;
   // A board with no report for longer than this is reported as silent, s. The real board sends
   // only on change, with measured gaps up to 0.73 s in quiet standing; 0.25 s is long enough that
