@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "app/commands.h"
 #include "recon/cascor.h"
 #include "recon/data_paths.h"
@@ -71,12 +73,16 @@ int run_reconstruct(const std::vector<std::string>& args) {
     const Session session = read_session(session_dir);
     for (const SessionWarning& w : session.warnings)
       std::fprintf(stderr, "%s:%d: warning: %s\n", w.file.c_str(), w.line, w.reason.c_str());
-    options.progress = [](double done) {
-      std::fprintf(stderr, "\rreconstruct %5.1f %%", 100 * done);
-      std::fflush(stderr);
-    };
+    // progress on a terminal only: a pipe or a log gets the summary line alone
+    const bool terminal = isatty(fileno(stderr)) != 0;
+    if (terminal) {
+      options.progress = [](double done) {
+        std::fprintf(stderr, "\rreconstruct %5.1f %%", 100 * done);
+        std::fflush(stderr);
+      };
+    }
     const ReconstructResult result = reconstruct_session(session, trained, options);
-    std::fprintf(stderr, "\n");
+    if (terminal) std::fprintf(stderr, "\n");
 
     const fs::path dir = out.empty() ? fs::path(session_dir) : fs::path(out);
     fs::create_directories(dir);
