@@ -122,13 +122,11 @@ void IkObjective::fill_residual(const Eigen::Ref<const Eigen::VectorXd>& q) {
   residual_ = row_weight_.cwiseProduct(error_);
   // cauchy saturation of the angular momentum: scale s with 0.5 s^2 u = 0.5 c^2 log(1 + u / c^2)
   angular_scale_ = 1.0;
-  angular_scale_slope_ = 0.0;
   const double c = row_weight_(kAngularMomentumRow) * weights_.angular_momentum_saturation;
   const double u = residual_.segment<3>(kAngularMomentumRow).squaredNorm();
   if (std::isfinite(c) && c > 0 && u > 1e-12 * c * c) {
     const double s2 = c * c * std::log1p(u / (c * c)) / u;
     angular_scale_ = std::sqrt(s2);
-    angular_scale_slope_ = (1.0 / (1.0 + u / (c * c)) - s2) / (2.0 * angular_scale_ * u);
     residual_.segment<3>(kAngularMomentumRow) *= angular_scale_;
   }
 }
@@ -157,14 +155,8 @@ double IkObjective::evaluate_with_jacobian(const Eigen::Ref<const Eigen::VectorX
       (row_weight_(kLinearMomentumRow) / targets_.dt) * centroidal_.topRows<3>();
   jacobian_.middleRows<3>(kAngularMomentumRow) =
       (row_weight_(kAngularMomentumRow) / targets_.dt) * centroidal_.bottomRows<3>();
-  // saturated rows: d(s r) = s dr + 2 s'(u) r r^T dr, with r the unscaled weighted error
-  if (angular_scale_ != 1.0) {
-    const Eigen::Vector3d r = residual_.segment<3>(kAngularMomentumRow) / angular_scale_;
-    const Eigen::Matrix3d scale =
-        angular_scale_ * Eigen::Matrix3d::Identity() + 2.0 * angular_scale_slope_ * r * r.transpose();
-    jacobian_.middleRows<3>(kAngularMomentumRow) =
-        (scale * jacobian_.middleRows<3>(kAngularMomentumRow)).eval();
-  }
+  // saturated rows, reweighted least squares: s dr
+  jacobian_.middleRows<3>(kAngularMomentumRow) *= angular_scale_;
   // regularizers: identity in the tangent space, on the pose-space hinges
   for (int i = 0; i < nv; ++i) jacobian_(kPreviousRow + i, i) = row_weight_(kPreviousRow + i);
   for (int j = 0; j < space_.n_dof(); ++j) {

@@ -91,8 +91,10 @@ class IkObjective {
   // Residual r(q) and cost 0.5 |r|^2 (returned). The angular momentum rows carry the saturated
   // residual: the weighted error scaled so that half its squared norm is the Cauchy cost.
   double evaluate(const Eigen::Ref<const Eigen::VectorXd>& q);
-  // Same, then the Jacobian dr/dq in the tangent space (residual_size() x nv); the angular
-  // momentum rows include the derivative of the saturation scale.
+  // Same, then the Jacobian dr/dq in the tangent space (residual_size() x nv). The saturated
+  // angular momentum rows are reweighted least squares, s dr with s the residual's scale (the
+  // derivative of s is dropped): J^T r then points along the loss's gradient, times
+  // s^2 (1 + r^2 / c^2) > 0.
   double evaluate_with_jacobian(const Eigen::Ref<const Eigen::VectorXd>& q);
 
   // Root translation d (world, m) minimizing the cost of the last evaluated pose shifted by d. Every
@@ -148,10 +150,8 @@ class IkObjective {
   Eigen::VectorXd shift_gain_;
   std::vector<int> shift_axis_;
   Eigen::VectorXd residual_;
-  // saturation of the angular momentum rows at the last evaluation: scale and its derivative with
-  // respect to the squared weighted error
+  // scale of the saturated angular momentum rows at the last evaluation
   double angular_scale_ = 1.0;
-  double angular_scale_slope_ = 0.0;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_;
   Jacobian3 jac3_;
   Jacobian6 centroidal_;

@@ -101,6 +101,13 @@ Eigen::MatrixXd numeric_jacobian(IkObjective& objective, const VectorXd& q) {
   return j;
 }
 
+// default weights with the plain quadratic angular momentum term
+IkWeights quadratic_weights() {
+  IkWeights w;
+  w.angular_momentum_saturation = std::numeric_limits<double>::infinity();
+  return w;
+}
+
 struct Block {
   const char* name;
   int row;
@@ -162,8 +169,9 @@ TEST_F(IkObjectiveTest, CostIsZeroAtTheTruePose) {
 }
 
 TEST_F(IkObjectiveTest, JacobianIsExactAtRest) {
-  // at q = q_prev the momentum rows are exactly A / h and the previous rows the identity
-  IkObjective objective(model, space, IkWeights{});
+  // at q = q_prev the momentum rows are exactly A / h and the previous rows the identity (the
+  // plain quadratic angular momentum term; SaturatedRowsPointDownTheLoss tests the saturated one)
+  IkObjective objective(model, space, quadratic_weights());
   for (int trial = 0; trial < 3; ++trial) {
     const VectorXd q = random_pose(model, rng);
     const VectorXd target_pose = random_pose(model, rng);
@@ -175,7 +183,7 @@ TEST_F(IkObjectiveTest, JacobianIsExactAtRest) {
 
 TEST_F(IkObjectiveTest, JacobianApproximationIsFirstOrderInTheFrameStep) {
   // moving by about 0.02 rad per DOF in one frame: the neglected dA/dq and quaternion terms
-  IkObjective objective(model, space, IkWeights{});
+  IkObjective objective(model, space, quadratic_weights());
   for (int trial = 0; trial < 3; ++trial) {
     const VectorXd q = random_pose(model, rng);
     const VectorXd q_prev = previous_of(model, q, 0.02, rng);
@@ -267,17 +275,49 @@ TEST_F(IkObjectiveTest, AngularMomentumTermIsTheCauchyLoss) {
   }
 }
 
-TEST_F(IkObjectiveTest, SaturatedJacobianMatchesFiniteDifferences) {
-  // an angular momentum target 50 saturations away: the scale's derivative matters
+TEST_F(IkObjectiveTest, SaturatedRowsPointDownTheLoss) {
+  // an angular momentum target 50 saturations away, only that term weighted: the rows are the
+  // quadratic rows times the residual's scale s, so J^T r is the exact gradient of the loss
+  // (central differences of the cost) times the positive factor s^2 (1 + r^2 / c^2)
   IkWeights w;
+  w.com = w.linear_momentum = w.hand = w.foot = w.previous = w.mean = 0;
   w.angular_momentum_saturation = 0.2;
   IkObjective objective(model, space, w);
   const VectorXd q = random_pose(model, rng);
   IkTargets t = targets_of(model, q, q, 1.0 / 60);
   t.angular_momentum += Eigen::Vector3d(4.0, -8.0, 5.0);
   objective.set_frame(t, q);
-  std::printf("saturated, at rest:\n");
-  compare(objective, q, 1e-6, 1e-6, 1e-6);
+  IkWeights plain = w;
+  plain.angular_momentum_saturation = std::numeric_limits<double>::infinity();
+  IkObjective quadratic(model, space, plain);
+  quadratic.set_frame(t, q);
+  quadratic.evaluate_with_jacobian(q);
+  objective.evaluate_with_jacobian(q);
+  const int row = IkObjective::kAngularMomentumRow;
+  const double u = quadratic.residual().segment<3>(row).squaredNorm();
+  const double c = w.angular_momentum * w.angular_momentum_saturation;
+  const double scale = std::sqrt(c * c * std::log1p(u / (c * c)) / u);
+  EXPECT_NEAR(objective.residual().segment<3>(row).norm(), scale * std::sqrt(u), 1e-12);
+  EXPECT_LT((objective.jacobian().middleRows<3>(row) - scale * quadratic.jacobian().middleRows<3>(row))
+                .norm(),
+            1e-12 * quadratic.jacobian().norm());
+  const VectorXd gradient = objective.jacobian().transpose() * objective.residual();
+  constexpr double kStep = 1e-6;
+  VectorXd numeric(model.nv());
+  VectorXd dv = VectorXd::Zero(model.nv());
+  for (int i = 0; i < model.nv(); ++i) {
+    dv.setZero();
+    dv(i) = kStep;
+    VectorXd plus = q;
+    VectorXd minus = q;
+    qpos_integrate(model, plus, dv);
+    qpos_integrate(model, minus, dv, -1.0);
+    numeric(i) = (objective.evaluate(plus) - objective.evaluate(minus)) / (2 * kStep);
+  }
+  const double factor = scale * scale * (1.0 + u / (c * c));
+  const double rel = (gradient - factor * numeric).norm() / (factor * numeric.norm());
+  std::printf("saturated rows: |J^T r - k g_fd| / |k g_fd| = %.3e (k = %.3f)\n", rel, factor);
+  EXPECT_LT(rel, 1e-6);
 }
 
 TEST_F(IkObjectiveTest, RejectsBadInput) {
