@@ -1,9 +1,9 @@
 // The reconstruction pipeline: every stage of recon/ wired into one streaming loop (paper sections
 // 4-6). A const PipelineModel (body, calibration, trained nets, pose space, options) and a Pipeline
 // holding every stage's state, sized once; step() takes the samples that arrived since the last
-// frame and returns that frame's pose, allocating nothing on the heap for the methods whose solvers
-// allocate nothing (every method but nlopt_full and the footskate cleanup, whose nlopt calls
-// allocate inside nlopt). Details: docs/algorithms.md, "Pipeline".
+// frame and returns that frame's pose, allocating nothing on the heap (neither operator new nor
+// malloc) for every method but nlopt_full and a footskate cleanup set to FootskateOptions::kNlopt,
+// whose nlopt_optimize calls allocate inside nlopt. Details: docs/algorithms.md, "Pipeline".
 //
 //   PipelineModel model(subject, calibration, nets, space, arm_nets, parse_method("paper"));
 //   Pipeline pipeline(model);
