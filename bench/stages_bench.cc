@@ -204,7 +204,6 @@ struct Recording {
     aopt.cascor.pool_size = 4;
     aopt.cascor.candidate_epochs = 30;
     aopt.cascor.seed = 5;
-    aopt.feedback_passes = 0;
     for (int hand = 0; hand < 2; ++hand) {
       ArmSequence arm;
       arm.hand = hand;

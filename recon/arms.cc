@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -76,41 +77,25 @@ void fill_input(const ArmAngles& q, const Eigen::Vector3d& accel, const Eigen::V
   }
 }
 
-}  // namespace
-
-ArmKinematics::ArmKinematics(const BodyModel& body)
-    : body_(body),
-      data_(body),
-      pose_(Eigen::VectorXd::Zero(body.nq())),
-      jacp_(3, body.nv()),
-      jacr_(3, body.nv()) {
-  pose_(body.qpos_index("root") + 3) = 1.0;
-  for (int h = 0; h < 2; ++h) {
-    imu_site_[h] = body.site(h == 0 ? "lhand_imu" : "rhand_imu");
-    for (int j = 0; j < kArmJoints; ++j) {
-      const char* name = arm_joint_names(h)[static_cast<std::size_t>(j)];
-      qpos_[h][j] = body.qpos_index(name);
-      dof_[h][j] = body.dof_index(name);
-    }
-  }
-}
-
-ArmAngles ArmKinematics::increment(int hand, const ArmAngles& q, const Eigen::Vector3d& gyro,
-                                   double dt) {
-  // the hand's frame and rotational Jacobian on the canonical trunk
-  for (int j = 0; j < kArmJoints; ++j) pose_(qpos_[hand][j]) = q(j);
-  set_state(body_, data_, pose_);
-  site_jacobian(body_, data_, imu_site_[hand], jacp_, &jacr_);
+// the part of an arm correction that leaves the forearm direction (the IMU x axis, which the
+// baseline observes) unchanged to first order: its projection onto the null space of the
+// direction's Jacobian -[d]x Jr at q; pose carries the trunk and gets q
+ArmAngles keep_pointing(const BodyModel& body, BodyData& data, Eigen::VectorXd& pose, int site,
+                        const std::array<int, kArmJoints>& qi,
+                        const std::array<int, kArmJoints>& di, const ArmAngles& q,
+                        const ArmAngles& delta, Jacobian3& jacp, Jacobian3& jacr) {
+  for (int j = 0; j < kArmJoints; ++j) pose(qi[j]) = q(j);
+  set_state(body, data, pose);
+  site_jacobian(body, data, site, jacp, &jacr);
   Eigen::Matrix<double, 3, kArmJoints> jr;
-  for (int j = 0; j < kArmJoints; ++j) jr.col(j) = jacr_.col(dof_[hand][j]);
-  // the gyro turned into the trunk frame, then the damped least-squares step
-  const Eigen::Vector3d w = site_rotation(data_, imu_site_[hand]) * (gyro * dt);
-  Eigen::Matrix<double, kArmJoints, kArmJoints> normal = jr.transpose() * jr;
-  normal.diagonal().head<3>().array() += kDamping;
-  normal(3, 3) += kElbowDamping;
-  for (int j = 0; j < kArmJoints; ++j) pose_(qpos_[hand][j]) = 0;
-  return normal.ldlt().solve(jr.transpose() * w);
+  for (int j = 0; j < kArmJoints; ++j) jr.col(j) = jacr.col(di[j]);
+  const Eigen::Matrix<double, 3, kArmJoints> jd = -skew(site_x_axis(data, site)) * jr;
+  // jd has rank 2 (no row along d): a tiny ridge makes the normal matrix invertible
+  const Eigen::Matrix3d normal = jd * jd.transpose() + 1e-9 * Eigen::Matrix3d::Identity();
+  return delta - jd.transpose() * normal.ldlt().solve(jd * delta);
 }
+
+}  // namespace
 
 const std::array<const char*, kArmJoints>& arm_joint_names(int hand) {
   static const std::array<const char*, kArmJoints> left = {"lshoulder_x", "lshoulder_y",
@@ -136,6 +121,10 @@ ArmModel::ArmModel(const BodyModel& body, const ArmOptions& options, const Wiimo
       throw std::invalid_argument("ArmModel: nets trained at frame_dt " +
                                   std::to_string(nets->frame_dt) + " s, pipeline runs at " +
                                   std::to_string(options.frame_dt) + " s");
+    if (!(nets->gain >= 0) || !std::isfinite(nets->gain) || !(nets->max_correction_rad >= 0) ||
+        !std::isfinite(nets->max_correction_rad))
+      throw std::invalid_argument("ArmModel: net gain and correction bound must be finite and "
+                                  "non-negative");
     check_net(nets->net[0], "left");
     check_net(nets->net[1], "right");
     scratch_size_ = std::max(cascor_scratch_size(nets->net[0]), cascor_scratch_size(nets->net[1]));
@@ -159,7 +148,6 @@ ArmModel::ArmModel(const BodyModel& body, const ArmOptions& options, const Wiimo
 ArmTracker::ArmTracker(const ArmModel& model)
     : model_(model),
       data_(model.body()),
-      kinematics_(model.body()),
       body_pose_(Eigen::VectorXd::Zero(model.body().nq())),
       work_(Eigen::VectorXd::Zero(model.body().nq())),
       jacp_(3, model.body().nv()),
@@ -167,6 +155,7 @@ ArmTracker::ArmTracker(const ArmModel& model)
       scratch_(model.scratch_size()) {
   for (int h = 0; h < 2; ++h) {
     angles_[h].setZero();
+    base_[h].setZero();
     orientation_[h].setIdentity();
     accel_[h].setZero();
     gyro_[h].setZero();
@@ -184,6 +173,7 @@ void ArmTracker::reset(const Eigen::VectorXd& qpos) {
   set_state(model_.body(), data_, body_pose_);
   for (int h = 0; h < 2; ++h) {
     for (int j = 0; j < kArmJoints; ++j) angles_[h](j) = qpos(model_.qpos_index(h)[j]);
+    base_[h] = angles_[h];
     orientation_[h] = site_rotation(data_, model_.imu_site(h));
     accel_[h].setZero();
     gyro_[h].setZero();
@@ -274,10 +264,9 @@ void ArmTracker::step_wiimote(const ArmFrameInput& input) {
       out_.flags |= h == 0 ? kArmLeftImuMissing : kArmRightImuMissing;
     }
     if (have_imu_[h]) {
-      if (opt.wiimote == WiimoteMethod::kNet)
-        step_net(h);
-      else
-        step_gyro_gravity(h);
+      step_gyro_gravity(h);
+      angles_[h] = base_[h];
+      if (opt.wiimote == WiimoteMethod::kNet) correct_by_net(h);
     }
     // the angles' hand on the current trunk
     work_ = body_pose_;
@@ -289,17 +278,21 @@ void ArmTracker::step_wiimote(const ArmFrameInput& input) {
   }
 }
 
-void ArmTracker::step_net(int h) {
-  const CascorNet& net = model_.nets()->net[h];
+void ArmTracker::correct_by_net(int h) {
+  const WiimoteArmNets& nets = *model_.nets();
   std::array<double, kArmNetInputs> in{};
   std::array<double, kArmJoints> delta{};
-  fill_input(angles_[h], accel_[h], gyro_[h], in.data());
-  cascor_predict(net, in.data(), delta.data(), scratch_.data());
-  const ArmAngles kin = kinematics_.increment(h, angles_[h], gyro_[h], model_.options().frame_dt);
+  fill_input(base_[h], accel_[h], gyro_[h], in.data());
+  cascor_predict(nets.net[h], in.data(), delta.data(), scratch_.data());
+  work_ = body_pose_;
+  const ArmAngles c = keep_pointing(model_.body(), data_, work_, model_.imu_site(h),
+                                    model_.qpos_index(h), model_.dof_index(h), base_[h],
+                                    nets.gain * Eigen::Map<const ArmAngles>(delta.data()), jacp_,
+                                    jacr_);
+  const double bound = nets.max_correction_rad;
   for (int j = 0; j < kArmJoints; ++j)
-    angles_[h](j) = std::clamp(angles_[h](j) + kin(j) + delta[j], model_.lower(h)(j),
+    angles_[h](j) = std::clamp(base_[h](j) + std::clamp(c(j), -bound, bound), model_.lower(h)(j),
                                model_.upper(h)(j));
-  out_.pointing[h].setZero();
 }
 
 void ArmTracker::step_gyro_gravity(int h) {
@@ -328,7 +321,7 @@ void ArmTracker::step_gyro_gravity(int h) {
   const std::array<int, kArmJoints>& qi = model_.qpos_index(h);
   const std::array<int, kArmJoints>& di = model_.dof_index(h);
   for (int it = 0; it < opt.pointing_iterations; ++it) {
-    for (int j = 0; j < kArmJoints; ++j) work_(qi[j]) = angles_[h](j);
+    for (int j = 0; j < kArmJoints; ++j) work_(qi[j]) = base_[h](j);
     set_state(model_.body(), data_, work_);
     const Eigen::Vector3d d = site_x_axis(data_, model_.imu_site(h));
     site_jacobian(model_.body(), data_, model_.imu_site(h), jacp_, &jacr_);
@@ -340,7 +333,7 @@ void ArmTracker::step_gyro_gravity(int h) {
         jd.transpose() * jd +
         opt.pointing_damping * Eigen::Matrix<double, kArmJoints, kArmJoints>::Identity();
     const ArmAngles step = -hess.ldlt().solve(jd.transpose() * (d - target));
-    angles_[h] = (angles_[h] + step).cwiseMax(model_.lower(h)).cwiseMin(model_.upper(h));
+    base_[h] = (base_[h] + step).cwiseMax(model_.lower(h)).cwiseMin(model_.upper(h));
   }
 }
 
@@ -414,109 +407,186 @@ void average_imu_per_frame(const ArmSequence& seq, std::vector<Eigen::Vector3d>*
   }
 }
 
-void append_arm_rows(const ArmSequence& seq, const std::vector<ArmAngles>& history,
-                     ArmKinematics& kinematics, std::vector<double>* inputs,
-                     std::vector<double>* targets) {
+std::vector<ArmAngles> baseline_arm_angles(const ArmSequence& seq) {
   check_sequence(seq, 0);
-  if (history.size() != seq.q.size())
-    throw std::invalid_argument("append_arm_rows: history and sequence lengths differ");
+  const ReferenceArms reference;
+  ArmOptions opt;
+  opt.frame_dt = seq.dt;
+  opt.wiimote = WiimoteMethod::kGyroGravity;
+  const ArmModel model(reference.body, opt);
+  ArmTracker tracker(model);
+  // the trunk of frame k: the sequence's pose, or the canonical one with the true arm angles
+  Eigen::VectorXd pose = Eigen::VectorXd::Zero(reference.body.nq());
+  pose(reference.body.qpos_index("root") + 3) = 1.0;
+  const auto trunk = [&](std::size_t k) {
+    if (!seq.pose.empty()) {
+      pose = seq.pose[k];
+    } else {
+      for (int j = 0; j < kArmJoints; ++j) pose(model.qpos_index(seq.hand)[j]) = seq.q[k](j);
+    }
+  };
+  std::vector<ImuSample> imu;
+  for (const ImuSample& s : seq.imu)
+    if (s.hand == seq.hand) imu.push_back(s);
+  std::stable_sort(imu.begin(), imu.end(),
+                   [](const ImuSample& x, const ImuSample& y) { return x.t < y.t; });
+  std::vector<ArmAngles> out(seq.q.size());
+  std::size_t next = 0;
+  for (std::size_t k = 0; k < seq.q.size(); ++k) {
+    const double t = seq.t0 + static_cast<double>(k) * seq.dt;
+    trunk(k);
+    if (k == 0) {
+      for (int j = 0; j < kArmJoints; ++j) pose(model.qpos_index(seq.hand)[j]) = seq.q[0](j);
+      tracker.reset(pose);
+    }
+    // the samples up to this frame (the slack keeps a sample at t_k in frame k)
+    const std::size_t first = next;
+    while (next < imu.size() && imu[next].t <= t + 1e-9 * seq.dt) ++next;
+    ArmFrameInput in;
+    in.t = t;
+    in.imu = imu.data() + first;
+    in.imu_count = static_cast<int>(next - first);
+    in.body_pose = &pose;
+    out[k] = tracker.step(in).arm_angles[seq.hand];
+  }
+  return out;
+}
+
+void append_arm_rows(const ArmSequence& seq, const std::vector<ArmAngles>& baseline,
+                     std::vector<double>* inputs, std::vector<double>* targets) {
+  check_sequence(seq, 0);
+  if (baseline.size() != seq.q.size())
+    throw std::invalid_argument("append_arm_rows: baseline and sequence lengths differ");
   std::vector<Eigen::Vector3d> accel, gyro;
   average_imu_per_frame(seq, &accel, &gyro);
   std::array<double, kArmNetInputs> row{};
-  for (std::size_t k = 0; k + 1 < seq.q.size(); ++k) {
-    fill_input(history[k], accel[k + 1], gyro[k + 1], row.data());
+  for (std::size_t k = 0; k < seq.q.size(); ++k) {
+    fill_input(baseline[k], accel[k], gyro[k], row.data());
     inputs->insert(inputs->end(), row.begin(), row.end());
-    const ArmAngles kin = kinematics.increment(seq.hand, history[k], gyro[k + 1], seq.dt);
-    for (int j = 0; j < kArmJoints; ++j)
-      targets->push_back(seq.q[k + 1](j) - history[k](j) - kin(j));
+    for (int j = 0; j < kArmJoints; ++j) targets->push_back(seq.q[k](j) - baseline[k](j));
   }
 }
 
 void build_arm_training(const std::vector<ArmSequence>& sequences, int hand,
                         Eigen::MatrixXd* inputs, Eigen::MatrixXd* targets) {
-  const ReferenceArms reference;
-  ArmKinematics kinematics(reference.body);
   std::vector<double> in, out;
   for (std::size_t i = 0; i < sequences.size(); ++i) {
     check_sequence(sequences[i], i);
     if (sequences[i].hand == hand)
-      append_arm_rows(sequences[i], sequences[i].q, kinematics, &in, &out);
+      append_arm_rows(sequences[i], baseline_arm_angles(sequences[i]), &in, &out);
   }
   if (out.empty()) throw std::invalid_argument("build_arm_training: no sequence of that hand");
   *inputs = to_matrix(in, kArmNetInputs);
   *targets = to_matrix(out, kArmJoints);
 }
 
-namespace {
-
-std::vector<ArmAngles> rollout(const CascorNet& net, const ArmSequence& seq, double max_drift_rad,
-                               ArmKinematics& kinematics) {
-  check_sequence(seq, 0);
-  if (net.n_in != kArmNetInputs || net.n_out != kArmJoints)
-    throw std::invalid_argument("rollout_arm_net: net has the wrong size");
-  std::vector<Eigen::Vector3d> accel, gyro;
-  average_imu_per_frame(seq, &accel, &gyro);
-  std::vector<ArmAngles> held(seq.q.size());
-  std::vector<double> scratch(cascor_scratch_size(net));
-  std::array<double, kArmNetInputs> in{};
-  std::array<double, kArmJoints> delta{};
-  held[0] = seq.q[0];
-  for (std::size_t k = 0; k + 1 < seq.q.size(); ++k) {
-    fill_input(held[k], accel[k + 1], gyro[k + 1], in.data());
-    cascor_predict(net, in.data(), delta.data(), scratch.data());
-    ArmAngles next = held[k] + kinematics.increment(seq.hand, held[k], gyro[k + 1], seq.dt) +
-                     Eigen::Map<const ArmAngles>(delta.data());
-    if ((next - seq.q[k + 1]).cwiseAbs().maxCoeff() > max_drift_rad) next = seq.q[k + 1];
-    held[k + 1] = next;
-  }
-  return held;
-}
-
-}  // namespace
-
-std::vector<ArmAngles> rollout_arm_net(const CascorNet& net, const ArmSequence& seq,
-                                       double max_drift_rad) {
-  const ReferenceArms reference;
-  ArmKinematics kinematics(reference.body);
-  return rollout(net, seq, max_drift_rad, kinematics);
-}
-
 CascorNet train_arm_net(const std::vector<ArmSequence>& sequences, int hand,
                         const ArmTrainOptions& options, CascorReport* report) {
   if (hand != 0 && hand != 1) throw std::invalid_argument("train_arm_net: hand must be 0 or 1");
-  if (options.feedback_passes < 0 || !(options.max_drift_rad > 0))
-    throw std::invalid_argument("train_arm_net: bad feedback options");
+  Eigen::MatrixXd inputs, targets;
+  build_arm_training(sequences, hand, &inputs, &targets);
+  return train_cascor(inputs, targets, options.cascor, report);
+}
+
+double arm_hand_error(const WiimoteArmNets& nets, double gain,
+                      const std::vector<ArmSequence>& sequences) {
   const ReferenceArms reference;
-  ArmKinematics kinematics(reference.body);
-  std::vector<double> teacher_in, teacher_out;
+  const BodyModel& body = reference.body;
+  BodyData data(body);
+  const int site[2] = {body.site("lhand_move"), body.site("rhand_move")};
+  const int imu_site[2] = {body.site("lhand_imu"), body.site("rhand_imu")};
+  Jacobian3 jacp(3, body.nv()), jacr(3, body.nv());
+  std::array<int, kArmJoints> qi{}, di{};
+  Eigen::VectorXd pose = Eigen::VectorXd::Zero(body.nq());
+  pose(body.qpos_index("root") + 3) = 1.0;
+  double sum = 0;
+  long count = 0;
+  for (std::size_t i = 0; i < sequences.size(); ++i) {
+    const ArmSequence& seq = sequences[i];
+    check_sequence(seq, i);
+    const CascorNet& net = nets.net[static_cast<std::size_t>(seq.hand)];
+    std::vector<double> scratch(cascor_scratch_size(net));
+    for (std::size_t j = 0; j < kArmJoints; ++j) {
+      qi[j] = body.qpos_index(arm_joint_names(seq.hand)[j]);
+      di[j] = body.dof_index(arm_joint_names(seq.hand)[j]);
+    }
+    const std::vector<ArmAngles> base = baseline_arm_angles(seq);
+    std::vector<Eigen::Vector3d> accel, gyro;
+    average_imu_per_frame(seq, &accel, &gyro);
+    std::array<double, kArmNetInputs> in{};
+    std::array<double, kArmJoints> delta{};
+    for (std::size_t k = 0; k < seq.q.size(); ++k) {
+      if (!seq.pose.empty()) pose = seq.pose[k];
+      // the true hand, then the corrected angles' hand on the same trunk
+      for (int j = 0; j < kArmJoints; ++j) pose(qi[static_cast<std::size_t>(j)]) = seq.q[k](j);
+      set_state(body, data, pose);
+      const Eigen::Vector3d truth = site_position(body, data, site[seq.hand]);
+      fill_input(base[k], accel[k], gyro[k], in.data());
+      cascor_predict(net, in.data(), delta.data(), scratch.data());
+      const ArmAngles c = keep_pointing(body, data, pose, imu_site[seq.hand], qi, di, base[k],
+                                        gain * Eigen::Map<const ArmAngles>(delta.data()), jacp,
+                                        jacr);
+      for (int j = 0; j < kArmJoints; ++j)
+        pose(qi[static_cast<std::size_t>(j)]) =
+            base[k](j) + std::clamp(c(j), -nets.max_correction_rad, nets.max_correction_rad);
+      set_state(body, data, pose);
+      sum += (site_position(body, data, site[seq.hand]) - truth).norm();
+      ++count;
+    }
+  }
+  if (count == 0) throw std::invalid_argument("arm_hand_error: no frames");
+  return sum / static_cast<double>(count);
+}
+
+WiimoteArmNets train_wiimote_arm_nets(const std::vector<ArmSequence>& sequences, double frame_dt,
+                                      const ArmTrainOptions& options, ArmTrainReport* report) {
+  if (options.validation_every < 2 || options.gains.empty() ||
+      !(options.max_correction_rad >= 0) || !std::isfinite(options.max_correction_rad))
+    throw std::invalid_argument("train_wiimote_arm_nets: validation_every must be >= 2, gains "
+                                "non-empty, max_correction_rad finite and non-negative");
+  for (const double g : options.gains)
+    if (!(g >= 0) || !std::isfinite(g))
+      throw std::invalid_argument("train_wiimote_arm_nets: gains must be finite and >= 0");
+  // every validation_every-th sequence of each hand is held out
+  std::vector<ArmSequence> train, validation;
+  std::array<int, 2> seen{0, 0};
   for (std::size_t i = 0; i < sequences.size(); ++i) {
     check_sequence(sequences[i], i);
-    if (sequences[i].hand == hand)
-      append_arm_rows(sequences[i], sequences[i].q, kinematics, &teacher_in, &teacher_out);
+    const int n = ++seen[static_cast<std::size_t>(sequences[i].hand)];
+    (n % options.validation_every == 0 ? validation : train).push_back(sequences[i]);
   }
-  if (teacher_out.empty()) throw std::invalid_argument("train_arm_net: no sequence of that hand");
-  CascorNet net;
-  for (int pass = 0; pass <= options.feedback_passes; ++pass) {
-    std::vector<double> in = teacher_in, out = teacher_out;
-    // rows of the previous net's closed-loop rollouts
-    if (pass > 0)
-      for (const ArmSequence& seq : sequences)
-        if (seq.hand == hand)
-          append_arm_rows(seq, rollout(net, seq, options.max_drift_rad, kinematics), kinematics,
-                          &in, &out);
-    CascorOptions co = options.cascor;
-    co.seed = options.cascor.seed + static_cast<std::uint64_t>(pass);
-    net = train_cascor(to_matrix(in, kArmNetInputs), to_matrix(out, kArmJoints), co,
-                       pass == options.feedback_passes ? report : nullptr);
+  if (seen[0] < 2 || seen[1] < 2)
+    throw std::invalid_argument("train_wiimote_arm_nets: each hand needs 2 or more sequences");
+  WiimoteArmNets nets;
+  nets.frame_dt = frame_dt;
+  nets.max_correction_rad = options.max_correction_rad;
+  for (int hand = 0; hand < 2; ++hand)
+    nets.net[static_cast<std::size_t>(hand)] = train_arm_net(train, hand, options);
+  // the gain with the smallest held-out hand error (the first of equals: 0 before any other)
+  ArmTrainReport r;
+  r.train_sequences = train.size();
+  r.validation_sequences = validation.size();
+  double best = std::numeric_limits<double>::infinity();
+  for (const double g : options.gains) {
+    const double e = arm_hand_error(nets, g, validation);
+    r.validation_hand_error_m.push_back(e);
+    if (e < best) {
+      best = e;
+      r.gain = g;
+    }
   }
-  return net;
+  nets.gain = r.gain;
+  if (report != nullptr) *report = r;
+  return nets;
 }
 
 void save_wiimote_arm_nets(const WiimoteArmNets& nets, const std::filesystem::path& file) {
   nlohmann::json j;
   j["format"] = "forcecap.wiimote_arm_nets";
-  j["version"] = 2;
+  j["version"] = 3;
   j["frame_dt"] = nets.frame_dt;
+  j["gain"] = nets.gain;
+  j["max_correction_rad"] = nets.max_correction_rad;
   j["left"] = cascor_to_json(nets.net[0]);
   j["right"] = cascor_to_json(nets.net[1]);
   write_model_json(j, file);
@@ -529,12 +599,16 @@ WiimoteArmNets load_wiimote_arm_nets(const std::filesystem::path& file) {
     if (!j.is_object() || j.value("format", "") != "forcecap.wiimote_arm_nets")
       throw ModelFileError(file, "not a Wiimote arm nets file "
                                  "(format must be 'forcecap.wiimote_arm_nets')");
-    if (j.at("version").get<int>() == 1)
-      throw ModelFileError(file, "version 1 nets predict without the kinematic skip of version 2; "
-                                 "retrain them with forcecap train");
-    if (j.at("version").get<int>() != 2)
-      throw ModelFileError(file, "unsupported version " + j.at("version").dump());
+    const int version = j.at("version").get<int>();
+    if (version == 1 || version == 2)
+      throw ModelFileError(file, "version " + std::to_string(version) +
+                                     " nets predict the next angles in closed loop, not a "
+                                     "correction of the gyro-gravity baseline (version 3); "
+                                     "retrain them with forcecap train");
+    if (version != 3) throw ModelFileError(file, "unsupported version " + j.at("version").dump());
     nets.frame_dt = j.at("frame_dt").get<double>();
+    nets.gain = j.at("gain").get<double>();
+    nets.max_correction_rad = j.at("max_correction_rad").get<double>();
     nets.net[0] = cascor_from_json(j.at("left"), file);
     nets.net[1] = cascor_from_json(j.at("right"), file);
   } catch (const nlohmann::json::exception& e) {
@@ -542,6 +616,9 @@ WiimoteArmNets load_wiimote_arm_nets(const std::filesystem::path& file) {
   }
   if (!(nets.frame_dt > 0) || !std::isfinite(nets.frame_dt))
     throw ModelFileError(file, "frame_dt must be a positive number of seconds");
+  if (!(nets.gain >= 0) || !std::isfinite(nets.gain) || !(nets.max_correction_rad >= 0) ||
+      !std::isfinite(nets.max_correction_rad))
+    throw ModelFileError(file, "gain and max_correction_rad must be finite and non-negative");
   for (int h = 0; h < 2; ++h) {
     const CascorNet& n = nets.net[static_cast<std::size_t>(h)];
     if (n.n_in != kArmNetInputs || n.n_out != kArmJoints)

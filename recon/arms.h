@@ -66,7 +66,8 @@ struct ArmTargets {
   std::array<ArmAngles, 2> arm_angles{ArmAngles::Zero(), ArmAngles::Zero()};
   std::array<double, 2> arm_angle_weight{};
   std::array<Eigen::Vector3d, 2> wiimote_hand{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
-  // forearm direction (IMU x axis) of the physics-free baseline, world; zero for the net
+  // forearm direction (IMU x axis) of the gyro-gravity baseline, world (the nets correct the
+  // baseline, so both methods report it)
   std::array<Eigen::Vector3d, 2> pointing{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   // Kinect joints in recon/samples.h order with weight = confidence where confident, else 0
   std::array<Eigen::Vector3d, kNumSkeletonJoints> skeleton{};
@@ -74,46 +75,19 @@ struct ArmTargets {
   std::uint32_t flags = kArmOk;
 };
 
-// Rotational kinematics of the arms on the canonical trunk (root at the origin, every joint but
-// the arm's at zero), the skip connection of the Wiimote nets: the arm angle increment that turns
-// the IMU (hand) frame by the measured gyro over one frame, relative to the chest,
-//   dq = (Jr^T Jr + D)^-1 Jr^T (R gyro dt),   D = diag(kDamping x 3, kElbowDamping),
-// with R the IMU frame and Jr the rotational Jacobian of the IMU site over the 4 arm joints, both
-// at q. It depends on the joint axes only, not on the segment lengths, so every subject gives the
-// same increment. The trunk's own rotation is not in it (the per-arm nets cannot see the trunk).
-class ArmKinematics {
- public:
-  // Throws std::invalid_argument for a body without the arm joints or the IMU sites.
-  explicit ArmKinematics(const BodyModel& body);
-  // The increment of one hand's angles (net order) for a gyro (device frame, rad/s) held over dt
-  // seconds. Allocates nothing.
-  ArmAngles increment(int hand, const ArmAngles& q, const Eigen::Vector3d& gyro, double dt);
-
-  // Tikhonov damping of the shoulder angles in the 3 x 4 least-squares step (the arm has one more
-  // angle than the orientation has degrees of freedom).
-  static constexpr double kDamping = 1e-3;
-  // Damping of the elbow (chosen on the training sequences: the step's residual there is 0.20 of
-  // the true increments' norm at 0.1, 0.58 at 1e-3): a hand turning about an axis the elbow
-  // shares with the shoulder is credited to the shoulder, and the elbow is left to the net.
-  static constexpr double kElbowDamping = 0.1;
-
- private:
-  const BodyModel& body_;
-  BodyData data_;
-  Eigen::VectorXd pose_;
-  Jacobian3 jacp_;
-  Jacobian3 jacr_;
-  std::array<int, 2> imu_site_{};
-  std::array<std::array<int, kArmJoints>, 2> qpos_{};
-  std::array<std::array<int, kArmJoints>, 2> dof_{};
-};
-
 // The trained Wiimote nets, one per arm (0 left, 1 right), and the frame step they were trained
-// at (the closed loop must run at the same rate). Each net predicts the residual of the frame's
-// increment over the kinematic gyro step of ArmKinematics.
+// at. Each net corrects the gyro-gravity baseline (WiimoteMethod::kGyroGravity) of the same frame:
+// from X = [baseline angles, accel, gyro] it predicts the truth minus the baseline, and the stage
+// adds gain x that, each component clamped to +-max_correction_rad, to the baseline's angles. The
+// correction is not fed back into the baseline, so the nets cannot make the baseline drift, and a
+// gain of 0 is the baseline itself.
 struct WiimoteArmNets {
   std::array<CascorNet, 2> net;
   double frame_dt = 0.01;  // s
+  // share of the net's correction applied, chosen on validation sessions (train_wiimote_arm_nets)
+  double gain = 1.0;
+  // bound on each component of the applied correction, rad
+  double max_correction_rad = 0.3;
 };
 
 // How the Wiimote IMU becomes arm angles.
@@ -213,20 +187,20 @@ class ArmTracker {
  private:
   void step_move(const ArmFrameInput& input);
   void step_wiimote(const ArmFrameInput& input);
-  void step_net(int hand);
+  void correct_by_net(int hand);
   void step_gyro_gravity(int hand);
   void step_skeleton(const ArmFrameInput& input);
   void fuse();
 
   const ArmModel& model_;
   BodyData data_;
-  ArmKinematics kinematics_;
   Eigen::VectorXd body_pose_;
   Eigen::VectorXd work_;
   Jacobian3 jacp_;
   Jacobian3 jacr_;
   std::vector<double> scratch_;
-  std::array<ArmAngles, 2> angles_{};
+  std::array<ArmAngles, 2> angles_{};             // the stage's output
+  std::array<ArmAngles, 2> base_{};               // baseline angles (its own closed loop)
   std::array<Eigen::Matrix3d, 2> orientation_{};  // baseline: IMU frame to world
   std::array<Eigen::Vector3d, 2> accel_{};        // frame averages (held when missing)
   std::array<Eigen::Vector3d, 2> gyro_{};
@@ -248,13 +222,16 @@ class ArmTracker {
 void apply_arm_targets(const ArmTargets& arms, IkTargets* ik);
 
 // One training recording of one arm on a fixed frame clock: true arm angles at frames
-// t_k = t0 + k dt and the raw IMU samples of that hand.
+// t_k = t0 + k dt, the raw IMU samples of that hand and, optionally, the true body pose (size nq of
+// the reference body make_humanoid(Subject{})) of every frame, whose trunk carries the baseline's
+// arm; without poses the trunk is the canonical one (root at the origin, every other joint 0).
 struct ArmSequence {
   int hand = 0;
   double t0 = 0;
   double dt = 0.01;
   std::vector<ArmAngles> q;
   std::vector<ImuSample> imu;
+  std::vector<Eigen::VectorXd> pose;  // empty, or one per frame
 };
 
 // Frame averages of a sequence's IMU samples of its hand: frame k averages the samples with
@@ -262,54 +239,68 @@ struct ArmSequence {
 void average_imu_per_frame(const ArmSequence& seq, std::vector<Eigen::Vector3d>* accel,
                            std::vector<Eigen::Vector3d>* gyro);
 
-// Appends the rows of one sequence with the angle history `history` (the truth for teacher forcing,
-// or fed-back predictions; n entries): rows k = 0 .. n - 2 with X = [history(k), accel, gyro] and
-// target q(k + 1) - history(k) - kin(history(k), gyro), where accel and gyro are the averages of
-// frame k + 1, i.e. over (t_k, t_k+1], and kin is the kinematic gyro step of `kinematics`: the IMU
-// "at t" of the paper's X is what the device measures from t to the next frame, which the
-// streaming stage has at t + h, so its output q(t + 1) is the current frame's angles, with
-// neither lag nor lead. Each net predicts the residual over history(k) + kin (the stage adds both
-// back): the paper's map q_a(t+1) with a kinematic skip connection, so that the net learns what
-// the gyro step cannot know (the elbow / shoulder split, the drift the accelerometer reveals, the
-// motion statistics). Throws std::invalid_argument on a bad sequence.
-void append_arm_rows(const ArmSequence& seq, const std::vector<ArmAngles>& history,
-                     ArmKinematics& kinematics, std::vector<double>* inputs,
-                     std::vector<double>* targets);
+// The gyro-gravity baseline's angles of every frame of a sequence, run as the streaming stage runs
+// it (ArmTracker with WiimoteMethod::kGyroGravity on the reference body, reset to the first true
+// angles, fed the samples with t <= t_k at frame k). Throws std::invalid_argument on a bad sequence.
+std::vector<ArmAngles> baseline_arm_angles(const ArmSequence& seq);
 
-// Teacher-forced training matrices of every sequence of one hand: rows x kArmNetInputs and
-// rows x kArmJoints, with the kinematics of the reference body (make_humanoid(Subject{}); the
-// increment does not depend on the subject). Throws std::invalid_argument on a bad sequence or no
-// rows.
+// Appends the rows of one sequence, given its baseline angles (n entries): rows k = 0 .. n - 1 with
+// X = [baseline(k), accel(k), gyro(k)] (the frame averages of average_imu_per_frame, the samples
+// the stage has at frame k) and target q(k) - baseline(k): the paper's map to the arm angles, as a
+// correction of the baseline of the same frame. Throws std::invalid_argument on a bad sequence.
+void append_arm_rows(const ArmSequence& seq, const std::vector<ArmAngles>& baseline,
+                     std::vector<double>* inputs, std::vector<double>* targets);
+
+// Training matrices of every sequence of one hand: rows x kArmNetInputs and rows x kArmJoints.
+// Throws std::invalid_argument on a bad sequence or no rows.
 void build_arm_training(const std::vector<ArmSequence>& sequences, int hand,
                         Eigen::MatrixXd* inputs, Eigen::MatrixXd* targets);
 
 // Training schedule of the Wiimote nets.
 struct ArmTrainOptions {
-  CascorOptions cascor;     // the seed of pass p is cascor.seed + p
-  // extra passes adding rows of the net's own closed-loop rollouts (teacher forcing alone never
-  // shows the net a drifted angle history to correct)
-  int feedback_passes = 1;
-  // a rollout is re-anchored to the truth when any angle strays farther than this, rad
-  double max_drift_rad = 0.3;
+  CascorOptions cascor;
+  // train_wiimote_arm_nets: every validation_every-th session (per hand, 1-based position
+  // validation_every, 2 validation_every, ...) is held out to choose the gain
+  int validation_every = 4;
+  // gains tried on the held-out sessions; the one with the smallest mean hand error is kept
+  std::vector<double> gains = {0.0, 0.25, 0.5, 0.75, 1.0};
+  double max_correction_rad = 0.3;
 };
 
-// Closed-loop run of one net over a sequence from its first true angles: history(k + 1) =
-// history(k) + kin(history(k), gyro(k + 1)) + net(history(k), accel(k + 1), gyro(k + 1)),
-// re-anchored to the truth when it strays farther than max_drift_rad (infinity never
-// re-anchors), kin from the reference body. Returns n angle vectors.
-std::vector<ArmAngles> rollout_arm_net(const CascorNet& net, const ArmSequence& seq,
-                                       double max_drift_rad);
-
-// Trains the net of one hand: a teacher-forced pass, then feedback passes. Throws
+// Trains the correction net of one hand on every sequence of that hand. Throws
 // std::invalid_argument on bad sequences or options.
 CascorNet train_arm_net(const std::vector<ArmSequence>& sequences, int hand,
                         const ArmTrainOptions& options, CascorReport* report = nullptr);
 
-// Writes both nets as one JSON file: {"format": "forcecap.wiimote_arm_nets", "version": 2,
-// "frame_dt": s, "left": <network>, "right": <network>} (networks as in recon/cascor.h).
+// Mean distance (m) of the hand (Move site) of the corrected angles, base + clamp(gain net), from
+// the true hand, over every frame of the sequences, on the reference body with each sequence's
+// trunk. gain 0 is the baseline's error. Throws std::invalid_argument on bad sequences.
+double arm_hand_error(const WiimoteArmNets& nets, double gain,
+                      const std::vector<ArmSequence>& sequences);
+
+// What train_wiimote_arm_nets measured on its held-out sessions: the mean hand error (m) of each
+// tried gain, in ArmTrainOptions::gains order, and the kept gain.
+struct ArmTrainReport {
+  std::vector<double> validation_hand_error_m;
+  double gain = 0;
+  std::size_t train_sequences = 0;
+  std::size_t validation_sequences = 0;
+};
+
+// Trains both nets on the sequences outside the validation share and chooses the gain on the
+// validation share (a gain of 0, the baseline, wins when the nets do not help there). Throws
+// std::invalid_argument on bad sequences or options, or when a hand has fewer than 2 sequences.
+WiimoteArmNets train_wiimote_arm_nets(const std::vector<ArmSequence>& sequences, double frame_dt,
+                                      const ArmTrainOptions& options,
+                                      ArmTrainReport* report = nullptr);
+
+// Writes both nets as one JSON file: {"format": "forcecap.wiimote_arm_nets", "version": 3,
+// "frame_dt": s, "gain": g, "max_correction_rad": rad, "left": <network>, "right": <network>}
+// (networks as in recon/cascor.h).
 void save_wiimote_arm_nets(const WiimoteArmNets& nets, const std::filesystem::path& file);
 // Reads such a file; throws ModelFileError naming the file on I/O failure, malformed content, a
-// bad checksum, nets of the wrong size or version 1 (nets without the kinematic skip).
+// bad checksum, nets of the wrong size, a negative gain or bound, or versions 1 and 2 (nets of
+// other formulations).
 WiimoteArmNets load_wiimote_arm_nets(const std::filesystem::path& file);
 
 }  // namespace forcecap

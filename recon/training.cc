@@ -134,6 +134,7 @@ TrainingSet build_training_set(const std::vector<Session>& sessions, const Train
         ArmAngles q;
         for (int j = 0; j < kArmJoints; ++j) q(j) = tr.qpos(cols[static_cast<std::size_t>(j)]);
         arm.q.push_back(q);
+        arm.pose.push_back(tr.qpos);
       }
       set.arms.push_back(std::move(arm));
     }
@@ -185,16 +186,23 @@ TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
     for (const ArmSequence& a : set.arms) any = any || a.hand == hand;
     both = hand == 0 ? any : both && any;
   }
+  ArmTrainReport arm_report;
   if (options.train_arm_nets && both) {
-    WiimoteArmNets arms;
-    arms.frame_dt = 1.0 / options.reconstruct.pipeline.rate_hz;
-    for (int hand = 0; hand < 2; ++hand) {
-      say(std::string("Wiimote arm net, ") + (hand == 0 ? "left" : "right"));
-      ArmTrainOptions ao = options.arms;
-      ao.cascor.description = "Wiimote arm net, trained on " + suite;
-      arms.net[static_cast<std::size_t>(hand)] = train_arm_net(set.arms, hand, ao);
-    }
-    out.arm_nets = std::move(arms);
+    say("Wiimote arm nets: " + std::to_string(set.arms.size()) + " sequences");
+    ArmTrainOptions ao = options.arms;
+    ao.cascor.description = "Wiimote arm net (correction of the gyro-gravity baseline), trained on " +
+                            suite + " less every " + std::to_string(ao.validation_every) +
+                            "th session per hand (held out to choose the gain)";
+    out.arm_nets = train_wiimote_arm_nets(set.arms, 1.0 / options.reconstruct.pipeline.rate_hz, ao,
+                                          &arm_report);
+    std::string gains;
+    for (std::size_t i = 0; i < ao.gains.size(); ++i)
+      gains += (i ? ", " : "") + std::to_string(ao.gains[i]) + ": " +
+               std::to_string(100 * arm_report.validation_hand_error_m[i]) + " cm";
+    say("Wiimote arm nets: " + std::to_string(out.arm_nets->net[0].n_hidden()) + " / " +
+        std::to_string(out.arm_nets->net[1].n_hidden()) +
+        " hidden units; held-out hand error by gain: " + gains + "; gain " +
+        std::to_string(arm_report.gain));
   }
 
   // manifest
@@ -229,8 +237,11 @@ TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
                       {"max_drift_m", options.com.max_drift_m}}},
         {"arm_nets", {{"trained", out.arm_nets.has_value()},
                       {"cascor", cascor_options_json(options.arms.cascor)},
-                      {"feedback_passes", options.arms.feedback_passes},
-                      {"max_drift_rad", options.arms.max_drift_rad}}}}}};
+                      {"validation_every", options.arms.validation_every},
+                      {"gains", options.arms.gains},
+                      {"max_correction_rad", options.arms.max_correction_rad},
+                      {"validation_hand_error_m", arm_report.validation_hand_error_m},
+                      {"gain", out.arm_nets ? out.arm_nets->gain : 0.0}}}}}};
   return out;
 }
 

@@ -30,8 +30,7 @@ struct TrainingOptions {
   double pose_examples_s = 90;
   PoseSpaceOptions pose_space;
   ComTrainOptions com;
-  // the arm nets stop at 8 hidden units, which keeps forcecap train under 4 minutes (12 units
-  // were not consistently better on validation scenarios outside every suite, docs/arms.md)
+  // the arm correction nets stop at 8 hidden units (docs/arms.md)
   ArmTrainOptions arms = [] {
     ArmTrainOptions o;
     o.cascor.max_hidden = 8;
@@ -48,7 +47,7 @@ struct TrainingSet {
   std::vector<ComSequence> com;       // one per session
   Eigen::MatrixXd poses;              // example hinge angles, rows = frames
   std::vector<std::string> joint_names;
-  std::vector<ArmSequence> arms;      // one per session and hand with IMU samples
+  std::vector<ArmSequence> arms;      // one per session and hand with IMU samples, with poses
 };
 
 // Builds the training set. The COM sequence of a session holds, at frame k of the pipeline clock,

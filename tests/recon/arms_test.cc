@@ -333,36 +333,53 @@ TEST_F(Arms, KinectConfidentJointsPassThroughOthersGetWeightZero) {
   EXPECT_EQ(a.hand_weight[0], 0.0);
 }
 
-TEST_F(Arms, KinematicStepTurnsTheHandByTheGyroForEverySubject) {
-  // the skip connection of the nets: on two other subjects the increment is the same (joint axes
-  // only), and the hand frame it gives, by forward kinematics, is turned by the gyro rotation
-  const Humanoid small = make_humanoid({1.60, 55.0, Sex::kFemale});
-  const Humanoid tall = make_humanoid({1.90, 95.0, Sex::kMale});
-  const BodyModel small_body(small), tall_body(tall);
-  ArmKinematics kin(body), kin_small(small_body), kin_tall(tall_body);
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> u(-1, 1);
-  const double dt = 1e-3;
-  double worst = 0;
-  for (int trial = 0; trial < 20; ++trial) {
-    const int hand = trial % 2;
-    const ArmAngles q = ArmMotion(50 + trial, hand).q(0.3 * trial);
-    // a gyro that the shoulder alone can produce: the hand's device-frame rate for a shoulder rate
-    const ArmAngles qd(u(rng), u(rng), u(rng), 0);
-    const Eigen::Matrix3d r0 = site_rotation(hand, q);
-    const Eigen::Matrix3d r1 = site_rotation(hand, q + qd * dt);
-    const Eigen::AngleAxisd turn(r0.transpose() * r1);
-    const Eigen::Vector3d gyro = turn.axis() * turn.angle() / dt;
-    const ArmAngles dq = kin.increment(hand, q, gyro, dt);
-    EXPECT_LT((kin_small.increment(hand, q, gyro, dt) - dq).norm(), 1e-12);
-    EXPECT_LT((kin_tall.increment(hand, q, gyro, dt) - dq).norm(), 1e-12);
-    // the increment's hand rotation against the gyro's, relative to the gyro's
-    const Eigen::Matrix3d r2 = site_rotation(hand, q + dq);
-    worst = std::max(worst, Eigen::AngleAxisd(r1.transpose() * r2).angle() / turn.angle());
+TEST_F(Arms, NetCorrectsTheBaselineWithinItsBound) {
+  // the nets only add a bounded correction to the baseline of the same frame: gain 0 is the
+  // baseline bit for bit, and a gain > 0 stays within max_correction_rad of it per angle
+  std::vector<ArmSequence> train = {sequence(0, 21, 10.0), sequence(1, 22, 10.0)};
+  ArmTrainOptions topt;
+  topt.cascor.max_hidden = 2;
+  topt.cascor.candidate_epochs = 30;
+  WiimoteArmNets nets;
+  nets.frame_dt = kFrameDt;
+  nets.net[0] = train_arm_net(train, 0, topt);
+  nets.net[1] = train_arm_net(train, 1, topt);
+  nets.max_correction_rad = 0.02;
+  const ArmSequence test = sequence(0, 23, 5.0);
+  // the training baseline (canonical trunk) against the streaming stage on this trunk
+  const std::vector<ArmAngles> base = baseline_arm_angles(test);
+  ArmOptions opt;
+  opt.frame_dt = kFrameDt;
+  opt.wiimote = WiimoteMethod::kGyroGravity;
+  const ArmModel base_model(body, opt);
+  opt.wiimote = WiimoteMethod::kNet;
+  WiimoteArmNets off = nets;
+  off.gain = 0;
+  const ArmModel off_model(body, opt, &off);
+  nets.gain = 1;
+  const ArmModel net_model(body, opt, &nets);
+  ArmTracker b(base_model), o(off_model), n(net_model);
+  for (ArmTracker* t : {&b, &o, &n}) t->reset(pose(0, test.q[0]));
+  std::size_t i = 0;
+  double worst_train = 0, worst_bound = 0;
+  for (std::size_t k = 0; k < test.q.size(); ++k) {
+    const std::size_t begin = i;
+    while (i < test.imu.size() && test.imu[i].t <= static_cast<double>(k) * kFrameDt + 1e-9) ++i;
+    ArmFrameInput in;
+    in.t = static_cast<double>(k) * kFrameDt;
+    in.imu = test.imu.data() + begin;
+    in.imu_count = static_cast<int>(i - begin);
+    const ArmAngles qb = b.step(in).arm_angles[0];
+    EXPECT_EQ(o.step(in).arm_angles[0], qb) << k;
+    const ArmAngles qn = n.step(in).arm_angles[0];
+    worst_bound = std::max(worst_bound, (qn - qb).cwiseAbs().maxCoeff());
+    if (k > 0) worst_train = std::max(worst_train, (base[k] - qb).cwiseAbs().maxCoeff());
   }
-  std::printf("kinematic step: worst hand-rotation error %.3g of the gyro rotation\n", worst);
-  // measured 0.0031 (the damping leaves a small part of the turn out)
-  EXPECT_LT(worst, 0.01);
+  // the net moves the angles, and never farther than the bound
+  EXPECT_GT(worst_bound, 0.0);
+  EXPECT_LE(worst_bound, 0.02 + 1e-12);
+  // the same angles up to rounding (the trunks differ by a root height only)
+  EXPECT_LT(worst_train, 1e-9);
 }
 
 TEST_F(Arms, WiimoteNetClosedLoopOnUnseenMotionAndBaseline) {
@@ -476,12 +493,14 @@ TEST(ArmsRig, ShippedNetsAgainstTheBaselineOnHeldOutSession) {
   std::printf("ci_arms_imu, arm stage: net %.2f deg %.2f cm; gyro-gravity baseline %.2f deg "
               "%.2f cm\n",
               net.angle_deg, net.hand_cm, base.angle_deg, base.hand_cm);
-  // measured: net 7.60 deg 12.18 cm, baseline 6.35 deg 4.78 cm (docs/arms.md: the nets do not
-  // beat the baseline on the rig); thresholds are the measured values plus 25 %
-  EXPECT_LT(net.angle_deg, 9.5);
-  EXPECT_LT(net.hand_cm, 15.2);
+  // measured: net 3.72 deg 5.00 cm, baseline 6.35 deg 4.78 cm (docs/arms.md: the correction
+  // halves the arm angle error but not the hand error here); thresholds are the measured values
+  // plus 25 %, and the net's angle must stay under the baseline's
+  EXPECT_LT(net.angle_deg, 4.65);
+  EXPECT_LT(net.hand_cm, 6.25);
   EXPECT_LT(base.angle_deg, 7.9);
   EXPECT_LT(base.hand_cm, 6.0);
+  EXPECT_LT(net.angle_deg, base.angle_deg);
 }
 
 TEST_F(Arms, StepAllocatesNothing) {
@@ -490,7 +509,6 @@ TEST_F(Arms, StepAllocatesNothing) {
   ArmTrainOptions topt;
   topt.cascor.max_hidden = 2;
   topt.cascor.candidate_epochs = 20;
-  topt.feedback_passes = 0;
   WiimoteArmNets nets;
   nets.frame_dt = kFrameDt;
   nets.net[0] = train_arm_net(train, 0, topt);
@@ -536,7 +554,8 @@ TEST_F(Arms, BadInputsAndFilesAreRejected) {
   EXPECT_THROW(arms.reset(Eigen::VectorXd::Zero(3)), std::invalid_argument);
   ArmSequence seq;
   seq.q.resize(1);
-  EXPECT_THROW(train_arm_net({seq}, 0, ArmTrainOptions{}), std::invalid_argument);
+  const ArmTrainOptions train_options;
+  EXPECT_THROW(train_arm_net({seq}, 0, train_options), std::invalid_argument);
   const std::filesystem::path file = std::filesystem::path(FORCECAP_TEST_TMP) / "arms_bad.json";
   {
     std::ofstream f(file);
