@@ -11,5 +11,6 @@ timestep: 0.002
 motion:
   - {type: one_leg_stand, duration: 6, side: left, lift: 0.06}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 3.398, com_rmse_cm_vertical 7.919, mpjpe_cm 11.739, joint_angle_err_deg 16.523, footskate_cm_s 0.956; each threshold is the measured value plus 25 %
-thresholds: {com_rmse_cm_horizontal: 4.25, com_rmse_cm_vertical: 9.9, mpjpe_cm: 14.7, joint_angle_err_deg: 20.7, footskate_cm_s: 1.2}
+# measured com_rmse_cm_horizontal 3.333, com_rmse_cm_vertical 5.187, mpjpe_cm 5.128, joint_angle_err_deg 13.142, footskate_cm_s 0.507; each threshold is the measured value plus 25 %
+# (re-measured after the session-2 vertical COM, feet, IK loss and cleanup changes)
+thresholds: {com_rmse_cm_horizontal: 4.17, com_rmse_cm_vertical: 6.48, mpjpe_cm: 6.41, joint_angle_err_deg: 16.4, footskate_cm_s: 0.634}

@@ -11,5 +11,6 @@ timestep: 0.002
 motion:
   - {type: weight_shift, duration: 5, amplitude: 0.3, rate: 0.4}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 2.813, com_rmse_cm_vertical 13.992, mpjpe_cm 7.631, joint_angle_err_deg 16.014, footskate_cm_s 3.314; each threshold is the measured value plus 25 %
-thresholds: {com_rmse_cm_horizontal: 3.52, com_rmse_cm_vertical: 17.5, mpjpe_cm: 9.54, joint_angle_err_deg: 20, footskate_cm_s: 4.14}
+# measured com_rmse_cm_horizontal 2.542, com_rmse_cm_vertical 2.589, mpjpe_cm 3.958, joint_angle_err_deg 12.231, footskate_cm_s 1.317; each threshold is the measured value plus 25 %
+# (re-measured after the session-2 vertical COM, feet, IK loss and cleanup changes)
+thresholds: {com_rmse_cm_horizontal: 3.18, com_rmse_cm_vertical: 3.24, mpjpe_cm: 4.95, joint_angle_err_deg: 15.3, footskate_cm_s: 1.65}
