@@ -547,16 +547,24 @@ WiimoteArmNets train_wiimote_arm_nets(const std::vector<ArmSequence>& sequences,
   for (const double g : options.gains)
     if (!(g >= 0) || !std::isfinite(g))
       throw std::invalid_argument("train_wiimote_arm_nets: gains must be finite and >= 0");
-  // every validation_every-th sequence of each hand is held out
-  std::vector<ArmSequence> train, validation;
-  std::array<int, 2> seen{0, 0};
+  // every validation_every-th sequence of each hand is held out, and a hand with fewer sequences
+  // than that holds out its last one, so that every gain is measured on unseen data
+  std::array<int, 2> count{0, 0};
   for (std::size_t i = 0; i < sequences.size(); ++i) {
     check_sequence(sequences[i], i);
-    const int n = ++seen[static_cast<std::size_t>(sequences[i].hand)];
-    (n % options.validation_every == 0 ? validation : train).push_back(sequences[i]);
+    ++count[static_cast<std::size_t>(sequences[i].hand)];
   }
-  if (seen[0] < 2 || seen[1] < 2)
+  if (count[0] < 2 || count[1] < 2)
     throw std::invalid_argument("train_wiimote_arm_nets: each hand needs 2 or more sequences");
+  std::vector<ArmSequence> train, validation;
+  std::array<int, 2> seen{0, 0};
+  for (const ArmSequence& s : sequences) {
+    const std::size_t h = static_cast<std::size_t>(s.hand);
+    const int n = ++seen[h];
+    const bool held = n % options.validation_every == 0 ||
+                      (count[h] < options.validation_every && n == count[h]);
+    (held ? validation : train).push_back(s);
+  }
   WiimoteArmNets nets;
   nets.frame_dt = frame_dt;
   nets.max_correction_rad = options.max_correction_rad;

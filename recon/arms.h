@@ -260,7 +260,8 @@ void build_arm_training(const std::vector<ArmSequence>& sequences, int hand,
 struct ArmTrainOptions {
   CascorOptions cascor;
   // train_wiimote_arm_nets: every validation_every-th session (per hand, 1-based position
-  // validation_every, 2 validation_every, ...) is held out to choose the gain
+  // validation_every, 2 validation_every, ...) is held out to choose the gain; a hand with fewer
+  // sessions than validation_every holds out its last one
   int validation_every = 4;
   // gains tried on the held-out sessions; the one with the smallest mean hand error is kept
   std::vector<double> gains = {0.0, 0.25, 0.5, 0.75, 1.0};

@@ -1,6 +1,7 @@
 // Tests of the training data and the model files: the COM sequences line up with the truth one
 // frame back, the pose examples are truth poses, and the same sessions give the same bytes.
 #include <filesystem>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -17,7 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-Session short_session() {
+Session short_session(std::uint64_t seed = 5) {
   Scenario scenario;
   scenario.name = "training_test_squat";
   scenario.calibration_s = 2.5;
@@ -25,7 +26,7 @@ Session short_session() {
   squat.type = "squat";
   squat.duration = 3.0;
   scenario.motion.push_back(squat);
-  scenario.seed = 5;
+  scenario.seed = seed;
   scenario.sensors.imu.enabled = true;
   return simulate_scenario(scenario);
 }
@@ -72,14 +73,15 @@ TEST(TrainingTest, SequencesFollowTheTruthOneFrameBack) {
 }
 
 TEST(TrainingTest, SameSessionsGiveSameBytes) {
-  const Session s = short_session();
+  // two sessions: the Wiimote arm nets hold one out per hand to choose their gain
+  const std::vector<Session> sessions = {short_session(5), short_session(6)};
   const TrainingOptions options = small_options();
   const fs::path a = fs::path(FORCECAP_TEST_TMP) / "training_a";
   const fs::path b = fs::path(FORCECAP_TEST_TMP) / "training_b";
   fs::remove_all(a);
   fs::remove_all(b);
-  write_trained_models(train_models(build_training_set({s}, options), options), a);
-  write_trained_models(train_models(build_training_set({s}, options), options), b);
+  write_trained_models(train_models(build_training_set(sessions, options), options), a);
+  write_trained_models(train_models(build_training_set(sessions, options), options), b);
   for (const char* name : {"com_nets.json", "pose_space.json", "arm_nets.json", "manifest.json"}) {
     ASSERT_TRUE(fs::exists(a / name)) << name;
     EXPECT_EQ(read_all(a / name), read_all(b / name)) << name;
