@@ -11,9 +11,7 @@
 
 #include "recon/pipeline.h"
 #include "recon/reconstruct.h"
-#include "recon/training.h"
-#include "sim/rig.h"
-#include "sim/scenario.h"
+#include "tests/recon/small_session.h"
 
 namespace forcecap {
 namespace {
@@ -27,27 +25,9 @@ struct Fixture {
 const Fixture& fixture() {
   static const std::unique_ptr<Fixture> f = [] {
     auto out = std::make_unique<Fixture>();
-    Scenario scenario;
-    scenario.name = "pipeline_gap_test_weight_shift";
-    scenario.calibration_s = 3.0;
-    MotionSegment shift;
-    shift.type = "weight_shift";
-    shift.duration = 4.0;
-    shift.params["amplitude"] = 0.3;
-    shift.params["rate"] = 0.6;
-    scenario.motion.push_back(shift);
-    scenario.seed = 21;
-    out->session = simulate_scenario(scenario);
-
-    TrainingOptions topt;
-    topt.com.cascor.max_hidden = 2;
-    topt.com.cascor.pool_size = 2;
-    topt.com.cascor.candidate_epochs = 40;
-    topt.train_arm_nets = false;
-    const TrainingSet set = build_training_set({out->session}, topt);
-    const TrainedSet trained = train_models(set, topt);
-    out->models.com_nets = trained.com_nets;
-    out->models.pose_space = trained.pose_space;
+    out->session =
+        testing::weight_shift_session("pipeline_gap_test_weight_shift", 3.0, 4.0, 0.3, 0.6, 21);
+    out->models = testing::small_models(out->session);
 
     // the fastest change of the left board's total after the calibration
     const BoardSample* prev = nullptr;

@@ -1,7 +1,7 @@
 // Tests of the training data and the model files: the COM sequences line up with the truth one
 // frame back, the pose examples are truth poses, and the same sessions give the same bytes.
-#include <filesystem>
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
