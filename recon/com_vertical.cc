@@ -47,6 +47,13 @@ void ComVertical::push_history() {
   if (history_count_ < kComVerticalHistory) ++history_count_;
 }
 
+void ComVertical::stop() {
+  state_.v = 0;
+  state_.a = 0;
+  state_.decaying = false;
+  state_.still_s = 0;
+}
+
 void ComVertical::hold(double fz_total) {
   // off the boards: the height stays, the velocity is zero, until the load is back
   const double weight = mass_ * params_.g;
@@ -55,10 +62,7 @@ void ComVertical::hold(double fz_total) {
   } else {
     state_.high_s = 0;
   }
-  state_.v = 0;
-  state_.a = 0;
-  state_.decaying = false;
-  state_.still_s = 0;
+  stop();
   if (state_.high_s > params_.on_boards_s) {
     state_.off_boards = false;
     state_.high_s = 0;
@@ -132,10 +136,7 @@ void ComVertical::step(double fz_total) {
     }
     state_.off_boards = true;
     state_.high_s = 0;
-    state_.v = 0;
-    state_.a = 0;
-    state_.decaying = false;
-    state_.still_s = 0;
+    stop();
   }
   push_history();
 }

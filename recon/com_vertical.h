@@ -110,6 +110,8 @@ class ComVertical {
 
  private:
   void push_history();
+  // zero velocity and acceleration, stillness bookkeeping cleared (the off-board hold)
+  void stop();
   void hold(double fz_total);
 
   const ComVerticalParams params_;

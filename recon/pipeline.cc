@@ -351,9 +351,9 @@ void Pipeline::compute(const FrameInput& in) {
   if (first_frame_ || !in_gap) {
     const double fz_after = fz[0] + fz[1];
     // a gap just ended: its frames took the total before it; blend them to the total after it
-    const double mass_cal = cal.mass_kg > 0 ? cal.mass_kg : m.humanoid().subject.mass;
+    const double mass = mass_of(cal, m.humanoid().subject);
     for (int j = 1; j <= gap_frames_; ++j) {
-      const double delta = (fz_after - fz_before_gap_) * j / (gap_frames_ + 1) / mass_cal;
+      const double delta = (fz_after - fz_before_gap_) * j / (gap_frames_ + 1) / mass;
       vertical_.correct(delta, gap_frames_ - j);
     }
     gap_frames_ = 0;
