@@ -33,7 +33,7 @@ ComVertical::ComVertical(const ComVerticalParams& params, double mass_kg, double
 void ComVertical::reset(double c0) {
   state_ = ComVerticalState{};
   state_.c = c0;
-  c0_ = c0;
+  rest_ = c0;
   state_.cov(0, 0) = params_.initial_height_sd_m * params_.initial_height_sd_m;
   // the subject starts at rest on the boards
   state_.cov(1, 1) = params_.zero_velocity_sd_mps * params_.zero_velocity_sd_mps;
@@ -88,7 +88,7 @@ void ComVertical::step(double fz_total) {
   Eigen::Vector2d x(state_.c, state_.v);
   x = transition_ * x + input_ * a;
   if (params_.velocity_leak_s > 0) x(1) -= x(1) * params_.dt / params_.velocity_leak_s;
-  if (params_.height_leak_s > 0) x(0) -= (x(0) - c0_) * params_.dt / params_.height_leak_s;
+  if (params_.height_leak_s > 0) x(0) -= (x(0) - rest_) * params_.dt / params_.height_leak_s;
   Eigen::Matrix2d p = transition_ * state_.cov * transition_.transpose() + process_cov_;
 
   // how long the acceleration has stayed near zero

@@ -93,8 +93,14 @@ class ComVertical {
   // history.
   ComVertical(const ComVerticalParams& params, double mass_kg, double c0);
 
-  // Restarts at height c0 with zero velocity.
+  // Restarts at height c0 with zero velocity; c0 is also the rest height.
   void reset(double c0);
+
+  // The height the height leak pulls toward from the next step on, m: the standing height of the
+  // body in its current arm pose (the pipeline moves it with the arms; see
+  // PipelineOptions::arm_rest_height).
+  void set_rest_height(double c) { rest_ = c; }
+  double rest_height() const { return rest_; }
 
   // One frame: fz_total is the sum of the vertical loads of both boards, N (tare removed).
   void step(double fz_total);
@@ -116,7 +122,7 @@ class ComVertical {
 
   const ComVerticalParams params_;
   const double mass_;
-  double c0_ = 0;
+  double rest_ = 0;
   Eigen::Matrix2d transition_;
   Eigen::Vector2d input_;
   Eigen::Matrix2d process_cov_;

@@ -20,8 +20,8 @@ struct MethodWord {
   void (*apply)(PipelineOptions*);
 };
 
-const std::array<MethodWord, 11>& method_words() {
-  static const std::array<MethodWord, 11> words = {{
+const std::array<MethodWord, 12>& method_words() {
+  static const std::array<MethodWord, 12> words = {{
       {"paper", "nets, Fibonacci IK, Move hands, angular momentum, footskate cleanup",
        [](PipelineOptions*) {}},
       {"no_angmom", "drop the angular momentum term of Eq. 6",
@@ -50,6 +50,8 @@ const std::array<MethodWord, 11>& method_words() {
        [](PipelineOptions* o) { o->hands = PipelineOptions::Hands::kKinect; }},
       {"no_hands", "no hand targets",
        [](PipelineOptions* o) { o->hands = PipelineOptions::Hands::kNone; }},
+      {"tpose_rest", "vertical COM leak toward the T-pose height instead of the arms' standing height",
+       [](PipelineOptions* o) { o->arm_rest_height = false; }},
   }};
   return words;
 }
@@ -201,7 +203,14 @@ Pipeline::Pipeline(const PipelineModel& model)
       feet_(model.options().feet, model.calibration()),
       arm_model_(model.body(), model.options().arms, model.arm_nets()),
       arms_(arm_model_),
-      ik_(model.body(), model.pose_space(), ik_options_of(model.options())) {
+      ik_(model.body(), model.pose_space(), ik_options_of(model.options())),
+      rest_pose_(model.initial_pose()),
+      rest_data_(model.body()) {
+  const std::array<const char*, 8> arm_joints = {"lshoulder_x", "lshoulder_y", "lshoulder_z", "lelbow",
+                                                 "rshoulder_x", "rshoulder_y", "rshoulder_z", "relbow"};
+  for (std::size_t i = 0; i < arm_joints.size(); ++i) arm_qpos_[i] = model.body().qpos_index(arm_joints[i]);
+  set_state(model.body(), rest_data_, rest_pose_);
+  tpose_com_z_ = com(model.body(), rest_data_).z();
   if (method_needs_com_nets(model.options())) {
     const double weight = model.calibrated() ? model.calibration().weight_n
                                              : model.humanoid().subject.mass * 9.81;
@@ -463,6 +472,13 @@ void Pipeline::compute(const FrameInput& in) {
   }
 
   const Eigen::VectorXd& q = ik_.solve(targets_);
+
+  // the leak's rest height for the next frame: the standing pose with this frame's arms
+  if (o.arm_rest_height) {
+    for (const int i : arm_qpos_) rest_pose_(i) = q(i);
+    set_state(m.body(), rest_data_, rest_pose_);
+    vertical_.set_rest_height(m.initial_com().z() + com(m.body(), rest_data_).z() - tpose_com_z_);
+  }
 
   out_.qpos = q;
   out_.com = c;

@@ -62,6 +62,13 @@ struct PipelineOptions {
   // knees. Measured on scenarios/train: the truth's T-pose COM sits 2.0 cm below the body
   // model's straight-legged one.
   double stance_com_offset_m = -0.02;
+  // The vertical COM's height leak pulls toward the standing height of the body with its arms
+  // where the last frame's IK put them, not toward the T-pose's: lowering the arms from the
+  // calibration T-pose lowers the COM by 2-4 cm (measured on scenarios/train), and a leak toward
+  // the T-pose height biased every frame after the calibration by that much. The arms follow the
+  // hand source (Move, Wiimote, Kinect), so the rest height is the T-pose's standing height plus
+  // the COM change of the arm joints alone, by forward kinematics of the body model.
+  bool arm_rest_height = true;
   // Time constant of a high-pass on the integrated angular momentum, s (0: off). Eq. 3 turns a
   // horizontal COM error into a torque bias (1 cm at 700 N is 7 N m), above the decay's stillness
   // threshold during motion, so the integral ramps without bound (74 kg m^2/s RMS on one-leg
@@ -243,6 +250,11 @@ class Pipeline {
   ArmModel arm_model_;
   ArmTracker arms_;
   IkSolver ik_;
+  // the standing pose with the IK's arms (arm_rest_height), its kinematics and the arm joints
+  Eigen::VectorXd rest_pose_;
+  BodyData rest_data_;
+  std::array<int, 8> arm_qpos_{};
+  double tpose_com_z_ = 0;  // COM height of the initial pose, body model, m
 
   ResampledFrame frame_;
   IkTargets targets_;

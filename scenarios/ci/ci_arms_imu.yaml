@@ -14,6 +14,6 @@ motion:
   - {type: arm_swing, duration: 3}
   - {type: torso_twist, duration: 2}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 0.160, com_rmse_cm_vertical 1.766, mpjpe_cm 3.397, joint_angle_err_deg 10.285, footskate_cm_s 0.056; each threshold is the measured value plus 25 %
-# (re-measured after the session-2 vertical COM, feet, IK loss and cleanup changes)
-thresholds: {com_rmse_cm_horizontal: 0.2, com_rmse_cm_vertical: 2.21, mpjpe_cm: 4.25, joint_angle_err_deg: 12.9, footskate_cm_s: 0.07}
+# measured com_rmse_cm_horizontal 0.173, com_rmse_cm_vertical 0.367, mpjpe_cm 3.589, joint_angle_err_deg 12.252, footskate_cm_s 0.227; each threshold is the measured value plus 25 %
+# (re-measured after the session-3 arms' standing height)
+thresholds: {com_rmse_cm_horizontal: 0.217, com_rmse_cm_vertical: 0.459, mpjpe_cm: 4.49, joint_angle_err_deg: 15.4, footskate_cm_s: 0.284}

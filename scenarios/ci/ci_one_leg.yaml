@@ -11,6 +11,6 @@ timestep: 0.002
 motion:
   - {type: one_leg_stand, duration: 6, side: left, lift: 0.06}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 3.333, com_rmse_cm_vertical 5.187, mpjpe_cm 5.128, joint_angle_err_deg 13.142, footskate_cm_s 0.507; each threshold is the measured value plus 25 %
-# (re-measured after the session-2 vertical COM, feet, IK loss and cleanup changes)
-thresholds: {com_rmse_cm_horizontal: 4.17, com_rmse_cm_vertical: 6.48, mpjpe_cm: 6.41, joint_angle_err_deg: 16.4, footskate_cm_s: 0.634}
+# measured com_rmse_cm_horizontal 3.293, com_rmse_cm_vertical 3.659, mpjpe_cm 4.759, joint_angle_err_deg 13.354, footskate_cm_s 0.547; each threshold is the measured value plus 25 %
+# (re-measured after the session-3 arms' standing height)
+thresholds: {com_rmse_cm_horizontal: 4.12, com_rmse_cm_vertical: 4.58, mpjpe_cm: 5.95, joint_angle_err_deg: 16.7, footskate_cm_s: 0.684}

@@ -11,6 +11,6 @@ timestep: 0.002
 motion:
   - {type: squat, duration: 4, depth: 0.15, rate: 0.5}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 2.083, com_rmse_cm_vertical 14.806, mpjpe_cm 7.619, joint_angle_err_deg 13.223, footskate_cm_s 0.461; each threshold is the measured value plus 25 %
+# measured com_rmse_cm_horizontal 1.962, com_rmse_cm_vertical 13.717, mpjpe_cm 7.591, joint_angle_err_deg 13.542, footskate_cm_s 0.333; each threshold is the measured value plus 25 %
 # (the vertical COM leaks cost this held squat 11.4 -> 14.8 cm while the eval suite's mean fell 48.6 -> 6.6 cm)
-thresholds: {com_rmse_cm_horizontal: 2.60, com_rmse_cm_vertical: 18.5, mpjpe_cm: 9.52, joint_angle_err_deg: 16.5, footskate_cm_s: 0.576}
+thresholds: {com_rmse_cm_horizontal: 2.46, com_rmse_cm_vertical: 17.2, mpjpe_cm: 9.49, joint_angle_err_deg: 17, footskate_cm_s: 0.417}

@@ -11,6 +11,6 @@ timestep: 0.002
 motion:
   - {type: weight_shift, duration: 5, amplitude: 0.3, rate: 0.4}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 2.542, com_rmse_cm_vertical 2.589, mpjpe_cm 3.958, joint_angle_err_deg 12.231, footskate_cm_s 1.317; each threshold is the measured value plus 25 %
-# (re-measured after the session-2 vertical COM, feet, IK loss and cleanup changes)
-thresholds: {com_rmse_cm_horizontal: 3.18, com_rmse_cm_vertical: 3.24, mpjpe_cm: 4.95, joint_angle_err_deg: 15.3, footskate_cm_s: 1.65}
+# measured com_rmse_cm_horizontal 2.546, com_rmse_cm_vertical 1.751, mpjpe_cm 3.792, joint_angle_err_deg 10.569, footskate_cm_s 1.152; each threshold is the measured value plus 25 %
+# (re-measured after the session-3 arms' standing height)
+thresholds: {com_rmse_cm_horizontal: 3.19, com_rmse_cm_vertical: 2.19, mpjpe_cm: 4.74, joint_angle_err_deg: 13.3, footskate_cm_s: 1.44}

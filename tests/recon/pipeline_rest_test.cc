@@ -1,0 +1,82 @@
+// The vertical COM's rest height (PipelineOptions::arm_rest_height): after the calibration T-pose
+// the simulated subject lowers the arms, which lowers the true COM by a few centimetres. The height
+// leak toward the arms' standing height must remove that bias; the leak toward the T-pose height
+// keeps it.
+#include <cmath>
+#include <memory>
+
+#include <gtest/gtest.h>
+
+#include "recon/pipeline.h"
+#include "recon/reconstruct.h"
+#include "tests/recon/small_session.h"
+
+namespace forcecap {
+namespace {
+
+constexpr double kCalibrationS = 3.0;
+
+struct Fixture {
+  Session session;
+  TrainedModels models;
+};
+
+const Fixture& fixture() {
+  static const std::unique_ptr<Fixture> f = [] {
+    auto out = std::make_unique<Fixture>();
+    out->session = testing::weight_shift_session("pipeline_rest_test_weight_shift", kCalibrationS,
+                                                 6.0, 0.25, 0.4, 33);
+    out->models = testing::small_models(out->session);
+    return out;
+  }();
+  return *f;
+}
+
+struct HeightError {
+  double mean = 0;  // estimate minus truth, m
+  double rmse = 0;  // m
+  double truth_drop = 0;  // T-pose truth height minus the truth's mean after the calibration, m
+};
+
+// The vertical COM error against the truth over the frames from 1 s after the calibration on.
+HeightError height_error(const char* method) {
+  const Fixture& f = fixture();
+  ReconstructOptions options;
+  options.pipeline = parse_method(method);
+  const ReconstructResult r = reconstruct_session(f.session, f.models, options);
+  const std::vector<TruthRecord>& truth = f.session.truth;
+  HeightError e;
+  double sum = 0, sq = 0, tsum = 0;
+  int n = 0;
+  std::size_t j = 0;
+  for (const PoseRecord& p : r.poses) {
+    if (p.t < kCalibrationS + 1.0) continue;
+    while (j + 1 < truth.size() && truth[j + 1].t <= p.t + 1e-9) ++j;
+    const double d = p.com.z() - truth[j].com.z();
+    sum += d;
+    sq += d * d;
+    tsum += truth[j].com.z();
+    ++n;
+  }
+  EXPECT_GT(n, 300);
+  e.mean = sum / n;
+  e.rmse = std::sqrt(sq / n);
+  e.truth_drop = truth.front().com.z() - tsum / n;
+  return e;
+}
+
+TEST(PipelineRestHeight, ArmsStandingHeightRemovesTheLoweredArmsBias) {
+  const HeightError arms = height_error("physics_com+no_cleanup");
+  const HeightError tpose = height_error("physics_com+no_cleanup+tpose_rest");
+  // the simulated subject's COM drops by the lowered arms after the calibration
+  EXPECT_GT(arms.truth_drop, 0.02);
+  // the leak toward the T-pose height holds the estimate above the truth by most of that drop
+  EXPECT_GT(tpose.mean, 0.5 * arms.truth_drop);
+  // the arms' standing height removes most of it: measured (drop 3.4 cm) 0.65 cm bias and
+  // 0.81 cm RMSE, against 2.8 cm and 2.8 cm with the T-pose rest
+  EXPECT_LT(std::abs(arms.mean), 0.01);
+  EXPECT_LT(arms.rmse, 0.4 * tpose.rmse);
+}
+
+}  // namespace
+}  // namespace forcecap
