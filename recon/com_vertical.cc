@@ -34,6 +34,8 @@ void ComVertical::reset(double c0) {
   state_ = ComVerticalState{};
   state_.c = c0;
   rest_ = c0;
+  height_leak_s_ = params_.height_leak_s;
+  velocity_leak_s_ = params_.velocity_leak_s;
   state_.cov(0, 0) = params_.initial_height_sd_m * params_.initial_height_sd_m;
   // the subject starts at rest on the boards
   state_.cov(1, 1) = params_.zero_velocity_sd_mps * params_.zero_velocity_sd_mps;
@@ -77,7 +79,7 @@ void ComVertical::correct(double delta_acc, int frames_ago) {
   state_.c += delta_acc * h * h * (0.5 + frames_ago);
 }
 
-void ComVertical::step(double fz_total) {
+void ComVertical::step(double fz_total, int gap_frames) {
   if (state_.off_boards) {
     hold(fz_total);
     push_history();
@@ -87,19 +89,37 @@ void ComVertical::step(double fz_total) {
   const double a = (fz_total - mass_ * params_.g) / mass_;
   Eigen::Vector2d x(state_.c, state_.v);
   x = transition_ * x + input_ * a;
-  if (params_.velocity_leak_s > 0) x(1) -= x(1) * params_.dt / params_.velocity_leak_s;
-  if (params_.height_leak_s > 0) x(0) -= (x(0) - rest_) * params_.dt / params_.height_leak_s;
+  if (velocity_leak_s_ > 0) x(1) -= x(1) * params_.dt / velocity_leak_s_;
+  if (height_leak_s_ > 0) x(0) -= (x(0) - rest_) * params_.dt / height_leak_s_;
   Eigen::Matrix2d p = transition_ * state_.cov * transition_.transpose() + process_cov_;
+  if (gap_frames > 0) {
+    // a force error constant over the gap: its integral's variance grows with the gap squared
+    const double s = params_.gap_force_sd_n / mass_;
+    p += input_ * input_.transpose() * (s * s * (2.0 * gap_frames - 1.0));
+  }
+  // the leaks shrink the spread they pull in
+  const double lv = velocity_leak_s_ > 0 ? 1 - params_.dt / velocity_leak_s_ : 1;
+  const double lh = height_leak_s_ > 0 ? 1 - params_.dt / height_leak_s_ : 1;
+  p(0, 0) *= lh * lh;
+  p(1, 1) *= lv * lv;
+  p(0, 1) *= lh * lv;
+  p(1, 0) = p(0, 1);
 
-  // how long the acceleration has stayed near zero
-  if (std::abs(a) < params_.still_accel_mps2) {
+  // how long the acceleration has stayed near zero; a reporting gap measures nothing (the held
+  // total is constant, so it would look still), so it neither counts nor ends a stillness
+  const bool gap_blind = gap_frames > 0;
+  if (gap_blind) {
+    // unchanged
+  } else if (std::abs(a) < params_.still_accel_mps2) {
     state_.still_s += params_.dt;
   } else {
     state_.still_s = 0;
   }
-
-  // zero-velocity pseudo-measurement once the hold time has passed
-  state_.decaying = params_.decay && state_.still_s > params_.still_hold_s;
+  state_.decaying = params_.decay && !gap_blind && state_.still_s > params_.still_hold_s;
+  const double gate = params_.zero_velocity_gate;
+  state_.gated = state_.decaying && gate > 0 &&
+                 x(1) * x(1) > gate * gate * (p(1, 1) + params_.zero_velocity_sd_mps * params_.zero_velocity_sd_mps);
+  if (state_.gated) state_.decaying = false;
   if (state_.decaying) {
     // the update touches the velocity alone: a Kalman update would also move the height by
     // cov(c, v) / var(v) times the velocity, which after a few seconds without stillness is

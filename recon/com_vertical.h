@@ -42,6 +42,16 @@ struct ComVerticalParams {
   double zero_velocity_sd_mps = 1e-4;
   // Turns the zero-velocity decay off (for comparisons).
   bool decay = true;
+  // Innovation gate of the zero-velocity pseudo-measurement, in SDs (0: off): a stillness whose
+  // velocity estimate lies farther than this from zero, against the filter's own velocity SD, is
+  // taken for a motion's peak speed (where the acceleration crosses zero) and not applied.
+  // 3: on scenarios/train (paper method with the height prior) mean vertical RMSE / MPJPE 2.53 /
+  // 4.80 cm without the gate, 2.25 / 4.57 cm with it (and the leaks' shrinking of the covariance).
+  double zero_velocity_gate = 3.0;
+  // SD of the load a board carries during a reporting gap beyond what the held total says, N:
+  // each gap frame adds to the covariance as if that force error had lasted the whole gap so far
+  // (the error of a held load is correlated over the gap, not white).
+  double gap_force_sd_n = 10.0;
   // Leaks, s (0: off): the velocity decays to zero with time constant velocity_leak_s and the
   // height to the standing height with height_leak_s. They bound what the zero-velocity rule
   // misses (a force bias b moves the height by at most b * velocity_leak_s * height_leak_s; a
@@ -80,6 +90,7 @@ struct ComVerticalState {
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();  // covariance of [c, v]
   double still_s = 0;   // how long |a| has stayed under still_accel_mps2, s
   bool decaying = false;  // the zero-velocity pseudo-measurement was applied in the last step
+  bool gated = false;     // a stillness was refused by zero_velocity_gate in the last step
   bool off_boards = false;  // weight off the boards: the height is held (off_boards_fraction)
   double low_s = 0;     // how long the total has stayed under off_boards_fraction of the weight, s
   double high_s = 0;    // while off the boards: how long it has stayed above on_boards_fraction, s
@@ -99,11 +110,18 @@ class ComVertical {
   // The height the height leak pulls toward from the next step on, m: the standing height of the
   // body in its current arm pose (the pipeline moves it with the arms; see
   // PipelineOptions::arm_rest_height).
-  void set_rest_height(double c) { rest_ = c; }
+  // height_leak_s and velocity_leak_s replace the params' leaks from then on (0: no leak); reset
+  // restores the params' leaks.
+  void set_rest_height(double c, double height_leak_s, double velocity_leak_s) {
+    rest_ = c;
+    height_leak_s_ = height_leak_s;
+    velocity_leak_s_ = velocity_leak_s;
+  }
   double rest_height() const { return rest_; }
 
-  // One frame: fz_total is the sum of the vertical loads of both boards, N (tare removed).
-  void step(double fz_total);
+  // One frame: fz_total is the sum of the vertical loads of both boards, N (tare removed);
+  // gap_frames is how many frames a board has been in a reporting gap (0: none).
+  void step(double fz_total, int gap_frames = 0);
 
   // Adds a late-known input correction: the acceleration of `frames_ago` frames back was short by
   // delta_acc (m/s^2), e.g. because a board's load was held through a reporting gap. Moves the
@@ -123,6 +141,8 @@ class ComVertical {
   const ComVerticalParams params_;
   const double mass_;
   double rest_ = 0;
+  double height_leak_s_ = 0;
+  double velocity_leak_s_ = 0;
   Eigen::Matrix2d transition_;
   Eigen::Vector2d input_;
   Eigen::Matrix2d process_cov_;

@@ -49,8 +49,8 @@ struct IkTargets {
 // Term weights of the objective. A residual row is weight * (model value - target), so a weight is
 // the inverse of the error that costs one unit. Defaults: 1 cm of COM, 1 cm of foot, 2 cm of hand,
 // 20 kg m/s of linear momentum (about 1 cm of COM displacement per 60 Hz frame at 70 kg), 2 kg m^2/s
-// of angular momentum, 20 rad of change from the previous frame and 100 rad from the PCA mean each
-// cost one unit: the regularizers only pick among poses that fit the data equally well.
+// of angular momentum, 20 rad of change from the previous frame and 0.33 rad per hinge from the PCA
+// mean each cost one unit.
 //
 // The angular momentum term saturates: with r = angular_momentum * |L(q) - L| and
 // c = angular_momentum * angular_momentum_saturation it costs 0.5 c^2 log(1 + r^2 / c^2) (a Cauchy
@@ -66,7 +66,13 @@ struct IkWeights {
   double hand = 50.0;              // 1/m
   double foot = 100.0;             // 1/m
   double previous = 0.05;          // 1/rad, 1/m for the root translation
-  double mean = 0.01;              // 1/rad, on the hinges of the pose space
+  // 1/rad, on the hinges of the pose space. Chosen on scenarios/train (paper method with the
+  // height prior), MPJPE / joint angle error: 0.01 6.3 cm / 15.1 deg, 1 6.1 / -, 2 5.4 / 10.3,
+  // 3 5.1 / 9.1, 4 7.0 / 13.2, 6 7.6 / 15.7. With the COM height right in a squat, a weak pull
+  // lets the search reach the height by arching the trunk back over straight knees (the arms
+  // rotating to keep the hands), a pose the examples never hold; a strong one drags every pose
+  // toward the mean.
+  double mean = 3.0;
 };
 
 // The Eq. 6 objective for one body and pose space. Holds every buffer, sized at construction;

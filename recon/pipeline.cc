@@ -20,8 +20,8 @@ struct MethodWord {
   void (*apply)(PipelineOptions*);
 };
 
-const std::array<MethodWord, 12>& method_words() {
-  static const std::array<MethodWord, 12> words = {{
+const std::array<MethodWord, 13>& method_words() {
+  static const std::array<MethodWord, 13> words = {{
       {"paper", "nets, Fibonacci IK, Move hands, angular momentum, footskate cleanup",
        [](PipelineOptions*) {}},
       {"no_angmom", "drop the angular momentum term of Eq. 6",
@@ -50,6 +50,8 @@ const std::array<MethodWord, 12>& method_words() {
        [](PipelineOptions* o) { o->hands = PipelineOptions::Hands::kKinect; }},
       {"no_hands", "no hand targets",
        [](PipelineOptions* o) { o->hands = PipelineOptions::Hands::kNone; }},
+      {"no_height_prior", "vertical COM without the learned height prior from the Move hands",
+       [](PipelineOptions* o) { o->height_prior = false; }},
       {"tpose_rest", "vertical COM leak toward the T-pose height instead of the arms' standing height",
        [](PipelineOptions* o) { o->arm_rest_height = false; }},
   }};
@@ -140,14 +142,16 @@ bool method_needs_arm_nets(const PipelineOptions& options) {
 PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibration,
                              ComHorizontalNets com_nets, PoseSpace pose_space,
                              std::optional<WiimoteArmNets> arm_nets,
-                             const PipelineOptions& options)
+                             const PipelineOptions& options, std::optional<HeightPrior> height_prior)
     : humanoid_(make_humanoid(subject)),
       body_(humanoid_),
       calibration_(calibration),
       com_nets_(std::move(com_nets)),
       pose_space_(std::move(pose_space)),
       arm_nets_(std::move(arm_nets)),
+      height_prior_(std::move(height_prior)),
       options_(with_rate(options)) {
+  if (height_prior_ && height_prior_->empty()) height_prior_.reset();
   if (method_needs_com_nets(options_) &&
       (com_nets_.net[0].n_in != kComNetInputs || com_nets_.net[1].n_in != kComNetInputs)) {
     throw std::invalid_argument("method '" + options_.method +
@@ -158,9 +162,12 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
                                 "' needs the trained Wiimote arm nets (arm_nets.json)");
   }
   if (!(options_.fusion_net_weight >= 0 && options_.fusion_net_weight <= 1) ||
-      !(options_.velocity_tau_s > 0) || !(options_.board_gap_s > 0)) {
+      !(options_.velocity_tau_s > 0) || !(options_.board_gap_s > 0) ||
+      !(options_.height_prior_leak_s > 0) || !(options_.height_prior_velocity_leak_s > 0) ||
+      !(options_.height_prior_max_age_s > 0)) {
     throw std::invalid_argument(
-        "PipelineOptions: fusion_net_weight in [0, 1], velocity_tau_s > 0, board_gap_s > 0");
+        "PipelineOptions: fusion_net_weight in [0, 1], velocity_tau_s, board_gap_s, "
+        "height_prior_leak_s and height_prior_max_age_s > 0");
   }
 
   // the T-pose standing on the calibrated feet
@@ -211,6 +218,8 @@ Pipeline::Pipeline(const PipelineModel& model)
   for (std::size_t i = 0; i < arm_joints.size(); ++i) arm_qpos_[i] = model.body().qpos_index(arm_joints[i]);
   set_state(model.body(), rest_data_, rest_pose_);
   tpose_com_z_ = com(model.body(), rest_data_).z();
+  const Calibration& cal = model.calibration();
+  feet_mid_ = 0.5 * (cal.foot_world[0].head<2>() + cal.foot_world[1].head<2>());
   if (method_needs_com_nets(model.options())) {
     const double weight = model.calibrated() ? model.calibration().weight_n
                                              : model.humanoid().subject.mass * 9.81;
@@ -370,7 +379,17 @@ void Pipeline::compute(const FrameInput& in) {
   } else {
     ++gap_frames_;
   }
-  vertical_.step(fz_before_gap_);
+  // the height leak's target: the learned prior from the Move hands when they are fresh, else the
+  // arms' standing height set at the end of the last frame
+  const HeightPrior* prior = m.height_prior();
+  if (prior != nullptr && o.height_prior && o.hands == PipelineOptions::Hands::kMove && have_hand_ &&
+      hand_.left_valid && hand_.right_valid && in.t - hand_.t <= o.height_prior_max_age_s) {
+    const double height = m.humanoid().subject.height;
+    const HeightFeatures f = height_prior_features(hand_.left, hand_.right, feet_mid_, height);
+    vertical_.set_rest_height(prior->predict(f, height), o.height_prior_leak_s,
+                              o.height_prior_velocity_leak_s);
+  }
+  vertical_.step(fz_before_gap_, gap_frames_);
   const ComVerticalState& vz = vertical_.state();
   const double c_z = vz.c;
   if (vz.off_boards) flags |= kPoseOffBoards;
@@ -477,7 +496,8 @@ void Pipeline::compute(const FrameInput& in) {
   if (o.arm_rest_height) {
     for (const int i : arm_qpos_) rest_pose_(i) = q(i);
     set_state(m.body(), rest_data_, rest_pose_);
-    vertical_.set_rest_height(m.initial_com().z() + com(m.body(), rest_data_).z() - tpose_com_z_);
+    vertical_.set_rest_height(m.initial_com().z() + com(m.body(), rest_data_).z() - tpose_com_z_,
+                              o.vertical.height_leak_s, o.vertical.velocity_leak_s);
   }
 
   out_.qpos = q;

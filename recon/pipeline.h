@@ -21,6 +21,7 @@
 #include "recon/angular_momentum.h"
 #include "recon/arms.h"
 #include "recon/calibration.h"
+#include "recon/com_height_prior.h"
 #include "recon/com_horizontal_net.h"
 #include "recon/com_horizontal_physics.h"
 #include "recon/com_vertical.h"
@@ -69,6 +70,19 @@ struct PipelineOptions {
   // hand source (Move, Wiimote, Kinect), so the rest height is the T-pose's standing height plus
   // the COM change of the arm joints alone, by forward kinematics of the body model.
   bool arm_rest_height = true;
+  // The learned COM height prior from the Move hands (recon/com_height_prior.h), when the model
+  // has one and both hands were tracked within height_prior_max_age_s: the height leak then pulls
+  // toward the prior's height with time constant height_prior_leak_s (and the velocity leak has
+  // height_prior_velocity_leak_s) instead of toward the standing height. Move hands only (the
+  // Wiimote's hands come from the pose itself, the Kinect's are lost in the crouches the prior is
+  // for). Chosen on scenarios/train (paper method), mean vertical RMSE / MPJPE, height / velocity
+  // leak: 2 s / 1 s 3.7 / 5.8 cm, 1 s / 1 s 3.0 / 5.1, 0.5 s / 1 s 2.5 / 5.1, 0.5 s / 2 s
+  // 2.5 / 4.8, 0.3 s / 3 s 2.2 / 4.7. The prior is fitted on the same suite, so the shortest
+  // leaks flatter it there; 0.5 s / 2 s is the middle of the range, not its in-sample end.
+  bool height_prior = true;
+  double height_prior_leak_s = 0.5;
+  double height_prior_velocity_leak_s = 2.0;
+  double height_prior_max_age_s = 0.1;
   // Time constant of a high-pass on the integrated angular momentum, s (0: off). Eq. 3 turns a
   // horizontal COM error into a torque bias (1 cm at 700 N is 7 N m), above the decay's stillness
   // threshold during motion, so the integral ramps without bound (74 kg m^2/s RMS on one-leg
@@ -138,7 +152,7 @@ class PipelineModel {
   // that are empty, or the pose space does not match the body.
   PipelineModel(const Subject& subject, const Calibration& calibration, ComHorizontalNets com_nets,
                 PoseSpace pose_space, std::optional<WiimoteArmNets> arm_nets,
-                const PipelineOptions& options);
+                const PipelineOptions& options, std::optional<HeightPrior> height_prior = std::nullopt);
   PipelineModel(const PipelineModel&) = delete;
   PipelineModel& operator=(const PipelineModel&) = delete;
 
@@ -148,6 +162,8 @@ class PipelineModel {
   const ComHorizontalNets& com_nets() const { return com_nets_; }
   const PoseSpace& pose_space() const { return pose_space_; }
   const WiimoteArmNets* arm_nets() const { return arm_nets_ ? &*arm_nets_ : nullptr; }
+  // The COM height prior, or null when the model has none.
+  const HeightPrior* height_prior() const { return height_prior_ ? &*height_prior_ : nullptr; }
   const PipelineOptions& options() const { return options_; }
   bool calibrated() const { return calibration_.weight_n > 0; }
   // Frame period, s.
@@ -171,6 +187,7 @@ class PipelineModel {
   ComHorizontalNets com_nets_;
   PoseSpace pose_space_;
   std::optional<WiimoteArmNets> arm_nets_;
+  std::optional<HeightPrior> height_prior_;
   PipelineOptions options_;
   Eigen::VectorXd initial_pose_;
   Eigen::Vector3d initial_com_ = Eigen::Vector3d::Zero();
@@ -255,6 +272,7 @@ class Pipeline {
   BodyData rest_data_;
   std::array<int, 8> arm_qpos_{};
   double tpose_com_z_ = 0;  // COM height of the initial pose, body model, m
+  Eigen::Vector2d feet_mid_ = Eigen::Vector2d::Zero();  // calibrated feet midpoint (height prior)
 
   ResampledFrame frame_;
   IkTargets targets_;

@@ -54,6 +54,7 @@ TrainedModels load_trained_models(const fs::path& dir) {
   m.pose_space = load_pose_space(space);
   if (fs::exists(dir / "com_nets.json")) m.com_nets = load_com_horizontal_nets(dir / "com_nets.json");
   if (fs::exists(dir / "arm_nets.json")) m.arm_nets = load_wiimote_arm_nets(dir / "arm_nets.json");
+  if (fs::exists(dir / "com_height_prior.json")) m.height_prior = load_height_prior(dir / "com_height_prior.json");
   return m;
 }
 
@@ -93,7 +94,7 @@ ReconstructResult reconstruct_session(const Session& session, const TrainedModel
   ReconstructResult result;
   result.calibration = calibrate_session(session, options);
   const PipelineModel model(session.meta.subject, result.calibration, models.com_nets,
-                            models.pose_space, models.arm_nets, options.pipeline);
+                            models.pose_space, models.arm_nets, options.pipeline, models.height_prior);
   Pipeline pipeline(model);
 
   // frames on the grid k / rate from the first board sample to the last sample of any stream

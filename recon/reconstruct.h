@@ -30,9 +30,11 @@ struct TrainedModels {
   ComHorizontalNets com_nets;         // empty nets (n_in 0) when absent
   PoseSpace pose_space;
   std::optional<WiimoteArmNets> arm_nets;
+  std::optional<HeightPrior> height_prior;  // com_height_prior.json, when present
 };
 
-// Loads com_nets.json, pose_space.json and, when present, arm_nets.json from dir. A missing
+// Loads com_nets.json, pose_space.json and, when present, arm_nets.json and com_height_prior.json
+// from dir. A missing
 // com_nets.json leaves the nets empty (methods that need them then fail with a clear error);
 // a missing pose_space.json throws ReconstructError. Malformed files throw ModelFileError.
 TrainedModels load_trained_models(const std::filesystem::path& dir);

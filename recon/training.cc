@@ -112,6 +112,30 @@ TrainingSet build_training_set(const std::vector<Session>& sessions, const Train
     }
     set.com.push_back(std::move(seq));
 
+    // COM height prior rows: the latest valid Move sample of each frame, as the pipeline takes it
+    std::vector<HeightFeatures> hf;
+    std::vector<double> ht;
+    {
+      const double height = s.meta.subject.height;
+      const Eigen::Vector2d feet_mid = 0.5 * (cal.foot_world[0].head<2>() + cal.foot_world[1].head<2>());
+      std::size_t hi = 0, ti2 = 0;
+      const HandSample* latest = nullptr;
+      for (const ResampledFrame& f : frames) {
+        while (hi < s.hands.size() && s.hands[hi].t <= f.t + 1e-9) {
+          const HandSample& h = s.hands[hi++];
+          if (std::isfinite(h.t) && h.left.allFinite() && h.right.allFinite()) latest = &h;
+        }
+        if (latest == nullptr || !latest->left_valid || !latest->right_valid ||
+            f.t - latest->t > options.height_prior_max_age_s || !(height > 0)) {
+          continue;
+        }
+        hf.push_back(height_prior_features(latest->left, latest->right, feet_mid, height));
+        ht.push_back(nearest_truth(s.truth, f.t, &ti2).com.z() / height);
+      }
+    }
+    set.height_features.push_back(std::move(hf));
+    set.height_targets.push_back(std::move(ht));
+
     hinge_cols.push_back(columns_of(s, set.joint_names, "q_"));
     for (std::size_t r = 0; r < s.truth.size(); ++r) pose_rows.emplace_back(si, r);
 
@@ -205,6 +229,42 @@ TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
         std::to_string(arm_report.gain));
   }
 
+  // COM height prior, with each session's error when it is left out of the fit
+  std::vector<HeightFeatures> hx;
+  std::vector<double> hy;
+  for (std::size_t i = 0; i < set.height_features.size(); ++i) {
+    hx.insert(hx.end(), set.height_features[i].begin(), set.height_features[i].end());
+    hy.insert(hy.end(), set.height_targets[i].begin(), set.height_targets[i].end());
+  }
+  nlohmann::json held_out = nlohmann::json::object();
+  if (hx.size() >= static_cast<std::size_t>(4 * kHeightPriorFeatures)) {
+    say("COM height prior: " + std::to_string(hx.size()) + " frames with Move hands");
+    out.height_prior = fit_height_prior(hx, hy, options.height_prior_ridge);
+    out.height_prior->description = "COM height prior from the Move hands, trained on " + suite;
+    std::string worst;
+    for (std::size_t i = 0; i < set.height_features.size() && set.height_features.size() > 1; ++i) {
+      if (set.height_features[i].empty()) continue;
+      std::vector<HeightFeatures> lx;
+      std::vector<double> ly;
+      for (std::size_t j = 0; j < set.height_features.size(); ++j) {
+        if (j == i) continue;
+        lx.insert(lx.end(), set.height_features[j].begin(), set.height_features[j].end());
+        ly.insert(ly.end(), set.height_targets[j].begin(), set.height_targets[j].end());
+      }
+      if (lx.size() < static_cast<std::size_t>(kHeightPriorFeatures)) continue;
+      const HeightPrior loo = fit_height_prior(lx, ly, options.height_prior_ridge);
+      double sq = 0;
+      for (std::size_t r = 0; r < set.height_features[i].size(); ++r) {
+        const double e = loo.predict(set.height_features[i][r], 1.0) - set.height_targets[i][r];
+        sq += e * e;
+      }
+      // as a fraction of the subject's height
+      held_out[set.names[i]] = std::sqrt(sq / static_cast<double>(set.height_features[i].size()));
+    }
+    say("COM height prior: training residual " + std::to_string(100 * out.height_prior->residual_rms) +
+        " % of body height");
+  }
+
   // manifest
   nlohmann::json training = nlohmann::json::array();
   for (std::size_t i = 0; i < set.names.size(); ++i) {
@@ -216,6 +276,7 @@ TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
       {"com_nets.json",
        {{"x", cascor_checksum(out.com_nets.net[0])}, {"y", cascor_checksum(out.com_nets.net[1])}}},
       {"pose_space.json", pose_space_checksum(out.pose_space)}};
+  if (out.height_prior) files["com_height_prior.json"] = height_prior_checksum(*out.height_prior);
   if (out.arm_nets) {
     files["arm_nets.json"] = {{"left", cascor_checksum(out.arm_nets->net[0])},
                               {"right", cascor_checksum(out.arm_nets->net[1])}};
@@ -241,7 +302,11 @@ TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
                       {"gains", options.arms.gains},
                       {"max_correction_rad", options.arms.max_correction_rad},
                       {"validation_hand_error_m", arm_report.validation_hand_error_m},
-                      {"gain", out.arm_nets ? out.arm_nets->gain : 0.0}}}}}};
+                      {"gain", out.arm_nets ? out.arm_nets->gain : 0.0}}},
+        {"com_height_prior", {{"trained", out.height_prior.has_value()},
+                              {"ridge", options.height_prior_ridge},
+                              {"max_age_s", options.height_prior_max_age_s},
+                              {"held_out_rms_fraction_of_height", held_out}}}}}};
   return out;
 }
 
@@ -252,6 +317,7 @@ void write_trained_models(const TrainedSet& trained, const fs::path& dir) {
   save_com_horizontal_nets(trained.com_nets, dir / "com_nets.json");
   save_pose_space(trained.pose_space, dir / "pose_space.json");
   if (trained.arm_nets) save_wiimote_arm_nets(*trained.arm_nets, dir / "arm_nets.json");
+  if (trained.height_prior) save_height_prior(*trained.height_prior, dir / "com_height_prior.json");
   write_text(dir / "manifest.json", trained.manifest.dump(1) + "\n");
 }
 

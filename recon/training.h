@@ -38,6 +38,10 @@ struct TrainingOptions {
   }();
   // Train the Wiimote arm nets when some session has IMU samples.
   bool train_arm_nets = true;
+  // The COM height prior (recon/com_height_prior.h): ridge strength, and the oldest Move sample
+  // a frame takes, s (the pipeline's PipelineOptions::height_prior_max_age_s).
+  double height_prior_ridge = 1e-4;
+  double height_prior_max_age_s = 0.1;
 };
 
 // The training data of one suite, built from sessions with truth.
@@ -48,6 +52,10 @@ struct TrainingSet {
   Eigen::MatrixXd poses;              // example hinge angles, rows = frames
   std::vector<std::string> joint_names;
   std::vector<ArmSequence> arms;      // one per session and hand with IMU samples, with poses
+  // COM height prior rows per session: the features of each frame with both Move hands fresh,
+  // and the true COM height over the subject's height
+  std::vector<std::vector<HeightFeatures>> height_features;
+  std::vector<std::vector<double>> height_targets;
 };
 
 // Builds the training set. The COM sequence of a session holds, at frame k of the pipeline clock,
@@ -62,6 +70,7 @@ struct TrainedSet {
   ComHorizontalNets com_nets;
   PoseSpace pose_space;
   std::optional<WiimoteArmNets> arm_nets;
+  std::optional<HeightPrior> height_prior;  // when some session has Move hands
   // {"format": "forcecap.trained_models", "version": 1, "training_set": [{"scenario", "seed",
   // "frames"}], "files": {name: checksum}, "options": {...}}
   nlohmann::json manifest;
@@ -71,7 +80,8 @@ struct TrainedSet {
 TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
                         const std::function<void(const std::string&)>& progress = {});
 
-// Writes com_nets.json, pose_space.json, arm_nets.json (when trained) and manifest.json into dir
+// Writes com_nets.json, pose_space.json, arm_nets.json and com_height_prior.json (when trained) and
+// manifest.json into dir
 // (created when needed). Throws ModelFileError on I/O failure.
 void write_trained_models(const TrainedSet& trained, const std::filesystem::path& dir);
 

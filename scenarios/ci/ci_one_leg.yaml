@@ -11,6 +11,6 @@ timestep: 0.002
 motion:
   - {type: one_leg_stand, duration: 6, side: left, lift: 0.06}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 3.293, com_rmse_cm_vertical 3.659, mpjpe_cm 4.759, joint_angle_err_deg 13.354, footskate_cm_s 0.547; each threshold is the measured value plus 25 %
-# (re-measured after the session-3 arms' standing height)
-thresholds: {com_rmse_cm_horizontal: 4.12, com_rmse_cm_vertical: 4.58, mpjpe_cm: 5.95, joint_angle_err_deg: 16.7, footskate_cm_s: 0.684}
+# measured com_rmse_cm_horizontal 3.290, com_rmse_cm_vertical 1.239, mpjpe_cm 3.984, joint_angle_err_deg 7.469, footskate_cm_s 0.095; each threshold is the measured value plus 25 %
+# (re-measured after the session-3 vertical COM changes (arms' standing height, height prior, zero-velocity gate) and the IK's pose prior)
+thresholds: {com_rmse_cm_horizontal: 4.12, com_rmse_cm_vertical: 1.55, mpjpe_cm: 4.99, joint_angle_err_deg: 9.34, footskate_cm_s: 0.119}

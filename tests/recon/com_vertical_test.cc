@@ -14,13 +14,14 @@ constexpr double kMass = 70.0;
 constexpr double kG = 9.81;
 constexpr double kC0 = 1.0;
 
-// the filter without leaks or off-board hold: Eq. 2 and the zero-velocity rule alone, which the
-// analytic trajectories below test exactly
+// the filter without leaks, off-board hold or innovation gate: Eq. 2 and the paper's
+// zero-velocity rule alone, which the analytic trajectories below test exactly
 ComVerticalParams pure() {
   ComVerticalParams p;
   p.velocity_leak_s = 0;
   p.height_leak_s = 0;
   p.off_boards_hold = false;
+  p.zero_velocity_gate = 0;
   return p;
 }
 
@@ -149,6 +150,53 @@ TEST(ComVertical, ZeroVelocityUpdateLeavesTheHeight) {
   }
   EXPECT_TRUE(fired);
   EXPECT_LT(std::abs(f.state().v), 0.01 * v_coast);
+}
+
+TEST(ComVertical, GateRefusesAStillnessAtSpeedButNotADrift) {
+  // the coast of the test above: 0.2 m/s against a velocity SD of a few mm/s is a motion at
+  // constant speed (a squat's peak speed), not a stillness; 2 mm/s of drift is within the gate
+  ComVerticalParams p = pure();
+  p.zero_velocity_gate = 3;
+  for (const double accel : {1.0, 0.01}) {
+    ComVertical f(p, kMass, kC0);
+    for (int k = 0; k < 20; ++k) f.step(kMass * (kG + accel));
+    const double v_coast = f.state().v;
+    bool fired = false, gated = false;
+    for (int k = 0; k < 20; ++k) {
+      f.step(kMass * kG);
+      fired = fired || f.state().decaying;
+      gated = gated || f.state().gated;
+    }
+    const double sd = std::sqrt(f.state().cov(1, 1));
+    std::printf("coast %.3f m/s, velocity SD %.4f m/s: %s\n", v_coast, sd, fired ? "stopped" : "refused");
+    if (accel > 0.5) {
+      EXPECT_TRUE(gated);
+      EXPECT_FALSE(fired);
+      EXPECT_NEAR(f.state().v, v_coast, 1e-9);
+    } else {
+      EXPECT_TRUE(fired);
+      EXPECT_LT(std::abs(f.state().v), 0.01 * v_coast);
+    }
+  }
+}
+
+TEST(ComVertical, ReportingGapIsNoStillness) {
+  // a body coasting at 0.2 m/s whose boards fall silent: the held total gives zero acceleration,
+  // which must neither start nor continue a stillness while the gap lasts
+  ComVertical f(pure(), kMass, kC0);
+  for (int k = 0; k < 20; ++k) f.step(kMass * (kG + 1.0));
+  for (int k = 1; k <= 30; ++k) {
+    f.step(kMass * kG, k);
+    EXPECT_FALSE(f.state().decaying) << k;
+  }
+  EXPECT_NEAR(f.state().v, 0.2, 1e-9);
+  // once the boards report again, the still input is a stillness after the hold time
+  bool fired = false;
+  for (int k = 0; k < 10; ++k) {
+    f.step(kMass * kG, 0);
+    fired = fired || f.state().decaying;
+  }
+  EXPECT_TRUE(fired);
 }
 
 TEST(ComVertical, LateCorrectionEqualsTheTrueStream) {

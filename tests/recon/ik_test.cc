@@ -149,6 +149,12 @@ Pair random_pair(const BodyModel& model, std::mt19937_64& rng) {
   return {family_pose(model, p, root, yaw), family_pose(model, prev, root - step, yaw - 0.03)};
 }
 
+// The recovery tests ask whether a solver reaches the optimum of Eq. 6 on an unseen pose whose own
+// targets it is given; the default pull toward the PCA mean (IkWeights::mean, a pose prior chosen
+// on scenarios/train) moves that optimum off the pose by design, so they use the weak pull the
+// objective had before it (0.01 per rad), under which the optimum is the pose to within 0.1 mm.
+constexpr double kExactMeanWeight = 0.01;
+
 class IkTest : public ::testing::Test {
  protected:
   IkTest() : model(make_humanoid(Subject{})), rng(7), space(family_space(model, rng)) {}
@@ -191,6 +197,7 @@ TEST_F(IkTest, EverySolverRecoversAnUnseenPose) {
                         Case{IkOptions::kFibonacci, "fibonacci", 0.025}}) {
     IkOptions options;
     options.solver = c.solver;
+    options.weights.mean = kExactMeanWeight;
     double start = 0;
     const double worst = worst_error(options, 8, &start);
     std::printf("%-13s worst MPJPE %.2f mm (previous pose %.1f mm)\n", c.name, 1e3 * worst,
@@ -438,6 +445,7 @@ TEST_F(IkTest, WithoutAngularMomentumTheOtherTermsHold) {
   IkOptions options;
   options.solver = IkOptions::kGaussNewton;
   options.weights.angular_momentum = 0;
+  options.weights.mean = kExactMeanWeight;
   IkSolver ik(model, space, options);
   std::mt19937_64 pair_rng(11);
   for (int i = 0; i < 5; ++i) {
@@ -463,6 +471,7 @@ TEST_F(IkTest, TracksASequence) {
   // 2 s of smooth motion through the family; each frame from the solver's own previous solution
   for (const IkOptions::Solver solver : {IkOptions::kGaussNewton, IkOptions::kFibonacci}) {
     IkOptions options;
+    options.weights.mean = kExactMeanWeight;
     options.solver = solver;
     IkSolver ik(model, space, options);
     const double z = model.humanoid().standing_root_height;

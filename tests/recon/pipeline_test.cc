@@ -111,7 +111,8 @@ TEST(PipelineTest, StepAllocatesNothing) {
                              "physics_com+no_cleanup+gauss_newton", "fusion_com+no_cleanup"}) {
     const PipelineOptions options = parse_method(method);
     const PipelineModel model(f.session.meta.subject, f.calibration, f.models.com_nets,
-                              f.models.pose_space, std::nullopt, options);
+                              f.models.pose_space, std::nullopt, options, f.models.height_prior);
+    ASSERT_NE(model.height_prior(), nullptr);
     Pipeline pipeline(model);
     const Replay replay = make_replay(f.session, 5, model.dt());
     ASSERT_GT(replay.frames.size(), 2500u);

@@ -28,7 +28,8 @@ inline Session weight_shift_session(const char* name, double calibration_s, doub
   return simulate_scenario(scenario);
 }
 
-// Two-unit horizontal COM nets and a pose space trained on the session itself (no arm nets).
+// Two-unit horizontal COM nets, a pose space and a COM height prior trained on the session itself
+// (no arm nets).
 inline TrainedModels small_models(const Session& session) {
   TrainingOptions options;
   options.com.cascor.max_hidden = 2;
@@ -39,6 +40,7 @@ inline TrainedModels small_models(const Session& session) {
   TrainedModels models;
   models.com_nets = trained.com_nets;
   models.pose_space = trained.pose_space;
+  models.height_prior = trained.height_prior;
   return models;
 }
 

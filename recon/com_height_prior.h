@@ -1,0 +1,72 @@
+// A learned prior on the COM height from the hand tracker: forcecap's addition to the paper's
+// section 4.1 (docs/algorithms.md, "Vertical COM"). The boards measure the vertical force, whose
+// double integral (Eq. 2) tracks fast height changes but loses the impulse of every board
+// reporting gap; the slow height leak of the filter then needs a target, and the standing height is
+// wrong whenever the subject holds a squat. The hands carry an absolute cue: in the motions of
+// scenarios/train the hands move down with the trunk. The prior maps the Move sphere positions,
+// relative to the calibrated feet and scaled by the subject's body height, to the COM height by
+// ridge regression on a small fixed feature set, with every feature clamped to the range it had in
+// training so that an unseen hand pose cannot extrapolate a quadratic term far off.
+//
+// It is a prior, not a measurement: its error on held-out train sessions is about 1 cm on squats
+// and a few centimetres on reaches with the hands far from the body (docs/algorithms.md gives the
+// leave-one-out table), so the filter blends it in through the slow height leak only.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace forcecap {
+
+inline constexpr int kHeightPriorFeatures = 6;
+using HeightFeatures = std::array<double, kHeightPriorFeatures>;
+
+// The features of one frame, with H = subject_height_m, z_lo / z_hi the lower / higher hand's
+// height and d_l, d_r each hand's horizontal distance from the feet's midpoint `feet_mid`
+// (world x, y):
+//   {1, z_lo / H, z_hi / H, (z_lo / H)^2, (d_l + d_r) / H, |left - right|_xy / H}.
+// Orientation-free: nothing depends on where the subject faces. Throws std::invalid_argument for
+// a non-positive or non-finite height.
+HeightFeatures height_prior_features(const Eigen::Vector3d& left, const Eigen::Vector3d& right,
+                                     const Eigen::Vector2d& feet_mid, double subject_height_m);
+
+// The fitted prior. Constant after training.
+struct HeightPrior {
+  // COM height / H = weight . clamp(features, feature_min, feature_max)
+  HeightFeatures weight{};
+  HeightFeatures feature_min{};
+  HeightFeatures feature_max{};
+  // RMS residual on the training rows, as a fraction of H
+  double residual_rms = 0;
+  // ridge strength used, and the number of training rows (0: no prior)
+  double ridge = 0;
+  long rows = 0;
+  std::string description;
+
+  bool empty() const { return rows == 0; }
+  // The COM height of one frame, m.
+  double predict(const HeightFeatures& f, double subject_height_m) const;
+};
+
+// Fits by ridge regression: minimises sum (w . x_i - y_i)^2 + ridge * n * |w without the
+// intercept|^2, with y the COM height over H. Deterministic (normal equations, one LDLT solve).
+// Throws std::invalid_argument for mismatched sizes, fewer rows than features, a negative ridge or
+// non-finite values.
+HeightPrior fit_height_prior(const std::vector<HeightFeatures>& features,
+                             const std::vector<double>& targets, double ridge);
+
+// Checksum of the numbers (FNV-1a over their bytes, as the other model files).
+std::string height_prior_checksum(const HeightPrior& prior);
+
+// Writes {"format": "forcecap.com_height_prior", "version": 1, "description", "weight",
+// "feature_min", "feature_max", "residual_rms", "ridge", "rows", "checksum"}.
+void save_height_prior(const HeightPrior& prior, const std::filesystem::path& file);
+// Reads such a file; throws ModelFileError naming the file on I/O failure, malformed content,
+// wrong sizes, a min above a max or a bad checksum.
+HeightPrior load_height_prior(const std::filesystem::path& file);
+
+}  // namespace forcecap
