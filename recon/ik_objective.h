@@ -48,7 +48,7 @@ struct IkTargets {
 
 // Term weights of the objective. A residual row is weight * (model value - target), so a weight is
 // the inverse of the error that costs one unit. Defaults: 1 cm of COM, 1 cm of foot, 2 cm of hand,
-// 20 kg m/s of linear momentum (about 1 cm of COM displacement per 60 Hz frame at 70 kg), 2 kg m^2/s
+// 20 kg m/s of linear momentum (about 1 cm of COM displacement per 60 Hz frame at 70 kg), 10 kg m^2/s
 // of angular momentum, 20 rad of change from the previous frame and 0.33 rad per hinge from the PCA
 // mean each cost one unit.
 //
@@ -61,7 +61,11 @@ struct IkTargets {
 struct IkWeights {
   double com = 100.0;              // 1/m
   double linear_momentum = 0.05;   // 1/(kg m/s)
-  double angular_momentum = 0.5;   // 1/(kg m^2/s)
+  // 1/(kg m^2/s). Chosen on scenarios/train (paper method, with the pose prior below), MPJPE /
+  // joint angle error: 0 4.14 cm / 7.6 deg, 0.05 4.17 / 7.7, 0.1 4.22 / 7.6, 0.2 4.66 / 8.1, 0.5
+  // 4.57 / 8.3. Eq. 3's integral from the boards' loads drifts, so the term helps little; 0.1
+  // keeps it in the objective (the paper's Eq. 6) at a weight that costs no accuracy.
+  double angular_momentum = 0.1;
   double angular_momentum_saturation = 1.0;  // kg m^2/s
   double hand = 50.0;              // 1/m
   double foot = 100.0;             // 1/m
