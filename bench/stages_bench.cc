@@ -24,7 +24,9 @@
 #include "recon/arms.h"
 #include "recon/calibration.h"
 #include "recon/cascor.h"
+#include "recon/data_paths.h"
 #include "recon/com_horizontal_net.h"
+#include "recon/com_height_prior.h"
 #include "recon/com_horizontal_physics.h"
 #include "recon/com_vertical.h"
 #include "recon/feet.h"
@@ -640,8 +642,9 @@ void BM_Pipeline(benchmark::State& state, const std::string& method) {
   const PipelineOptions options = parse_method(method);
   std::optional<WiimoteArmNets> arm_nets;
   if (method_needs_arm_nets(options)) arm_nets = rec.arm_nets;
+  // the shipped COM height prior (it takes the Move hands of any session)
   const PipelineModel model(rec.scenario.subject, rec.cal, rec.com_nets, rec.space, arm_nets,
-                            options);
+                            options, load_height_prior(model_path("trained/com_height_prior.json")));
   Pipeline pipeline(model);
   std::vector<FrameInput> inputs(rec.frames.size());
   for (std::size_t k = 0; k < rec.frames.size(); ++k) {
