@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "app/commands.h"
 #include "recon/cascor.h"
 #include "recon/data_paths.h"
@@ -69,12 +71,16 @@ std::optional<Session> session_of(const Scenario& scenario, const fs::path& cach
   }
   const auto start = std::chrono::steady_clock::now();
   SimulateOptions options;
-  options.progress = [&](double done) {
-    std::fprintf(stderr, "\r[%d/%d] %-28s %5.1f %%", index, count, scenario.name.c_str(), 100 * done);
-    std::fflush(stderr);
-  };
+  // the running percentage on a terminal only: a pipe or a log gets one line per scenario
+  const bool terminal = isatty(fileno(stderr)) != 0;
+  if (terminal) {
+    options.progress = [&](double done) {
+      std::fprintf(stderr, "\r[%d/%d] %-28s %5.1f %%", index, count, scenario.name.c_str(), 100 * done);
+      std::fflush(stderr);
+    };
+  }
   Session session = simulate_scenario(scenario, options);
-  std::fprintf(stderr, "\n");
+  if (terminal) std::fprintf(stderr, "\r");
   std::fprintf(stderr, "[%d/%d] %-28s simulated in %.0f s\n", index, count,
                scenario.name.c_str(), seconds_since(start));
   if (!cache.empty()) write_session(dir, session);
