@@ -75,13 +75,15 @@ struct PipelineOptions {
   // toward the prior's height with time constant height_prior_leak_s (and the velocity leak has
   // height_prior_velocity_leak_s) instead of toward the standing height. Move hands only (the
   // Wiimote's hands come from the pose itself, the Kinect's are lost in the crouches the prior is
-  // for). Chosen on scenarios/train (paper method), mean vertical RMSE / MPJPE, height / velocity
-  // leak: 2 s / 1 s 3.7 / 5.8 cm, 1 s / 1 s 3.0 / 5.1, 0.5 s / 1 s 2.5 / 5.1, 0.5 s / 2 s
-  // 2.5 / 4.8, 0.3 s / 3 s 2.2 / 4.7. The prior is fitted on the same suite, so the shortest
-  // leaks flatter it there; 0.5 s / 2 s is the middle of the range, not its in-sample end.
+  // for). Chosen by two-fold cross-validation on scenarios/train (models trained on one half,
+  // evaluated on the other; paper method), mean vertical RMSE / MPJPE by height / velocity leak:
+  // 2 s / 2 s 3.71 / 6.59 cm, 1 s / 2 s 3.10 / 6.50, 0.5 s / 2 s 2.75 / 6.10, 0.3 s / 3 s
+  // 2.57 / 5.97, 0.2 s / 3 s 2.51 / 5.89, 0.1 s / 3 s 2.47 / 5.88, 0.1 s / 5 s 2.46 / 5.89,
+  // 0.05 s / 5 s 2.46 / 5.78. Below about 0.1 s the prior sets the height's slow part alone and
+  // the force's double integral only what is faster than about 1.6 Hz.
   bool height_prior = true;
-  double height_prior_leak_s = 0.5;
-  double height_prior_velocity_leak_s = 2.0;
+  double height_prior_leak_s = 0.1;
+  double height_prior_velocity_leak_s = 3.0;
   double height_prior_max_age_s = 0.1;
   // Time constant of a high-pass on the integrated angular momentum, s (0: off). Eq. 3 turns a
   // horizontal COM error into a torque bias (1 cm at 700 N is 7 N m), above the decay's stillness

@@ -196,7 +196,7 @@ TEST(HeightPrior, TrainedOnOneSquatHelpsAnother) {
   const double without = vertical_rmse("physics_com+no_cleanup+no_height_prior");
   std::printf("held-out squat: vertical COM RMSE %.2f cm with the prior, %.2f cm without\n", 100 * with,
               100 * without);
-  // measured 2.55 cm with the prior, 10.4 cm without; the prior must at least halve the error
+  // measured 1.55 cm with the prior, 10.4 cm without; the prior must at least halve the error
   EXPECT_LT(with, 0.5 * without);
 }
 
