@@ -152,8 +152,12 @@ Pair random_pair(const BodyModel& model, std::mt19937_64& rng) {
 // The recovery tests ask whether a solver reaches the optimum of Eq. 6 on an unseen pose whose own
 // targets it is given; the default pull toward the PCA mean (IkWeights::mean, a pose prior chosen
 // on scenarios/train) moves that optimum off the pose by design, so they use the weak pull the
-// objective had before it (0.01 per rad), under which the optimum is the pose to within 0.1 mm.
+// objective had before it (0.01 per rad), under which the optimum is the pose to within 0.1 mm,
+// and the angular momentum weight their tolerances were measured with (0.5; the default 0.1 was
+// chosen for the drifting Eq. 3 target of the pipeline, and nlopt's 200 evaluations then end
+// farther from the optimum).
 constexpr double kExactMeanWeight = 0.01;
+constexpr double kExactAngularMomentumWeight = 0.5;
 
 class IkTest : public ::testing::Test {
  protected:
@@ -198,6 +202,7 @@ TEST_F(IkTest, EverySolverRecoversAnUnseenPose) {
     IkOptions options;
     options.solver = c.solver;
     options.weights.mean = kExactMeanWeight;
+    options.weights.angular_momentum = kExactAngularMomentumWeight;
     double start = 0;
     const double worst = worst_error(options, 8, &start);
     std::printf("%-13s worst MPJPE %.2f mm (previous pose %.1f mm)\n", c.name, 1e3 * worst,
@@ -472,6 +477,7 @@ TEST_F(IkTest, TracksASequence) {
   for (const IkOptions::Solver solver : {IkOptions::kGaussNewton, IkOptions::kFibonacci}) {
     IkOptions options;
     options.weights.mean = kExactMeanWeight;
+    options.weights.angular_momentum = kExactAngularMomentumWeight;
     options.solver = solver;
     IkSolver ik(model, space, options);
     const double z = model.humanoid().standing_root_height;
