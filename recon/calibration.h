@@ -64,6 +64,11 @@ struct Calibration {
   // axis.
   std::array<Eigen::Vector3d, kNumBoards> foot_world{Eigen::Vector3d::Zero(),
                                                      Eigen::Vector3d::Zero()};
+
+  // The midpoint of the two calibrated sole centres, world x, y.
+  Eigen::Vector2d feet_midpoint() const {
+    return 0.5 * (foot_world[0].head<2>() + foot_world[1].head<2>());
+  }
 };
 
 // Calibrates from resampled frames of the subject standing still in a T-pose and, optionally,

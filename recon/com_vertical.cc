@@ -108,13 +108,7 @@ void ComVertical::step(double fz_total, int gap_frames) {
   // how long the acceleration has stayed near zero; a reporting gap measures nothing (the held
   // total is constant, so it would look still), so it neither counts nor ends a stillness
   const bool gap_blind = gap_frames > 0;
-  if (gap_blind) {
-    // unchanged
-  } else if (std::abs(a) < params_.still_accel_mps2) {
-    state_.still_s += params_.dt;
-  } else {
-    state_.still_s = 0;
-  }
+  if (!gap_blind) state_.still_s = std::abs(a) < params_.still_accel_mps2 ? state_.still_s + params_.dt : 0;
   state_.decaying = params_.decay && !gap_blind && state_.still_s > params_.still_hold_s;
   const double gate = params_.zero_velocity_gate;
   state_.gated = state_.decaying && gate > 0 &&

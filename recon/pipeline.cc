@@ -167,7 +167,7 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
       !(options_.height_prior_max_age_s > 0)) {
     throw std::invalid_argument(
         "PipelineOptions: fusion_net_weight in [0, 1], velocity_tau_s, board_gap_s, "
-        "height_prior_leak_s and height_prior_max_age_s > 0");
+        "height_prior_leak_s, height_prior_velocity_leak_s and height_prior_max_age_s > 0");
   }
 
   // the T-pose standing on the calibrated feet
@@ -175,7 +175,7 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
   const int root = body_.qpos_index("root");
   Eigen::Vector2d mid(0, 0);
   if (calibrated()) {
-    mid = 0.5 * (calibration_.foot_world[0].head<2>() + calibration_.foot_world[1].head<2>());
+    mid = calibration_.feet_midpoint();
   } else {
     mid = 0.5 * (Eigen::Vector2d(calibration_.boards[0].x, calibration_.boards[0].y) +
                  Eigen::Vector2d(calibration_.boards[1].x, calibration_.boards[1].y));
@@ -213,13 +213,14 @@ Pipeline::Pipeline(const PipelineModel& model)
       ik_(model.body(), model.pose_space(), ik_options_of(model.options())),
       rest_pose_(model.initial_pose()),
       rest_data_(model.body()) {
-  const std::array<const char*, 8> arm_joints = {"lshoulder_x", "lshoulder_y", "lshoulder_z", "lelbow",
-                                                 "rshoulder_x", "rshoulder_y", "rshoulder_z", "relbow"};
-  for (std::size_t i = 0; i < arm_joints.size(); ++i) arm_qpos_[i] = model.body().qpos_index(arm_joints[i]);
+  for (int hand = 0; hand < 2; ++hand) {
+    for (int j = 0; j < kArmJoints; ++j) {
+      arm_qpos_[static_cast<std::size_t>(kArmJoints * hand + j)] =
+          model.body().qpos_index(arm_joint_names(hand)[static_cast<std::size_t>(j)]);
+    }
+  }
   set_state(model.body(), rest_data_, rest_pose_);
   tpose_com_z_ = com(model.body(), rest_data_).z();
-  const Calibration& cal = model.calibration();
-  feet_mid_ = 0.5 * (cal.foot_world[0].head<2>() + cal.foot_world[1].head<2>());
   if (method_needs_com_nets(model.options())) {
     const double weight = model.calibrated() ? model.calibration().weight_n
                                              : model.humanoid().subject.mass * 9.81;
@@ -380,14 +381,22 @@ void Pipeline::compute(const FrameInput& in) {
     ++gap_frames_;
   }
   // the height leak's target: the learned prior from the Move hands when they are fresh, else the
-  // arms' standing height set at the end of the last frame
+  // standing height with the last frame's arms, else the T-pose's standing height
   const HeightPrior* prior = m.height_prior();
   if (prior != nullptr && o.height_prior && o.hands == PipelineOptions::Hands::kMove && have_hand_ &&
       hand_.left_valid && hand_.right_valid && in.t - hand_.t <= o.height_prior_max_age_s) {
     const double height = m.humanoid().subject.height;
-    const HeightFeatures f = height_prior_features(hand_.left, hand_.right, feet_mid_, height);
+    const HeightFeatures f = height_prior_features(hand_.left, hand_.right, cal.feet_midpoint(), height);
     vertical_.set_rest_height(prior->predict(f, height), o.height_prior_leak_s,
                               o.height_prior_velocity_leak_s);
+  } else if (o.arm_rest_height) {
+    const Eigen::VectorXd& last = ik_.pose();
+    for (const int i : arm_qpos_) rest_pose_(i) = last(i);
+    set_state(m.body(), rest_data_, rest_pose_);
+    vertical_.set_rest_height(m.initial_com().z() + com(m.body(), rest_data_).z() - tpose_com_z_,
+                              o.vertical.height_leak_s, o.vertical.velocity_leak_s);
+  } else {
+    vertical_.set_rest_height(m.initial_com().z(), o.vertical.height_leak_s, o.vertical.velocity_leak_s);
   }
   vertical_.step(fz_before_gap_, gap_frames_);
   const ComVerticalState& vz = vertical_.state();
@@ -491,14 +500,6 @@ void Pipeline::compute(const FrameInput& in) {
   }
 
   const Eigen::VectorXd& q = ik_.solve(targets_);
-
-  // the leak's rest height for the next frame: the standing pose with this frame's arms
-  if (o.arm_rest_height) {
-    for (const int i : arm_qpos_) rest_pose_(i) = q(i);
-    set_state(m.body(), rest_data_, rest_pose_);
-    vertical_.set_rest_height(m.initial_com().z() + com(m.body(), rest_data_).z() - tpose_com_z_,
-                              o.vertical.height_leak_s, o.vertical.velocity_leak_s);
-  }
 
   out_.qpos = q;
   out_.com = c;

@@ -272,9 +272,8 @@ class Pipeline {
   // the standing pose with the IK's arms (arm_rest_height), its kinematics and the arm joints
   Eigen::VectorXd rest_pose_;
   BodyData rest_data_;
-  std::array<int, 8> arm_qpos_{};
+  std::array<int, 2 * kArmJoints> arm_qpos_{};
   double tpose_com_z_ = 0;  // COM height of the initial pose, body model, m
-  Eigen::Vector2d feet_mid_ = Eigen::Vector2d::Zero();  // calibrated feet midpoint (height prior)
 
   ResampledFrame frame_;
   IkTargets targets_;

@@ -117,7 +117,7 @@ TrainingSet build_training_set(const std::vector<Session>& sessions, const Train
     std::vector<double> ht;
     {
       const double height = s.meta.subject.height;
-      const Eigen::Vector2d feet_mid = 0.5 * (cal.foot_world[0].head<2>() + cal.foot_world[1].head<2>());
+      const Eigen::Vector2d feet_mid = cal.feet_midpoint();
       std::size_t hi = 0, ti2 = 0;
       const HandSample* latest = nullptr;
       for (const ResampledFrame& f : frames) {
@@ -241,7 +241,6 @@ TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
     say("COM height prior: " + std::to_string(hx.size()) + " frames with Move hands");
     out.height_prior = fit_height_prior(hx, hy, options.height_prior_ridge);
     out.height_prior->description = "COM height prior from the Move hands, trained on " + suite;
-    std::string worst;
     for (std::size_t i = 0; i < set.height_features.size() && set.height_features.size() > 1; ++i) {
       if (set.height_features[i].empty()) continue;
       std::vector<HeightFeatures> lx;

@@ -124,6 +124,20 @@ class Arms : public ::testing::Test {
     s.accel = r.transpose() * (a + Eigen::Vector3d(0, 0, kG));
     return s;
   }
+  // two-unit arm nets for both hands, trained on one sequence per hand (seeds left_seed and
+  // left_seed + 1) of `seconds`
+  WiimoteArmNets small_nets(std::uint64_t left_seed, double seconds, int candidate_epochs) {
+    const std::vector<ArmSequence> train = {sequence(0, left_seed, seconds),
+                                            sequence(1, left_seed + 1, seconds)};
+    ArmTrainOptions topt;
+    topt.cascor.max_hidden = 2;
+    topt.cascor.candidate_epochs = candidate_epochs;
+    WiimoteArmNets nets;
+    nets.frame_dt = kFrameDt;
+    nets.net[0] = train_arm_net(train, 0, topt);
+    nets.net[1] = train_arm_net(train, 1, topt);
+    return nets;
+  }
   ArmSequence sequence(int hand, std::uint64_t seed, double seconds) {
     const ArmMotion m(seed, hand);
     ArmSequence seq;
@@ -336,14 +350,7 @@ TEST_F(Arms, KinectConfidentJointsPassThroughOthersGetWeightZero) {
 TEST_F(Arms, NetCorrectsTheBaselineWithinItsBound) {
   // the nets only add a bounded correction to the baseline of the same frame: gain 0 is the
   // baseline bit for bit, and a gain > 0 stays within max_correction_rad of it per angle
-  std::vector<ArmSequence> train = {sequence(0, 21, 10.0), sequence(1, 22, 10.0)};
-  ArmTrainOptions topt;
-  topt.cascor.max_hidden = 2;
-  topt.cascor.candidate_epochs = 30;
-  WiimoteArmNets nets;
-  nets.frame_dt = kFrameDt;
-  nets.net[0] = train_arm_net(train, 0, topt);
-  nets.net[1] = train_arm_net(train, 1, topt);
+  WiimoteArmNets nets = small_nets(21, 10.0, 30);
   nets.max_correction_rad = 0.02;
   const ArmSequence test = sequence(0, 23, 5.0);
   // the training baseline (canonical trunk) against the streaming stage on this trunk
@@ -505,14 +512,9 @@ TEST(ArmsRig, ShippedNetsAgainstTheBaselineOnHeldOutSession) {
 
 TEST_F(Arms, StepAllocatesNothing) {
   // a small net trained on a short motion: only the step's allocations matter here
-  std::vector<ArmSequence> train = {sequence(0, 5, 3.0), sequence(1, 6, 3.0)};
-  ArmTrainOptions topt;
-  topt.cascor.max_hidden = 2;
-  topt.cascor.candidate_epochs = 20;
-  WiimoteArmNets nets;
-  nets.frame_dt = kFrameDt;
-  nets.net[0] = train_arm_net(train, 0, topt);
-  nets.net[1] = train_arm_net(train, 1, topt);
+  const WiimoteArmNets nets = small_nets(5, 3.0, 20);
+  // IMU samples of the training motions (the same seeds)
+  const std::vector<ArmSequence> train = {sequence(0, 5, 3.0), sequence(1, 6, 3.0)};
   SkeletonSample sk;
   sk.confidence.fill(0.9);
   HandSample hs;

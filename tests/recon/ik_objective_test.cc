@@ -80,11 +80,11 @@ VectorXd previous_of(const BodyModel& model, const VectorXd& q, double step, std
   return q_prev;
 }
 
-// central differences of the weighted residual along every tangent direction
-Eigen::MatrixXd numeric_jacobian(IkObjective& objective, const VectorXd& q) {
-  const BodyModel& model = objective.model();
+// central differences of f (a vector function of the pose) along every tangent direction
+template <typename F>
+Eigen::MatrixXd central_differences(const BodyModel& model, const VectorXd& q, F f) {
   constexpr double kStep = 1e-6;
-  Eigen::MatrixXd j(objective.residual_size(), model.nv());
+  Eigen::MatrixXd j;
   VectorXd dv = VectorXd::Zero(model.nv());
   for (int i = 0; i < model.nv(); ++i) {
     dv.setZero();
@@ -93,12 +93,20 @@ Eigen::MatrixXd numeric_jacobian(IkObjective& objective, const VectorXd& q) {
     VectorXd minus = q;
     qpos_integrate(model, plus, dv);
     qpos_integrate(model, minus, dv, -1.0);
-    objective.evaluate(plus);
-    const VectorXd rp = objective.residual();
-    objective.evaluate(minus);
-    j.col(i) = (rp - objective.residual()) / (2 * kStep);
+    const VectorXd fp = f(plus);
+    const VectorXd fm = f(minus);
+    if (i == 0) j.resize(fp.size(), model.nv());
+    j.col(i) = (fp - fm) / (2 * kStep);
   }
   return j;
+}
+
+// central differences of the weighted residual along every tangent direction
+Eigen::MatrixXd numeric_jacobian(IkObjective& objective, const VectorXd& q) {
+  return central_differences(objective.model(), q, [&](const VectorXd& x) -> VectorXd {
+    objective.evaluate(x);
+    return objective.residual();
+  });
 }
 
 // default weights with the plain quadratic angular momentum term
@@ -302,18 +310,9 @@ TEST_F(IkObjectiveTest, SaturatedRowsPointDownTheLoss) {
                 .norm(),
             1e-12 * quadratic.jacobian().norm());
   const VectorXd gradient = objective.jacobian().transpose() * objective.residual();
-  constexpr double kStep = 1e-6;
-  VectorXd numeric(model.nv());
-  VectorXd dv = VectorXd::Zero(model.nv());
-  for (int i = 0; i < model.nv(); ++i) {
-    dv.setZero();
-    dv(i) = kStep;
-    VectorXd plus = q;
-    VectorXd minus = q;
-    qpos_integrate(model, plus, dv);
-    qpos_integrate(model, minus, dv, -1.0);
-    numeric(i) = (objective.evaluate(plus) - objective.evaluate(minus)) / (2 * kStep);
-  }
+  const VectorXd numeric = central_differences(model, q, [&](const VectorXd& x) -> VectorXd {
+                              return VectorXd::Constant(1, objective.evaluate(x));
+                            }).transpose();
   const double factor = scale * scale * (1.0 + u / (c * c));
   const double rel = (gradient - factor * numeric).norm() / (factor * numeric.norm());
   std::printf("saturated rows: |J^T r - k g_fd| / |k g_fd| = %.3e (k = %.3f)\n", rel, factor);
