@@ -34,7 +34,7 @@ void print_usage() {
       "the whole suite, a bounded correction of the gyro-gravity baseline toward the true arm\n"
       "joint angles, its gain chosen on held-out train sessions; and the COM height prior from\n"
       "the Move hands (ridge regression, each session's held-out error in the manifest).\n"
-      "Writes com_nets.json, pose_space.json, arm_nets.json, com_height_prior.json and\n"
+      "Writes com_nets.json, com_ridge.json, pose_space.json, arm_nets.json, com_height_prior.json and\n"
       "manifest.json. The same suite gives the same bytes.\n\n"
       "options:\n"
       "  --suite DIR    training scenarios (default scenarios/train of the data directory)\n"

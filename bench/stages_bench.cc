@@ -27,6 +27,7 @@
 #include "recon/data_paths.h"
 #include "recon/com_horizontal_net.h"
 #include "recon/com_height_prior.h"
+#include "recon/com_horizontal_ridge.h"
 #include "recon/com_horizontal_physics.h"
 #include "recon/com_vertical.h"
 #include "recon/feet.h"
@@ -428,6 +429,42 @@ void BM_ComHorizontalEstimator(benchmark::State& state) {
 }
 BENCHMARK(BM_ComHorizontalEstimator);
 
+// the horizontal COM ridge (recon/com_horizontal_ridge.h): features and prediction, with the ZMP
+// filter's states precomputed (the filter is benchmarked above)
+void BM_ComRidge(benchmark::State& state) {
+  const Recording& rec = recording();
+  const ComRidge ridge = load_com_ridge(model_path("trained/com_ridge.json"));
+  ComHorizontalPhysicsParams params;
+  params.dt = kDt;
+  ComHorizontalPhysics zmp(params, rec.session.truth.front().com.head<2>());
+  std::vector<ComRidgeInput> inputs;
+  for (std::size_t k = 0; k < rec.frames.size(); ++k) {
+    const ComHorizontalPhysicsInput pin = physics_input(rec, k);
+    zmp.step(pin);
+    ComRidgeInput in;
+    in.cop_valid = total_cop(pin.cop, pin.fz, &in.cop, params.min_load_n);
+    in.fz_left = pin.fz[0];
+    in.fz_right = pin.fz[1];
+    in.weight_n = rec.cal.weight_n;
+    in.zmp_com = zmp.state().c;
+    in.zmp_vel = zmp.state().v;
+    in.feet_mid = rec.cal.feet_midpoint();
+    inputs.push_back(in);
+  }
+  ComRidgeParams rp;
+  rp.dt = kDt;
+  ComRidgeFeatures warm(rp);
+  for (std::size_t k = 0; k < rec.motion_begin; ++k) warm.step(inputs[k]);
+  const ComRidgeFeatures snapshot = warm;
+  std::optional<ComRidgeFeatures> live;
+  run_batches(
+      state, rec, [&] { live.emplace(snapshot); },
+      [&](std::size_t k) {
+        benchmark::DoNotOptimize(ridge.predict(live->step(inputs[k]), inputs[k].feet_mid));
+      });
+}
+BENCHMARK(BM_ComRidge);
+
 // one evaluation of the x net on the session's input rows
 void BM_CascorPredict(benchmark::State& state) {
   const Recording& rec = recording();
@@ -642,9 +679,10 @@ void BM_Pipeline(benchmark::State& state, const std::string& method) {
   const PipelineOptions options = parse_method(method);
   std::optional<WiimoteArmNets> arm_nets;
   if (method_needs_arm_nets(options)) arm_nets = rec.arm_nets;
-  // the shipped COM height prior (it takes the Move hands of any session)
+  // the shipped COM height prior (it takes the Move hands of any session) and horizontal COM ridge
   const PipelineModel model(rec.scenario.subject, rec.cal, rec.com_nets, rec.space, arm_nets,
-                            options, load_height_prior(model_path("trained/com_height_prior.json")));
+                            options, load_height_prior(model_path("trained/com_height_prior.json")),
+                            load_com_ridge(model_path("trained/com_ridge.json")));
   Pipeline pipeline(model);
   std::vector<FrameInput> inputs(rec.frames.size());
   for (std::size_t k = 0; k < rec.frames.size(); ++k) {
@@ -668,6 +706,7 @@ BENCHMARK_CAPTURE(BM_Pipeline, no_cleanup, std::string("no_cleanup"))
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Pipeline, gauss_newton, std::string("gauss_newton+no_cleanup"))
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Pipeline, nets_com, std::string("nets_com"))->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Pipeline, physics_com, std::string("physics_com+no_cleanup"))
     ->Unit(benchmark::kMillisecond);
 

@@ -69,6 +69,19 @@ struct Calibration {
   Eigen::Vector2d feet_midpoint() const {
     return 0.5 * (foot_world[0].head<2>() + foot_world[1].head<2>());
   }
+
+  // The load-weighted COP of the used boards in the T-pose, world x, y: where the COM stood
+  // (fallback when no board carried load).
+  Eigen::Vector2d standing_cop(const Eigen::Vector2d& fallback) const {
+    double w = 0;
+    Eigen::Vector2d sum(0, 0);
+    for (int b = 0; b < kNumBoards; ++b) {
+      if (!board_used[b]) continue;
+      sum += board_load_n[b] * cop_world[b].head<2>();
+      w += board_load_n[b];
+    }
+    return w > 0 ? Eigen::Vector2d(sum / w) : fallback;
+  }
 };
 
 // Calibrates from resampled frames of the subject standing still in a T-pose and, optionally,

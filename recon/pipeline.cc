@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -20,18 +21,24 @@ struct MethodWord {
   void (*apply)(PipelineOptions*);
 };
 
-const std::array<MethodWord, 13>& method_words() {
-  static const std::array<MethodWord, 13> words = {{
-      {"paper", "nets, Fibonacci IK, Move hands, angular momentum, footskate cleanup",
+const std::array<MethodWord, 15>& method_words() {
+  static const std::array<MethodWord, 15> words = {{
+      {"paper",
+       "ridge horizontal COM, height prior, Fibonacci IK, Move hands, angular momentum, footskate "
+       "cleanup",
        [](PipelineOptions*) {}},
+      {"nets_com", "horizontal COM by the paper's cascade-correlation nets instead of the ridge",
+       [](PipelineOptions* o) { o->com = PipelineOptions::HorizontalCom::kNets; }},
       {"no_angmom", "drop the angular momentum term of Eq. 6",
        [](PipelineOptions* o) { o->angular_momentum = false; }},
       {"no_cleanup", "drop the footskate cleanup",
        [](PipelineOptions* o) { o->footskate_cleanup = false; }},
-      {"physics_com", "horizontal COM by the ZMP Kalman filter instead of the nets",
+      {"physics_com", "horizontal COM by the ZMP Kalman filter instead of the ridge",
        [](PipelineOptions* o) { o->com = PipelineOptions::HorizontalCom::kPhysics; }},
       {"fusion_com", "horizontal COM as the blend of nets and ZMP filter",
        [](PipelineOptions* o) { o->com = PipelineOptions::HorizontalCom::kFusion; }},
+      {"ridge_com", "horizontal COM by the ridge over the ZMP filter and the COP history (default)",
+       [](PipelineOptions* o) { o->com = PipelineOptions::HorizontalCom::kRidge; }},
       {"gauss_newton", "Levenberg-Marquardt IK in the PCA space",
        [](PipelineOptions* o) { o->ik = PipelineOptions::Ik::kGaussNewton; }},
       {"nlopt_full", "nlopt IK over the full joint space",
@@ -87,6 +94,7 @@ PipelineOptions with_rate(PipelineOptions o) {
   o.resample.rate_hz = o.rate_hz;
   o.vertical.dt = dt;
   o.physics.dt = dt;
+  o.ridge.dt = dt;
   o.angular.dt = dt;
   o.feet.dt = dt;
   o.arms.frame_dt = dt;
@@ -131,7 +139,12 @@ const char* method_help() {
 }
 
 bool method_needs_com_nets(const PipelineOptions& options) {
-  return options.com != PipelineOptions::HorizontalCom::kPhysics;
+  return options.com == PipelineOptions::HorizontalCom::kNets ||
+         options.com == PipelineOptions::HorizontalCom::kFusion;
+}
+
+bool method_needs_com_ridge(const PipelineOptions& options) {
+  return options.com == PipelineOptions::HorizontalCom::kRidge;
 }
 
 bool method_needs_arm_nets(const PipelineOptions& options) {
@@ -142,7 +155,8 @@ bool method_needs_arm_nets(const PipelineOptions& options) {
 PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibration,
                              ComHorizontalNets com_nets, PoseSpace pose_space,
                              std::optional<WiimoteArmNets> arm_nets,
-                             const PipelineOptions& options, std::optional<HeightPrior> height_prior)
+                             const PipelineOptions& options, std::optional<HeightPrior> height_prior,
+                             std::optional<ComRidge> com_ridge)
     : humanoid_(make_humanoid(subject)),
       body_(humanoid_),
       calibration_(calibration),
@@ -150,8 +164,14 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
       pose_space_(std::move(pose_space)),
       arm_nets_(std::move(arm_nets)),
       height_prior_(std::move(height_prior)),
+      com_ridge_(std::move(com_ridge)),
       options_(with_rate(options)) {
   if (height_prior_ && height_prior_->empty()) height_prior_.reset();
+  if (com_ridge_ && com_ridge_->empty()) com_ridge_.reset();
+  if (method_needs_com_ridge(options_) && !com_ridge_) {
+    throw std::invalid_argument("method '" + options_.method +
+                                "' needs the trained horizontal COM ridge (com_ridge.json)");
+  }
   if (method_needs_com_nets(options_) &&
       (com_nets_.net[0].n_in != kComNetInputs || com_nets_.net[1].n_in != kComNetInputs)) {
     throw std::invalid_argument("method '" + options_.method +
@@ -206,6 +226,7 @@ Pipeline::Pipeline(const PipelineModel& model)
       vertical_(model.options().vertical, mass_of(model.calibration(), model.humanoid().subject),
                 model.initial_com().z()),
       physics_(model.options().physics, model.initial_com().head<2>()),
+      ridge_features_(model.options().ridge),
       angular_(model.options().angular, mass_of(model.calibration(), model.humanoid().subject)),
       feet_(model.options().feet, model.calibration()),
       arm_model_(model.body(), model.options().arms, model.arm_nets()),
@@ -238,18 +259,10 @@ void Pipeline::reset() {
   // the COM starts above the calibrated centre of pressure of both boards
   Eigen::Vector2d c0 = m.initial_com().head<2>();
   const Calibration& cal = m.calibration();
-  if (m.calibrated()) {
-    double w = 0;
-    Eigen::Vector2d sum(0, 0);
-    for (int b = 0; b < kNumBoards; ++b) {
-      if (!cal.board_used[b]) continue;
-      sum += cal.board_load_n[b] * cal.cop_world[b].head<2>();
-      w += cal.board_load_n[b];
-    }
-    if (w > 0) c0 = sum / w;
-  }
+  if (m.calibrated()) c0 = cal.standing_cop(c0);
   vertical_.reset(m.initial_com().z());
   physics_.reset(c0);
+  ridge_features_.reset();
   angular_.reset();
   feet_.reset();
   arms_.reset(m.initial_pose());
@@ -383,8 +396,9 @@ void Pipeline::compute(const FrameInput& in) {
   // the height leak's target: the learned prior from the Move hands when they are fresh, else the
   // standing height with the last frame's arms, else the T-pose's standing height
   const HeightPrior* prior = m.height_prior();
-  if (prior != nullptr && o.height_prior && o.hands == PipelineOptions::Hands::kMove && have_hand_ &&
-      hand_.left_valid && hand_.right_valid && in.t - hand_.t <= o.height_prior_max_age_s) {
+  const bool hands_fresh = have_hand_ && hand_.left_valid && hand_.right_valid &&
+                           in.t - hand_.t <= o.height_prior_max_age_s;
+  if (prior != nullptr && o.height_prior && o.hands == PipelineOptions::Hands::kMove && hands_fresh) {
     const double height = m.humanoid().subject.height;
     const HeightFeatures f = height_prior_features(hand_.left, hand_.right, cal.feet_midpoint(), height);
     vertical_.set_rest_height(prior->predict(f, height), o.height_prior_leak_s,
@@ -424,9 +438,24 @@ void Pipeline::compute(const FrameInput& in) {
     com_nets_ = com_physics_;
   }
   Eigen::Vector2d c_xy = ps.c;
+  if (const ComRidge* ridge = m.com_ridge(); ridge != nullptr && o.com == PipelineOptions::HorizontalCom::kRidge) {
+    ComRidgeInput rin;
+    rin.cop_valid = ps.measured;
+    rin.cop = ps.cop;
+    rin.fz_left = fz[0];
+    rin.fz_right = fz[1];
+    rin.weight_n = cal.weight_n;
+    rin.zmp_com = ps.c;
+    rin.zmp_vel = ps.v;
+    rin.feet_mid = cal.feet_midpoint();
+    rin.hands_valid = o.hands == PipelineOptions::Hands::kMove && hands_fresh;
+    if (rin.hands_valid) rin.hands_mid = 0.5 * (hand_.left.head<2>() + hand_.right.head<2>());
+    c_xy = ridge->predict(ridge_features_.step(rin), rin.feet_mid);
+  }
   switch (o.com) {
     case PipelineOptions::HorizontalCom::kNets: c_xy = com_nets_.head<2>(); break;
     case PipelineOptions::HorizontalCom::kPhysics: c_xy = ps.c; break;
+    case PipelineOptions::HorizontalCom::kRidge: break;
     case PipelineOptions::HorizontalCom::kFusion:
       c_xy = o.fusion_net_weight * com_nets_.head<2>() + (1 - o.fusion_net_weight) * ps.c;
       break;

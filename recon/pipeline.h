@@ -24,6 +24,7 @@
 #include "recon/com_height_prior.h"
 #include "recon/com_horizontal_net.h"
 #include "recon/com_horizontal_physics.h"
+#include "recon/com_horizontal_ridge.h"
 #include "recon/com_vertical.h"
 #include "recon/feet.h"
 #include "recon/humanoid.h"
@@ -37,9 +38,10 @@ namespace forcecap {
 
 // Which variant of each stage runs. Every combination goes through the same Pipeline::step.
 struct PipelineOptions {
-  // Horizontal COM: the paper's cascade-correlation nets, the ZMP Kalman filter, or their blend
-  // c = w c_nets + (1 - w) c_physics with w = fusion_net_weight.
-  enum class HorizontalCom { kNets, kPhysics, kFusion };
+  // Horizontal COM: the paper's cascade-correlation nets, the ZMP Kalman filter, their blend
+  // c = w c_nets + (1 - w) c_physics with w = fusion_net_weight, or forcecap's learned linear
+  // filter over the ZMP filter and the COP history (recon/com_horizontal_ridge.h).
+  enum class HorizontalCom { kNets, kPhysics, kFusion, kRidge };
   // IK solver of Eq. 6: the paper's Fibonacci search, Levenberg-Marquardt in the same PCA
   // coordinates, or nlopt over the full joint space.
   enum class Ik { kFibonacci, kGaussNewton, kNloptFull };
@@ -47,7 +49,10 @@ struct PipelineOptions {
   // skeleton, or none (the arms follow the pose space alone).
   enum class Hands { kMove, kWiimote, kKinect, kNone };
 
-  HorizontalCom com = HorizontalCom::kNets;
+  // The ridge by default: under two-fold cross-validation on scenarios/train (every model trained
+  // on one half, scored on the other) its horizontal RMSE was 1.47 cm against 2.19 for the nets
+  // and 1.88 for the fusion blend (docs/algorithms.md).
+  HorizontalCom com = HorizontalCom::kRidge;
   Ik ik = Ik::kFibonacci;
   Hands hands = Hands::kMove;
   // The angular momentum term of Eq. 6 (Eq. 3 integrated); off zeroes its IK weight.
@@ -116,18 +121,23 @@ struct PipelineOptions {
   ResampleParams resample;
   ComVerticalParams vertical;
   ComHorizontalPhysicsParams physics;
+  ComRidgeParams ridge;
   AngularMomentumParams angular;
   FeetParams feet;
   ArmOptions arms;
   IkOptions ik_options;
 };
 
-// Parses a method string: "paper" (nets, Fibonacci, Move hands, angular momentum, cleanup) or
-// "paper" modified by words joined with '+', or one word alone, which modifies "paper":
+// Parses a method string: "paper" (the paper's stages: Fibonacci IK, Move hands, angular momentum,
+// footskate cleanup, with forcecap's two COM estimators: the horizontal COM ridge and the vertical
+// height prior) or "paper" modified by words joined with '+', or one word alone, which modifies
+// "paper":
+//   nets_com      the paper's cascade-correlation nets for the horizontal COM instead of the ridge
+//   physics_com   ZMP Kalman filter instead of the ridge
+//   fusion_com    blend of nets and ZMP filter
+//   ridge_com     the ridge (the default; for explicit method strings)
 //   no_angmom     drop the angular momentum term
 //   no_cleanup    drop the footskate cleanup
-//   physics_com   ZMP Kalman filter instead of the nets
-//   fusion_com    blend of nets and ZMP filter
 //   gauss_newton  Levenberg-Marquardt IK in the PCA space
 //   nlopt_full    nlopt IK over the full joint space
 //   wiimote       Wiimote IMU arm nets instead of Move hands
@@ -140,8 +150,9 @@ PipelineOptions parse_method(const std::string& method);
 // The words parse_method accepts, one per line with their meaning, for help texts.
 const char* method_help();
 
-// Whether a method needs the trained horizontal COM nets / the Wiimote arm nets.
+// Whether a method needs the trained horizontal COM nets / ridge / the Wiimote arm nets.
 bool method_needs_com_nets(const PipelineOptions& options);
+bool method_needs_com_ridge(const PipelineOptions& options);
 bool method_needs_arm_nets(const PipelineOptions& options);
 
 // The constant part of the pipeline. Not copyable or movable (the stages keep references into
@@ -154,7 +165,8 @@ class PipelineModel {
   // that are empty, or the pose space does not match the body.
   PipelineModel(const Subject& subject, const Calibration& calibration, ComHorizontalNets com_nets,
                 PoseSpace pose_space, std::optional<WiimoteArmNets> arm_nets,
-                const PipelineOptions& options, std::optional<HeightPrior> height_prior = std::nullopt);
+                const PipelineOptions& options, std::optional<HeightPrior> height_prior = std::nullopt,
+                std::optional<ComRidge> com_ridge = std::nullopt);
   PipelineModel(const PipelineModel&) = delete;
   PipelineModel& operator=(const PipelineModel&) = delete;
 
@@ -166,6 +178,8 @@ class PipelineModel {
   const WiimoteArmNets* arm_nets() const { return arm_nets_ ? &*arm_nets_ : nullptr; }
   // The COM height prior, or null when the model has none.
   const HeightPrior* height_prior() const { return height_prior_ ? &*height_prior_ : nullptr; }
+  // The horizontal COM ridge, or null when the model has none.
+  const ComRidge* com_ridge() const { return com_ridge_ ? &*com_ridge_ : nullptr; }
   const PipelineOptions& options() const { return options_; }
   bool calibrated() const { return calibration_.weight_n > 0; }
   // Frame period, s.
@@ -190,6 +204,7 @@ class PipelineModel {
   PoseSpace pose_space_;
   std::optional<WiimoteArmNets> arm_nets_;
   std::optional<HeightPrior> height_prior_;
+  std::optional<ComRidge> com_ridge_;
   PipelineOptions options_;
   Eigen::VectorXd initial_pose_;
   Eigen::Vector3d initial_com_ = Eigen::Vector3d::Zero();
@@ -264,6 +279,7 @@ class Pipeline {
   ComVertical vertical_;
   ComHorizontalPhysics physics_;
   std::optional<ComHorizontalEstimator> nets_;
+  ComRidgeFeatures ridge_features_;
   AngularMomentum angular_;
   Feet feet_;
   ArmModel arm_model_;

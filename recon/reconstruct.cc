@@ -55,6 +55,7 @@ TrainedModels load_trained_models(const fs::path& dir) {
   if (fs::exists(dir / "com_nets.json")) m.com_nets = load_com_horizontal_nets(dir / "com_nets.json");
   if (fs::exists(dir / "arm_nets.json")) m.arm_nets = load_wiimote_arm_nets(dir / "arm_nets.json");
   if (fs::exists(dir / "com_height_prior.json")) m.height_prior = load_height_prior(dir / "com_height_prior.json");
+  if (fs::exists(dir / "com_ridge.json")) m.com_ridge = load_com_ridge(dir / "com_ridge.json");
   return m;
 }
 
@@ -94,7 +95,8 @@ ReconstructResult reconstruct_session(const Session& session, const TrainedModel
   ReconstructResult result;
   result.calibration = calibrate_session(session, options);
   const PipelineModel model(session.meta.subject, result.calibration, models.com_nets,
-                            models.pose_space, models.arm_nets, options.pipeline, models.height_prior);
+                            models.pose_space, models.arm_nets, options.pipeline, models.height_prior,
+                            models.com_ridge);
   Pipeline pipeline(model);
 
   // frames on the grid k / rate from the first board sample to the last sample of any stream

@@ -31,6 +31,7 @@ struct TrainedModels {
   PoseSpace pose_space;
   std::optional<WiimoteArmNets> arm_nets;
   std::optional<HeightPrior> height_prior;  // com_height_prior.json, when present
+  std::optional<ComRidge> com_ridge;        // com_ridge.json, when present
 };
 
 // Loads com_nets.json, pose_space.json and, when present, arm_nets.json and com_height_prior.json

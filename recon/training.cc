@@ -7,7 +7,9 @@
 #include <limits>
 #include <stdexcept>
 
+#include "recon/board_geometry.h"
 #include "recon/calibration.h"
+#include "recon/com_horizontal_physics.h"
 #include "recon/cascor.h"
 #include "recon/humanoid.h"
 #include "recon/resample.h"
@@ -112,27 +114,68 @@ TrainingSet build_training_set(const std::vector<Session>& sessions, const Train
     }
     set.com.push_back(std::move(seq));
 
-    // COM height prior rows: the latest valid Move sample of each frame, as the pipeline takes it
+    // COM height prior rows and horizontal COM ridge rows, frame by frame with the latest valid
+    // Move sample as the pipeline takes it. The ridge's ZMP filter runs on the true COM height
+    // (the pipeline's own estimate is within 2 cm of it) and its second difference.
     std::vector<HeightFeatures> hf;
     std::vector<double> ht;
+    ComRidgeData rd;
     {
       const double height = s.meta.subject.height;
       const Eigen::Vector2d feet_mid = cal.feet_midpoint();
+      ComHorizontalPhysicsParams pp = options.reconstruct.pipeline.physics;
+      pp.dt = dt;
+      ComHorizontalPhysics zmp(pp, cal.standing_cop(feet_mid));
+      ComRidgeParams rp2 = options.reconstruct.pipeline.ridge;
+      rp2.dt = dt;
+      ComRidgeFeatures ridge(rp2);
+      std::vector<double> true_z;
+      std::size_t zi = 0;
+      for (const ResampledFrame& f : frames) true_z.push_back(nearest_truth(s.truth, f.t, &zi).com.z());
       std::size_t hi = 0, ti2 = 0;
       const HandSample* latest = nullptr;
-      for (const ResampledFrame& f : frames) {
+      for (std::size_t k = 0; k < frames.size(); ++k) {
+        const ResampledFrame& f = frames[k];
         while (hi < s.hands.size() && s.hands[hi].t <= f.t + 1e-9) {
           const HandSample& h = s.hands[hi++];
           if (std::isfinite(h.t) && h.left.allFinite() && h.right.allFinite()) latest = &h;
         }
-        if (latest == nullptr || !latest->left_valid || !latest->right_valid ||
-            f.t - latest->t > options.height_prior_max_age_s || !(height > 0)) {
-          continue;
+        const bool fresh = latest != nullptr && latest->left_valid && latest->right_valid &&
+                           f.t - latest->t <= options.height_prior_max_age_s;
+        const TruthRecord& tr = nearest_truth(s.truth, f.t, &ti2);
+
+        ComHorizontalPhysicsInput pin;
+        for (int b = 0; b < kNumBoards; ++b) {
+          const auto tared = tared_load(cal, b, f.load[b]);
+          pin.fz[b] = total_load(tared);
+          pin.cop[b] = cal.cop_world[b];
+          board_cop_world(cal.boards[b], tared, &pin.cop[b]);
         }
+        pin.com_z = true_z[k] - kBoardSurfaceHeight;
+        if (k > 0 && k + 1 < frames.size()) pin.com_z_acc = (true_z[k + 1] - 2 * true_z[k] + true_z[k - 1]) / (dt * dt);
+        zmp.step(pin);
+        ComRidgeInput rin;
+        rin.cop_valid = total_cop(pin.cop, pin.fz, &rin.cop, pp.min_load_n);
+        rin.fz_left = pin.fz[0];
+        rin.fz_right = pin.fz[1];
+        rin.weight_n = cal.weight_n;
+        rin.zmp_com = zmp.state().c;
+        rin.zmp_vel = zmp.state().v;
+        rin.feet_mid = feet_mid;
+        rin.hands_valid = fresh;
+        if (fresh) rin.hands_mid = 0.5 * (latest->left.head<2>() + latest->right.head<2>());
+        const std::array<ComRidgeRow, 2>& rows = ridge.step(rin);
+        for (int a = 0; a < 2; ++a) {
+          rd.rows[static_cast<std::size_t>(a)].push_back(rows[static_cast<std::size_t>(a)]);
+          rd.targets[static_cast<std::size_t>(a)].push_back(tr.com(a) - feet_mid(a));
+        }
+
+        if (!fresh || !(height > 0)) continue;
         hf.push_back(height_prior_features(latest->left, latest->right, feet_mid, height));
-        ht.push_back(nearest_truth(s.truth, f.t, &ti2).com.z() / height);
+        ht.push_back(tr.com.z() / height);
       }
     }
+    set.com_ridge.push_back(std::move(rd));
     set.height_features.push_back(std::move(hf));
     set.height_targets.push_back(std::move(ht));
 
@@ -264,6 +307,33 @@ TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
         " % of body height");
   }
 
+  // horizontal COM ridge, with each session's error when it is left out of the fit
+  nlohmann::json ridge_held_out = nlohmann::json::object();
+  {
+    const auto merged = [&](std::size_t skip) {
+      ComRidgeData d;
+      for (std::size_t i = 0; i < set.com_ridge.size(); ++i) {
+        if (i == skip) continue;
+        for (std::size_t a = 0; a < 2; ++a) {
+          d.rows[a].insert(d.rows[a].end(), set.com_ridge[i].rows[a].begin(), set.com_ridge[i].rows[a].end());
+          d.targets[a].insert(d.targets[a].end(), set.com_ridge[i].targets[a].begin(),
+                              set.com_ridge[i].targets[a].end());
+        }
+      }
+      return d;
+    };
+    const ComRidgeData all = merged(set.com_ridge.size());
+    say("horizontal COM ridge: " + std::to_string(all.rows[0].size()) + " frames");
+    out.com_ridge = fit_com_ridge(all, options.com_ridge_ridge);
+    out.com_ridge.description = "horizontal COM ridge, trained on " + suite;
+    for (std::size_t i = 0; i < set.com_ridge.size() && set.com_ridge.size() > 1; ++i) {
+      const ComRidgeData rest = merged(i);
+      if (rest.rows[0].size() < static_cast<std::size_t>(kComRidgeFeatures)) continue;
+      ridge_held_out[set.names[i]] = com_ridge_rms(fit_com_ridge(rest, options.com_ridge_ridge), set.com_ridge[i]);
+    }
+    say("horizontal COM ridge: training residual " + std::to_string(100 * out.com_ridge.residual_rms) + " cm");
+  }
+
   // manifest
   nlohmann::json training = nlohmann::json::array();
   for (std::size_t i = 0; i < set.names.size(); ++i) {
@@ -274,6 +344,7 @@ TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
   nlohmann::json files = {
       {"com_nets.json",
        {{"x", cascor_checksum(out.com_nets.net[0])}, {"y", cascor_checksum(out.com_nets.net[1])}}},
+      {"com_ridge.json", com_ridge_checksum(out.com_ridge)},
       {"pose_space.json", pose_space_checksum(out.pose_space)}};
   if (out.height_prior) files["com_height_prior.json"] = height_prior_checksum(*out.height_prior);
   if (out.arm_nets) {
@@ -305,7 +376,11 @@ TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
         {"com_height_prior", {{"trained", out.height_prior.has_value()},
                               {"ridge", options.height_prior_ridge},
                               {"max_age_s", options.height_prior_max_age_s},
-                              {"held_out_rms_fraction_of_height", held_out}}}}}};
+                              {"held_out_rms_fraction_of_height", held_out}}},
+        {"com_ridge", {{"ridge", options.com_ridge_ridge},
+                       {"cop_tau_s", r.pipeline.ridge.cop_tau_s},
+                       {"missing_tau_s", r.pipeline.ridge.missing_tau_s},
+                       {"held_out_rms_m", ridge_held_out}}}}}};
   return out;
 }
 
@@ -314,6 +389,7 @@ void write_trained_models(const TrainedSet& trained, const fs::path& dir) {
   fs::create_directories(dir, ec);
   if (ec) throw ModelFileError(dir, "cannot create directory: " + ec.message());
   save_com_horizontal_nets(trained.com_nets, dir / "com_nets.json");
+  save_com_ridge(trained.com_ridge, dir / "com_ridge.json");
   save_pose_space(trained.pose_space, dir / "pose_space.json");
   if (trained.arm_nets) save_wiimote_arm_nets(*trained.arm_nets, dir / "arm_nets.json");
   if (trained.height_prior) save_height_prior(*trained.height_prior, dir / "com_height_prior.json");

@@ -16,6 +16,7 @@
 
 #include "recon/arms.h"
 #include "recon/com_horizontal_net.h"
+#include "recon/com_horizontal_ridge.h"
 #include "recon/pose_space.h"
 #include "recon/reconstruct.h"
 #include "recon/session.h"
@@ -42,6 +43,10 @@ struct TrainingOptions {
   // a frame takes, s (the pipeline's PipelineOptions::height_prior_max_age_s).
   double height_prior_ridge = 1e-4;
   double height_prior_max_age_s = 0.1;
+  // The horizontal COM ridge (recon/com_horizontal_ridge.h): ridge strength relative to the mean
+  // diagonal of the normal equations. 1e-3 by leave-one-session-out on scenarios/train: 1e-5
+  // 1.55, 1e-4 1.52, 1e-3 1.39, 1e-2 1.59 cm.
+  double com_ridge_ridge = 1e-3;
 };
 
 // The training data of one suite, built from sessions with truth.
@@ -56,6 +61,9 @@ struct TrainingSet {
   // and the true COM height over the subject's height
   std::vector<std::vector<HeightFeatures>> height_features;
   std::vector<std::vector<double>> height_targets;
+  // Horizontal COM ridge rows per session: every frame's features and the true COM relative to
+  // the calibrated feet's midpoint
+  std::vector<ComRidgeData> com_ridge;
 };
 
 // Builds the training set. The COM sequence of a session holds, at frame k of the pipeline clock,
@@ -71,6 +79,7 @@ struct TrainedSet {
   PoseSpace pose_space;
   std::optional<WiimoteArmNets> arm_nets;
   std::optional<HeightPrior> height_prior;  // when some session has Move hands
+  ComRidge com_ridge;
   // {"format": "forcecap.trained_models", "version": 1, "training_set": [{"scenario", "seed",
   // "frames"}], "files": {name: checksum}, "options": {...}}
   nlohmann::json manifest;
@@ -80,9 +89,8 @@ struct TrainedSet {
 TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
                         const std::function<void(const std::string&)>& progress = {});
 
-// Writes com_nets.json, pose_space.json, arm_nets.json and com_height_prior.json (when trained) and
-// manifest.json into dir
-// (created when needed). Throws ModelFileError on I/O failure.
+// Writes com_nets.json, com_ridge.json, pose_space.json, arm_nets.json and com_height_prior.json
+// (when trained) and manifest.json into dir (created when needed). Throws ModelFileError on I/O failure.
 void write_trained_models(const TrainedSet& trained, const std::filesystem::path& dir);
 
 }  // namespace forcecap

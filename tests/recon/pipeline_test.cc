@@ -22,7 +22,8 @@ namespace {
 // RMSE of the reconstructed angular momentum about the COM, kg m^2/s: measured 2.34 in the gcc
 // release build and 2.98 in the clang -O1 sanitizer build (the simulated session itself differs
 // between the two compilers' floating point), with the small nets trained below; the larger plus
-// 25 %.
+// 25 %. The test runs the nets: the ridge fitted on this one short session gives 4.6 (on
+// scenarios/eval, trained on scenarios/train, the ridge's is the lower, 4.2 against 5.3).
 constexpr double kAngularMomentumTolerance = 3.7;
 
 // the simulated session, trained models and calibration shared by every test
@@ -91,7 +92,9 @@ void expect_finite(const std::vector<PoseRecord>& poses) {
 }
 
 TEST(PipelineTest, MethodStrings) {
-  EXPECT_EQ(parse_method("paper").com, PipelineOptions::HorizontalCom::kNets);
+  EXPECT_EQ(parse_method("paper").com, PipelineOptions::HorizontalCom::kRidge);
+  EXPECT_EQ(parse_method("nets_com").com, PipelineOptions::HorizontalCom::kNets);
+  EXPECT_EQ(parse_method("paper+fusion_com").com, PipelineOptions::HorizontalCom::kFusion);
   const PipelineOptions o = parse_method("physics_com+no_cleanup+gauss_newton+kinect");
   EXPECT_EQ(o.com, PipelineOptions::HorizontalCom::kPhysics);
   EXPECT_FALSE(o.footskate_cleanup);
@@ -104,15 +107,18 @@ TEST(PipelineTest, MethodStrings) {
 
 // thousands of frames allocate nothing on the heap, neither by operator new nor on the C heap
 // (malloc inside MuJoCo or nlopt would count): the paper method with its default (damped
-// least-squares) footskate cleanup, Gauss-Newton with and without it, the fusion COM
+// least-squares) footskate cleanup, Gauss-Newton with and without it, the nets and the fusion COM
 TEST(PipelineTest, StepAllocatesNothing) {
   const Fixture& f = fixture();
   for (const char* method : {"paper", "paper+no_cleanup", "gauss_newton",
-                             "physics_com+no_cleanup+gauss_newton", "fusion_com+no_cleanup"}) {
+                             "physics_com+no_cleanup+gauss_newton", "fusion_com+no_cleanup",
+                             "nets_com+no_cleanup"}) {
     const PipelineOptions options = parse_method(method);
     const PipelineModel model(f.session.meta.subject, f.calibration, f.models.com_nets,
-                              f.models.pose_space, std::nullopt, options, f.models.height_prior);
+                              f.models.pose_space, std::nullopt, options, f.models.height_prior,
+                              f.models.com_ridge);
     ASSERT_NE(model.height_prior(), nullptr);
+    ASSERT_NE(model.com_ridge(), nullptr);
     Pipeline pipeline(model);
     const Replay replay = make_replay(f.session, 5, model.dt());
     ASSERT_GT(replay.frames.size(), 2500u);
@@ -131,6 +137,24 @@ TEST(PipelineTest, StepAllocatesNothing) {
     EXPECT_EQ(pipeline.timing_count(),
               std::min<int>(kPipelineTimingFrames, static_cast<int>(replay.frames.size())));
   }
+}
+
+// the default method without com_ridge.json: a clear error naming the file and the way out
+TEST(PipelineTest, MissingRidgeIsAClearError) {
+  const Fixture& f = fixture();
+  try {
+    const PipelineModel model(f.session.meta.subject, f.calibration, f.models.com_nets,
+                              f.models.pose_space, std::nullopt, parse_method("paper"),
+                              f.models.height_prior);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("com_ridge.json"), std::string::npos) << e.what();
+  }
+  // the paper's nets need no ridge
+  const PipelineModel nets(f.session.meta.subject, f.calibration, f.models.com_nets,
+                           f.models.pose_space, std::nullopt, parse_method("nets_com"),
+                           f.models.height_prior);
+  EXPECT_EQ(nets.com_ridge(), nullptr);
 }
 
 TEST(PipelineTest, SessionWithoutBoardsIsAClearError) {
@@ -224,7 +248,7 @@ TEST(PipelineTest, OneBoardUnderBothFeetRuns) {
 TEST(PipelineTest, AngularMomentumMatchesTruth) {
   const Fixture& f = fixture();
   ReconstructOptions options;
-  options.pipeline = parse_method("paper+no_cleanup");
+  options.pipeline = parse_method("nets_com+no_cleanup");
   const ReconstructResult r = reconstruct_session(f.session, f.models, options);
   double err2 = 0, truth2 = 0;
   int n = 0;

@@ -41,6 +41,7 @@ inline TrainedModels small_models(const Session& session) {
   models.com_nets = trained.com_nets;
   models.pose_space = trained.pose_space;
   models.height_prior = trained.height_prior;
+  models.com_ridge = trained.com_ridge;
   return models;
 }
 

@@ -70,6 +70,27 @@ TEST(TrainingTest, SequencesFollowTheTruthOneFrameBack) {
   EXPECT_EQ(set.poses.rows(), 300);
   EXPECT_EQ(static_cast<std::size_t>(set.poses.cols()), set.joint_names.size());
   EXPECT_EQ(set.arms.size(), 2u);
+  // the ridge's rows: one per frame and axis; the targets are the truth at the frame itself,
+  // relative to the calibrated feet's midpoint, and the intercept slot of x is 1
+  ASSERT_EQ(set.com_ridge.size(), 1u);
+  const ComRidgeData& rd = set.com_ridge[0];
+  ASSERT_EQ(rd.rows[0].size(), seq.loads.size());
+  ASSERT_EQ(rd.targets[1].size(), seq.loads.size());
+  for (std::size_t k = 1; k + 1 < rd.targets[0].size(); k += 53) {
+    EXPECT_EQ(rd.rows[0][k][10], 1.0);
+    // standing in the T-pose (the first 2 s), the COM is within 1 cm of the feet's midpoint
+    if (k < 200) {
+      EXPECT_LT(std::hypot(rd.targets[0][k], rd.targets[1][k]), 0.01) << k;
+    }
+  }
+  // frame k of the ridge is the truth at k (the nets' is at k - 1): the same steps, one frame
+  // apart, during the squat
+  for (std::size_t k = 260; k + 1 < seq.com.size(); k += 41) {
+    for (int a = 0; a < 2; ++a) {
+      const double step = rd.targets[static_cast<std::size_t>(a)][k] - rd.targets[static_cast<std::size_t>(a)][k - 1];
+      EXPECT_NEAR(step, seq.com[k + 1](a) - seq.com[k](a), 1e-12) << k;
+    }
+  }
 }
 
 TEST(TrainingTest, SameSessionsGiveSameBytes) {
@@ -82,7 +103,8 @@ TEST(TrainingTest, SameSessionsGiveSameBytes) {
   fs::remove_all(b);
   write_trained_models(train_models(build_training_set(sessions, options), options), a);
   write_trained_models(train_models(build_training_set(sessions, options), options), b);
-  for (const char* name : {"com_nets.json", "pose_space.json", "arm_nets.json", "manifest.json"}) {
+  for (const char* name :
+       {"com_nets.json", "com_ridge.json", "pose_space.json", "arm_nets.json", "manifest.json"}) {
     ASSERT_TRUE(fs::exists(a / name)) << name;
     EXPECT_EQ(read_all(a / name), read_all(b / name)) << name;
   }
@@ -93,6 +115,10 @@ TEST(TrainingTest, SameSessionsGiveSameBytes) {
   const TrainedModels loaded = load_trained_models(a);
   EXPECT_EQ(manifest["files"]["pose_space.json"], pose_space_checksum(loaded.pose_space));
   EXPECT_EQ(manifest["files"]["com_nets.json"]["x"], cascor_checksum(loaded.com_nets.net[0]));
+  ASSERT_TRUE(loaded.com_ridge.has_value());
+  EXPECT_EQ(manifest["files"]["com_ridge.json"], com_ridge_checksum(*loaded.com_ridge));
+  // each session's held-out error is in the manifest
+  EXPECT_EQ(manifest["options"]["com_ridge"]["held_out_rms_m"].size(), 1u);
 }
 
 }  // namespace
