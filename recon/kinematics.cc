@@ -8,6 +8,8 @@
 
 #include <Eigen/Geometry>
 
+#include "recon/mjcf.h"
+
 namespace forcecap {
 namespace {
 
@@ -21,20 +23,11 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   return s;
 }
 
-// compiles an MJCF string through a one-file virtual file system
+// compiles the body's MJCF (recon/mjcf.h)
 mjModel* compile(const std::string& xml) {
-  auto vfs = std::make_unique<mjVFS>();
-  mj_defaultVFS(vfs.get());
-  const char* name = "forcecap_humanoid.xml";
-  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0) {
-    throw std::runtime_error("humanoid MJCF: cannot create the in-memory file");
-  }
-  const int file = mj_findFileVFS(vfs.get(), name);
-  std::memcpy(vfs->filedata[file], xml.data(), xml.size());
-  std::array<char, 1024> error{};
-  mjModel* m = mj_loadXML(name, vfs.get(), error.data(), static_cast<int>(error.size()));
-  mj_deleteVFS(vfs.get());
-  if (m == nullptr) throw std::runtime_error(std::string("humanoid MJCF: ") + error.data());
+  std::string error;
+  mjModel* m = compile_mjcf(xml, "forcecap_humanoid.xml", &error);
+  if (m == nullptr) throw std::runtime_error("humanoid MJCF: " + error);
   return m;
 }
 

@@ -15,6 +15,8 @@
 
 #include <mujoco/mujoco.h>
 
+#include "recon/mjcf.h"
+
 namespace forcecap {
 
 namespace {
@@ -511,29 +513,12 @@ struct ModelDeleter {
 struct DataDeleter {
   void operator()(mjData* d) const { mj_deleteData(d); }
 };
-struct VfsDeleter {
-  void operator()(mjVFS* v) const {
-    mj_deleteVFS(v);
-    delete v;
-  }
-};
 
 // the humanoid's MuJoCo model, loaded from its standalone MJCF
 std::unique_ptr<mjModel, ModelDeleter> load_humanoid(const Humanoid& humanoid) {
-  const std::string xml = standalone_mjcf(humanoid);
-  std::unique_ptr<mjVFS, VfsDeleter> vfs(new mjVFS);
-  mj_defaultVFS(vfs.get());
-  const char* name = "humanoid.xml";
-  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0) {
-    throw std::invalid_argument("retarget_bvh: cannot stage the humanoid model");
-  }
-  const int index = mj_findFileVFS(vfs.get(), name);
-  std::copy(xml.begin(), xml.end(), static_cast<char*>(vfs->filedata[index]));
-  std::array<char, 1000> error{};
-  mjModel* m = mj_loadXML(name, vfs.get(), error.data(), static_cast<int>(error.size()));
-  if (m == nullptr) {
-    throw std::invalid_argument(std::string("retarget_bvh: humanoid model: ") + error.data());
-  }
+  std::string error;
+  mjModel* m = compile_mjcf(standalone_mjcf(humanoid), "humanoid.xml", &error);
+  if (m == nullptr) throw std::invalid_argument("retarget_bvh: humanoid model: " + error);
   return std::unique_ptr<mjModel, ModelDeleter>(m);
 }
 

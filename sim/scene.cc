@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "recon/board_geometry.h"
+#include "recon/mjcf.h"
 
 namespace forcecap {
 
@@ -149,18 +150,9 @@ std::string scene_mjcf(const Humanoid& humanoid, const Scenario& scenario) {
 }
 
 ModelPtr compile_mjcf(const std::string& xml) {
-  // the vfs holds 2000 names: keep it off the stack
-  auto vfs = std::make_unique<mjVFS>();
-  mj_defaultVFS(vfs.get());
-  if (mj_makeEmptyFileVFS(vfs.get(), kVfsName, static_cast<int>(xml.size())) != 0) {
-    throw std::runtime_error("cannot create the in-memory MJCF file");
-  }
-  const int index = mj_findFileVFS(vfs.get(), kVfsName);
-  std::memcpy(vfs->filedata[index], xml.data(), xml.size());
-  char error[1000] = "";
-  mjModel* m = mj_loadXML(kVfsName, vfs.get(), error, sizeof(error));
-  mj_deleteVFS(vfs.get());
-  if (m == nullptr) throw std::runtime_error(std::string("MJCF compile failed: ") + error);
+  std::string error;
+  mjModel* m = forcecap::compile_mjcf(xml, kVfsName, &error);
+  if (m == nullptr) throw std::runtime_error("MJCF compile failed: " + error);
   return ModelPtr(m);
 }
 
