@@ -392,4 +392,22 @@ CascorNet load_cascor(const std::filesystem::path& file) {
   return cascor_from_json(read_model_json(file), file);
 }
 
+nlohmann::json numbers_to_json(const double* v, std::size_t size) {
+  nlohmann::json j = nlohmann::json::array();
+  for (std::size_t i = 0; i < size; ++i) j.push_back(v[i]);
+  return j;
+}
+
+void numbers_from_json(const nlohmann::json& j, const char* key, const std::filesystem::path& file,
+                       double* out, std::size_t size) {
+  const nlohmann::json& a = j.at(key);
+  if (!a.is_array() || a.size() != size) {
+    throw ModelFileError(file, std::string("'") + key + "' must hold " + std::to_string(size) + " numbers");
+  }
+  for (std::size_t i = 0; i < size; ++i) {
+    out[i] = a[i].get<double>();
+    if (!std::isfinite(out[i])) throw ModelFileError(file, std::string("'") + key + "' holds a non-finite number");
+  }
+}
+
 }  // namespace forcecap

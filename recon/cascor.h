@@ -110,4 +110,11 @@ nlohmann::json read_model_json(const std::filesystem::path& file);
 // Writes a JSON file (pretty, 1-space indent), throwing ModelFileError on I/O failure.
 void write_model_json(const nlohmann::json& j, const std::filesystem::path& file);
 
+// A JSON array of numbers, and back: j[key] must hold exactly `size` finite numbers, else
+// ModelFileError naming `file` and the key. Shared by the fixed-size model files (the height
+// prior, the horizontal COM ridge).
+nlohmann::json numbers_to_json(const double* v, std::size_t size);
+void numbers_from_json(const nlohmann::json& j, const char* key, const std::filesystem::path& file,
+                       double* out, std::size_t size);
+
 }  // namespace forcecap

@@ -16,24 +16,11 @@ namespace {
 constexpr const char* kHeightPriorFormat = "forcecap.com_height_prior";
 constexpr int kHeightPriorVersion = 1;
 
-nlohmann::json array_json(const HeightFeatures& a) {
-  nlohmann::json j = nlohmann::json::array();
-  for (const double v : a) j.push_back(v);
-  return j;
-}
+nlohmann::json array_json(const HeightFeatures& a) { return numbers_to_json(a.data(), a.size()); }
 
 HeightFeatures json_array(const nlohmann::json& j, const char* key, const std::filesystem::path& file) {
-  const nlohmann::json& a = j.at(key);
-  if (!a.is_array() || a.size() != static_cast<std::size_t>(kHeightPriorFeatures)) {
-    throw ModelFileError(file, std::string("'") + key + "' must hold " +
-                                   std::to_string(kHeightPriorFeatures) + " numbers");
-  }
   HeightFeatures out{};
-  for (int i = 0; i < kHeightPriorFeatures; ++i) {
-    out[static_cast<std::size_t>(i)] = a[static_cast<std::size_t>(i)].get<double>();
-    if (!std::isfinite(out[static_cast<std::size_t>(i)]))
-      throw ModelFileError(file, std::string("'") + key + "' holds a non-finite number");
-  }
+  numbers_from_json(j, key, file, out.data(), out.size());
   return out;
 }
 

@@ -18,23 +18,11 @@ constexpr int kComRidgeVersion = 1;
 using Vec = Eigen::Matrix<double, kComRidgeFeatures, 1>;
 using Mat = Eigen::Matrix<double, kComRidgeFeatures, kComRidgeFeatures>;
 
-nlohmann::json row_json(const ComRidgeRow& r) {
-  nlohmann::json j = nlohmann::json::array();
-  for (const double v : r) j.push_back(v);
-  return j;
-}
+nlohmann::json row_json(const ComRidgeRow& r) { return numbers_to_json(r.data(), r.size()); }
 
 ComRidgeRow json_row(const nlohmann::json& j, const char* key, const std::filesystem::path& file) {
-  const nlohmann::json& a = j.at(key);
-  if (!a.is_array() || a.size() != static_cast<std::size_t>(kComRidgeFeatures)) {
-    throw ModelFileError(file, std::string("'") + key + "' must hold " + std::to_string(kComRidgeFeatures) +
-                                   " numbers");
-  }
   ComRidgeRow out{};
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    out[i] = a[i].get<double>();
-    if (!std::isfinite(out[i])) throw ModelFileError(file, std::string("'") + key + "' holds a non-finite number");
-  }
+  numbers_from_json(j, key, file, out.data(), out.size());
   return out;
 }
 
