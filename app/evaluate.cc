@@ -115,7 +115,8 @@ Sweep board_offset_sweep() {
 
 const std::vector<std::string>& compare_methods() {
   static const std::vector<std::string> methods = {
-      "paper", "no_angmom", "no_cleanup", "physics_com", "fusion_com", "gauss_newton", "nlopt_full",
+      "paper", "nets_com", "nets_com+no_height_prior", "no_angmom", "no_cleanup", "physics_com",
+      "fusion_com", "gauss_newton", "nlopt_full",
       "wiimote", "kinect", "kinect_alone"};
   return methods;
 }

@@ -11,6 +11,6 @@ timestep: 0.002
 motion:
   - {type: one_leg_stand, duration: 6, side: left, lift: 0.06}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 3.282, com_rmse_cm_vertical 1.651, mpjpe_cm 3.539, joint_angle_err_deg 7.963, footskate_cm_s 0.115; each threshold is the measured value plus 25 %
-# (re-measured after the session-3 vertical COM changes (arms' standing height, height prior, zero-velocity gate) and the IK's pose prior and angular momentum weight)
-thresholds: {com_rmse_cm_horizontal: 4.11, com_rmse_cm_vertical: 2.07, mpjpe_cm: 4.43, joint_angle_err_deg: 9.96, footskate_cm_s: 0.144}
+# measured com_rmse_cm_horizontal 2.057, com_rmse_cm_vertical 1.651, mpjpe_cm 2.994, joint_angle_err_deg 7.201, footskate_cm_s 0.105; each threshold is the measured value plus 25 %
+# (re-measured after session 4 made the horizontal COM ridge the default: horizontal 3.28 -> 2.06 cm on this stance, the others lower too)
+thresholds: {com_rmse_cm_horizontal: 2.58, com_rmse_cm_vertical: 2.07, mpjpe_cm: 3.75, joint_angle_err_deg: 9.01, footskate_cm_s: 0.132}
