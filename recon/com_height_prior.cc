@@ -14,7 +14,7 @@ namespace forcecap {
 namespace {
 
 constexpr const char* kHeightPriorFormat = "forcecap.com_height_prior";
-constexpr int kHeightPriorVersion = 1;
+constexpr int kHeightPriorVersion = 2;
 
 nlohmann::json array_json(const HeightFeatures& a) { return numbers_to_json(a.data(), a.size()); }
 
@@ -27,16 +27,29 @@ HeightFeatures json_array(const nlohmann::json& j, const char* key, const std::f
 }  // namespace
 
 HeightFeatures height_prior_features(const Eigen::Vector3d& left, const Eigen::Vector3d& right,
-                                     const Eigen::Vector2d& feet_mid, double subject_height_m) {
+                                     const Eigen::Vector2d& left_foot, const Eigen::Vector2d& right_foot,
+                                     double subject_height_m) {
   if (!(subject_height_m > 0) || !std::isfinite(subject_height_m)) {
     throw std::invalid_argument("height_prior_features: the subject's height must be positive");
   }
-  const double inv = 1.0 / subject_height_m;
+  const double h = subject_height_m;
+  const double inv = 1.0 / h;
+  const Eigen::Vector2d feet_mid = 0.5 * (left_foot + right_foot);
+  const Eigen::Vector2d across = left_foot - right_foot;
+  const Eigen::Vector2d lateral = across.norm() > 1e-3 ? Eigen::Vector2d(across.normalized()) : Eigen::Vector2d::Zero();
+  const double arm = kHeightPriorArmLength * h;
+  const auto shoulder_height = [&](const Eigen::Vector3d& hand, double side) {
+    const Eigen::Vector2d shoulder = feet_mid + side * kHeightPriorShoulderHalfWidth * h * lateral;
+    const double e = (hand.head<2>() - shoulder).norm();
+    return hand.z() + std::sqrt(std::max(0.0, arm * arm - e * e));
+  };
+  const double s_l = shoulder_height(left, 1.0) * inv;
+  const double s_r = shoulder_height(right, -1.0) * inv;
   const double lo = std::min(left.z(), right.z()) * inv;
   const double hi = std::max(left.z(), right.z()) * inv;
   const double reach = ((left.head<2>() - feet_mid).norm() + (right.head<2>() - feet_mid).norm()) * inv;
   const double spread = (left.head<2>() - right.head<2>()).norm() * inv;
-  return {1.0, lo, hi, lo * lo, reach, spread};
+  return {1.0, lo, hi, lo * lo, reach, spread, std::min(s_l, s_r), std::max(s_l, s_r)};
 }
 
 double HeightPrior::predict(const HeightFeatures& f, double subject_height_m) const {
@@ -128,8 +141,12 @@ HeightPrior load_height_prior(const std::filesystem::path& file) {
       throw ModelFileError(file, std::string("not a COM height prior file (format must be '") +
                                      kHeightPriorFormat + "')");
     }
-    if (j.at("version").get<int>() != kHeightPriorVersion)
-      throw ModelFileError(file, "unsupported version " + j.at("version").dump());
+    const int version = j.at("version").get<int>();
+    if (version == 1) {
+      throw ModelFileError(file, "version 1 holds the six-feature prior of session 3; the pipeline now takes " +
+                                     std::to_string(kHeightPriorFeatures) + " features: retrain with forcecap train");
+    }
+    if (version != kHeightPriorVersion) throw ModelFileError(file, "unsupported version " + j.at("version").dump());
     prior.description = j.at("description").get<std::string>();
     prior.weight = json_array(j, "weight", file);
     prior.feature_min = json_array(j, "feature_min", file);

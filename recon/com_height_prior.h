@@ -22,17 +22,32 @@
 
 namespace forcecap {
 
-inline constexpr int kHeightPriorFeatures = 6;
+inline constexpr int kHeightPriorFeatures = 8;
 using HeightFeatures = std::array<double, kHeightPriorFeatures>;
 
+// The arm's length from the shoulder to the Move sphere in the hand, and the shoulder's half
+// width, as fractions of body height (anthropometric: upper arm 0.186, forearm 0.146 and the grip
+// about 0.05 of height; biacromial width about 0.26). Leave-one-session-out on scenarios/train the
+// prior's error changed by under 0.03 cm for an arm of 0.34 to 0.42 and a half width of 0.10 to
+// 0.16.
+inline constexpr double kHeightPriorArmLength = 0.38;
+inline constexpr double kHeightPriorShoulderHalfWidth = 0.13;
+
 // The features of one frame, with H = subject_height_m, z_lo / z_hi the lower / higher hand's
-// height and d_l, d_r each hand's horizontal distance from the feet's midpoint `feet_mid`
-// (world x, y):
-//   {1, z_lo / H, z_hi / H, (z_lo / H)^2, (d_l + d_r) / H, |left - right|_xy / H}.
-// Orientation-free: nothing depends on where the subject faces. Throws std::invalid_argument for
-// a non-positive or non-finite height.
+// height, m the feet's midpoint (world x, y), d_l, d_r each hand's horizontal distance from m,
+// and s_l, s_r each hand's shoulder height if its arm were straight: the shoulder stands above m,
+// kHeightPriorShoulderHalfWidth H toward its own foot, and s = z_hand + sqrt(max(0, L^2 - e^2))
+// with L = kHeightPriorArmLength H and e the hand's horizontal distance from its shoulder:
+//   {1, z_lo / H, z_hi / H, (z_lo / H)^2, (d_l + d_r) / H, |left - right|_xy / H,
+//    min(s_l, s_r) / H, max(s_l, s_r) / H}.
+// The shoulder terms carry the trunk's height whatever the arms do while the arms stay straight,
+// which is most of the squats and shifts (held out on scenarios/train the prior's mean error went
+// 2.20 -> 1.70 cm with them). Nothing depends on where the subject faces, and mirroring the hands
+// and feet left-right gives the same features. Feet closer than 1 mm (one board under both) put
+// both shoulders above m. Throws std::invalid_argument for a non-positive or non-finite height.
 HeightFeatures height_prior_features(const Eigen::Vector3d& left, const Eigen::Vector3d& right,
-                                     const Eigen::Vector2d& feet_mid, double subject_height_m);
+                                     const Eigen::Vector2d& left_foot, const Eigen::Vector2d& right_foot,
+                                     double subject_height_m);
 
 // The fitted prior. Constant after training.
 struct HeightPrior {
@@ -62,11 +77,12 @@ HeightPrior fit_height_prior(const std::vector<HeightFeatures>& features,
 // Checksum of the numbers (FNV-1a over their bytes, as the other model files).
 std::string height_prior_checksum(const HeightPrior& prior);
 
-// Writes {"format": "forcecap.com_height_prior", "version": 1, "description", "weight",
+// Writes {"format": "forcecap.com_height_prior", "version": 2, "description", "weight",
 // "feature_min", "feature_max", "residual_rms", "ridge", "rows", "checksum"}.
 void save_height_prior(const HeightPrior& prior, const std::filesystem::path& file);
 // Reads such a file; throws ModelFileError naming the file on I/O failure, malformed content,
-// wrong sizes, a min above a max or a bad checksum.
+// wrong sizes, a min above a max, a bad checksum, or version 1 (the six-feature prior of
+// session 3, which the error says to retrain).
 HeightPrior load_height_prior(const std::filesystem::path& file);
 
 }  // namespace forcecap

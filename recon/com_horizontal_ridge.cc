@@ -77,13 +77,7 @@ const std::array<ComRidgeRow, 2>& ComRidgeFeatures::step(const ComRidgeInput& in
     r[7] = u * r[2];
     r[8] = u * r[1];
     r[9] = u * (hands(a) - m);
-    if (a == 0) {
-      r[10] = 1.0;
-      r[11] = u;
-    } else {
-      r[10] = u * side;
-      r[11] = 0.0;
-    }
+    r[10] = a == 0 ? 1.0 : u * side;
   }
   return rows_;
 }

@@ -6,7 +6,7 @@
 // had is the best linear combination of the causal signals that carry it. The nets learn such a
 // combination from the raw corner loads in the world frame, and on scenarios/train they only ever
 // saw a right-leg stance, so a left-leg stance puts them off by 3 cm. This estimator regresses
-// the COM, relative to the calibrated feet's midpoint, on a dozen features that are the same
+// the COM, relative to the calibrated feet's midpoint, on eleven features that are the same
 // physics in every stance:
 //   per axis a, with m the feet's midpoint, p the total COP, c / v the ZMP filter's COM and
 //   velocity, e_tau the exponential moving average of the COP with time constant tau, u the
@@ -14,11 +14,13 @@
 //   Move hands (the ZMP filter's c when they are not tracked):
 //     slot 0 p - m, 1 c - m, 2 v, 3-5 e_0.1 - m, e_0.3 - m, e_1.0 - m,
 //     6 u (p - m), 7 u v, 8 u (c - m), 9 u (h - m),
-//     x: 10 the intercept 1, 11 u;   y: 10 u s, with s = +1 when the left board carries more, else
-//     -1, and 11 unused (0).
+//     x: 10 the intercept 1;   y: 10 u s, with s = +1 when the left board carries more, else -1.
 // The u terms are for a foot on the floor beside the boards (a step off): its load is missing
 // from the COP and the COM sits between the board's COP and the unmeasured foot, toward the side
-// the foot left and the way the hands went. Every y feature changes sign under the left-right
+// the foot left and the way the hands went. There is no u term alone for x: which way along x the
+// floor foot stands (behind, or beside) is not in the loads, and a constant shift learned from the
+// training set's step directions was wrong for the others (held out on scenarios/train 1.39 cm
+// with it, 1.37 without). Every y feature changes sign under the left-right
 // mirror and every x feature keeps it, so the fitted model is mirror-equivariant by construction:
 // a stance learned on one leg holds on the other.
 //
@@ -35,7 +37,7 @@
 
 namespace forcecap {
 
-inline constexpr int kComRidgeFeatures = 12;
+inline constexpr int kComRidgeFeatures = 11;
 using ComRidgeRow = std::array<double, kComRidgeFeatures>;
 
 // Feature settings.
@@ -110,7 +112,7 @@ struct ComRidgeData {
 };
 
 // Fits both axes by ridge regression: minimises sum (w . x_i - y_i)^2 + lambda |w|^2 with
-// lambda = ridge * trace(X'X) / kComRidgeFeatures, an unused slot getting weight 0.
+// lambda = ridge * trace(X'X) / kComRidgeFeatures.
 // Deterministic (normal equations, one LDLT solve per axis). Throws std::invalid_argument for
 // mismatched sizes, fewer rows than features, a ridge not positive or non-finite values.
 ComRidge fit_com_ridge(const ComRidgeData& data, double ridge);

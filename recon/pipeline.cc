@@ -400,7 +400,8 @@ void Pipeline::compute(const FrameInput& in) {
                            in.t - hand_.t <= o.height_prior_max_age_s;
   if (prior != nullptr && o.height_prior && o.hands == PipelineOptions::Hands::kMove && hands_fresh) {
     const double height = m.humanoid().subject.height;
-    const HeightFeatures f = height_prior_features(hand_.left, hand_.right, cal.feet_midpoint(), height);
+    const HeightFeatures f = height_prior_features(hand_.left, hand_.right, cal.foot_world[0].head<2>(),
+                                                   cal.foot_world[1].head<2>(), height);
     vertical_.set_rest_height(prior->predict(f, height), o.height_prior_leak_s,
                               o.height_prior_velocity_leak_s);
   } else if (o.arm_rest_height) {

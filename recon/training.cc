@@ -171,7 +171,8 @@ TrainingSet build_training_set(const std::vector<Session>& sessions, const Train
         }
 
         if (!fresh || !(height > 0)) continue;
-        hf.push_back(height_prior_features(latest->left, latest->right, feet_mid, height));
+        hf.push_back(height_prior_features(latest->left, latest->right, cal.foot_world[0].head<2>(),
+                                           cal.foot_world[1].head<2>(), height));
         ht.push_back(tr.com.z() / height);
       }
     }

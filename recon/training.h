@@ -45,7 +45,7 @@ struct TrainingOptions {
   double height_prior_max_age_s = 0.1;
   // The horizontal COM ridge (recon/com_horizontal_ridge.h): ridge strength relative to the mean
   // diagonal of the normal equations. 1e-3 by leave-one-session-out on scenarios/train: 1e-5
-  // 1.55, 1e-4 1.52, 1e-3 1.39, 1e-2 1.59 cm.
+  // 1.55, 1e-4 1.52, 1e-3 1.39, 1e-2 1.59 cm (scanned with a twelfth feature, since dropped).
   double com_ridge_ridge = 1e-3;
 };
 

@@ -14,6 +14,6 @@ motion:
   - {type: arm_swing, duration: 3}
   - {type: torso_twist, duration: 2}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 0.104, com_rmse_cm_vertical 0.961, mpjpe_cm 2.165, joint_angle_err_deg 4.784, footskate_cm_s 0.006; each threshold is the measured value plus 25 %
-# (re-measured after session 4 made the horizontal COM ridge the default: horizontal 3.28 -> 2.06 cm on this stance, the others lower too)
-thresholds: {com_rmse_cm_horizontal: 0.13, com_rmse_cm_vertical: 1.21, mpjpe_cm: 2.71, joint_angle_err_deg: 5.98, footskate_cm_s: 0.0075}
+# measured com_rmse_cm_horizontal 0.072, com_rmse_cm_vertical 0.444, mpjpe_cm 1.944, joint_angle_err_deg 4.003, footskate_cm_s 0.006; each threshold is the measured value plus 25 %
+# (re-measured after session 4's horizontal COM ridge and the height prior's shoulder terms)
+thresholds: {com_rmse_cm_horizontal: 0.09, com_rmse_cm_vertical: 0.555, mpjpe_cm: 2.43, joint_angle_err_deg: 5.01, footskate_cm_s: 0.0075}

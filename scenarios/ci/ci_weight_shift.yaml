@@ -11,6 +11,6 @@ timestep: 0.002
 motion:
   - {type: weight_shift, duration: 5, amplitude: 0.3, rate: 0.4}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 1.733, com_rmse_cm_vertical 0.579, mpjpe_cm 3.796, joint_angle_err_deg 6.857, footskate_cm_s 0.512; each threshold is the measured value plus 25 %
-# (re-measured after session 4 made the horizontal COM ridge the default: horizontal 3.28 -> 2.06 cm on this stance, the others lower too)
-thresholds: {com_rmse_cm_horizontal: 2.17, com_rmse_cm_vertical: 0.724, mpjpe_cm: 4.75, joint_angle_err_deg: 8.58, footskate_cm_s: 0.64}
+# measured com_rmse_cm_horizontal 1.729, com_rmse_cm_vertical 0.405, mpjpe_cm 3.761, joint_angle_err_deg 6.619, footskate_cm_s 0.482; each threshold is the measured value plus 25 %
+# (re-measured after session 4's horizontal COM ridge and the height prior's shoulder terms)
+thresholds: {com_rmse_cm_horizontal: 2.17, com_rmse_cm_vertical: 0.507, mpjpe_cm: 4.71, joint_angle_err_deg: 8.28, footskate_cm_s: 0.603}

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "recon/cascor.h"
@@ -28,9 +29,11 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(HeightPrior, FeaturesByHand) {
-  // hands at (0.3, 0.2, 1.0) and (0.3, -0.2, 0.8), feet midpoint (0, 0), body height 2 m
-  const HeightFeatures f = height_prior_features(Eigen::Vector3d(0.3, 0.2, 1.0), Eigen::Vector3d(0.3, -0.2, 0.8),
-                                                 Eigen::Vector2d(0, 0), 2.0);
+  // hands at (0.3, 0.2, 1.0) and (0.3, -0.2, 0.8), feet at (0, +-0.15) (midpoint 0, facing +x),
+  // body height 2 m: shoulders at (0, +-0.26), arm 0.76 m
+  const Eigen::Vector3d left(0.3, 0.2, 1.0), right(0.3, -0.2, 0.8);
+  const Eigen::Vector2d lfoot(0, 0.15), rfoot(0, -0.15);
+  const HeightFeatures f = height_prior_features(left, right, lfoot, rfoot, 2.0);
   const double d = std::sqrt(0.3 * 0.3 + 0.2 * 0.2);
   EXPECT_DOUBLE_EQ(f[0], 1.0);
   EXPECT_DOUBLE_EQ(f[1], 0.4);
@@ -38,12 +41,33 @@ TEST(HeightPrior, FeaturesByHand) {
   EXPECT_DOUBLE_EQ(f[3], 0.16);
   EXPECT_NEAR(f[4], 2 * d / 2.0, 1e-15);
   EXPECT_NEAR(f[5], 0.4 / 2.0, 1e-15);
-  // swapping the hands changes nothing: the features know no left and right
-  const HeightFeatures g = height_prior_features(Eigen::Vector3d(0.3, -0.2, 0.8), Eigen::Vector3d(0.3, 0.2, 1.0),
-                                                 Eigen::Vector2d(0, 0), 2.0);
-  for (int i = 0; i < kHeightPriorFeatures; ++i) EXPECT_DOUBLE_EQ(f[static_cast<std::size_t>(i)], g[static_cast<std::size_t>(i)]);
-  EXPECT_THROW(height_prior_features(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector2d::Zero(), 0.0),
-               std::invalid_argument);
+  // each hand from its own shoulder: 0.3 forward, 0.06 inward
+  const double e2 = 0.3 * 0.3 + 0.06 * 0.06, arm = 0.38 * 2.0;
+  const double s_l = (1.0 + std::sqrt(arm * arm - e2)) / 2.0, s_r = (0.8 + std::sqrt(arm * arm - e2)) / 2.0;
+  EXPECT_NEAR(f[6], s_r, 1e-15);
+  EXPECT_NEAR(f[7], s_l, 1e-15);
+  // a hand beyond the arm's reach counts as a straight arm reaching out (no square root of < 0)
+  const HeightFeatures far = height_prior_features(Eigen::Vector3d(1.5, 0.2, 1.2), right, lfoot, rfoot, 2.0);
+  EXPECT_NEAR(far[6], 1.2 / 2.0, 1e-15);
+  // the mirror image (hands swapped and reflected, feet reflected) gives the same features
+  const auto mirror = [](Eigen::Vector3d v) { return Eigen::Vector3d(v.x(), -v.y(), v.z()); };
+  const HeightFeatures g = height_prior_features(mirror(right), mirror(left), Eigen::Vector2d(0, 0.15),
+                                                 Eigen::Vector2d(0, -0.15), 2.0);
+  for (int i = 0; i < kHeightPriorFeatures; ++i)
+    EXPECT_NEAR(f[static_cast<std::size_t>(i)], g[static_cast<std::size_t>(i)], 1e-15) << i;
+  // and so does a turn of the whole scene about the vertical (nothing depends on the heading)
+  const Eigen::Rotation2Dd turn(0.7);
+  const auto rot3 = [&](Eigen::Vector3d v) {
+    const Eigen::Vector2d xy = turn * v.head<2>();
+    return Eigen::Vector3d(xy.x(), xy.y(), v.z());
+  };
+  const HeightFeatures r = height_prior_features(rot3(left), rot3(right), turn * lfoot, turn * rfoot, 2.0);
+  for (int i = 0; i < kHeightPriorFeatures; ++i)
+    EXPECT_NEAR(f[static_cast<std::size_t>(i)], r[static_cast<std::size_t>(i)], 1e-14) << i;
+  // both feet at one point (one board under both): the shoulders stand above it, no NaN
+  const HeightFeatures one = height_prior_features(left, right, Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 0), 2.0);
+  for (const double v : one) EXPECT_TRUE(std::isfinite(v));
+  EXPECT_THROW(height_prior_features(left, right, lfoot, rfoot, 0.0), std::invalid_argument);
 }
 
 std::vector<HeightFeatures> random_rows(int n, std::uint64_t seed) {
@@ -52,13 +76,13 @@ std::vector<HeightFeatures> random_rows(int n, std::uint64_t seed) {
   std::vector<HeightFeatures> rows;
   for (int i = 0; i < n; ++i) {
     const double lo = u(rng), hi = lo + 0.3 * u(rng);
-    rows.push_back({1.0, lo, hi, lo * lo, u(rng), 0.5 * u(rng)});
+    rows.push_back({1.0, lo, hi, lo * lo, u(rng), 0.5 * u(rng), lo + 0.3 * u(rng), hi + 0.3 * u(rng)});
   }
   return rows;
 }
 
 TEST(HeightPrior, FitRecoversAKnownLinearModel) {
-  const HeightFeatures w = {0.31, 0.7, 0.05, -0.35, -0.2, -0.1};
+  const HeightFeatures w = {0.31, 0.7, 0.05, -0.35, -0.2, -0.1, 0.25, 0.15};
   const std::vector<HeightFeatures> x = random_rows(500, 3);
   std::vector<double> y;
   for (const HeightFeatures& f : x) {
@@ -138,6 +162,21 @@ TEST(HeightPrior, FileRoundTripAndErrors) {
       EXPECT_NE(std::string(e.what()).find(bad.filename().string()), std::string::npos) << e.what();
     }
   }
+  // a session-3 file (version 1, six features) says to retrain
+  {
+    std::string t = text;
+    const std::size_t at = t.find("\"version\": 2");
+    ASSERT_NE(at, std::string::npos);
+    t.replace(at, 12, "\"version\": 1");
+    const fs::path old = dir / "old.json";
+    std::ofstream(old) << t;
+    try {
+      load_height_prior(old);
+      ADD_FAILURE() << "version 1 accepted";
+    } catch (const ModelFileError& e) {
+      EXPECT_NE(std::string(e.what()).find("retrain"), std::string::npos) << e.what();
+    }
+  }
   EXPECT_THROW(fit_height_prior(random_rows(3, 1), {1, 2, 3}, 0), std::invalid_argument);
   EXPECT_THROW(fit_height_prior(x, std::vector<double>(x.size(), std::nan("")), 0), std::invalid_argument);
   EXPECT_THROW(fit_height_prior(x, y, -1), std::invalid_argument);
@@ -196,7 +235,8 @@ TEST(HeightPrior, TrainedOnOneSquatHelpsAnother) {
   const double without = vertical_rmse("physics_com+no_cleanup+no_height_prior");
   std::printf("held-out squat: vertical COM RMSE %.2f cm with the prior, %.2f cm without\n", 100 * with,
               100 * without);
-  // measured 1.55 cm with the prior, 10.4 cm without; the prior must at least halve the error
+  // measured 1.35 cm with the prior (1.55 with the six features of session 3), 10.4 cm without;
+  // the prior must at least halve the error
   EXPECT_LT(with, 0.5 * without);
 }
 

@@ -79,9 +79,7 @@ TEST(ComRidgeFeatures, MissingShareSlotsAndSide) {
     EXPECT_NEAR(x[9], u * (in.hands_mid(a) - m), 1e-12);
   }
   EXPECT_EQ(r[0][10], 1.0);
-  EXPECT_NEAR(r[0][11], u, 1e-12);
   EXPECT_NEAR(r[1][10], u, 1e-12);  // the left board carries more: s = +1
-  EXPECT_EQ(r[1][11], 0.0);
   // hands not tracked: the hands' slot takes the ZMP filter's COM
   in.hands_valid = false;
   f.step(in);
@@ -152,7 +150,6 @@ ComRidgeData random_data(const std::array<ComRidgeRow, 2>& w, int n, double nois
       ComRidgeRow r{};
       for (int k = 0; k < kComRidgeFeatures; ++k) r[static_cast<std::size_t>(k)] = x(rng);
       if (a == 0) r[10] = 1.0;
-      if (a == 1) r[11] = 0.0;
       double y = e(rng);
       for (int k = 0; k < kComRidgeFeatures; ++k) y += w[a][static_cast<std::size_t>(k)] * r[static_cast<std::size_t>(k)];
       d.rows[a].push_back(r);
@@ -168,7 +165,6 @@ std::array<ComRidgeRow, 2> known_weights() {
     w[0][static_cast<std::size_t>(k)] = 0.3 * std::sin(k + 1.0);
     w[1][static_cast<std::size_t>(k)] = 0.2 * std::cos(k + 2.0);
   }
-  w[1][11] = 0;
   return w;
 }
 
@@ -179,7 +175,6 @@ TEST(ComRidgeFit, RecoversAKnownModel) {
   for (std::size_t a = 0; a < 2; ++a)
     for (std::size_t k = 0; k < static_cast<std::size_t>(kComRidgeFeatures); ++k)
       EXPECT_NEAR(m.weight[a][k], w[a][k], 1e-8) << "axis " << a << " slot " << k;
-  EXPECT_EQ(m.weight[1][11], 0.0);  // the unused slot
   EXPECT_LT(m.residual_rms, 1e-9);
   EXPECT_EQ(m.rows, 2000);
   // the residual is the RMS of the horizontal error: sqrt(2) times the per-axis noise
@@ -325,7 +320,7 @@ TEST(ComRidgeFile, RoundTripsAndRejectsDamage) {
   expect_error(edited, "checksum");
   nlohmann::json short_y = j;
   short_y["y"].erase(0);
-  expect_error(short_y, "'y' must hold 12");
+  expect_error(short_y, "'y' must hold 11");
   nlohmann::json other = j;
   other["format"] = "forcecap.pose_space";
   expect_error(other, "not a horizontal COM ridge file");
