@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "app/evaluation.h"
 #include "app/plot_svg.h"
@@ -282,46 +283,37 @@ std::string sweep_section(const Sweep& sweep, const std::vector<ScenarioEvaluati
 
 int run_evaluate(const std::vector<std::string>& args) {
   Settings s;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&](const char* name) -> std::string {
-      if (i + 1 >= args.size()) throw std::invalid_argument(std::string(name) + " needs a value");
-      return args[++i];
-    };
-    if (a == "-h" || a == "--help") {
-      print_usage();
-      return 0;
-    } else if (a == "--suite") {
-      s.suite = value("--suite");
-    } else if (a == "--method") {
-      s.method = value("--method");
-    } else if (a == "--compare") {
-      s.compare = true;
-    } else if (a == "--sweep") {
-      s.sweep = value("--sweep");
-    } else if (a == "--json") {
-      s.json = value("--json");
-    } else if (a == "--report") {
-      s.report = value("--report");
-    } else if (a == "--no-report") {
-      s.write_html = false;
-    } else if (a == "--shard") {
-      if (!parse_shard(value("--shard"), &s.shard, &s.shards)) {
-        return usage_error("evaluate", "--shard wants I/N with 1 <= I <= N, e.g. --shard 2/4");
-      }
-    } else if (a == "--models") {
-      s.models = value("--models");
-    } else if (a == "--jobs") {
-      s.jobs = std::stoi(value("--jobs"));
-    } else if (a == "-o" || a == "--out") {
-      s.out = value("--out");
-    } else if (!a.empty() && a[0] == '-') {
-      return usage_error("evaluate", "unknown option '" + a + "' (see --help)");
-    } else if (s.suite.empty()) {
-      s.suite = a;
-    } else {
-      return usage_error("evaluate", "one suite only, got '" + a + "' too");
-    }
+  std::vector<std::string> positional;
+  if (const auto code = parse_cli(
+          "evaluate", args,
+          {{{"--suite"}, "a directory", store_to(&s.suite)},
+           {{"--method"}, "a method string", store_to(&s.method)},
+           {{"--compare"}, "", set_flag(&s.compare)},
+           {{"--sweep"}, "a sweep name", store_to(&s.sweep)},
+           {{"--json"}, "a file", store_to(&s.json)},
+           {{"--report"}, "a directory", store_to(&s.report)},
+           {{"--no-report"}, "", set_flag(&s.write_html, false)},
+           {{"--shard"}, "I/N",
+            [&](const std::string& v) {
+              return parse_shard(v, &s.shard, &s.shards)
+                         ? std::string()
+                         : std::string("--shard wants I/N with 1 <= I <= N, e.g. --shard 2/4");
+            }},
+           {{"--models"}, "a directory", store_to(&s.models)},
+           {{"--jobs"}, "a number",
+            [&](const std::string& v) {
+              const std::string why = parse_number("--jobs", v, &s.jobs);
+              if (!why.empty()) return why;
+              return s.jobs >= 0 ? std::string() : std::string("--jobs must be >= 0 (0: one per core)");
+            }},
+           {{"-o", "--out"}, "a directory", store_to(&s.out)}},
+          print_usage, &positional)) {
+    return *code;
+  }
+  if (positional.size() > 1) return usage_error("evaluate", "one suite only, got '" + positional[1] + "' too");
+  if (!positional.empty()) {
+    if (!s.suite.empty()) return usage_error("evaluate", "one suite only, got '" + positional[0] + "' too");
+    s.suite = positional[0];
   }
   if (s.suite.empty()) s.suite = data_dir() / "scenarios" / "eval";
   if (s.models.empty()) s.models = model_path("trained");

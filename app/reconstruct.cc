@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "recon/cascor.h"
 #include "recon/data_paths.h"
@@ -35,29 +36,16 @@ void print_usage() {
 
 int run_reconstruct(const std::vector<std::string>& args) {
   std::string session_dir, out, method = "paper", models;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    const bool has_value = i + 1 < args.size();
-    if (a == "-h" || a == "--help") {
-      print_usage();
-      return 0;
-    } else if (a == "-o" || a == "--out") {
-      if (!has_value) return usage_error("reconstruct", a + " needs a directory");
-      out = args[++i];
-    } else if (a == "--method") {
-      if (!has_value) return usage_error("reconstruct", "--method needs a method string");
-      method = args[++i];
-    } else if (a == "--models") {
-      if (!has_value) return usage_error("reconstruct", "--models needs a directory");
-      models = args[++i];
-    } else if (!a.empty() && a[0] == '-') {
-      return usage_error("reconstruct", "unknown option " + a);
-    } else if (session_dir.empty()) {
-      session_dir = a;
-    } else {
-      return usage_error("reconstruct", "one session at a time");
-    }
+  std::vector<std::string> positional;
+  if (const auto code = parse_cli("reconstruct", args,
+                                  {{{"-o", "--out"}, "a directory", store_to(&out)},
+                                   {{"--method"}, "a method string", store_to(&method)},
+                                   {{"--models"}, "a directory", store_to(&models)}},
+                                  print_usage, &positional)) {
+    return *code;
   }
+  if (positional.size() > 1) return usage_error("reconstruct", "one session at a time");
+  if (!positional.empty()) session_dir = positional[0];
   if (session_dir.empty()) return usage_error("reconstruct", "missing SESSION_DIR");
   if (!fs::is_directory(session_dir)) return usage_error("reconstruct", "not a directory: " + session_dir);
 

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "app/render.h"
 #include "recon/session.h"
@@ -42,41 +43,32 @@ int run_render(const std::vector<std::string>& args) {
   long frame = 0;
   double time = NAN;
   int width = 400, height = 520;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    const bool has_value = i + 1 < args.size();
-    try {
-      if (a == "-h" || a == "--help") {
-        print_usage();
-        return 0;
-      } else if (a == "-o" || a == "--out") {
-        if (!has_value) return usage_error("render", a + " needs a file");
-        out = args[++i];
-      } else if (a == "--frame") {
-        if (!has_value) return usage_error("render", "--frame needs an index");
-        frame = std::stol(args[++i]);
-        if (frame < 0) return usage_error("render", "--frame must be >= 0");
-      } else if (a == "--time") {
-        if (!has_value) return usage_error("render", "--time needs seconds");
-        time = std::stod(args[++i]);
-      } else if (a == "--size") {
-        if (!has_value) return usage_error("render", "--size needs WxH");
-        const std::string v = args[++i];
-        const auto x = v.find('x');
-        if (x == std::string::npos) return usage_error("render", "--size must look like 400x520");
-        width = std::stoi(v.substr(0, x));
-        height = std::stoi(v.substr(x + 1));
-      } else if (!a.empty() && a[0] == '-') {
-        return usage_error("render", "unknown option " + a);
-      } else if (session_dir.empty()) {
-        session_dir = a;
-      } else {
-        return usage_error("render", "one session at a time");
-      }
-    } catch (const std::logic_error&) {
-      return usage_error("render", a + ": not a number: " + args[i]);
-    }
+  std::vector<std::string> positional;
+  if (const auto code = parse_cli(
+          "render", args,
+          {{{"-o", "--out"}, "a file", store_to(&out)},
+           {{"--frame"}, "an index",
+            [&](const std::string& v) {
+              const std::string why = parse_number("--frame", v, &frame);
+              if (!why.empty()) return why;
+              return frame >= 0 ? std::string() : std::string("--frame must be >= 0");
+            }},
+           {{"--time"}, "seconds", [&](const std::string& v) { return parse_number("--time", v, &time); }},
+           {{"--size"}, "WxH",
+            [&](const std::string& v) {
+              const auto x = v.find('x');
+              if (x == std::string::npos) return std::string("--size must look like 400x520");
+              std::string why = parse_number("--size", v.substr(0, x), &width);
+              if (why.empty()) why = parse_number("--size", v.substr(x + 1), &height);
+              if (why.empty() && !(width > 0 && height > 0 && width <= 8192 && height <= 8192))
+                why = "--size: each side must be 1 to 8192 pixels";
+              return why;
+            }}},
+          print_usage, &positional)) {
+    return *code;
   }
+  if (positional.size() > 1) return usage_error("render", "one session at a time");
+  if (!positional.empty()) session_dir = positional[0];
   if (session_dir.empty()) return usage_error("render", "missing SESSION_DIR");
   if (out.empty()) return usage_error("render", "missing -o OUT.png");
 

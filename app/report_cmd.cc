@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "app/evaluation.h"
 #include "app/report.h"
@@ -56,31 +57,18 @@ int run_report(const std::vector<std::string>& args) {
   std::vector<std::string> inputs;
   std::string out;
   ReportOptions options;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    const bool has_value = i + 1 < args.size();
-    if (a == "-h" || a == "--help") {
-      print_usage();
-      return 0;
-    } else if (a == "-o" || a == "--out") {
-      if (!has_value) return usage_error("report", a + " needs a directory");
-      out = args[++i];
-    } else if (a == "--title") {
-      if (!has_value) return usage_error("report", "--title needs text");
-      options.title = args[++i];
-    } else if (a == "--stills") {
-      if (!has_value) return usage_error("report", "--stills needs a number");
-      try {
-        options.stills = std::stoi(args[++i]);
-      } catch (const std::logic_error&) {
-        return usage_error("report", "--stills: not a number: " + args[i]);
-      }
-      if (options.stills < 0) return usage_error("report", "--stills must be >= 0");
-    } else if (!a.empty() && a[0] == '-') {
-      return usage_error("report", "unknown option " + a);
-    } else {
-      inputs.push_back(a);
-    }
+  if (const auto code = parse_cli(
+          "report", args,
+          {{{"-o", "--out"}, "a directory", store_to(&out)},
+           {{"--title"}, "text", store_to(&options.title)},
+           {{"--stills"}, "a number",
+            [&](const std::string& v) {
+              const std::string why = parse_number("--stills", v, &options.stills);
+              if (!why.empty()) return why;
+              return options.stills >= 0 ? std::string() : std::string("--stills must be >= 0");
+            }}},
+          print_usage, &inputs)) {
+    return *code;
   }
   if (inputs.empty()) return usage_error("report", "give at least one DIR or evaluation JSON file");
   if (out.empty()) return usage_error("report", "missing -o OUT_DIR");

@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "recon/session.h"
 #include "sim/rig.h"
@@ -98,34 +99,22 @@ bool run_one(const fs::path& file, const fs::path& out, bool in_suite, int index
 int run_simulate(const std::vector<std::string>& args) {
   std::string scenario_file, suite, out;
   double truth_rate = 100;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    const bool has_value = i + 1 < args.size();
-    if (a == "-h" || a == "--help") {
-      print_usage();
-      return 0;
-    } else if (a == "-o" || a == "--out") {
-      if (!has_value) return usage_error("simulate", a + " needs a directory");
-      out = args[++i];
-    } else if (a == "--suite") {
-      if (!has_value) return usage_error("simulate", "--suite needs a directory");
-      suite = args[++i];
-    } else if (a == "--truth-rate") {
-      if (!has_value) return usage_error("simulate", "--truth-rate needs a number");
-      try {
-        truth_rate = std::stod(args[++i]);
-      } catch (const std::exception&) {
-        return usage_error("simulate", "--truth-rate: not a number: " + args[i]);
-      }
-      if (!(truth_rate > 0)) return usage_error("simulate", "--truth-rate must be > 0");
-    } else if (!a.empty() && a[0] == '-') {
-      return usage_error("simulate", "unknown option " + a);
-    } else if (scenario_file.empty()) {
-      scenario_file = a;
-    } else {
-      return usage_error("simulate", "one scenario file at a time (or --suite DIR)");
-    }
+  std::vector<std::string> positional;
+  if (const auto code = parse_cli(
+          "simulate", args,
+          {{{"-o", "--out"}, "a directory", store_to(&out)},
+           {{"--suite"}, "a directory", store_to(&suite)},
+           {{"--truth-rate"}, "a number",
+            [&](const std::string& v) {
+              const std::string why = parse_number("--truth-rate", v, &truth_rate);
+              if (!why.empty()) return why;
+              return truth_rate > 0 ? std::string() : std::string("--truth-rate must be > 0");
+            }}},
+          print_usage, &positional)) {
+    return *code;
   }
+  if (positional.size() > 1) return usage_error("simulate", "one scenario file at a time (or --suite DIR)");
+  if (!positional.empty()) scenario_file = positional[0];
   if (out.empty()) return usage_error("simulate", "missing -o DIR");
   if (scenario_file.empty() == suite.empty()) {
     return usage_error("simulate", "give either SCENARIO.yaml or --suite DIR");

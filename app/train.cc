@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "recon/cascor.h"
 #include "recon/data_paths.h"
@@ -89,25 +90,15 @@ std::optional<Session> session_of(const Scenario& scenario, const fs::path& cach
 
 int run_train(const std::vector<std::string>& args) {
   std::string suite, out, cache;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    const bool has_value = i + 1 < args.size();
-    if (a == "-h" || a == "--help") {
-      print_usage();
-      return 0;
-    } else if (a == "-o" || a == "--out") {
-      if (!has_value) return usage_error("train", a + " needs a directory");
-      out = args[++i];
-    } else if (a == "--suite") {
-      if (!has_value) return usage_error("train", "--suite needs a directory");
-      suite = args[++i];
-    } else if (a == "--cache") {
-      if (!has_value) return usage_error("train", "--cache needs a directory");
-      cache = args[++i];
-    } else {
-      return usage_error("train", "unknown argument " + a);
-    }
+  std::vector<std::string> positional;
+  if (const auto code = parse_cli("train", args,
+                                  {{{"-o", "--out"}, "a directory", store_to(&out)},
+                                   {{"--suite"}, "a directory", store_to(&suite)},
+                                   {{"--cache"}, "a directory", store_to(&cache)}},
+                                  print_usage, &positional)) {
+    return *code;
   }
+  if (!positional.empty()) return usage_error("train", "unknown argument '" + positional[0] + "' (see --help)");
   try {
     const fs::path suite_dir = suite.empty() ? data_dir() / "scenarios" / "train" : fs::path(suite);
     const fs::path out_dir = out.empty() ? model_path("trained") : fs::path(out);
