@@ -14,7 +14,7 @@ namespace forcecap {
 namespace {
 
 constexpr const char* kHeightPriorFormat = "forcecap.com_height_prior";
-constexpr int kHeightPriorVersion = 2;
+constexpr int kHeightPriorVersion = 3;
 
 nlohmann::json array_json(const HeightFeatures& a) { return numbers_to_json(a.data(), a.size()); }
 
@@ -49,7 +49,15 @@ HeightFeatures height_prior_features(const Eigen::Vector3d& left, const Eigen::V
   const double hi = std::max(left.z(), right.z()) * inv;
   const double reach = ((left.head<2>() - feet_mid).norm() + (right.head<2>() - feet_mid).norm()) * inv;
   const double spread = (left.head<2>() - right.head<2>()).norm() * inv;
-  return {1.0, lo, hi, lo * lo, reach, spread, std::min(s_l, s_r), std::max(s_l, s_r)};
+  const std::array<double, kHeightPriorBase> b = {lo, hi, lo * lo, reach, spread, std::min(s_l, s_r),
+                                                  std::max(s_l, s_r)};
+  HeightFeatures f{};
+  std::size_t k = 0;
+  f[k++] = 1.0;
+  for (const double v : b) f[k++] = v;
+  for (std::size_t i = 0; i < b.size(); ++i)
+    for (std::size_t j = i; j < b.size(); ++j) f[k++] = b[i] * b[j];
+  return f;
 }
 
 double HeightPrior::predict(const HeightFeatures& f, double subject_height_m) const {
@@ -145,6 +153,11 @@ HeightPrior load_height_prior(const std::filesystem::path& file) {
     if (version == 1) {
       throw ModelFileError(file, "version 1 holds the six-feature prior of session 3; the pipeline now takes " +
                                      std::to_string(kHeightPriorFeatures) + " features: retrain with forcecap train");
+    }
+    if (version == 2) {
+      throw ModelFileError(file, "version 2 holds the linear eight-feature prior of session 4's first version; the "
+                                 "pipeline now takes " + std::to_string(kHeightPriorFeatures) +
+                                     " (quadratic) features: retrain with forcecap train");
     }
     if (version != kHeightPriorVersion) throw ModelFileError(file, "unsupported version " + j.at("version").dump());
     prior.description = j.at("description").get<std::string>();

@@ -22,7 +22,9 @@
 
 namespace forcecap {
 
-inline constexpr int kHeightPriorFeatures = 8;
+// Seven base features and an intercept, expanded to every product of two base features.
+inline constexpr int kHeightPriorBase = 7;
+inline constexpr int kHeightPriorFeatures = 1 + kHeightPriorBase + kHeightPriorBase * (kHeightPriorBase + 1) / 2;
 using HeightFeatures = std::array<double, kHeightPriorFeatures>;
 
 // The arm's length from the shoulder to the Move sphere in the hand, and the shoulder's half
@@ -37,9 +39,13 @@ inline constexpr double kHeightPriorShoulderHalfWidth = 0.13;
 // height, m the feet's midpoint (world x, y), d_l, d_r each hand's horizontal distance from m,
 // and s_l, s_r each hand's shoulder height if its arm were straight: the shoulder stands above m,
 // kHeightPriorShoulderHalfWidth H toward its own foot, and s = z_hand + sqrt(max(0, L^2 - e^2))
-// with L = kHeightPriorArmLength H and e the hand's horizontal distance from its shoulder:
-//   {1, z_lo / H, z_hi / H, (z_lo / H)^2, (d_l + d_r) / H, |left - right|_xy / H,
-//    min(s_l, s_r) / H, max(s_l, s_r) / H}.
+// with L = kHeightPriorArmLength H and e the hand's horizontal distance from its shoulder. The
+// base features b are
+//   {z_lo / H, z_hi / H, (z_lo / H)^2, (d_l + d_r) / H, |left - right|_xy / H,
+//    min(s_l, s_r) / H, max(s_l, s_r) / H},
+// and the features {1, b_1 .. b_7, b_i b_j for i <= j in order (b_1 b_1, b_1 b_2, ..., b_7 b_7)}:
+// a quadratic model in the base features, linear in its weights (held out on scenarios/train the
+// prior's error went 1.70 -> 1.24 cm with the products).
 // The shoulder terms carry the trunk's height whatever the arms do while the arms stay straight,
 // which is most of the squats and shifts (held out on scenarios/train the prior's mean error went
 // 2.20 -> 1.70 cm with them). Nothing depends on where the subject faces, and mirroring the hands
@@ -77,12 +83,12 @@ HeightPrior fit_height_prior(const std::vector<HeightFeatures>& features,
 // Checksum of the numbers (FNV-1a over their bytes, as the other model files).
 std::string height_prior_checksum(const HeightPrior& prior);
 
-// Writes {"format": "forcecap.com_height_prior", "version": 2, "description", "weight",
+// Writes {"format": "forcecap.com_height_prior", "version": 3, "description", "weight",
 // "feature_min", "feature_max", "residual_rms", "ridge", "rows", "checksum"}.
 void save_height_prior(const HeightPrior& prior, const std::filesystem::path& file);
 // Reads such a file; throws ModelFileError naming the file on I/O failure, malformed content,
-// wrong sizes, a min above a max, a bad checksum, or version 1 (the six-feature prior of
-// session 3, which the error says to retrain).
+// wrong sizes, a min above a max, a bad checksum, or an older version (1: the six features of
+// session 3; 2: the linear eight of session 4's first version), which the error says to retrain.
 HeightPrior load_height_prior(const std::filesystem::path& file);
 
 }  // namespace forcecap

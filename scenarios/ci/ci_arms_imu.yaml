@@ -14,6 +14,6 @@ motion:
   - {type: arm_swing, duration: 3}
   - {type: torso_twist, duration: 2}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 0.072, com_rmse_cm_vertical 0.444, mpjpe_cm 1.944, joint_angle_err_deg 4.003, footskate_cm_s 0.006; each threshold is the measured value plus 25 %
-# (re-measured after session 4's horizontal COM ridge and the height prior's shoulder terms)
-thresholds: {com_rmse_cm_horizontal: 0.09, com_rmse_cm_vertical: 0.555, mpjpe_cm: 2.43, joint_angle_err_deg: 5.01, footskate_cm_s: 0.0075}
+# measured com_rmse_cm_horizontal 0.072, com_rmse_cm_vertical 0.344, mpjpe_cm 1.974, joint_angle_err_deg 3.888, footskate_cm_s 0.006; each threshold is the measured value plus 25 %
+# (re-measured after session 4's horizontal COM ridge and the quadratic height prior with its shoulder terms)
+thresholds: {com_rmse_cm_horizontal: 0.09, com_rmse_cm_vertical: 0.43, mpjpe_cm: 2.47, joint_angle_err_deg: 4.86, footskate_cm_s: 0.0075}

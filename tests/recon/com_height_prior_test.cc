@@ -4,6 +4,7 @@
 // another one.
 #include "recon/com_height_prior.h"
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -46,6 +47,12 @@ TEST(HeightPrior, FeaturesByHand) {
   const double s_l = (1.0 + std::sqrt(arm * arm - e2)) / 2.0, s_r = (0.8 + std::sqrt(arm * arm - e2)) / 2.0;
   EXPECT_NEAR(f[6], s_r, 1e-15);
   EXPECT_NEAR(f[7], s_l, 1e-15);
+  // then every product b_i b_j, i <= j, in order
+  std::size_t k = 1 + kHeightPriorBase;
+  for (int i = 1; i <= kHeightPriorBase; ++i)
+    for (int j = i; j <= kHeightPriorBase; ++j, ++k)
+      EXPECT_DOUBLE_EQ(f[k], f[static_cast<std::size_t>(i)] * f[static_cast<std::size_t>(j)]) << i << " " << j;
+  EXPECT_EQ(k, static_cast<std::size_t>(kHeightPriorFeatures));
   // a hand beyond the arm's reach counts as a straight arm reaching out (no square root of < 0)
   const HeightFeatures far = height_prior_features(Eigen::Vector3d(1.5, 0.2, 1.2), right, lfoot, rfoot, 2.0);
   EXPECT_NEAR(far[6], 1.2 / 2.0, 1e-15);
@@ -76,13 +83,22 @@ std::vector<HeightFeatures> random_rows(int n, std::uint64_t seed) {
   std::vector<HeightFeatures> rows;
   for (int i = 0; i < n; ++i) {
     const double lo = u(rng), hi = lo + 0.3 * u(rng);
-    rows.push_back({1.0, lo, hi, lo * lo, u(rng), 0.5 * u(rng), lo + 0.3 * u(rng), hi + 0.3 * u(rng)});
+    const std::array<double, kHeightPriorBase> b = {lo, hi, lo * lo, u(rng), 0.5 * u(rng), lo + 0.3 * u(rng),
+                                                    hi + 0.3 * u(rng)};
+    HeightFeatures f{};
+    std::size_t k = 0;
+    f[k++] = 1.0;
+    for (const double v : b) f[k++] = v;
+    // the products drawn independently: the fit must not rely on them being products
+    for (; k < f.size(); ++k) f[k] = u(rng) * u(rng);
+    rows.push_back(f);
   }
   return rows;
 }
 
 TEST(HeightPrior, FitRecoversAKnownLinearModel) {
-  const HeightFeatures w = {0.31, 0.7, 0.05, -0.35, -0.2, -0.1, 0.25, 0.15};
+  HeightFeatures w{};
+  for (int i = 0; i < kHeightPriorFeatures; ++i) w[static_cast<std::size_t>(i)] = 0.3 * std::sin(1.0 + i);
   const std::vector<HeightFeatures> x = random_rows(500, 3);
   std::vector<double> y;
   for (const HeightFeatures& f : x) {
@@ -162,17 +178,17 @@ TEST(HeightPrior, FileRoundTripAndErrors) {
       EXPECT_NE(std::string(e.what()).find(bad.filename().string()), std::string::npos) << e.what();
     }
   }
-  // a session-3 file (version 1, six features) says to retrain
-  {
+  // an older file (version 1: six features, version 2: eight linear ones) says to retrain
+  for (const char* old_version : {"1", "2"}) {
     std::string t = text;
-    const std::size_t at = t.find("\"version\": 2");
+    const std::size_t at = t.find("\"version\": 3");
     ASSERT_NE(at, std::string::npos);
-    t.replace(at, 12, "\"version\": 1");
+    t.replace(at, 12, std::string("\"version\": ") + old_version);
     const fs::path old = dir / "old.json";
     std::ofstream(old) << t;
     try {
       load_height_prior(old);
-      ADD_FAILURE() << "version 1 accepted";
+      ADD_FAILURE() << "version " << old_version << " accepted";
     } catch (const ModelFileError& e) {
       EXPECT_NE(std::string(e.what()).find("retrain"), std::string::npos) << e.what();
     }
