@@ -14,7 +14,7 @@ namespace forcecap {
 namespace {
 
 constexpr const char* kComRidgeFormat = "forcecap.com_ridge";
-constexpr int kComRidgeVersion = 1;
+constexpr int kComRidgeVersion = 2;
 using Vec = Eigen::Matrix<double, kComRidgeFeatures, 1>;
 using Mat = Eigen::Matrix<double, kComRidgeFeatures, kComRidgeFeatures>;
 
@@ -62,7 +62,8 @@ const std::array<ComRidgeRow, 2>& ComRidgeFeatures::step(const ComRidgeInput& in
   const double raw = in.weight_n > 0 && std::isfinite(load) ? std::max(0.0, 1.0 - load / in.weight_n) : 0.0;
   missing_ += missing_alpha_ * (raw - missing_);
   const double u = missing_;
-  const double side = in.fz_left > in.fz_right ? 1.0 : -1.0;
+  // 0 at a tie (both boards empty), so that the mirror image gives exactly the opposite feature
+  const double side = in.fz_left > in.fz_right ? 1.0 : in.fz_left < in.fz_right ? -1.0 : 0.0;
   const Eigen::Vector2d hands = in.hands_valid && in.hands_mid.allFinite() ? in.hands_mid : in.zmp_com;
   for (int a = 0; a < 2; ++a) {
     const double m = in.feet_mid(a);
@@ -172,8 +173,12 @@ ComRidge load_com_ridge(const std::filesystem::path& file) {
       throw ModelFileError(file, std::string("not a horizontal COM ridge file (format must be '") + kComRidgeFormat +
                                      "')");
     }
-    if (j.at("version").get<int>() != kComRidgeVersion)
-      throw ModelFileError(file, "unsupported version " + j.at("version").dump());
+    const int version = j.at("version").get<int>();
+    if (version == 1) {
+      throw ModelFileError(file, "version 1 holds the twelve-feature ridge of session 4's first version; the pipeline "
+                                 "now takes " + std::to_string(kComRidgeFeatures) + " features: retrain with forcecap train");
+    }
+    if (version != kComRidgeVersion) throw ModelFileError(file, "unsupported version " + j.at("version").dump());
     model.description = j.at("description").get<std::string>();
     model.weight[0] = json_row(j, "x", file);
     model.weight[1] = json_row(j, "y", file);

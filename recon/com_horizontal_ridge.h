@@ -14,7 +14,8 @@
 //   Move hands (the ZMP filter's c when they are not tracked):
 //     slot 0 p - m, 1 c - m, 2 v, 3-5 e_0.1 - m, e_0.3 - m, e_1.0 - m,
 //     6 u (p - m), 7 u v, 8 u (c - m), 9 u (h - m),
-//     x: 10 the intercept 1;   y: 10 u s, with s = +1 when the left board carries more, else -1.
+//     x: 10 the intercept 1;   y: 10 u s, with s = +1 when the left board carries more, -1 when
+//     the right one does, 0 at a tie.
 // The u terms are for a foot on the floor beside the boards (a step off): its load is missing
 // from the COP and the COM sits between the board's COP and the unmeasured foot, toward the side
 // the foot left and the way the hands went. There is no u term alone for x: which way along x the
@@ -123,11 +124,12 @@ double com_ridge_rms(const ComRidge& model, const ComRidgeData& data);
 // Checksum of the numbers (FNV-1a over their bytes, as the other model files).
 std::string com_ridge_checksum(const ComRidge& model);
 
-// Writes {"format": "forcecap.com_ridge", "version": 1, "description", "x", "y", "residual_rms",
+// Writes {"format": "forcecap.com_ridge", "version": 2, "description", "x", "y", "residual_rms",
 // "ridge", "rows", "checksum"}, "x" and "y" holding kComRidgeFeatures weights each.
 void save_com_ridge(const ComRidge& model, const std::filesystem::path& file);
 // Reads such a file; throws ModelFileError naming the file on I/O failure, malformed content,
-// wrong sizes, non-finite weights or a bad checksum.
+// wrong sizes, non-finite weights, a bad checksum, or version 1 (twelve features), which the error
+// says to retrain.
 ComRidge load_com_ridge(const std::filesystem::path& file);
 
 }  // namespace forcecap

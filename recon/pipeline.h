@@ -50,8 +50,8 @@ struct PipelineOptions {
   enum class Hands { kMove, kWiimote, kKinect, kNone };
 
   // The ridge by default: under two-fold cross-validation on scenarios/train (every model trained
-  // on one half, scored on the other) its horizontal RMSE was 1.43 cm against 2.18 for the nets
-  // and 1.88 for the fusion blend (docs/algorithms.md).
+  // on one half, scored on the other) its horizontal RMSE was 1.43 cm against 2.20 for the nets
+  // and 1.89 for the fusion blend (docs/algorithms.md).
   HorizontalCom com = HorizontalCom::kRidge;
   Ik ik = Ik::kFibonacci;
   Hands hands = Hands::kMove;

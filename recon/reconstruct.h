@@ -34,8 +34,8 @@ struct TrainedModels {
   std::optional<ComRidge> com_ridge;        // com_ridge.json, when present
 };
 
-// Loads com_nets.json, pose_space.json and, when present, arm_nets.json and com_height_prior.json
-// from dir. A missing
+// Loads com_nets.json, pose_space.json and, when present, arm_nets.json, com_height_prior.json and
+// com_ridge.json from dir. A missing
 // com_nets.json leaves the nets empty (methods that need them then fail with a clear error);
 // a missing pose_space.json throws ReconstructError. Malformed files throw ModelFileError.
 TrainedModels load_trained_models(const std::filesystem::path& dir);

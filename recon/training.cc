@@ -9,8 +9,8 @@
 
 #include "recon/board_geometry.h"
 #include "recon/calibration.h"
-#include "recon/com_horizontal_physics.h"
 #include "recon/cascor.h"
+#include "recon/com_horizontal_physics.h"
 #include "recon/humanoid.h"
 #include "recon/resample.h"
 
@@ -126,9 +126,9 @@ TrainingSet build_training_set(const std::vector<Session>& sessions, const Train
       ComHorizontalPhysicsParams pp = options.reconstruct.pipeline.physics;
       pp.dt = dt;
       ComHorizontalPhysics zmp(pp, cal.standing_cop(feet_mid));
-      ComRidgeParams rp2 = options.reconstruct.pipeline.ridge;
-      rp2.dt = dt;
-      ComRidgeFeatures ridge(rp2);
+      ComRidgeParams ridge_params = options.reconstruct.pipeline.ridge;
+      ridge_params.dt = dt;
+      ComRidgeFeatures ridge(ridge_params);
       std::vector<double> true_z;
       std::size_t zi = 0;
       for (const ResampledFrame& f : frames) true_z.push_back(nearest_truth(s.truth, f.t, &zi).com.z());

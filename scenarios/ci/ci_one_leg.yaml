@@ -11,6 +11,6 @@ timestep: 0.002
 motion:
   - {type: one_leg_stand, duration: 6, side: left, lift: 0.06}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 2.091, com_rmse_cm_vertical 1.022, mpjpe_cm 2.880, joint_angle_err_deg 6.642, footskate_cm_s 0.108; each threshold is the measured value plus 25 %
+# measured com_rmse_cm_horizontal 2.091, com_rmse_cm_vertical 1.022, mpjpe_cm 2.919, joint_angle_err_deg 6.689, footskate_cm_s 0.101; each threshold is the measured value plus 25 %
 # (re-measured after session 4's horizontal COM ridge and the quadratic height prior with its shoulder terms)
-thresholds: {com_rmse_cm_horizontal: 2.62, com_rmse_cm_vertical: 1.28, mpjpe_cm: 3.6, joint_angle_err_deg: 8.31, footskate_cm_s: 0.135}
+thresholds: {com_rmse_cm_horizontal: 2.62, com_rmse_cm_vertical: 1.28, mpjpe_cm: 3.65, joint_angle_err_deg: 8.37, footskate_cm_s: 0.127}

@@ -11,7 +11,7 @@ timestep: 0.002
 motion:
   - {type: squat, duration: 4, depth: 0.15, rate: 0.5}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 0.419, com_rmse_cm_vertical 2.446, mpjpe_cm 4.679, joint_angle_err_deg 7.694, footskate_cm_s 0.057; each threshold is the measured value plus 25 %
+# measured com_rmse_cm_horizontal 0.419, com_rmse_cm_vertical 2.446, mpjpe_cm 4.629, joint_angle_err_deg 7.547, footskate_cm_s 0.057; each threshold is the measured value plus 25 %
 # (the vertical COM leaks cost this held squat 11.4 -> 14.8 cm while the eval suite's mean fell 48.6 -> 6.6 cm)
 # (re-measured after session 4's horizontal COM ridge and the quadratic height prior with its shoulder terms)
-thresholds: {com_rmse_cm_horizontal: 0.524, com_rmse_cm_vertical: 3.06, mpjpe_cm: 5.85, joint_angle_err_deg: 9.62, footskate_cm_s: 0.0713}
+thresholds: {com_rmse_cm_horizontal: 0.524, com_rmse_cm_vertical: 3.06, mpjpe_cm: 5.79, joint_angle_err_deg: 9.44, footskate_cm_s: 0.0713}

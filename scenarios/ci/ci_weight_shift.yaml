@@ -11,6 +11,6 @@ timestep: 0.002
 motion:
   - {type: weight_shift, duration: 5, amplitude: 0.3, rate: 0.4}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 1.729, com_rmse_cm_vertical 0.374, mpjpe_cm 4.404, joint_angle_err_deg 8.939, footskate_cm_s 0.678; each threshold is the measured value plus 25 %
+# measured com_rmse_cm_horizontal 1.729, com_rmse_cm_vertical 0.374, mpjpe_cm 4.383, joint_angle_err_deg 8.871, footskate_cm_s 0.637; each threshold is the measured value plus 25 %
 # (re-measured after session 4's horizontal COM ridge and the quadratic height prior with its shoulder terms)
-thresholds: {com_rmse_cm_horizontal: 2.17, com_rmse_cm_vertical: 0.468, mpjpe_cm: 5.51, joint_angle_err_deg: 11.2, footskate_cm_s: 0.848}
+thresholds: {com_rmse_cm_horizontal: 2.17, com_rmse_cm_vertical: 0.468, mpjpe_cm: 5.48, joint_angle_err_deg: 11.1, footskate_cm_s: 0.797}

@@ -251,7 +251,8 @@ TEST(HeightPrior, TrainedOnOneSquatHelpsAnother) {
   const double without = vertical_rmse("physics_com+no_cleanup+no_height_prior");
   std::printf("held-out squat: vertical COM RMSE %.2f cm with the prior, %.2f cm without\n", 100 * with,
               100 * without);
-  // measured 1.35 cm with the prior (1.55 with the six features of session 3), 10.4 cm without;
+  // measured 0.89 cm with the prior (1.35 with the linear eight features, 1.55 with the six of
+  // session 3), 10.4 cm without;
   // the prior must at least halve the error
   EXPECT_LT(with, 0.5 * without);
 }

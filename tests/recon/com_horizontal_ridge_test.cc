@@ -98,7 +98,8 @@ TEST(ComRidgeFeatures, MirrorEquivariant) {
     in.cop = Eigen::Vector2d(u(rng), u(rng));
     in.cop_valid = k % 7 != 3;
     in.fz_left = load(rng);
-    in.fz_right = load(rng);
+    in.fz_right = k % 11 == 4 ? in.fz_left : load(rng);  // ties too (both boards empty at k % 22 == 4)
+    if (k % 22 == 4) in.fz_left = in.fz_right = 0;
     in.weight_n = kWeight;
     in.zmp_com = Eigen::Vector2d(u(rng), u(rng));
     in.zmp_vel = Eigen::Vector2d(u(rng), u(rng));
@@ -324,6 +325,9 @@ TEST(ComRidgeFile, RoundTripsAndRejectsDamage) {
   nlohmann::json other = j;
   other["format"] = "forcecap.pose_space";
   expect_error(other, "not a horizontal COM ridge file");
+  nlohmann::json old = j;
+  old["version"] = 1;
+  expect_error(old, "retrain");
   nlohmann::json no_rows = j;
   no_rows.erase("rows");
   expect_error(no_rows, "malformed");
