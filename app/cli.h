@@ -49,4 +49,17 @@ std::string parse_number(const std::string& option, const std::string& value, do
 std::string parse_number(const std::string& option, const std::string& value, long* out);
 std::string parse_number(const std::string& option, const std::string& value, int* out);
 
+// An apply that parses the value as a number into *to (parse_number's rules) and, when `ok` is
+// given, checks it: ok(value) false gives "<option> must be <requirement>".
+template <class T>
+std::function<std::string(const std::string&)> store_number(const std::string& option, T* to,
+                                                             bool (*ok)(T) = nullptr,
+                                                             const std::string& requirement = "") {
+  return [option, to, ok, requirement](const std::string& v) {
+    std::string why = parse_number(option, v, to);
+    if (why.empty() && ok != nullptr && !ok(*to)) why = option + " must be " + requirement;
+    return why;
+  };
+}
+
 }  // namespace forcecap::app

@@ -301,11 +301,7 @@ int run_evaluate(const std::vector<std::string>& args) {
             }},
            {{"--models"}, "a directory", store_to(&s.models)},
            {{"--jobs"}, "a number",
-            [&](const std::string& v) {
-              const std::string why = parse_number("--jobs", v, &s.jobs);
-              if (!why.empty()) return why;
-              return s.jobs >= 0 ? std::string() : std::string("--jobs must be >= 0 (0: one per core)");
-            }},
+            store_number("--jobs", &s.jobs, +[](int v) { return v >= 0; }, ">= 0 (0: one per core)")},
            {{"-o", "--out"}, "a directory", store_to(&s.out)}},
           print_usage, &positional)) {
     return *code;

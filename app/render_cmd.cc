@@ -47,13 +47,8 @@ int run_render(const std::vector<std::string>& args) {
   if (const auto code = parse_cli(
           "render", args,
           {{{"-o", "--out"}, "a file", store_to(&out)},
-           {{"--frame"}, "an index",
-            [&](const std::string& v) {
-              const std::string why = parse_number("--frame", v, &frame);
-              if (!why.empty()) return why;
-              return frame >= 0 ? std::string() : std::string("--frame must be >= 0");
-            }},
-           {{"--time"}, "seconds", [&](const std::string& v) { return parse_number("--time", v, &time); }},
+           {{"--frame"}, "an index", store_number("--frame", &frame, +[](long v) { return v >= 0; }, ">= 0")},
+           {{"--time"}, "seconds", store_number("--time", &time)},
            {{"--size"}, "WxH",
             [&](const std::string& v) {
               const auto x = v.find('x');

@@ -61,12 +61,7 @@ int run_report(const std::vector<std::string>& args) {
           "report", args,
           {{{"-o", "--out"}, "a directory", store_to(&out)},
            {{"--title"}, "text", store_to(&options.title)},
-           {{"--stills"}, "a number",
-            [&](const std::string& v) {
-              const std::string why = parse_number("--stills", v, &options.stills);
-              if (!why.empty()) return why;
-              return options.stills >= 0 ? std::string() : std::string("--stills must be >= 0");
-            }}},
+           {{"--stills"}, "a number", store_number("--stills", &options.stills, +[](int v) { return v >= 0; }, ">= 0")}},
           print_usage, &inputs)) {
     return *code;
   }

@@ -105,11 +105,7 @@ int run_simulate(const std::vector<std::string>& args) {
           {{{"-o", "--out"}, "a directory", store_to(&out)},
            {{"--suite"}, "a directory", store_to(&suite)},
            {{"--truth-rate"}, "a number",
-            [&](const std::string& v) {
-              const std::string why = parse_number("--truth-rate", v, &truth_rate);
-              if (!why.empty()) return why;
-              return truth_rate > 0 ? std::string() : std::string("--truth-rate must be > 0");
-            }}},
+            store_number("--truth-rate", &truth_rate, +[](double v) { return v > 0; }, "> 0")}},
           print_usage, &positional)) {
     return *code;
   }

@@ -441,15 +441,7 @@ void BM_ComRidge(benchmark::State& state) {
   for (std::size_t k = 0; k < rec.frames.size(); ++k) {
     const ComHorizontalPhysicsInput pin = physics_input(rec, k);
     zmp.step(pin);
-    ComRidgeInput in;
-    in.cop_valid = total_cop(pin.cop, pin.fz, &in.cop, params.min_load_n);
-    in.fz_left = pin.fz[0];
-    in.fz_right = pin.fz[1];
-    in.weight_n = rec.cal.weight_n;
-    in.zmp_com = zmp.state().c;
-    in.zmp_vel = zmp.state().v;
-    in.feet_mid = rec.cal.feet_midpoint();
-    inputs.push_back(in);
+    inputs.push_back(ridge_input(zmp.state(), pin.fz, rec.cal.weight_n, rec.cal.feet_midpoint(), nullptr));
   }
   ComRidgeParams rp;
   rp.dt = kDt;

@@ -223,4 +223,16 @@ CameraToWorld calibrate_camera_three_poses(const Eigen::Vector3d& at_origin,
   return out;
 }
 
+TaredFrame tare_frame(const Calibration& cal, const ResampledFrame& frame) {
+  TaredFrame out;
+  for (int b = 0; b < kNumBoards; ++b) {
+    const std::array<double, kNumCorners> tared = tared_load(cal, b, frame.load[b]);
+    for (int c = 0; c < kNumCorners; ++c) out.corners[static_cast<std::size_t>(kNumCorners * b + c)] = tared[c];
+    out.fz[b] = total_load(tared);
+    out.cop[b] = cal.cop_world[b];
+    board_cop_world(cal.boards[b], tared, &out.cop[b]);
+  }
+  return out;
+}
+
 }  // namespace forcecap

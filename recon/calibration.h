@@ -109,6 +109,17 @@ std::array<double, kNumCorners> tared_load(const Calibration& cal, int board,
 bool board_cop_world(const BoardPose& pose, const std::array<double, kNumCorners>& load,
                      Eigen::Vector3d* cop, double min_total_n = 1.0);
 
+// One resampled frame read through the calibration: the tared corner loads (left board TR BR TL
+// BL, then right), each board's total and its COP in the world, the calibrated T-pose COP for a
+// board too lightly loaded to have one. The pipeline and the training data both read the boards
+// through it, so they see the same numbers.
+struct TaredFrame {
+  std::array<double, kNumBoards * kNumCorners> corners{};
+  std::array<double, kNumBoards> fz{};
+  std::array<Eigen::Vector3d, kNumBoards> cop{};
+};
+TaredFrame tare_frame(const Calibration& cal, const ResampledFrame& frame);
+
 // Camera-to-world transform: p_world = scale * rotation * p_camera + translation.
 struct CameraToWorld {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();

@@ -34,6 +34,22 @@ double dot(const ComRidgeRow& a, const ComRidgeRow& b) {
 
 }  // namespace
 
+ComRidgeInput ridge_input(const ComHorizontalPhysicsState& zmp, const std::array<double, kNumBoards>& fz,
+                          double weight_n, const Eigen::Vector2d& feet_mid, const Eigen::Vector2d* hands_mid) {
+  ComRidgeInput in;
+  in.cop = zmp.cop;
+  in.cop_valid = zmp.measured;
+  in.fz_left = fz[0];
+  in.fz_right = fz[1];
+  in.weight_n = weight_n;
+  in.zmp_com = zmp.c;
+  in.zmp_vel = zmp.v;
+  in.feet_mid = feet_mid;
+  in.hands_valid = hands_mid != nullptr;
+  if (hands_mid != nullptr) in.hands_mid = *hands_mid;
+  return in;
+}
+
 ComRidgeFeatures::ComRidgeFeatures(const ComRidgeParams& params) : params_(params) {
   bool ok = params_.dt > 0 && params_.missing_tau_s > 0;
   for (const double tau : params_.cop_tau_s) ok = ok && tau > 0;

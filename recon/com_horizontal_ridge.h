@@ -36,6 +36,9 @@
 
 #include <Eigen/Core>
 
+#include "recon/com_horizontal_physics.h"
+#include "recon/samples.h"
+
 namespace forcecap {
 
 inline constexpr int kComRidgeFeatures = 11;
@@ -64,6 +67,14 @@ struct ComRidgeInput {
   bool hands_valid = false;                           // both Move hands fresh
   Eigen::Vector2d hands_mid = Eigen::Vector2d::Zero();  // their midpoint, m
 };
+
+// One frame's input from the ZMP filter's state after its step of that frame (its total COP,
+// whether the frame had one, its COM and velocity), the boards' tared loads (left, right), the
+// calibrated weight and feet's midpoint, and the Move hands' midpoint (null: not both tracked).
+// The pipeline and the training data both build the input here, so that their features match
+// frame for frame.
+ComRidgeInput ridge_input(const ComHorizontalPhysicsState& zmp, const std::array<double, kNumBoards>& fz,
+                          double weight_n, const Eigen::Vector2d& feet_mid, const Eigen::Vector2d* hands_mid);
 
 // The streaming features: the COP averages and the low-passed missing share. Allocates nothing.
 class ComRidgeFeatures {

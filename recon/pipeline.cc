@@ -64,13 +64,6 @@ const std::array<MethodWord, 15>& method_words() {
   return words;
 }
 
-Eigen::Vector3d board_load_cop(const BoardPose& pose, const std::array<double, kNumCorners>& load,
-                               const Eigen::Vector3d& fallback) {
-  Eigen::Vector3d cop = fallback;
-  board_cop_world(pose, load, &cop);
-  return cop;
-}
-
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
 IkOptions ik_options_of(const PipelineOptions& o) {
@@ -363,15 +356,10 @@ void Pipeline::compute(const FrameInput& in) {
   }
 
   // per-board load, tare removed, and centre of pressure
-  FrameLoads loads{};
-  std::array<Eigen::Vector3d, kNumBoards> cop{};
-  std::array<double, kNumBoards> fz{};
-  for (int b = 0; b < kNumBoards; ++b) {
-    const std::array<double, kNumCorners> tared = tared_load(cal, b, frame_.load[b]);
-    for (int c = 0; c < kNumCorners; ++c) loads[kNumCorners * b + c] = tared[c];
-    fz[b] = total_load(tared);
-    cop[b] = board_load_cop(cal.boards[b], tared, cal.cop_world[b]);
-  }
+  const TaredFrame tared = tare_frame(cal, frame_);
+  const FrameLoads& loads = tared.corners;
+  const std::array<Eigen::Vector3d, kNumBoards>& cop = tared.cop;
+  const std::array<double, kNumBoards>& fz = tared.fz;
 
   // vertical COM (Eq. 2), from the total before a reporting gap while a board is in one
   bool silent = false;
@@ -439,18 +427,12 @@ void Pipeline::compute(const FrameInput& in) {
   }
   Eigen::Vector2d c_xy = ps.c;
   if (const ComRidge* ridge = m.com_ridge(); ridge != nullptr && o.com == PipelineOptions::HorizontalCom::kRidge) {
-    ComRidgeInput rin;
-    rin.cop_valid = ps.measured;
-    rin.cop = ps.cop;
-    rin.fz_left = fz[0];
-    rin.fz_right = fz[1];
-    rin.weight_n = cal.weight_n;
-    rin.zmp_com = ps.c;
-    rin.zmp_vel = ps.v;
-    rin.feet_mid = cal.feet_midpoint();
-    rin.hands_valid = o.hands == PipelineOptions::Hands::kMove && hands_fresh;
-    if (rin.hands_valid) rin.hands_mid = 0.5 * (hand_.left.head<2>() + hand_.right.head<2>());
-    c_xy = ridge->predict(ridge_features_.step(rin), rin.feet_mid);
+    const Eigen::Vector2d hands_mid = 0.5 * (hand_.left.head<2>() + hand_.right.head<2>());
+    const bool move_hands = o.hands == PipelineOptions::Hands::kMove && hands_fresh;
+    const Eigen::Vector2d feet_mid = cal.feet_midpoint();
+    c_xy = ridge->predict(
+        ridge_features_.step(ridge_input(ps, fz, cal.weight_n, feet_mid, move_hands ? &hands_mid : nullptr)),
+        feet_mid);
   }
   switch (o.com) {
     case PipelineOptions::HorizontalCom::kNets: c_xy = com_nets_.head<2>(); break;

@@ -7,7 +7,6 @@
 #include <limits>
 #include <stdexcept>
 
-#include "recon/board_geometry.h"
 #include "recon/calibration.h"
 #include "recon/cascor.h"
 #include "recon/com_horizontal_physics.h"
@@ -99,24 +98,23 @@ TrainingSet build_training_set(const std::vector<Session>& sessions, const Train
     const std::vector<ResampledFrame> frames =
         resample_stream(rp, s.boards, static_cast<double>(k0) * dt, static_cast<double>(k1) * dt);
 
-    // COM sequence: loads of frame k with the true COM of frame k - 1
+    // One pass over the frames, each read through the calibration once, for three training sets:
+    // - the nets' COM sequence: the loads of frame k with the true COM of frame k - 1;
+    // - the horizontal COM ridge's rows: the features of frame k, the ZMP filter's input built as
+    //   the pipeline builds it (ridge_input) but on the true COM height and its second
+    //   difference (the pipeline's own estimate is within 2 cm), the target the true COM of
+    //   frame k;
+    // - the COM height prior's rows: the frames with both Move hands fresh, the latest valid Move
+    //   sample as the pipeline takes it.
+    // the truth of every frame (the ZMP filter takes the next frame's height too, the arm
+    // sequences take it again below)
+    std::vector<const TruthRecord*> truth;
+    {
+      std::size_t ti = 0;
+      for (const ResampledFrame& f : frames) truth.push_back(&nearest_truth(s.truth, f.t, &ti));
+    }
     ComSequence seq;
     seq.body_weight_n = cal.weight_n;
-    std::size_t ti = 0;
-    for (std::size_t k = 0; k < frames.size(); ++k) {
-      FrameLoads loads{};
-      for (int b = 0; b < kNumBoards; ++b) {
-        const auto tared = tared_load(cal, b, frames[k].load[b]);
-        for (int c = 0; c < kNumCorners; ++c) loads[kNumCorners * b + c] = tared[c];
-      }
-      seq.loads.push_back(loads);
-      seq.com.push_back(nearest_truth(s.truth, frames[k].t - dt, &ti).com);
-    }
-    set.com.push_back(std::move(seq));
-
-    // COM height prior rows and horizontal COM ridge rows, frame by frame with the latest valid
-    // Move sample as the pipeline takes it. The ridge's ZMP filter runs on the true COM height
-    // (the pipeline's own estimate is within 2 cm of it) and its second difference.
     std::vector<HeightFeatures> hf;
     std::vector<double> ht;
     ComRidgeData rd;
@@ -129,42 +127,35 @@ TrainingSet build_training_set(const std::vector<Session>& sessions, const Train
       ComRidgeParams ridge_params = options.reconstruct.pipeline.ridge;
       ridge_params.dt = dt;
       ComRidgeFeatures ridge(ridge_params);
-      std::vector<double> true_z;
-      std::size_t zi = 0;
-      for (const ResampledFrame& f : frames) true_z.push_back(nearest_truth(s.truth, f.t, &zi).com.z());
-      std::size_t hi = 0, ti2 = 0;
+      std::size_t prev_ti = 0;
+      std::size_t hi = 0;
       const HandSample* latest = nullptr;
       for (std::size_t k = 0; k < frames.size(); ++k) {
         const ResampledFrame& f = frames[k];
+        const TruthRecord& tr = *truth[k];
+        const TaredFrame tared = tare_frame(cal, f);
+        seq.loads.push_back(tared.corners);
+        seq.com.push_back(nearest_truth(s.truth, f.t - dt, &prev_ti).com);
+
         while (hi < s.hands.size() && s.hands[hi].t <= f.t + 1e-9) {
           const HandSample& h = s.hands[hi++];
           if (std::isfinite(h.t) && h.left.allFinite() && h.right.allFinite()) latest = &h;
         }
         const bool fresh = latest != nullptr && latest->left_valid && latest->right_valid &&
                            f.t - latest->t <= options.height_prior_max_age_s;
-        const TruthRecord& tr = nearest_truth(s.truth, f.t, &ti2);
 
         ComHorizontalPhysicsInput pin;
-        for (int b = 0; b < kNumBoards; ++b) {
-          const auto tared = tared_load(cal, b, f.load[b]);
-          pin.fz[b] = total_load(tared);
-          pin.cop[b] = cal.cop_world[b];
-          board_cop_world(cal.boards[b], tared, &pin.cop[b]);
+        pin.cop = tared.cop;
+        pin.fz = tared.fz;
+        pin.com_z = tr.com.z() - kBoardSurfaceHeight;
+        if (k > 0 && k + 1 < frames.size()) {
+          pin.com_z_acc = (truth[k + 1]->com.z() - 2 * tr.com.z() + truth[k - 1]->com.z()) / (dt * dt);
         }
-        pin.com_z = true_z[k] - kBoardSurfaceHeight;
-        if (k > 0 && k + 1 < frames.size()) pin.com_z_acc = (true_z[k + 1] - 2 * true_z[k] + true_z[k - 1]) / (dt * dt);
         zmp.step(pin);
-        ComRidgeInput rin;
-        rin.cop_valid = total_cop(pin.cop, pin.fz, &rin.cop, pp.min_load_n);
-        rin.fz_left = pin.fz[0];
-        rin.fz_right = pin.fz[1];
-        rin.weight_n = cal.weight_n;
-        rin.zmp_com = zmp.state().c;
-        rin.zmp_vel = zmp.state().v;
-        rin.feet_mid = feet_mid;
-        rin.hands_valid = fresh;
-        if (fresh) rin.hands_mid = 0.5 * (latest->left.head<2>() + latest->right.head<2>());
-        const std::array<ComRidgeRow, 2>& rows = ridge.step(rin);
+        const Eigen::Vector2d hands_mid =
+            fresh ? Eigen::Vector2d(0.5 * (latest->left.head<2>() + latest->right.head<2>())) : Eigen::Vector2d::Zero();
+        const std::array<ComRidgeRow, 2>& rows =
+            ridge.step(ridge_input(zmp.state(), tared.fz, cal.weight_n, feet_mid, fresh ? &hands_mid : nullptr));
         for (int a = 0; a < 2; ++a) {
           rd.rows[static_cast<std::size_t>(a)].push_back(rows[static_cast<std::size_t>(a)]);
           rd.targets[static_cast<std::size_t>(a)].push_back(tr.com(a) - feet_mid(a));
@@ -176,6 +167,7 @@ TrainingSet build_training_set(const std::vector<Session>& sessions, const Train
         ht.push_back(tr.com.z() / height);
       }
     }
+    set.com.push_back(std::move(seq));
     set.com_ridge.push_back(std::move(rd));
     set.height_features.push_back(std::move(hf));
     set.height_targets.push_back(std::move(ht));
@@ -196,9 +188,8 @@ TrainingSet build_training_set(const std::vector<Session>& sessions, const Train
       for (const char* n : arm_joint_names(hand)) names.emplace_back(n);
       const std::vector<int> cols = columns_of(s, names, "q_");
       arm.t0 = frames.empty() ? 0 : frames.front().t;
-      std::size_t ai = 0;
-      for (const ResampledFrame& f : frames) {
-        const TruthRecord& tr = nearest_truth(s.truth, f.t, &ai);
+      for (const TruthRecord* t : truth) {
+        const TruthRecord& tr = *t;
         ArmAngles q;
         for (int j = 0; j < kArmJoints; ++j) q(j) = tr.qpos(cols[static_cast<std::size_t>(j)]);
         arm.q.push_back(q);

@@ -83,5 +83,17 @@ TEST(Cli, UsageErrorsEndWithTwo) {
   EXPECT_DOUBLE_EQ(nan.rate, 100.0);
 }
 
+TEST(Cli, StoreNumberChecksItsRequirement) {
+  int n = 7;
+  const auto apply = store_number("--n", &n, +[](int v) { return v >= 1; }, ">= 1");
+  EXPECT_EQ(apply("3"), "");
+  EXPECT_EQ(n, 3);
+  EXPECT_EQ(apply("0"), "--n must be >= 1");
+  EXPECT_EQ(apply("x"), "--n: not an integer: x");
+  double d = 0;
+  EXPECT_EQ(store_number("--d", &d)("-2.5"), "");  // no requirement: any finite number
+  EXPECT_DOUBLE_EQ(d, -2.5);
+}
+
 }  // namespace
 }  // namespace forcecap::app
