@@ -42,7 +42,7 @@ set(FORCECAP_SOURCE_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 set(FORCECAP_INSTALL_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/forcecap")
 
 function(forcecap_library name dir)
-  file(GLOB srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cc")
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cc")
   add_library(${name} ${srcs})
   target_compile_options(${name} PRIVATE ${FORCECAP_WARNINGS})
   target_include_directories(${name} PUBLIC
@@ -54,7 +54,7 @@ endfunction()
 
 forcecap_library(forcecap_recon recon)
 target_link_libraries(forcecap_recon PUBLIC Eigen3::Eigen mujoco::mujoco nlohmann_json::nlohmann_json
-  PRIVATE NLopt::nlopt opencv_core)
+  PRIVATE NLopt::nlopt)
 target_compile_definitions(forcecap_recon PRIVATE
   FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}"
   FORCECAP_INSTALL_DATA_DIR="${FORCECAP_INSTALL_DATA_DIR}")
@@ -71,7 +71,7 @@ file(GLOB app_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/app/*.cc")
 list(REMOVE_ITEM app_srcs "${CMAKE_CURRENT_SOURCE_DIR}/app/main.cc")
 add_library(forcecap_app OBJECT ${app_srcs})
 target_compile_options(forcecap_app PRIVATE ${FORCECAP_WARNINGS})
-target_link_libraries(forcecap_app PUBLIC forcecap_sim forcecap_hw ${OSMESA_LIBRARY} opencv_core opencv_imgproc
+target_link_libraries(forcecap_app PUBLIC forcecap_sim ${OSMESA_LIBRARY} opencv_core opencv_imgproc
   opencv_imgcodecs Threads::Threads)
 target_compile_definitions(forcecap_app PRIVATE FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}")
 add_executable(forcecap app/main.cc)

@@ -10,9 +10,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "recon/humanoid.h"
-#include "recon/samples.h"
-#include "recon/session.h"
+#include "recon/body/humanoid.h"
+#include "recon/contract/samples.h"
+#include "recon/contract/session.h"
 #include "sim/metrics.h"
 
 namespace forcecap::app {

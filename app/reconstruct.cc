@@ -9,10 +9,10 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
-#include "recon/cascor.h"
-#include "recon/data_paths.h"
+#include "recon/learn/cascor.h"
+#include "recon/contract/data_paths.h"
 #include "recon/reconstruct.h"
-#include "recon/session.h"
+#include "recon/contract/session.h"
 
 namespace forcecap::app {
 

@@ -12,8 +12,8 @@
 #include <mujoco/mujoco.h>
 #include <opencv2/core.hpp>
 
-#include "recon/humanoid.h"
-#include "recon/session.h"
+#include "recon/body/humanoid.h"
+#include "recon/contract/session.h"
 
 namespace forcecap::app {
 
@@ -68,7 +68,7 @@ inline constexpr std::array<double, 4> kPoseTint = {0.95, 0.55, 0.15, 1};
 class PoseComparisonScene {
  public:
   // Builds the scene for the subject. qpos_names are the columns of the poses to be shown and must
-  // equal the humanoid's own (recon/humanoid.h); boards are drawn unless all their poses are zero.
+  // equal the humanoid's own (recon/body/humanoid.h); boards are drawn unless all their poses are zero.
   // Throws std::invalid_argument on mismatched names or overlapping boards, std::runtime_error
   // when MuJoCo cannot compile the scene.
   PoseComparisonScene(const Subject& subject, const std::vector<std::string>& qpos_names,

@@ -8,7 +8,7 @@
 #include "app/cli.h"
 #include "app/commands.h"
 #include "app/render.h"
-#include "recon/session.h"
+#include "recon/contract/session.h"
 
 namespace forcecap::app {
 

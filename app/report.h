@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "app/evaluation.h"
-#include "recon/kinematics.h"
+#include "recon/body/kinematics.h"
 
 namespace forcecap::app {
 

@@ -8,7 +8,7 @@
 #include "app/commands.h"
 #include "app/evaluation.h"
 #include "app/report.h"
-#include "recon/session.h"
+#include "recon/contract/session.h"
 
 namespace forcecap::app {
 

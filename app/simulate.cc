@@ -10,7 +10,7 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
-#include "recon/session.h"
+#include "recon/contract/session.h"
 #include "sim/rig.h"
 #include "sim/scenario.h"
 

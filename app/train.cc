@@ -10,10 +10,10 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
-#include "recon/cascor.h"
-#include "recon/data_paths.h"
-#include "recon/session.h"
-#include "recon/training.h"
+#include "recon/learn/cascor.h"
+#include "recon/contract/data_paths.h"
+#include "recon/contract/session.h"
+#include "recon/learn/training.h"
 #include "sim/rig.h"
 #include "sim/scenario.h"
 

@@ -10,10 +10,10 @@
 
 #include <benchmark/benchmark.h>
 
-#include "recon/humanoid.h"
-#include "recon/ik.h"
-#include "recon/kinematics.h"
-#include "recon/pose_space.h"
+#include "recon/body/humanoid.h"
+#include "recon/ik/ik.h"
+#include "recon/body/kinematics.h"
+#include "recon/ik/pose_space.h"
 #include "sim/reference.h"
 #include "sim/scenario.h"
 

@@ -18,10 +18,10 @@
 #include <Eigen/Core>
 #include <benchmark/benchmark.h>
 
-#include "recon/csv.h"
-#include "recon/humanoid.h"
-#include "recon/samples.h"
-#include "recon/session.h"
+#include "recon/contract/csv.h"
+#include "recon/body/humanoid.h"
+#include "recon/contract/samples.h"
+#include "recon/contract/session.h"
 #include "sim/sensor_config.h"
 #include "sim/sensor_models.h"
 

@@ -20,24 +20,24 @@
 #include <Eigen/Core>
 #include <benchmark/benchmark.h>
 
-#include "recon/angular_momentum.h"
-#include "recon/arms.h"
-#include "recon/calibration.h"
-#include "recon/cascor.h"
-#include "recon/data_paths.h"
-#include "recon/com_horizontal_net.h"
-#include "recon/com_height_prior.h"
-#include "recon/com_horizontal_ridge.h"
-#include "recon/com_horizontal_physics.h"
-#include "recon/com_vertical.h"
-#include "recon/feet.h"
-#include "recon/humanoid.h"
-#include "recon/ik_objective.h"
-#include "recon/kinematics.h"
+#include "recon/momenta/angular_momentum.h"
+#include "recon/arms/arms.h"
+#include "recon/momenta/calibration.h"
+#include "recon/learn/cascor.h"
+#include "recon/contract/data_paths.h"
+#include "recon/momenta/com_horizontal_net.h"
+#include "recon/estimators/com_height_prior.h"
+#include "recon/estimators/com_horizontal_ridge.h"
+#include "recon/estimators/com_horizontal_physics.h"
+#include "recon/momenta/com_vertical.h"
+#include "recon/momenta/feet.h"
+#include "recon/body/humanoid.h"
+#include "recon/ik/ik_objective.h"
+#include "recon/body/kinematics.h"
 #include "recon/pipeline.h"
-#include "recon/pose_space.h"
-#include "recon/resample.h"
-#include "recon/session.h"
+#include "recon/ik/pose_space.h"
+#include "recon/momenta/resample.h"
+#include "recon/contract/session.h"
 #include "sim/rig.h"
 #include "sim/scenario.h"
 
@@ -429,7 +429,7 @@ void BM_ComHorizontalEstimator(benchmark::State& state) {
 }
 BENCHMARK(BM_ComHorizontalEstimator);
 
-// the horizontal COM ridge (recon/com_horizontal_ridge.h): features and prediction, with the ZMP
+// the horizontal COM ridge (recon/estimators/com_horizontal_ridge.h): features and prediction, with the ZMP
 // filter's states precomputed (the filter is benchmarked above)
 void BM_ComRidge(benchmark::State& state) {
   const Recording& rec = recording();

@@ -4,7 +4,7 @@
 #include <array>
 #include <cstdint>
 
-#include "recon/samples.h"
+#include "recon/contract/samples.h"
 
 namespace forcecap {
 

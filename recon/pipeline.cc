@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "recon/board_geometry.h"
+#include "recon/contract/board_geometry.h"
 
 namespace forcecap {
 

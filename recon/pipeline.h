@@ -18,21 +18,21 @@
 
 #include <Eigen/Core>
 
-#include "recon/angular_momentum.h"
-#include "recon/arms.h"
-#include "recon/calibration.h"
-#include "recon/com_height_prior.h"
-#include "recon/com_horizontal_net.h"
-#include "recon/com_horizontal_physics.h"
-#include "recon/com_horizontal_ridge.h"
-#include "recon/com_vertical.h"
-#include "recon/feet.h"
-#include "recon/humanoid.h"
-#include "recon/ik.h"
-#include "recon/kinematics.h"
-#include "recon/pose_space.h"
-#include "recon/resample.h"
-#include "recon/samples.h"
+#include "recon/momenta/angular_momentum.h"
+#include "recon/arms/arms.h"
+#include "recon/momenta/calibration.h"
+#include "recon/estimators/com_height_prior.h"
+#include "recon/momenta/com_horizontal_net.h"
+#include "recon/estimators/com_horizontal_physics.h"
+#include "recon/estimators/com_horizontal_ridge.h"
+#include "recon/momenta/com_vertical.h"
+#include "recon/momenta/feet.h"
+#include "recon/body/humanoid.h"
+#include "recon/ik/ik.h"
+#include "recon/body/kinematics.h"
+#include "recon/ik/pose_space.h"
+#include "recon/momenta/resample.h"
+#include "recon/contract/samples.h"
 
 namespace forcecap {
 
@@ -40,7 +40,7 @@ namespace forcecap {
 struct PipelineOptions {
   // Horizontal COM: the paper's cascade-correlation nets, the ZMP Kalman filter, their blend
   // c = w c_nets + (1 - w) c_physics with w = fusion_net_weight, or forcecap's learned linear
-  // filter over the ZMP filter and the COP history (recon/com_horizontal_ridge.h).
+  // filter over the ZMP filter and the COP history (recon/estimators/com_horizontal_ridge.h).
   enum class HorizontalCom { kNets, kPhysics, kFusion, kRidge };
   // IK solver of Eq. 6: the paper's Fibonacci search, Levenberg-Marquardt in the same PCA
   // coordinates, or nlopt over the full joint space.
@@ -75,7 +75,7 @@ struct PipelineOptions {
   // hand source (Move, Wiimote, Kinect), so the rest height is the T-pose's standing height plus
   // the COM change of the arm joints alone, by forward kinematics of the body model.
   bool arm_rest_height = true;
-  // The learned COM height prior from the Move hands (recon/com_height_prior.h), when the model
+  // The learned COM height prior from the Move hands (recon/estimators/com_height_prior.h), when the model
   // has one and both hands were tracked within height_prior_max_age_s: the height leak then pulls
   // toward the prior's height with time constant height_prior_leak_s (and the velocity leak has
   // height_prior_velocity_leak_s) instead of toward the standing height. Move hands only (the

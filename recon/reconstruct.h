@@ -9,12 +9,12 @@
 #include <string>
 #include <vector>
 
-#include "recon/arms.h"
-#include "recon/calibration.h"
-#include "recon/com_horizontal_net.h"
+#include "recon/arms/arms.h"
+#include "recon/momenta/calibration.h"
+#include "recon/momenta/com_horizontal_net.h"
 #include "recon/pipeline.h"
-#include "recon/pose_space.h"
-#include "recon/session.h"
+#include "recon/ik/pose_space.h"
+#include "recon/contract/session.h"
 
 namespace forcecap {
 

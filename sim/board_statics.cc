@@ -3,7 +3,7 @@
 
 #include <stdexcept>
 
-#include "recon/board_geometry.h"
+#include "recon/contract/board_geometry.h"
 #include "sim/scene.h"
 
 namespace forcecap {

@@ -9,8 +9,8 @@
 #include <Eigen/Geometry>
 #include <mujoco/mujoco.h>
 
-#include "recon/samples.h"
-#include "recon/session.h"
+#include "recon/contract/samples.h"
+#include "recon/contract/session.h"
 
 namespace forcecap {
 

@@ -15,7 +15,7 @@
 
 #include <mujoco/mujoco.h>
 
-#include "recon/mjcf.h"
+#include "recon/body/mjcf.h"
 
 namespace forcecap {
 

@@ -12,8 +12,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "recon/file_error.h"
-#include "recon/humanoid.h"
+#include "recon/contract/file_error.h"
+#include "recon/body/humanoid.h"
 
 namespace forcecap {
 

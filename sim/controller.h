@@ -13,7 +13,7 @@
 #include <Eigen/Core>
 #include <mujoco/mujoco.h>
 
-#include "recon/humanoid.h"
+#include "recon/body/humanoid.h"
 #include "sim/reference.h"
 
 namespace forcecap {

@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "recon/kinematics.h"
-#include "recon/samples.h"
+#include "recon/body/kinematics.h"
+#include "recon/contract/samples.h"
 
 namespace forcecap {
 

@@ -15,9 +15,9 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 
-#include "recon/board_geometry.h"
-#include "recon/kinematics.h"
-#include "recon/samples.h"
+#include "recon/contract/board_geometry.h"
+#include "recon/body/kinematics.h"
+#include "recon/contract/samples.h"
 #include "sim/bvh.h"
 
 namespace forcecap {

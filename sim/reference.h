@@ -5,7 +5,7 @@
 
 #include <Eigen/Core>
 
-#include "recon/humanoid.h"
+#include "recon/body/humanoid.h"
 #include "sim/scenario.h"
 
 namespace forcecap {

@@ -11,7 +11,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "recon/humanoid.h"
+#include "recon/body/humanoid.h"
 #include "sim/board_statics.h"
 #include "sim/controller.h"
 #include "sim/reference.h"

@@ -4,7 +4,7 @@
 
 #include <functional>
 
-#include "recon/session.h"
+#include "recon/contract/session.h"
 #include "sim/scenario.h"
 
 namespace forcecap {

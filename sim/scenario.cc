@@ -14,7 +14,7 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "recon/samples.h"
+#include "recon/contract/samples.h"
 #include "sim/sensor_models.h"
 
 namespace forcecap {

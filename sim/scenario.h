@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "recon/file_error.h"
-#include "recon/humanoid.h"
-#include "recon/session.h"
+#include "recon/contract/file_error.h"
+#include "recon/body/humanoid.h"
+#include "recon/contract/session.h"
 #include "sim/sensor_config.h"
 
 namespace forcecap {

@@ -8,8 +8,8 @@
 
 #include <Eigen/Core>
 
-#include "recon/board_geometry.h"
-#include "recon/mjcf.h"
+#include "recon/contract/board_geometry.h"
+#include "recon/body/mjcf.h"
 
 namespace forcecap {
 
@@ -90,7 +90,7 @@ std::string boards_mjcf(const std::array<BoardPose, kNumBoards>& boards,
   s.precision(17);
   const std::array<const char*, kNumBoards> bodies = {"lboard", "rboard"};
   for (int b = 0; b < kNumBoards; ++b) {
-    // board frame -> world: rotation about z by yaw - pi/2 (recon/board_geometry.h)
+    // board frame -> world: rotation about z by yaw - pi/2 (recon/contract/board_geometry.h)
     const double angle = boards[b].yaw - M_PI / 2;
     s << "    <body name=\"" << bodies[b] << "\" pos=\"" << boards[b].x << ' ' << boards[b].y
       << " 0\" quat=\"" << std::cos(angle / 2) << " 0 0 " << std::sin(angle / 2) << "\">\n"

@@ -8,9 +8,9 @@
 
 #include <mujoco/mujoco.h>
 
-#include "recon/humanoid.h"
-#include "recon/samples.h"
-#include "recon/session.h"
+#include "recon/body/humanoid.h"
+#include "recon/contract/samples.h"
+#include "recon/contract/session.h"
 #include "sim/scenario.h"
 
 namespace forcecap {

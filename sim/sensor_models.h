@@ -16,8 +16,8 @@
 
 #include <Eigen/Core>
 
-#include "recon/samples.h"
-#include "recon/session.h"
+#include "recon/contract/samples.h"
+#include "recon/contract/session.h"
 #include "sim/sensor_config.h"
 
 namespace forcecap {

@@ -1,9 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# one executable per test file, mirroring the source tree: tests/recon/feet_test.cc -> recon_feet_test
+# one executable per test file, mirroring the source tree: tests/recon/momenta/feet_test.cc -> recon_feet_test
 foreach(area recon sim hw app)
-  file(GLOB tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cc")
+  file(GLOB_RECURSE tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cc")
   foreach(src ${tests})
     get_filename_component(stem ${src} NAME_WE)
     set(exe ${area}_${stem})

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "recon/session.h"
+#include "recon/contract/session.h"
 
 namespace {
 

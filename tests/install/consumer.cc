@@ -2,8 +2,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "recon/board_geometry.h"
-#include "recon/humanoid.h"
+#include "recon/contract/board_geometry.h"
+#include "recon/body/humanoid.h"
 
 int main() {
   const forcecap::Humanoid h = forcecap::make_humanoid(forcecap::Subject{1.80, 80.0, forcecap::Sex::kMale});

@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "recon/kinematics.h"
+#include "recon/body/kinematics.h"
 #include "recon/reconstruct.h"
 #include "sim/metrics.h"
 #include "sim/rig.h"

@@ -6,7 +6,7 @@
 #include <cstdint>
 
 #include "recon/reconstruct.h"
-#include "recon/training.h"
+#include "recon/learn/training.h"
 #include "sim/rig.h"
 #include "sim/scenario.h"
 

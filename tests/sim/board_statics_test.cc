@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "recon/board_geometry.h"
+#include "recon/contract/board_geometry.h"
 #include "sim/scene.h"
 
 namespace forcecap {

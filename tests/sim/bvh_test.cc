@@ -19,8 +19,8 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
-#include "recon/humanoid.h"
-#include "recon/kinematics.h"
+#include "recon/body/humanoid.h"
+#include "recon/body/kinematics.h"
 
 namespace forcecap {
 namespace {

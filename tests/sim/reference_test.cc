@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "recon/kinematics.h"
-#include "recon/samples.h"
+#include "recon/body/kinematics.h"
+#include "recon/contract/samples.h"
 
 namespace forcecap {
 namespace {

@@ -12,7 +12,7 @@
 
 #include <gtest/gtest.h>
 
-#include "recon/board_geometry.h"
+#include "recon/contract/board_geometry.h"
 #include "sim/controller.h"
 #include "sim/reference.h"
 #include "sim/scene.h"

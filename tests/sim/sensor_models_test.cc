@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "recon/board_geometry.h"
+#include "recon/contract/board_geometry.h"
 
 namespace forcecap {
 namespace {

@@ -1,0 +1,214 @@
+#include "recon/arms/kinect_alone.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Cholesky>
+
+namespace forcecap {
+
+SkeletonFit::SkeletonFit(const BodyModel& model, const SkeletonFitOptions& options)
+    : model_(model), options_(options), data_(model) {
+  if (options.iterations < 1 || options.initial_iterations < 1 || options.max_retries < 0) {
+    throw std::invalid_argument("SkeletonFit: iteration counts must be at least 1");
+  }
+  if (!(options.joint_weight >= 0) || !(options.previous_weight >= 0) ||
+      !(options.initial_damping > 0)) {
+    throw std::invalid_argument(
+        "SkeletonFit: weights must be non-negative and the damping positive");
+  }
+  const auto& names = skeleton_joint_names();
+  for (int j = 0; j < kNumSkeletonJoints; ++j) {
+    sites_[j] = model.site((std::string("kin_") + names[j]).c_str());
+    targets_[j].setZero();
+  }
+  weights_.fill(0.0);
+  const int nq = model.nq();
+  const int nv = model.nv();
+  q_ = Eigen::VectorXd::Zero(nq);
+  const int root = model.qpos_index("root");
+  q_(root + 2) = model.humanoid().standing_root_height;
+  q_(root + 3) = 1.0;
+  q_prev_ = q_;
+  trial_ = q_;
+  difference_ = Eigen::VectorXd::Zero(nv);
+  gradient_ = Eigen::VectorXd::Zero(nv);
+  step_ = Eigen::VectorXd::Zero(nv);
+  hessian_ = Eigen::MatrixXd::Zero(nv, nv);
+  system_ = Eigen::MatrixXd::Zero(nv, nv);
+  jacp_ = Jacobian3::Zero(3, nv);
+}
+
+void SkeletonFit::reset(const Eigen::Ref<const Eigen::VectorXd>& qpos) {
+  if (qpos.size() != model_.nq()) {
+    throw std::invalid_argument("SkeletonFit::reset: qpos has size " +
+                                std::to_string(qpos.size()) + ", the model has nq " +
+                                std::to_string(model_.nq()));
+  }
+  q_ = qpos;
+  first_ = true;
+}
+
+double SkeletonFit::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
+  set_state(model_, data_, q);
+  double cost = 0;
+  for (int j = 0; j < kNumSkeletonJoints; ++j) {
+    if (weights_[j] == 0) continue;
+    const Eigen::Vector3d error = site_position(model_, data_, sites_[j]) - targets_[j];
+    cost += weights_[j] * weights_[j] * error.squaredNorm();
+  }
+  qpos_difference(model_, q, q_prev_, difference_);
+  const double wp = options_.previous_weight;
+  return cost + wp * wp * difference_.squaredNorm();
+}
+
+void SkeletonFit::clamp_to_limits(Eigen::Ref<Eigen::VectorXd> q) const {
+  const mjModel* m = model_.model();
+  for (int j = 0; j < m->njnt; ++j) {
+    const bool scalar = m->jnt_type[j] == mjJNT_HINGE || m->jnt_type[j] == mjJNT_SLIDE;
+    if (!scalar || m->jnt_limited[j] == 0) continue;
+    const int a = m->jnt_qposadr[j];
+    q(a) = std::clamp(q(a), m->jnt_range[2 * j], m->jnt_range[2 * j + 1]);
+  }
+}
+
+double SkeletonFit::fit(const SkeletonSample& sample) {
+  // per-joint weights: confidence scales the pull, a lost or non-finite joint pulls nothing
+  double weight_sum = 0;
+  for (int j = 0; j < kNumSkeletonJoints; ++j) {
+    const double c = sample.confidence[j];
+    const bool usable = std::isfinite(c) && c > 0 && sample.pos[j].allFinite();
+    weights_[j] = usable ? options_.joint_weight * std::min(c, 1.0) : 0.0;
+    targets_[j] = usable ? sample.pos[j] : Eigen::Vector3d::Zero();
+    weight_sum += usable ? std::min(c, 1.0) : 0.0;
+  }
+  q_prev_ = q_;
+  const int iterations = first_ ? options_.initial_iterations : options_.iterations;
+  first_ = false;
+  const double wp2 = options_.previous_weight * options_.previous_weight;
+
+  double damping = options_.initial_damping;
+  double cost = evaluate(q_);
+  for (int iteration = 0; iteration < iterations; ++iteration) {
+    // normal equations at q_ (evaluate left the state there)
+    hessian_.setZero();
+    gradient_.setZero();
+    for (int j = 0; j < kNumSkeletonJoints; ++j) {
+      if (weights_[j] == 0) continue;
+      site_jacobian(model_, data_, sites_[j], jacp_);
+      const Eigen::Vector3d error = site_position(model_, data_, sites_[j]) - targets_[j];
+      const double w2 = weights_[j] * weights_[j];
+      hessian_.noalias() += w2 * (jacp_.transpose() * jacp_);
+      gradient_.noalias() += w2 * (jacp_.transpose() * error);
+    }
+    // regularizer toward the previous frame, identity Jacobian in the tangent space
+    hessian_.diagonal().array() += wp2;
+    gradient_.noalias() += wp2 * difference_;
+
+    // marquardt-damped step, damping raised until the cost drops
+    bool accepted = false;
+    for (int retry = 0; retry <= options_.max_retries && !accepted; ++retry) {
+      system_ = hessian_;
+      system_.diagonal().array() += damping * (hessian_.diagonal().array() + 1e-9);
+      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(system_);
+      step_ = -gradient_;
+      llt.solveInPlace(step_);
+      trial_ = q_;
+      qpos_integrate(model_, trial_, step_);
+      clamp_to_limits(trial_);
+      const double trial_cost = evaluate(trial_);
+      if (llt.info() == Eigen::Success && trial_cost < cost) {
+        q_ = trial_;
+        cost = trial_cost;
+        damping = std::max(damping / 3.0, 1e-9);
+        accepted = true;
+      } else {
+        damping *= 4.0;
+      }
+    }
+    // no step lowers the cost any more: leave the state at the best pose
+    if (!accepted) {
+      cost = evaluate(q_);
+      break;
+    }
+  }
+
+  // confidence-weighted rms joint distance at the final pose
+  if (weight_sum == 0) return 0.0;
+  double sum = 0;
+  for (int j = 0; j < kNumSkeletonJoints; ++j) {
+    if (weights_[j] == 0) continue;
+    const double c = weights_[j] / options_.joint_weight;
+    sum += c * (site_position(model_, data_, sites_[j]) - targets_[j]).squaredNorm();
+  }
+  return std::sqrt(sum / weight_sum);
+}
+
+ReconstructResult reconstruct_kinect_alone(const Session& session, const Humanoid& humanoid,
+                                           double rate_hz) {
+  if (!(rate_hz > 0) || !std::isfinite(rate_hz)) {
+    throw std::invalid_argument("reconstruct_kinect_alone: rate_hz must be positive, got " +
+                                std::to_string(rate_hz));
+  }
+  if (session.skeleton.empty()) {
+    throw ReconstructError("reconstruct_kinect_alone: session '" + session.meta.scenario +
+                           "' has no skeleton samples");
+  }
+  const BodyModel model(humanoid);
+  SkeletonFit fitter(model);
+  BodyData data(model);
+  const int lfoot = model.site("lfoot");
+  const int rfoot = model.site("rfoot");
+  const int lhand = static_cast<int>(SkeletonJoint::kLHand);
+  const int rhand = static_cast<int>(SkeletonJoint::kRHand);
+
+  const std::vector<SkeletonSample>& samples = session.skeleton;
+  const double t0 = samples.front().t;
+  const double t1 = samples.back().t;
+  const double dt = 1.0 / rate_hz;
+  // frame times t0 + k dt, the last within a microsecond tolerance of the last sample
+  const long frames = static_cast<long>(std::floor((t1 - t0) * rate_hz + 1e-6)) + 1;
+
+  ReconstructResult result;
+  result.poses.reserve(static_cast<std::size_t>(frames));
+  result.step_us.reserve(static_cast<std::size_t>(frames));
+  Eigen::VectorXd previous = fitter.qpos();
+  Eigen::VectorXd qvel = Eigen::VectorXd::Zero(model.nv());
+  std::size_t next = 0;
+  for (long k = 0; k < frames; ++k) {
+    const double t = t0 + static_cast<double>(k) * dt;
+    const auto start = std::chrono::steady_clock::now();
+    // latest sample at or before the frame time
+    while (next + 1 < samples.size() && samples[next + 1].t <= t + 1e-9) ++next;
+    const SkeletonSample& sample = samples[next];
+    fitter.fit(sample);
+    const Eigen::VectorXd& q = fitter.qpos();
+    if (k > 0) {
+      qpos_difference(model, q, previous, qvel);
+      qvel *= rate_hz;
+    }
+    set_state(model, data, q, qvel);
+
+    PoseRecord pose;
+    pose.t = t;
+    pose.qpos = q;
+    pose.com = com(model, data);
+    pose.p = linear_momentum(model, data);
+    pose.l = angular_momentum(model, data);
+    pose.lfoot = site_position(model, data, lfoot);
+    pose.rfoot = site_position(model, data, rfoot);
+    const bool hands_lost = !(sample.confidence[lhand] > 0) && !(sample.confidence[rhand] > 0);
+    pose.flags = hands_lost ? kPoseNoHands : kPoseOk;
+    previous = q;
+    const auto end = std::chrono::steady_clock::now();
+    result.step_us.push_back(
+        static_cast<float>(std::chrono::duration<double, std::micro>(end - start).count()));
+    result.poses.push_back(std::move(pose));
+  }
+  return result;
+}
+
+}  // namespace forcecap

@@ -1,0 +1,90 @@
+// The camera-only baseline of the paper's Fig. 7 ("Kinect alone"): the full pose fitted to the
+// 15 joint positions of the latest depth-camera skeleton, nothing else. Each frame is a damped
+// Gauss-Newton (Levenberg-Marquardt) fit of the whole qpos in the tangent space, each joint's pull
+// scaled by its tracking confidence, with a small pull toward the previous frame: a joint the
+// camera loses (confidence 0) leaves its part of the body in the previous frame's pose, which is
+// what a camera-only tracker does under occlusion. Method and defaults: docs/kinect_alone.md.
+#pragma once
+
+#include <array>
+
+#include <Eigen/Core>
+
+#include "recon/body/humanoid.h"
+#include "recon/body/kinematics.h"
+#include "recon/reconstruct.h"
+#include "recon/contract/samples.h"
+#include "recon/contract/session.h"
+
+namespace forcecap {
+
+// Weights and iteration counts of the skeleton fit. A residual row is weight * confidence *
+// (site - joint) for the joints and previous_weight * (q - q_prev) for the regularizer, so a
+// weight is the inverse of the error that costs one unit.
+struct SkeletonFitOptions {
+  double joint_weight = 100.0;     // 1/m: 1 cm of a fully confident joint costs one unit
+  double previous_weight = 0.05;   // 1/rad (1/m for the root translation): 20 rad cost one unit
+  int iterations = 5;              // Gauss-Newton iterations per frame, warm-started
+  int initial_iterations = 60;     // iterations of the first fit after construction or reset
+  double initial_damping = 1e-3;   // Marquardt damping, relative to the normal-matrix diagonal
+  int max_retries = 6;             // damping increases per iteration before giving up
+};
+
+// The per-frame skeleton fit: the model is const, the state (pose and every buffer) is sized at
+// construction and fit() allocates nothing.
+class SkeletonFit {
+ public:
+  // Binds the fit to a model containing the humanoid's kin_<name> sites and starts it from upright
+  // standing (qpos zero, root at the standing height). Throws std::invalid_argument for
+  // iteration counts below 1, negative weights or a model without the kin_ sites.
+  SkeletonFit(const BodyModel& model, const SkeletonFitOptions& options = {});
+
+  // Sets the pose the next fit starts from and is regularized toward; the next fit runs
+  // initial_iterations. Throws std::invalid_argument when qpos does not have size nq.
+  void reset(const Eigen::Ref<const Eigen::VectorXd>& qpos);
+
+  // Fits the pose to one skeleton sample, starting from and regularized toward the current pose,
+  // and returns the confidence-weighted RMS distance between the kin_ sites and the joints, m
+  // (0 when no joint has confidence). A joint with a non-finite position counts as confidence 0.
+  double fit(const SkeletonSample& sample);
+
+  // The current pose (size nq), and the kinematics evaluated at it.
+  const Eigen::VectorXd& qpos() const { return q_; }
+  const BodyData& data() const { return data_; }
+  const BodyModel& model() const { return model_; }
+
+ private:
+  // sets the state at q and returns the weighted cost of the current sample
+  double evaluate(const Eigen::Ref<const Eigen::VectorXd>& q);
+  // clamps every limited hinge or slide of q into its range
+  void clamp_to_limits(Eigen::Ref<Eigen::VectorXd> q) const;
+
+  const BodyModel& model_;
+  SkeletonFitOptions options_;
+  BodyData data_;
+  std::array<int, kNumSkeletonJoints> sites_{};
+  std::array<Eigen::Vector3d, kNumSkeletonJoints> targets_{};
+  std::array<double, kNumSkeletonJoints> weights_{};  // joint_weight * confidence
+  bool first_ = true;
+  Eigen::VectorXd q_;
+  Eigen::VectorXd q_prev_;
+  Eigen::VectorXd trial_;
+  Eigen::VectorXd difference_;
+  Eigen::VectorXd gradient_;
+  Eigen::VectorXd step_;
+  Eigen::MatrixXd hessian_;
+  Eigen::MatrixXd system_;
+  Jacobian3 jacp_;
+};
+
+// Reconstructs a session from its skeleton stream alone: frames at rate_hz from the first to the
+// last skeleton sample, each fitted to the latest sample at or before the frame time and
+// warm-started from the previous frame (the first from upright standing). Poses carry qpos, the
+// COM, the momenta (from the finite difference of qpos over the frame), the feet (sites lfoot,
+// rfoot) and no contacts; a frame whose sample tracks neither hand (both hand confidences 0) is
+// flagged kPoseNoHands. step_us holds each frame's wall time. Throws ReconstructError when the
+// session has no skeleton samples and std::invalid_argument for a rate that is not positive.
+ReconstructResult reconstruct_kinect_alone(const Session& session, const Humanoid& humanoid,
+                                           double rate_hz = 100);
+
+}  // namespace forcecap

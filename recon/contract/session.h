@@ -1,0 +1,150 @@
+// Session directories: the one file format every source writes and every consumer reads
+// (docs/session_format.md). session.json holds the metadata; one CSV per stream.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "recon/contract/file_error.h"
+#include "recon/body/humanoid.h"
+#include "recon/contract/samples.h"
+
+namespace forcecap {
+
+inline constexpr int kSessionFormatVersion = 1;
+
+// Error in a session file: names the file, the 1-based line (0 when not line-specific) and why.
+class SessionError : public FileError {
+ public:
+  using FileError::FileError;
+};
+
+struct BoardPose {
+  double x = 0, y = 0, yaw = 0;  // m, m, rad: the board's centre and heading in the world
+};
+
+struct CameraPose {
+  Eigen::Vector3d position = Eigen::Vector3d(3.0, 0.0, 1.2);
+  Eigen::Vector3d look_at = Eigen::Vector3d(0.0, 0.0, 1.0);
+};
+
+// Closed-loop checks of the simulation, written by sim/.
+struct PhysicsChecks {
+  double newton_residual_pct_bw = 0;  // RMS |sum contact force - m (c'' - g)| / (m g), percent
+  double euler_residual_pct = 0;      // RMS Euler residual about the COM, percent of (m g * height)
+  bool fell = false;
+  bool foot_slid = false;
+  std::string failure;                // empty when the run is sound
+};
+
+struct SessionMeta {
+  int format_version = kSessionFormatVersion;
+  std::string source = "sim";         // sim / live / import
+  Subject subject;
+  std::array<BoardPose, kNumBoards> boards{};
+  CameraPose camera;
+  std::vector<std::string> devices;   // subset of boards, hands, imu, skeleton
+  double board_rate_hz = 55, hand_rate_hz = 60, imu_rate_hz = 100, skeleton_rate_hz = 30;
+  std::string scenario;
+  std::uint64_t seed = 0;
+  std::vector<std::string> qpos_names;  // columns of qpos in truth.csv and poses.csv
+  PhysicsChecks physics;
+  std::string calibration_json = "{}";  // recon's calibration, opaque to the session layer
+};
+
+// Non-fatal recoveries the reader applied (e.g. a truncated last line dropped). Each names file and line.
+struct SessionWarning {
+  std::string file;
+  int line = 0;
+  std::string reason;
+};
+
+struct Session {
+  SessionMeta meta;
+  std::vector<BoardSample> boards;
+  std::vector<HandSample> hands;
+  std::vector<ImuSample> imu;
+  std::vector<SkeletonSample> skeleton;
+  std::vector<TruthRecord> truth;
+  std::vector<PoseRecord> poses;
+  std::vector<SessionWarning> warnings;
+};
+
+// Writes the whole session into dir (created if needed). Throws SessionError on I/O failure.
+void write_session(const std::filesystem::path& dir, const Session& session);
+
+// Reads a session directory. Streams whose file is absent are empty (devices says which are
+// expected; an expected stream that is missing is an error). Throws SessionError naming file, line
+// and reason for malformed input; a truncated last line is dropped and reported in warnings.
+Session read_session(const std::filesystem::path& dir);
+
+// Parses one stream from text (the same rules as read_session; `file` names it in errors).
+std::vector<BoardSample> parse_boards_csv(const std::string& text, const std::string& file);
+
+// Append-only writer for a live recording: rows are written as they come and the files are
+// flushed at least once a second, so a killed recorder loses at most the last second.
+class SessionRecorder {
+ public:
+  SessionRecorder(const std::filesystem::path& dir, const SessionMeta& meta);
+  ~SessionRecorder();
+  void add(const BoardSample& s);
+  void add(const HandSample& s);
+  void add(const ImuSample& s);
+  void add(const SkeletonSample& s);
+  void add(const TruthRecord& s);
+  void add(const PoseRecord& s);
+  // Rewrites session.json (e.g. with physics checks filled in) and flushes every stream.
+  void finish(const SessionMeta& meta);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The parsers and formatters behind read_session and write_session, one per file, for tools and
+// tests that handle a single stream. Parsers follow the same rules as read_session and append
+// their recoveries to *warnings when it is given; formatters check what the reader checks (finite,
+// increasing timestamps; integer columns in range; qpos widths) and throw SessionError naming
+// the row's line. `file` names the file in errors.
+std::vector<BoardSample> parse_boards_csv(const std::string& text, const std::string& file,
+                                          std::vector<SessionWarning>* warnings);
+std::vector<HandSample> parse_hands_csv(const std::string& text, const std::string& file,
+                                        std::vector<SessionWarning>* warnings = nullptr);
+std::vector<ImuSample> parse_imu_csv(const std::string& text, const std::string& file,
+                                     std::vector<SessionWarning>* warnings = nullptr);
+std::vector<SkeletonSample> parse_skeleton_csv(const std::string& text, const std::string& file,
+                                               std::vector<SessionWarning>* warnings = nullptr);
+std::vector<TruthRecord> parse_truth_csv(const std::string& text, const std::string& file,
+                                         const std::vector<std::string>& qpos_names,
+                                         std::vector<SessionWarning>* warnings = nullptr);
+std::vector<PoseRecord> parse_poses_csv(const std::string& text, const std::string& file,
+                                        const std::vector<std::string>& qpos_names,
+                                        std::vector<SessionWarning>* warnings = nullptr);
+SessionMeta parse_session_json(const std::string& text, const std::string& file);
+
+std::string format_boards_csv(const std::vector<BoardSample>& samples, const std::string& file);
+std::string format_hands_csv(const std::vector<HandSample>& samples, const std::string& file);
+std::string format_imu_csv(const std::vector<ImuSample>& samples, const std::string& file);
+std::string format_skeleton_csv(const std::vector<SkeletonSample>& samples,
+                                const std::string& file);
+std::string format_truth_csv(const std::vector<TruthRecord>& records,
+                             const std::vector<std::string>& qpos_names, const std::string& file);
+std::string format_poses_csv(const std::vector<PoseRecord>& records,
+                             const std::vector<std::string>& qpos_names, const std::string& file);
+// Throws SessionError for metadata the reader would reject (unknown source or device, bad qpos
+// names, calibration_json that is not JSON).
+std::string format_session_json(const SessionMeta& meta);
+
+// The header columns of a stream file ("boards.csv", "hands.csv", "imu.csv", "skeleton.csv",
+// "truth.csv", "poses.csv"); truth and poses include the qpos names. Throws std::invalid_argument
+// for another name.
+std::vector<std::string> session_columns(const std::string& file_name,
+                                         const std::vector<std::string>& qpos_names);
+
+}  // namespace forcecap

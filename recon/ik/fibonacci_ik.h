@@ -1,0 +1,51 @@
+// The paper's IK solver (section 6): coordinate search on the Eq. 6 objective over the root and the
+// PCA coefficients. Per frame: the root translation in closed form (every term is affine in it, see
+// IkObjective::best_translation), then one 1-D Fibonacci search per PCA component in order of
+// importance over a bracket around the current value (half-width bracket_sigmas standard deviations
+// of the component), then the three root rotation components likewise, for a number of sweeps
+// whose brackets shrink by sweep_shrink. Every trial pose is scored with its own best root
+// translation, which costs no extra kinematics. Details: docs/ik.md.
+#pragma once
+
+#include <array>
+
+#include <Eigen/Core>
+
+#include "recon/ik/ik.h"
+#include "recon/ik/ik_objective.h"
+
+namespace forcecap {
+
+class FibonacciIk {
+ public:
+  // Throws std::invalid_argument on bad options (evaluations outside 2..40, sweeps < 1, negative
+  // brackets) or a pose space that does not match the body.
+  FibonacciIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options);
+
+  // Solves one frame: q holds the warm start on entry and the solution on return (size nq);
+  // q_prev is the previous frame's pose. Returns the final cost. Allocates nothing.
+  double solve(const IkTargets& targets, const Eigen::VectorXd& q_prev, Eigen::VectorXd& q);
+
+  // Cost evaluations (kinematics passes) of the last solve.
+  int evaluations() const { return evaluations_; }
+  const IkObjective& objective() const { return objective_; }
+
+ private:
+  // cost of trial_ with its best root translation, kept in translation_
+  double score();
+  // 1-D Fibonacci search of delta in [-half_width, half_width] along a coordinate; moves q to the
+  // best trial when it beats cost
+  template <typename Apply>
+  void search(double half_width, Apply apply, Eigen::VectorXd& q, double& cost);
+
+  IkObjective objective_;
+  FibonacciOptions options_;
+  int components_ = 0;
+  std::array<double, 48> fib_{};
+  Eigen::VectorXd trial_;
+  Eigen::VectorXd rotation_;
+  Eigen::Vector3d translation_ = Eigen::Vector3d::Zero();
+  int evaluations_ = 0;
+};
+
+}  // namespace forcecap

@@ -1,0 +1,45 @@
+// Levenberg-Marquardt IK on the Eq. 6 objective in the paper's coordinates: root translation and
+// rotation (6 tangent coordinates) plus the PCA coefficients z. The Jacobian in these coordinates
+// is J_q M, with M = [identity on the root DOFs; the PCA basis on the hinge DOFs] and J_q the
+// objective's tangent-space Jacobian (MuJoCo's analytic Jacobians). Warm-started from the previous
+// frame after the closed-form root translation; the Marquardt damping (lambda diag(J^T J)) falls
+// by 3 on an accepted step and rises by 4 on a rejected one. Details: docs/ik.md.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "recon/ik/ik.h"
+#include "recon/ik/ik_objective.h"
+
+namespace forcecap {
+
+class GaussNewtonIk {
+ public:
+  // Throws std::invalid_argument on bad options or a pose space that does not match the body.
+  GaussNewtonIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options);
+
+  // Solves one frame: q holds the warm start on entry and the solution on return (size nq);
+  // q_prev is the previous frame's pose. Returns the final cost. Allocates nothing.
+  double solve(const IkTargets& targets, const Eigen::VectorXd& q_prev, Eigen::VectorXd& q);
+
+  // Cost evaluations without and with Jacobian of the last solve.
+  int evaluations() const { return evaluations_; }
+  int jacobian_evaluations() const { return jacobian_evaluations_; }
+  const IkObjective& objective() const { return objective_; }
+
+ private:
+  IkObjective objective_;
+  GaussNewtonOptions options_;
+  Eigen::MatrixXd map_;  // nv x (6 + k): tangent step from a step in the solver's coordinates
+  Eigen::MatrixXd jz_;
+  Eigen::MatrixXd hessian_;
+  Eigen::MatrixXd system_;
+  Eigen::VectorXd gradient_;
+  Eigen::VectorXd step_;
+  Eigen::VectorXd tangent_;
+  Eigen::VectorXd trial_;
+  int evaluations_ = 0;
+  int jacobian_evaluations_ = 0;
+};
+
+}  // namespace forcecap

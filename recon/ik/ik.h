@@ -1,0 +1,116 @@
+// The reconstruction's inverse kinematics (paper section 6): one entry point over three solvers of
+// the same Eq. 6 objective (recon/ik/ik_objective.h) and the optional footskate cleanup. Details,
+// parameters and measured speeds: docs/ik.md.
+//
+//   IkSolver ik(body, space, options);
+//   ik.reset(q0);                       // the first pose
+//   for each frame: const Eigen::VectorXd& q = ik.solve(targets);
+//
+// Each frame is warm-started from the previous solution, which is also the q_prev of the momenta.
+#pragma once
+
+#include <memory>
+
+#include <Eigen/Core>
+
+#include "recon/ik/ik_objective.h"
+#include "recon/body/kinematics.h"
+#include "recon/ik/pose_space.h"
+
+namespace forcecap {
+
+// The paper's solver: 1-D Fibonacci searches along PCA components, then root orientation.
+struct FibonacciOptions {
+  int evaluations = 6;           // cost evaluations per 1-D search (Fibonacci search, >= 2)
+  int sweeps = 2;                // passes over all coordinates per frame
+  int max_components = 0;        // PCA components searched, by importance; 0 = every kept one
+  double bracket_sigmas = 0.5;   // search half-width in standard deviations of the component
+  double orientation_bracket = 0.05;  // search half-width of each root rotation component, rad
+  double sweep_shrink = 0.4;     // bracket factor from one sweep to the next
+};
+
+// Levenberg-Marquardt in the same coordinates (root 6 + PCA z).
+struct GaussNewtonOptions {
+  int iterations = 4;            // Jacobian evaluations per frame
+  int max_retries = 4;           // damping increases per iteration before giving up the step
+  double relative_tolerance = 1e-4;  // stop when a step lowers the cost by less than this fraction
+  double initial_damping = 1e-3; // Marquardt factor on the diagonal of J^T J
+  double min_damping = 1e-7;
+  double max_damping = 1e6;
+};
+
+// Full joint space (root + every hinge) with nlopt, the slow baseline.
+struct NloptFullOptions {
+  int max_evaluations = 200;     // objective + gradient calls per frame
+  double relative_tolerance = 1e-10;  // on the cost
+};
+
+// Hip-to-foot IK on each loaded leg after the main solve: the same bounded least-squares problem
+// by one of two solvers. kDampedLeastSquares (the default) is box-constrained Levenberg-Marquardt
+// on the six leg hinges and allocates nothing; kNlopt is nlopt's LD_SLSQP, the original solver, kept
+// to compare against: nlopt_optimize allocates its work arrays on every call, which broke the
+// allocation-free frame of the paper method.
+struct FootskateOptions {
+  enum Solver { kDampedLeastSquares, kNlopt };
+  Solver solver = kDampedLeastSquares;
+  double foot_weight = 1000.0;   // 1/m on heel and toe positions (1 mm costs one unit)
+  double stay_weight = 0.1;      // 1/rad toward the main solution's leg angles
+  // damped least squares
+  int max_iterations = 20;       // kinematics passes per leg, rejected steps included
+  double cost_tolerance = 1e-8;  // stop when a step is predicted to lower the cost by less than
+                                 // this fraction of it
+  double initial_damping = 1e-4; // Marquardt factor on the diagonal of J^T J
+  // nlopt
+  int max_evaluations = 60;      // nlopt calls per leg
+  double relative_tolerance = 1e-12;  // on the leg cost
+  double absolute_tolerance = 0;      // on the leg cost (0.5 is 1 mm of foot error); 0 = off
+};
+
+struct IkOptions {
+  enum Solver { kFibonacci, kGaussNewton, kNloptFull };
+  Solver solver = kFibonacci;
+  bool footskate_cleanup = false;
+  IkWeights weights;
+  FibonacciOptions fibonacci;
+  GaussNewtonOptions gauss_newton;
+  NloptFullOptions nlopt;
+  FootskateOptions footskate;
+};
+
+class FibonacciIk;
+class GaussNewtonIk;
+class NloptIk;
+class FootskateCleanup;
+
+// Streaming IK. The body and the pose space must outlive the solver. solve allocates nothing for
+// kFibonacci and kGaussNewton, with or without the default footskate cleanup; kNloptFull and the
+// FootskateOptions::kNlopt cleanup allocate inside nlopt only.
+class IkSolver {
+ public:
+  // Throws std::invalid_argument on a pose space that does not match the body or bad options.
+  IkSolver(const BodyModel& model, const PoseSpace& space, const IkOptions& options);
+  ~IkSolver();
+  IkSolver(const IkSolver&) = delete;
+  IkSolver& operator=(const IkSolver&) = delete;
+
+  // Starts a sequence at pose q0 (size nq): the previous pose and the warm start of the next frame.
+  // Throws std::invalid_argument on a wrong size.
+  void reset(const Eigen::VectorXd& q0);
+  // Solves one frame from the previous solution; returns the pose (size nq).
+  const Eigen::VectorXd& solve(const IkTargets& targets);
+  // The last solution.
+  const Eigen::VectorXd& pose() const { return q_; }
+  const IkOptions& options() const { return options_; }
+
+ private:
+  const BodyModel& model_;
+  IkOptions options_;
+  std::unique_ptr<FibonacciIk> fibonacci_;
+  std::unique_ptr<GaussNewtonIk> gauss_newton_;
+  std::unique_ptr<NloptIk> nlopt_;
+  std::unique_ptr<FootskateCleanup> cleanup_;
+  Eigen::VectorXd q_;
+  Eigen::VectorXd q_prev_;
+};
+
+}  // namespace forcecap

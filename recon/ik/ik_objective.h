@@ -1,0 +1,170 @@
+// The objective of the reconstruction's inverse kinematics (paper section 6, Eq. 6), shared by every
+// IK solver: weighted residuals of the COM position, the linear momentum, the angular momentum
+// about the COM and the end-effector positions, plus two small regularizers (toward the previous
+// frame and toward the PCA mean). Details and default weights: docs/ik.md.
+//
+// Momenta depend on the pose q, the previous pose q_prev and the frame step h through
+// qvel = qpos_difference(q, q_prev) / h. The Jacobian is taken in the tangent space (nv columns,
+// a perturbation dv moves q to qpos_integrate(q, dv)). Documented approximations in the Jacobian:
+// the momentum rows are A(q) / h (the dependence of the centroidal momentum matrix A on q and the
+// Jacobian of the quaternion difference are neglected; both errors are of the order of the
+// frame-to-frame displacement), and the previous-frame rows are the identity (exact for hinges and
+// the root translation, first order in the relative rotation for the root orientation).
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "recon/body/kinematics.h"
+#include "recon/ik/pose_space.h"
+
+namespace forcecap {
+
+// End effectors of Eq. 6, in residual order.
+enum IkSite : int { kLeftHand = 0, kRightHand, kLeftHeel, kLeftToe, kRightHeel, kRightToe };
+inline constexpr int kIkSiteCount = 6;
+// The humanoid site of each IkSite (recon/body/humanoid.h).
+inline constexpr std::array<const char*, kIkSiteCount> kIkSiteNames = {
+    "lhand_move", "rhand_move", "lheel", "ltoe", "rheel", "rtoe"};
+
+// Per-frame targets of Eq. 6, world frame, SI units.
+struct IkTargets {
+  double dt = 1.0 / 60.0;  // frame step h, s (momenta are differences to the previous pose over h)
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();               // m
+  Eigen::Vector3d linear_momentum = Eigen::Vector3d::Zero();   // kg m/s
+  Eigen::Vector3d angular_momentum = Eigen::Vector3d::Zero();  // about the COM, kg m^2/s
+  std::array<Eigen::Vector3d, kIkSiteCount> sites{};           // m, in IkSite order
+  // Multipliers of the option weights for this frame; 0 disables a term (a hand without valid
+  // tracking, an airborne foot, the "without angular momentum" ablation).
+  double com_weight = 1.0;
+  double linear_momentum_weight = 1.0;
+  double angular_momentum_weight = 1.0;
+  std::array<double, kIkSiteCount> site_weight = {1, 1, 1, 1, 1, 1};
+  // Feet carrying load this frame (left, right): the footskate cleanup pins only these.
+  std::array<bool, 2> foot_loaded = {true, true};
+};
+
+// Term weights of the objective. A residual row is weight * (model value - target), so a weight is
+// the inverse of the error that costs one unit. Defaults: 1 cm of COM, 1 cm of foot, 2 cm of hand,
+// 20 kg m/s of linear momentum (about 1 cm of COM displacement per 60 Hz frame at 70 kg), 10 kg m^2/s
+// of angular momentum, 20 rad of change from the previous frame and 0.33 rad per hinge from the PCA
+// mean each cost one unit.
+//
+// The angular momentum term saturates: with r = angular_momentum * |L(q) - L| and
+// c = angular_momentum * angular_momentum_saturation it costs 0.5 c^2 log(1 + r^2 / c^2) (a Cauchy
+// loss) instead of 0.5 r^2. Errors well under the saturation cost as before; a target far beyond
+// it (Eq. 3's integral drifts by several kg m^2/s during a one-leg stance, while a standing body
+// carries under 1.5) stops pulling the pose, which could only follow it by moving every frame.
+// Infinity gives the plain quadratic.
+struct IkWeights {
+  double com = 100.0;              // 1/m
+  double linear_momentum = 0.05;   // 1/(kg m/s)
+  // 1/(kg m^2/s). Chosen on scenarios/train (paper method, with the pose prior below), MPJPE /
+  // joint angle error: 0 4.14 cm / 7.6 deg, 0.05 4.17 / 7.7, 0.1 4.22 / 7.6, 0.2 4.66 / 8.1, 0.5
+  // 4.57 / 8.3. Eq. 3's integral from the boards' loads drifts, so the term helps little; 0.1
+  // keeps it in the objective (the paper's Eq. 6) at a weight that costs no accuracy.
+  double angular_momentum = 0.1;
+  double angular_momentum_saturation = 1.0;  // kg m^2/s
+  double hand = 50.0;              // 1/m
+  double foot = 100.0;             // 1/m
+  double previous = 0.05;          // 1/rad, 1/m for the root translation
+  // 1/rad, on the hinges of the pose space. Chosen on scenarios/train (paper method with the
+  // height prior), MPJPE / joint angle error: 0.01 6.3 cm / 15.1 deg, 1 6.1 / -, 2 5.4 / 10.3,
+  // 3 5.1 / 9.1, 4 7.0 / 13.2, 6 7.6 / 15.7. With the COM height right in a squat, a weak pull
+  // lets the search reach the height by arching the trunk back over straight knees (the arms
+  // rotating to keep the hands), a pose the examples never hold; a strong one drags every pose
+  // toward the mean.
+  double mean = 3.0;
+};
+
+// The Eq. 6 objective for one body and pose space. Holds every buffer, sized at construction;
+// set_frame, evaluate and evaluate_with_jacobian allocate nothing.
+class IkObjective {
+ public:
+  // Row blocks of the residual vector.
+  static constexpr int kComRow = 0;
+  static constexpr int kLinearMomentumRow = 3;
+  static constexpr int kAngularMomentumRow = 6;
+  static constexpr int kSiteRow = 9;
+  static constexpr int kPreviousRow = kSiteRow + 3 * kIkSiteCount;
+
+  // Throws std::invalid_argument when a pose-space joint is not a hinge of the model, or a weight
+  // is negative or non-finite.
+  IkObjective(const BodyModel& model, const PoseSpace& space, const IkWeights& weights);
+
+  // Sets the frame: targets and the previous pose (size nq). Throws std::invalid_argument on a
+  // non-positive dt or a wrong size.
+  void set_frame(const IkTargets& targets, const Eigen::Ref<const Eigen::VectorXd>& q_prev);
+
+  // Residual r(q) and cost 0.5 |r|^2 (returned). The angular momentum rows carry the saturated
+  // residual: the weighted error scaled so that half its squared norm is the Cauchy cost.
+  double evaluate(const Eigen::Ref<const Eigen::VectorXd>& q);
+  // Same, then the Jacobian dr/dq in the tangent space (residual_size() x nv). The saturated
+  // angular momentum rows are reweighted least squares, s dr with s the residual's scale (the
+  // derivative of s is dropped): J^T r then points along the loss's gradient, times
+  // s^2 (1 + r^2 / c^2) > 0.
+  double evaluate_with_jacobian(const Eigen::Ref<const Eigen::VectorXd>& q);
+
+  // Root translation d (world, m) minimizing the cost of the last evaluated pose shifted by d. Every
+  // term is affine in the root translation (COM and sites shift by d, the linear momentum by
+  // m d / h, the previous-frame translation rows by d, the rest not at all), so d is exact.
+  Eigen::Vector3d best_translation() const;
+  // Cost of the last evaluated pose with its root translated by d, without kinematics (the
+  // angular momentum rows do not depend on d).
+  double cost_translated(const Eigen::Vector3d& d) const;
+
+  // The weighted residual of the last evaluation.
+  const Eigen::VectorXd& residual() const { return residual_; }
+  // Its Jacobian (valid after evaluate_with_jacobian), row-major, residual_size() x nv.
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& jacobian() const {
+    return jacobian_;
+  }
+  int residual_size() const { return static_cast<int>(residual_.size()); }
+
+  // qpos and DOF addresses of the pose space's joints, in its column order.
+  const std::vector<int>& space_qpos() const { return space_qpos_; }
+  const std::vector<int>& space_dof() const { return space_dof_; }
+  // qpos and DOF address of the root (free joint).
+  int root_qpos() const { return root_qpos_; }
+  int root_dof() const { return root_dof_; }
+
+  const BodyModel& model() const { return model_; }
+  const PoseSpace& space() const { return space_; }
+  const IkWeights& weights() const { return weights_; }
+  const IkTargets& targets() const { return targets_; }
+  const Eigen::VectorXd& previous() const { return q_prev_; }
+  // Kinematic state of the last evaluation.
+  BodyData& data() { return data_; }
+
+ private:
+  void fill_residual(const Eigen::Ref<const Eigen::VectorXd>& q);
+
+  const BodyModel& model_;
+  const PoseSpace& space_;
+  IkWeights weights_;
+  BodyData data_;
+  IkTargets targets_;
+  Eigen::VectorXd q_prev_;
+  Eigen::VectorXd qvel_;
+  std::array<int, kIkSiteCount> site_ids_{};
+  std::vector<int> space_qpos_;
+  std::vector<int> space_dof_;
+  int root_qpos_ = 0;
+  int root_dof_ = 0;
+  int mean_row_ = 0;
+  // per row: weight, unweighted error, translation gain (0 when the row ignores the translation)
+  Eigen::VectorXd row_weight_;
+  Eigen::VectorXd error_;
+  Eigen::VectorXd shift_gain_;
+  std::vector<int> shift_axis_;
+  Eigen::VectorXd residual_;
+  // scale of the saturated angular momentum rows at the last evaluation
+  double angular_scale_ = 1.0;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_;
+  Jacobian3 jac3_;
+  Jacobian6 centroidal_;
+};
+
+}  // namespace forcecap

@@ -1,0 +1,129 @@
+#include "recon/momenta/resample.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace forcecap {
+
+BoardResampler::BoardResampler(const ResampleParams& params) : params_(params) {
+  if (!(params_.rate_hz > 0) || !std::isfinite(params_.rate_hz)) {
+    throw std::invalid_argument("BoardResampler: rate_hz must be positive, got " +
+                                std::to_string(params_.rate_hz));
+  }
+  if (!(params_.stale_s > 0)) {
+    throw std::invalid_argument("BoardResampler: stale_s must be positive, got " +
+                                std::to_string(params_.stale_s));
+  }
+  if (params_.window_frames < 1 || params_.window_frames > kMaxResampleWindowFrames) {
+    throw std::invalid_argument("BoardResampler: window_frames must be in 1.." +
+                                std::to_string(kMaxResampleWindowFrames) + ", got " +
+                                std::to_string(params_.window_frames));
+  }
+}
+
+void BoardResampler::integrate_to(Board* b, double t) const {
+  // the held value, relative to the reference, times the time it was held
+  const double dt = t - b->seg_t;
+  if (dt <= 0) return;
+  for (int c = 0; c < kNumCorners; ++c) b->open.integral[c] += (b->held[c] - b->ref[c]) * dt;
+  b->open.covered += dt;
+  b->seg_t = t;
+}
+
+void BoardResampler::add(const BoardSample& s) {
+  // reject malformed reports, keeping the held value
+  bool ok = (s.board == 0 || s.board == 1) && std::isfinite(s.t);
+  for (int c = 0; ok && c < kNumCorners; ++c) ok = std::isfinite(s.load[c]) && s.load[c] >= 0;
+  if (ok && boards_[s.board].has && s.t < boards_[s.board].last_sample_t) ok = false;
+  if (!ok) {
+    ++dropped_since_frame_;
+    ++dropped_total_;
+    return;
+  }
+  Board& b = boards_[s.board];
+  // a report never changes the past: it takes effect at max(its time, the last frame)
+  const double effective = started_ ? std::max(s.t, last_frame_t_) : s.t;
+  if (b.has) {
+    integrate_to(&b, effective);
+  } else {
+    b.has = true;
+    b.ref = s.load;
+    b.seg_t = effective;
+  }
+  b.held = s.load;
+  b.last_sample_t = s.t;
+}
+
+void BoardResampler::frame(double t, ResampledFrame* out) {
+  if (started_ && !(t > last_frame_t_)) {
+    throw std::invalid_argument("BoardResampler::frame: frame time " + std::to_string(t) +
+                                " is not after the previous frame " +
+                                std::to_string(last_frame_t_));
+  }
+  const double h = 1.0 / params_.rate_hz;
+  const int slot = static_cast<int>(frames_ % params_.window_frames);
+  out->t = t;
+  for (int bi = 0; bi < kNumBoards; ++bi) {
+    Board& b = boards_[bi];
+    out->has_data[bi] = b.has;
+    out->fresh[bi] = b.has && (t - b.last_sample_t) <= params_.stale_s;
+    out->age[bi] = b.has ? t - b.last_sample_t : 0.0;
+    if (!b.has) {
+      out->load[bi].fill(0.0);
+      continue;
+    }
+    // every ring slot covers one frame, the first one too
+    if (!started_ && b.seg_t < t - h) {
+      b.open = Partial{};
+      b.seg_t = t - h;
+    }
+    // close this frame's share of the integral and file it in the ring
+    integrate_to(&b, t);
+    b.ring[slot] = b.open;
+    b.open = Partial{};
+    // window mean = reference + (integral relative to the reference) / covered time
+    double covered = 0;
+    std::array<double, kNumCorners> integral{};
+    const int n = static_cast<int>(std::min<long>(frames_ + 1, params_.window_frames));
+    for (int i = 0; i < n; ++i) {
+      const Partial& p = b.ring[(slot - i + params_.window_frames) % params_.window_frames];
+      covered += p.covered;
+      for (int c = 0; c < kNumCorners; ++c) integral[c] += p.integral[c];
+    }
+    for (int c = 0; c < kNumCorners; ++c) {
+      out->load[bi][c] = covered > 0 ? b.ref[c] + integral[c] / covered : b.held[c];
+    }
+  }
+  // flags for the pipeline
+  out->flags = kPoseOk;
+  if (!out->fresh[0]) out->flags |= kPoseNoLeftBoard;
+  if (!out->fresh[1]) out->flags |= kPoseNoRightBoard;
+  if (dropped_since_frame_ > 0) out->flags |= kPoseBadSample;
+  out->dropped = dropped_since_frame_;
+  dropped_since_frame_ = 0;
+  started_ = true;
+  last_frame_t_ = t;
+  ++frames_;
+}
+
+std::vector<ResampledFrame> resample_stream(const ResampleParams& params,
+                                            const std::vector<BoardSample>& samples, double t0,
+                                            double t_end) {
+  BoardResampler r(params);
+  std::vector<ResampledFrame> frames;
+  const double h = r.frame_period();
+  std::size_t next = 0;
+  for (long k = 0;; ++k) {
+    const double t = t0 + k * h;
+    if (t > t_end + 1e-6) break;
+    // every report up to this frame goes in before the frame closes
+    while (next < samples.size() && samples[next].t <= t) r.add(samples[next++]);
+    frames.emplace_back();
+    r.frame(t, &frames.back());
+  }
+  return frames;
+}
+
+}  // namespace forcecap

@@ -1,0 +1,341 @@
+// The Eq. 6 objective: zero cost at the true pose, the closed-form root translation, and every row
+// block of the tangent-space Jacobian against central finite differences.
+#include "recon/ik/ik_objective.h"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "recon/body/humanoid.h"
+#include "recon/body/kinematics.h"
+#include "recon/ik/pose_space.h"
+
+namespace forcecap {
+namespace {
+
+using Eigen::VectorXd;
+
+// hinge names of the humanoid, in qpos order
+std::vector<std::string> hinge_names(const Humanoid& h) {
+  std::vector<std::string> names;
+  for (const HumanoidJoint& j : h.joints) names.push_back(j.name);
+  return names;
+}
+
+// a random pose: every hinge uniform in the middle half of its range, a tilted root
+VectorXd random_pose(const BodyModel& model, std::mt19937_64& rng) {
+  const Humanoid& h = model.humanoid();
+  VectorXd q = VectorXd::Zero(model.nq());
+  std::uniform_real_distribution<double> u(-1, 1);
+  q.head<3>() << 0.1 * u(rng), 0.1 * u(rng), h.standing_root_height;
+  Eigen::Vector4d quat(1, 0.1 * u(rng), 0.1 * u(rng), 0.3 * u(rng));
+  q.segment<4>(3) = quat.normalized();
+  for (const HumanoidJoint& j : h.joints) {
+    const double mid = 0.5 * (j.lower + j.upper);
+    q(model.qpos_index(j.name)) = mid + 0.25 * (j.upper - j.lower) * u(rng);
+  }
+  return q;
+}
+
+// a pose space fitted to random poses, so that the mean rows have something to test
+PoseSpace random_space(const BodyModel& model, std::mt19937_64& rng) {
+  const Humanoid& h = model.humanoid();
+  Eigen::MatrixXd poses(40, static_cast<Eigen::Index>(h.joints.size()));
+  for (Eigen::Index r = 0; r < poses.rows(); ++r) {
+    const VectorXd q = random_pose(model, rng);
+    poses.row(r) = q.tail(poses.cols()).transpose();
+  }
+  return fit_pose_space(poses, hinge_names(h));
+}
+
+// targets read from the body at q with the previous pose q_prev
+IkTargets targets_of(const BodyModel& model, const VectorXd& q, const VectorXd& q_prev, double dt) {
+  BodyData data(model);
+  VectorXd v(model.nv());
+  qpos_difference(model, q, q_prev, v);
+  set_state(model, data, q, v / dt);
+  IkTargets t;
+  t.dt = dt;
+  t.com = com(model, data);
+  t.linear_momentum = linear_momentum(model, data);
+  t.angular_momentum = angular_momentum(model, data);
+  for (int s = 0; s < kIkSiteCount; ++s) {
+    t.sites[s] = site_position(model, data, model.site(kIkSiteNames[s]));
+  }
+  return t;
+}
+
+// the previous pose: q moved back by a random tangent step of the given size
+VectorXd previous_of(const BodyModel& model, const VectorXd& q, double step, std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0, 1);
+  VectorXd v(model.nv());
+  for (Eigen::Index i = 0; i < v.size(); ++i) v(i) = step * n(rng);
+  VectorXd q_prev = q;
+  qpos_integrate(model, q_prev, v, -1.0);
+  return q_prev;
+}
+
+// central differences of f (a vector function of the pose) along every tangent direction
+template <typename F>
+Eigen::MatrixXd central_differences(const BodyModel& model, const VectorXd& q, F f) {
+  constexpr double kStep = 1e-6;
+  Eigen::MatrixXd j;
+  VectorXd dv = VectorXd::Zero(model.nv());
+  for (int i = 0; i < model.nv(); ++i) {
+    dv.setZero();
+    dv(i) = kStep;
+    VectorXd plus = q;
+    VectorXd minus = q;
+    qpos_integrate(model, plus, dv);
+    qpos_integrate(model, minus, dv, -1.0);
+    const VectorXd fp = f(plus);
+    const VectorXd fm = f(minus);
+    if (i == 0) j.resize(fp.size(), model.nv());
+    j.col(i) = (fp - fm) / (2 * kStep);
+  }
+  return j;
+}
+
+// central differences of the weighted residual along every tangent direction
+Eigen::MatrixXd numeric_jacobian(IkObjective& objective, const VectorXd& q) {
+  return central_differences(objective.model(), q, [&](const VectorXd& x) -> VectorXd {
+    objective.evaluate(x);
+    return objective.residual();
+  });
+}
+
+// default weights with the plain quadratic angular momentum term
+IkWeights quadratic_weights() {
+  IkWeights w;
+  w.angular_momentum_saturation = std::numeric_limits<double>::infinity();
+  return w;
+}
+
+struct Block {
+  const char* name;
+  int row;
+  int rows;
+};
+
+class IkObjectiveTest : public ::testing::Test {
+ protected:
+  IkObjectiveTest() : model(make_humanoid(Subject{})), rng(20261212), space(random_space(model, rng)) {}
+
+  std::vector<Block> blocks() const {
+    return {{"com", IkObjective::kComRow, 3},
+            {"linear momentum", IkObjective::kLinearMomentumRow, 3},
+            {"angular momentum", IkObjective::kAngularMomentumRow, 3},
+            {"sites", IkObjective::kSiteRow, 3 * kIkSiteCount},
+            {"previous", IkObjective::kPreviousRow, model.nv()},
+            {"mean", IkObjective::kPreviousRow + model.nv(), space.n_dof()}};
+  }
+
+  // largest block error of the analytic Jacobian relative to the block's finite-difference norm
+  void compare(IkObjective& objective, const VectorXd& q, double tol_exact, double tol_momentum,
+               double tol_previous) {
+    const Eigen::MatrixXd numeric = numeric_jacobian(objective, q);
+    objective.evaluate_with_jacobian(q);
+    const Eigen::MatrixXd analytic = objective.jacobian();
+    for (const Block& b : blocks()) {
+      const Eigen::MatrixXd n = numeric.middleRows(b.row, b.rows);
+      const Eigen::MatrixXd a = analytic.middleRows(b.row, b.rows);
+      const double rel = (a - n).norm() / std::max(n.norm(), 1e-12);
+      std::printf("  %-17s |J - J_fd| / |J_fd| = %.3e (|J_fd| = %.3e)\n", b.name, rel, n.norm());
+      const std::string name = b.name;
+      const double tol = name.find("momentum") != std::string::npos ? tol_momentum
+                         : name == "previous"                      ? tol_previous
+                                                                   : tol_exact;
+      EXPECT_LT(rel, tol) << b.name;
+    }
+  }
+
+  BodyModel model;
+  std::mt19937_64 rng;
+  PoseSpace space;
+};
+
+TEST_F(IkObjectiveTest, CostIsZeroAtTheTruePose) {
+  IkWeights w;
+  w.previous = 0;
+  w.mean = 0;
+  IkObjective objective(model, space, w);
+  for (int trial = 0; trial < 5; ++trial) {
+    const VectorXd q = random_pose(model, rng);
+    const VectorXd q_prev = previous_of(model, q, 0.02, rng);
+    objective.set_frame(targets_of(model, q, q_prev, 1.0 / 60), q_prev);
+    const double cost = objective.evaluate(q);
+    std::printf("cost at the true pose: %.3e\n", cost);
+    EXPECT_LT(cost, 1e-20);
+    // a moved pose costs more
+    EXPECT_GT(objective.evaluate(previous_of(model, q, 0.01, rng)), 1e-3);
+  }
+}
+
+TEST_F(IkObjectiveTest, JacobianIsExactAtRest) {
+  // at q = q_prev the momentum rows are exactly A / h and the previous rows the identity (the
+  // plain quadratic angular momentum term; SaturatedRowsPointDownTheLoss tests the saturated one)
+  IkObjective objective(model, space, quadratic_weights());
+  for (int trial = 0; trial < 3; ++trial) {
+    const VectorXd q = random_pose(model, rng);
+    const VectorXd target_pose = random_pose(model, rng);
+    objective.set_frame(targets_of(model, target_pose, q, 1.0 / 60), q);
+    std::printf("at rest, trial %d:\n", trial);
+    compare(objective, q, 1e-6, 1e-6, 1e-6);
+  }
+}
+
+TEST_F(IkObjectiveTest, JacobianApproximationIsFirstOrderInTheFrameStep) {
+  // moving by about 0.02 rad per DOF in one frame: the neglected dA/dq and quaternion terms
+  IkObjective objective(model, space, quadratic_weights());
+  for (int trial = 0; trial < 3; ++trial) {
+    const VectorXd q = random_pose(model, rng);
+    const VectorXd q_prev = previous_of(model, q, 0.02, rng);
+    const VectorXd target_pose = random_pose(model, rng);
+    objective.set_frame(targets_of(model, target_pose, q_prev, 1.0 / 60), q_prev);
+    std::printf("moving, trial %d:\n", trial);
+    compare(objective, q, 1e-6, 0.1, 0.02);
+  }
+}
+
+TEST_F(IkObjectiveTest, BestTranslationIsExactAndOptimal) {
+  IkObjective objective(model, space, IkWeights{});
+  const VectorXd q = random_pose(model, rng);
+  const VectorXd q_prev = previous_of(model, q, 0.02, rng);
+  const VectorXd truth = random_pose(model, rng);
+  objective.set_frame(targets_of(model, truth, q_prev, 1.0 / 60), q_prev);
+  objective.evaluate(q);
+  const Eigen::Vector3d d = objective.best_translation();
+  const double predicted = objective.cost_translated(d);
+  // the translated pose evaluated with kinematics costs what the affine model says
+  VectorXd moved = q;
+  moved.head<3>() += d;
+  const double actual = objective.evaluate(moved);
+  std::printf("translated cost: predicted %.12e, evaluated %.12e\n", predicted, actual);
+  EXPECT_NEAR(predicted, actual, 1e-9 * actual);
+  // and no nearby translation does better
+  for (int k = 0; k < 3; ++k) {
+    for (const double s : {-1e-4, 1e-4}) {
+      VectorXd other = moved;
+      other(k) += s;
+      EXPECT_GT(objective.evaluate(other), actual);
+    }
+  }
+  // and the translation does not change the angular momentum
+  objective.evaluate(q);
+  const Eigen::Vector3d l0 = objective.residual().segment<3>(IkObjective::kAngularMomentumRow);
+  objective.evaluate(moved);
+  EXPECT_LT((objective.residual().segment<3>(IkObjective::kAngularMomentumRow) - l0).norm(), 1e-9);
+}
+
+TEST_F(IkObjectiveTest, ZeroWeightsDisableTerms) {
+  IkObjective objective(model, space, IkWeights{});
+  const VectorXd q = random_pose(model, rng);
+  const VectorXd q_prev = previous_of(model, q, 0.02, rng);
+  IkTargets t = targets_of(model, random_pose(model, rng), q_prev, 1.0 / 60);
+  t.angular_momentum_weight = 0;
+  t.site_weight[kLeftHand] = 0;
+  objective.set_frame(t, q_prev);
+  objective.evaluate_with_jacobian(q);
+  EXPECT_EQ(objective.residual().segment<3>(IkObjective::kAngularMomentumRow).norm(), 0.0);
+  EXPECT_EQ(objective.residual().segment<3>(IkObjective::kSiteRow).norm(), 0.0);
+  EXPECT_EQ(objective.jacobian().middleRows<3>(IkObjective::kAngularMomentumRow).norm(), 0.0);
+  EXPECT_GT(objective.residual().segment<3>(IkObjective::kSiteRow + 3).norm(), 0.0);
+}
+
+TEST_F(IkObjectiveTest, AngularMomentumTermIsTheCauchyLoss) {
+  // only the angular momentum term: its cost against 0.5 c^2 log(1 + r^2 / c^2) computed from the
+  // body's own angular momentum
+  IkWeights w;
+  w.com = w.linear_momentum = w.hand = w.foot = w.previous = w.mean = 0;
+  const VectorXd q = random_pose(model, rng);
+  const VectorXd q_prev = previous_of(model, q, 0.02, rng);
+  BodyData data(model);
+  VectorXd v(model.nv());
+  qpos_difference(model, q, q_prev, v);
+  set_state(model, data, q, v * 60.0);
+  const Eigen::Vector3d l = angular_momentum(model, data);
+  for (const double error : {0.01, 0.3, 3.0, 30.0}) {
+    IkTargets t = targets_of(model, q, q_prev, 1.0 / 60);
+    t.angular_momentum = l + error * Eigen::Vector3d(0.6, -0.8, 0.0);
+    const double r2 = std::pow(w.angular_momentum * error, 2);
+    const double c = w.angular_momentum * w.angular_momentum_saturation;
+    IkObjective objective(model, space, w);
+    objective.set_frame(t, q_prev);
+    const double cost = objective.evaluate(q);
+    const double cauchy = 0.5 * c * c * std::log1p(r2 / (c * c));
+    std::printf("L error %5.2f: cost %.9e, cauchy %.9e, quadratic %.9e\n", error, cost, cauchy,
+                0.5 * r2);
+    EXPECT_NEAR(cost, cauchy, 1e-9 * cauchy) << error;
+    // the saturated residual points along the error
+    const Eigen::Vector3d r = objective.residual().segment<3>(IkObjective::kAngularMomentumRow);
+    EXPECT_NEAR(r.normalized().dot(Eigen::Vector3d(-0.6, 0.8, 0.0)), 1.0, 1e-9) << error;
+    // infinite saturation: the plain quadratic
+    IkWeights plain = w;
+    plain.angular_momentum_saturation = std::numeric_limits<double>::infinity();
+    IkObjective quadratic(model, space, plain);
+    quadratic.set_frame(t, q_prev);
+    EXPECT_NEAR(quadratic.evaluate(q), 0.5 * r2, 1e-9 * r2) << error;
+  }
+}
+
+TEST_F(IkObjectiveTest, SaturatedRowsPointDownTheLoss) {
+  // an angular momentum target 50 saturations away, only that term weighted: the rows are the
+  // quadratic rows times the residual's scale s, so J^T r is the exact gradient of the loss
+  // (central differences of the cost) times the positive factor s^2 (1 + r^2 / c^2)
+  IkWeights w;
+  w.com = w.linear_momentum = w.hand = w.foot = w.previous = w.mean = 0;
+  w.angular_momentum_saturation = 0.2;
+  IkObjective objective(model, space, w);
+  const VectorXd q = random_pose(model, rng);
+  IkTargets t = targets_of(model, q, q, 1.0 / 60);
+  t.angular_momentum += Eigen::Vector3d(4.0, -8.0, 5.0);
+  objective.set_frame(t, q);
+  IkWeights plain = w;
+  plain.angular_momentum_saturation = std::numeric_limits<double>::infinity();
+  IkObjective quadratic(model, space, plain);
+  quadratic.set_frame(t, q);
+  quadratic.evaluate_with_jacobian(q);
+  objective.evaluate_with_jacobian(q);
+  const int row = IkObjective::kAngularMomentumRow;
+  const double u = quadratic.residual().segment<3>(row).squaredNorm();
+  const double c = w.angular_momentum * w.angular_momentum_saturation;
+  const double scale = std::sqrt(c * c * std::log1p(u / (c * c)) / u);
+  EXPECT_NEAR(objective.residual().segment<3>(row).norm(), scale * std::sqrt(u), 1e-12);
+  EXPECT_LT((objective.jacobian().middleRows<3>(row) - scale * quadratic.jacobian().middleRows<3>(row))
+                .norm(),
+            1e-12 * quadratic.jacobian().norm());
+  const VectorXd gradient = objective.jacobian().transpose() * objective.residual();
+  const VectorXd numeric = central_differences(model, q, [&](const VectorXd& x) -> VectorXd {
+                              return VectorXd::Constant(1, objective.evaluate(x));
+                            }).transpose();
+  const double factor = scale * scale * (1.0 + u / (c * c));
+  const double rel = (gradient - factor * numeric).norm() / (factor * numeric.norm());
+  std::printf("saturated rows: |J^T r - k g_fd| / |k g_fd| = %.3e (k = %.3f)\n", rel, factor);
+  EXPECT_LT(rel, 1e-6);
+}
+
+TEST_F(IkObjectiveTest, RejectsBadInput) {
+  IkWeights no_saturation;
+  no_saturation.angular_momentum_saturation = 0;
+  EXPECT_THROW(IkObjective(model, space, no_saturation), std::invalid_argument);
+  IkWeights bad;
+  bad.com = -1;
+  EXPECT_THROW(IkObjective(model, space, bad), std::invalid_argument);
+  PoseSpace wrong = space;
+  wrong.joint_names[0] = "no_such_joint";
+  EXPECT_THROW(IkObjective(model, wrong, IkWeights{}), std::invalid_argument);
+  IkObjective objective(model, space, IkWeights{});
+  IkTargets t;
+  t.dt = 0;
+  EXPECT_THROW(objective.set_frame(t, VectorXd::Zero(model.nq())), std::invalid_argument);
+  t.dt = 0.01;
+  EXPECT_THROW(objective.set_frame(t, VectorXd::Zero(3)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace forcecap

@@ -1,0 +1,272 @@
+#include "recon/momenta/com_vertical.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "tests/recon/alloc_counter.h"
+
+namespace forcecap {
+namespace {
+
+constexpr double kMass = 70.0;
+constexpr double kG = 9.81;
+constexpr double kC0 = 1.0;
+
+// the filter without leaks, off-board hold or innovation gate: Eq. 2 and the paper's
+// zero-velocity rule alone, which the analytic trajectories below test exactly
+ComVerticalParams pure() {
+  ComVerticalParams p;
+  p.velocity_leak_s = 0;
+  p.height_leak_s = 0;
+  p.off_boards_hold = false;
+  p.zero_velocity_gate = 0;
+  return p;
+}
+
+// c_z(t) = c0 - A (1 - cos(w t)): the frame's force is the exact mean of m (g + c_z'') over the
+// frame it is integrated across, plus 0.8 N white noise (the measured sample-to-sample noise)
+double bounce_rmse(const ComVerticalParams& p, double amp, double w, std::uint64_t seed,
+                   double* max_err) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.8);
+  ComVertical f(p, kMass, kC0);
+  const double h = p.dt;
+  double se = 0;
+  *max_err = 0;
+  const int n = 400;
+  for (int k = 0; k < n; ++k) {
+    const double t0 = k * h, t1 = t0 + h;
+    // mean of c'' over [t0, t1] = (c'(t1) - c'(t0)) / h, c' = -A w sin(w t)
+    const double mean_acc = (-amp * w * std::sin(w * t1) + amp * w * std::sin(w * t0)) / h;
+    f.step(kMass * (kG + mean_acc) + noise(rng));
+    const double err = f.state().c - (kC0 - amp * (1 - std::cos(w * t1)));
+    se += err * err;
+    *max_err = std::max(*max_err, std::abs(err));
+  }
+  return std::sqrt(se / n);
+}
+
+TEST(ComVertical, TracksAnAnalyticBounce) {
+  // 10 cm amplitude, 0.5 Hz, two periods (4 s): peak acceleration 0.99 m/s^2, peak speed
+  // 0.31 m/s. The acceleration crosses the still band in 32 ms, under the hold time, so the decay
+  // never acts and the error is the double-integrated force noise.
+  const double amp = 0.10, w = 2 * M_PI * 0.5;
+  double worst_rmse = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    double max_err = 0;
+    const double rmse = bounce_rmse(pure(), amp, w, seed, &max_err);
+    ComVerticalParams off = pure();
+    off.decay = false;
+    double max_off = 0;
+    EXPECT_DOUBLE_EQ(bounce_rmse(off, amp, w, seed, &max_off), rmse) << "decay acted mid-motion";
+    worst_rmse = std::max(worst_rmse, rmse);
+  }
+  std::printf("bounce, 20 seeds: worst RMSE %.2f mm\n", worst_rmse * 1e3);
+  EXPECT_LT(worst_rmse, 0.010);
+}
+
+// drift of the height after 10 s at rest with a constant force bias
+double bias_drift(bool decay, double bias_n) {
+  ComVerticalParams p = pure();
+  p.decay = decay;
+  ComVertical f(p, kMass, kC0);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.8);
+  for (int k = 0; k < 1000; ++k) f.step(kMass * kG + bias_n + noise(rng));
+  return std::abs(f.state().c - kC0);
+}
+
+TEST(ComVertical, DecayBoundsTheDriftOfAForceBias) {
+  // a 2 N bias (0.029 m/s^2, inside the still band): without decay 0.5 a t^2 = 1.43 m in 10 s
+  const double on = bias_drift(true, 2.0), off = bias_drift(false, 2.0);
+  std::printf("2 N bias, 10 s: drift %.2f mm with decay, %.0f mm without\n", on * 1e3, off * 1e3);
+  EXPECT_NEAR(off, 0.5 * (2.0 / kMass) * 10.0 * 10.0, 0.05);
+  // with decay the velocity is reset every frame, so the height creeps by about bias / m * dt^2 / 2
+  // per frame, 1.5 mm, plus the frames the noise lifts |a| over the still band
+  EXPECT_LT(on, 0.008);
+  EXPECT_GT(off, 100 * on);
+}
+
+TEST(ComVertical, StaysPutAtRest) {
+  ComVertical f({}, kMass, kC0);
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> noise(0.0, 0.8);
+  double worst = 0;
+  for (int k = 0; k < 6000; ++k) {
+    f.step(kMass * kG + noise(rng));
+    worst = std::max(worst, std::abs(f.state().c - kC0));
+  }
+  std::printf("60 s at rest: worst height error %.3f mm\n", worst * 1e3);
+  EXPECT_LT(worst, 0.002);
+  EXPECT_TRUE(f.state().decaying);
+  EXPECT_LT(std::abs(f.state().v), 1e-4);
+}
+
+TEST(ComVertical, FreeFallIsExactWithoutDecay) {
+  // no board force: c'' = -g exactly, and the filter reproduces c0 - g t^2 / 2
+  ComVertical f(pure(), kMass, kC0);
+  for (int k = 0; k < 30; ++k) f.step(0.0);
+  const double t = 0.30;
+  EXPECT_NEAR(f.state().c, kC0 - 0.5 * kG * t * t, 1e-12);
+  EXPECT_NEAR(f.state().v, -kG * t, 1e-12);
+  EXPECT_FALSE(f.state().decaying);
+}
+
+TEST(ComVertical, LeaksBoundTheDriftOfABiasAtTheirSteadyState) {
+  // with the decay off, a constant bias b reaches v = b tau_v and c - c0 = b tau_v tau_h (the
+  // steady state of the two first-order leaks); without leaks it grows as b t^2 / 2
+  ComVerticalParams p;
+  p.decay = false;
+  ComVertical f(p, kMass, kC0);
+  const double bias_n = 2.0, b = bias_n / kMass;
+  for (int k = 0; k < 6000; ++k) f.step(kMass * kG + bias_n);
+  const double expect = b * p.velocity_leak_s * p.height_leak_s;
+  std::printf("2 N bias, 60 s, leaks %.1f s / %.1f s: offset %.2f mm, steady state %.2f mm\n",
+              p.velocity_leak_s, p.height_leak_s, (f.state().c - kC0) * 1e3, expect * 1e3);
+  // the discrete leaks differ from the continuous ones by O(dt / tau), 1 % here
+  EXPECT_NEAR(f.state().c - kC0, expect, 0.03 * expect);
+  EXPECT_NEAR(f.state().v, b * p.velocity_leak_s, 0.03 * b * p.velocity_leak_s);
+}
+
+TEST(ComVertical, ZeroVelocityUpdateLeavesTheHeight) {
+  // 0.2 s at 1 m/s^2 up, then zero acceleration: the body coasts at 0.2 m/s, the stillness rule
+  // fires 0.05 s later and stops the velocity, but the height must not jump in that frame (a full
+  // Kalman update would move it by cov(c, v) / var(v) * v)
+  ComVertical f(pure(), kMass, kC0);
+  for (int k = 0; k < 20; ++k) f.step(kMass * (kG + 1.0));
+  const double v_coast = f.state().v;
+  EXPECT_NEAR(v_coast, 0.2, 1e-9);
+  double prev = f.state().c;
+  bool fired = false;
+  for (int k = 0; k < 20 && !fired; ++k) {
+    f.step(kMass * kG);
+    fired = f.state().decaying;
+    // each frame moves the height by at most the coasting speed times the frame
+    EXPECT_LE(std::abs(f.state().c - prev), v_coast * 0.01 + 1e-12) << k;
+    EXPECT_GE(f.state().c - prev, -1e-12) << k;
+    prev = f.state().c;
+  }
+  EXPECT_TRUE(fired);
+  EXPECT_LT(std::abs(f.state().v), 0.01 * v_coast);
+}
+
+TEST(ComVertical, GateRefusesAStillnessAtSpeedButNotADrift) {
+  // the coast of the test above: 0.2 m/s against a velocity SD of a few mm/s is a motion at
+  // constant speed (a squat's peak speed), not a stillness; 2 mm/s of drift is within the gate
+  ComVerticalParams p = pure();
+  p.zero_velocity_gate = 3;
+  for (const double accel : {1.0, 0.01}) {
+    ComVertical f(p, kMass, kC0);
+    for (int k = 0; k < 20; ++k) f.step(kMass * (kG + accel));
+    const double v_coast = f.state().v;
+    bool fired = false, gated = false;
+    for (int k = 0; k < 20; ++k) {
+      f.step(kMass * kG);
+      fired = fired || f.state().decaying;
+      gated = gated || f.state().gated;
+    }
+    const double sd = std::sqrt(f.state().cov(1, 1));
+    std::printf("coast %.3f m/s, velocity SD %.4f m/s: %s\n", v_coast, sd, fired ? "stopped" : "refused");
+    if (accel > 0.5) {
+      EXPECT_TRUE(gated);
+      EXPECT_FALSE(fired);
+      EXPECT_NEAR(f.state().v, v_coast, 1e-9);
+    } else {
+      EXPECT_TRUE(fired);
+      EXPECT_LT(std::abs(f.state().v), 0.01 * v_coast);
+    }
+  }
+}
+
+TEST(ComVertical, ReportingGapIsNoStillness) {
+  // a body coasting at 0.2 m/s whose boards fall silent: the held total gives zero acceleration,
+  // which must neither start nor continue a stillness while the gap lasts
+  ComVertical f(pure(), kMass, kC0);
+  for (int k = 0; k < 20; ++k) f.step(kMass * (kG + 1.0));
+  for (int k = 1; k <= 30; ++k) {
+    f.step(kMass * kG, k);
+    EXPECT_FALSE(f.state().decaying) << k;
+  }
+  EXPECT_NEAR(f.state().v, 0.2, 1e-9);
+  // once the boards report again, the still input is a stillness after the hold time
+  bool fired = false;
+  for (int k = 0; k < 10; ++k) {
+    f.step(kMass * kG, 0);
+    fired = fired || f.state().decaying;
+  }
+  EXPECT_TRUE(fired);
+}
+
+TEST(ComVertical, LateCorrectionEqualsTheTrueStream) {
+  // a ramp of the force over frames 100..119 that a filter saw held at its start value, then
+  // corrected frame by frame once the ramp was known, ends where the filter that saw the ramp
+  // ends (no decay, no leaks: both are linear in the inputs)
+  ComVerticalParams p = pure();
+  p.decay = false;
+  ComVertical truth(p, kMass, kC0), held(p, kMass, kC0);
+  auto force = [](int k) { return k < 100 ? kMass * kG : kMass * kG + 3.0 * (k - 99); };
+  for (int k = 0; k < 120; ++k) {
+    truth.step(force(k));
+    held.step(k < 100 ? force(k) : force(99));
+  }
+  for (int k = 100; k < 120; ++k) held.correct((force(k) - force(99)) / kMass, 119 - k);
+  EXPECT_NEAR(held.state().v, truth.state().v, 1e-12);
+  EXPECT_NEAR(held.state().c, truth.state().c, 1e-12);
+  EXPECT_GT(std::abs(truth.state().c - kC0), 1e-3);
+}
+
+TEST(ComVertical, HoldsTheHeightWhileWeightIsOffTheBoards) {
+  // 2 s standing, 1.5 s with 40 % of the weight on the floor beside the boards, 2 s back on
+  ComVerticalParams p;
+  ComVertical f(p, kMass, kC0);
+  ComVerticalParams no_hold = p;
+  no_hold.off_boards_hold = false;
+  ComVertical g(no_hold, kMass, kC0);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.8);
+  double worst = 0, worst_g = 0;
+  bool flagged = false;
+  for (int k = 0; k < 550; ++k) {
+    const bool off = k >= 200 && k < 350;
+    const double fz = kMass * kG * (off ? 0.6 : 1.0) + noise(rng);
+    f.step(fz);
+    g.step(fz);
+    // from the rewind on (the 0.2 s before the detection fall as Eq. 2 says)
+    if (k > 200 + 21) worst = std::max(worst, std::abs(f.state().c - kC0));
+    worst_g = std::max(worst_g, std::abs(g.state().c - kC0));
+    if (off && k > 200 + 25) {
+      flagged = flagged || f.state().off_boards;
+      EXPECT_TRUE(f.state().off_boards) << k;
+    }
+  }
+  std::printf("40 %% of the weight off the boards for 1.5 s: worst %.2f mm held, %.0f mm not\n",
+              worst * 1e3, worst_g * 1e3);
+  EXPECT_TRUE(flagged);
+  // back on the boards for longer than on_boards_s: integrating again
+  EXPECT_FALSE(f.state().off_boards);
+  // the rewind takes back the 0.2 s of false fall before the detection
+  EXPECT_LT(worst, 0.005);
+  EXPECT_GT(worst_g, 0.05);
+}
+
+TEST(ComVertical, RejectsBadSettings) {
+  EXPECT_THROW(ComVertical({}, 0.0, 1.0), std::invalid_argument);
+  ComVerticalParams p;
+  p.dt = 0;
+  EXPECT_THROW(ComVertical(p, kMass, 1.0), std::invalid_argument);
+  ComVerticalParams q;
+  q.off_boards_s = kComVerticalHistory * q.dt;
+  EXPECT_THROW(ComVertical(q, kMass, 1.0), std::invalid_argument);
+}
+
+TEST(ComVertical, NoAllocationPerFrame) {
+  ComVertical f({}, kMass, kC0);
+  const long before = testing::allocation_count();
+  for (int k = 0; k < 10000; ++k) f.step(kMass * kG + std::sin(k * 0.01) * 50);
+  EXPECT_EQ(testing::allocation_count() - before, 0);
+}
+
+}  // namespace
+}  // namespace forcecap
