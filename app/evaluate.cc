@@ -9,6 +9,7 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -281,8 +282,9 @@ std::string sweep_section(const Sweep& sweep, const std::vector<ScenarioEvaluati
   return compare_table_html(rows) + plot_svg(series, plot);
 }
 
-int run_evaluate(const std::vector<std::string>& args) {
-  Settings s;
+// the options, positional suite and defaults; a return code when the command line is wrong
+std::optional<int> parse_settings(const std::vector<std::string>& args, Settings* out) {
+  Settings& s = *out;
   std::vector<std::string> positional;
   if (const auto code = parse_cli(
           "evaluate", args,
@@ -316,6 +318,73 @@ int run_evaluate(const std::vector<std::string>& args) {
   if (s.json.empty()) s.json = s.out / "evaluation.json";
   if (s.report.empty()) s.report = s.out / "report";
   if (s.jobs <= 0) s.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return std::nullopt;
+}
+
+// the sweeps a --sweep name asks for (empty for none or an unknown name)
+std::vector<Sweep> chosen_sweeps(const std::string& name) {
+  std::vector<Sweep> sweeps;
+  if (name == "noise" || name == "all") sweeps.push_back(noise_sweep());
+  if (name == "subjects" || name == "all") sweeps.push_back(subjects_sweep());
+  if (name == "board_offset" || name == "all") sweeps.push_back(board_offset_sweep());
+  return sweeps;
+}
+
+// the base run, then each sweep variant, each over the scenarios of this shard; task_sweep holds
+// each task's sweep, -1 for the base run
+void plan_tasks(const std::vector<fs::path>& files, const std::vector<Sweep>& sweeps, const Settings& s,
+                std::vector<Task>* tasks, std::vector<int>* task_sweep) {
+  for (size_t k = 0; k < files.size(); ++k) {
+    if (static_cast<int>(k % s.shards) != s.shard - 1) continue;
+    tasks->push_back({files[k], Variant{}});
+    task_sweep->push_back(-1);
+    for (size_t w = 0; w < sweeps.size(); ++w) {
+      for (const auto& v : sweeps[w].variants) {
+        tasks->push_back({files[k], v});
+        task_sweep->push_back(static_cast<int>(w));
+      }
+    }
+  }
+}
+
+// The tables on stdout, evaluation.json and the HTML report.
+void write_results(const Settings& s, const std::vector<Sweep>& sweeps,
+                   const std::vector<ScenarioEvaluation>& base,
+                   const std::vector<ScenarioEvaluation>& compared,
+                   const std::vector<std::vector<ScenarioEvaluation>>& swept) {
+  std::printf("%s", metrics_table(base).c_str());
+  ReportOptions report;
+  if (s.compare) {
+    const auto rows = compare_rows(compared);
+    std::printf("\nmethods side by side (best marked *):\n%s", compare_table(rows).c_str());
+    report.extra_sections.push_back({"Methods side by side", compare_table_html(rows)});
+    // the paper's Fig. 7: the camera alone against the camera with the boards, per scenario
+    std::vector<ScenarioEvaluation> camera;
+    for (const auto& ev : compared) {
+      if (ev.method == "kinect" || ev.method == kKinectAlone) camera.push_back(ev);
+    }
+    std::printf("\nKinect with boards (kinect) vs Kinect alone (kinect_alone), per scenario:\n%s",
+                metrics_table(camera).c_str());
+    report.extra_sections.push_back({"Kinect alone vs Kinect with boards (Fig. 7)", metrics_table_html(camera)});
+  }
+  for (size_t w = 0; w < sweeps.size(); ++w) {
+    std::printf("\nsweep %s:\n%s", sweeps[w].name.c_str(), compare_table(compare_rows(swept[w])).c_str());
+    report.extra_sections.push_back({"Sweep: " + sweeps[w].name, sweep_section(sweeps[w], swept[w])});
+  }
+  std::vector<ScenarioEvaluation> all = s.compare ? compared : base;
+  for (const auto& sw : swept) all.insert(all.end(), sw.begin(), sw.end());
+  write_evaluation_json(s.json, all);
+  std::printf("\nscores: %s\n", s.json.string().c_str());
+  if (s.write_html) {
+    const ReportResult written = write_report(s.report, base, report);
+    for (const auto& w : written.warnings) std::fprintf(stderr, "report: %s\n", w.c_str());
+    std::printf("report: %s\n", written.index.string().c_str());
+  }
+}
+
+int run_evaluate(const std::vector<std::string>& args) {
+  Settings s;
+  if (const auto code = parse_settings(args, &s)) return *code;
   if (s.method != kKinectAlone) parse_method(s.method);  // reject a bad method before any work
 
   std::vector<fs::path> files = list_suite(s.suite);
@@ -324,28 +393,13 @@ int run_evaluate(const std::vector<std::string>& args) {
   for (const auto& f : files) load_scenario(f);
   const TrainedModels models = load_trained_models(s.models);
 
-  std::vector<Sweep> sweeps;
-  if (s.sweep == "noise" || s.sweep == "all") sweeps.push_back(noise_sweep());
-  if (s.sweep == "subjects" || s.sweep == "all") sweeps.push_back(subjects_sweep());
-  if (s.sweep == "board_offset" || s.sweep == "all") sweeps.push_back(board_offset_sweep());
+  const std::vector<Sweep> sweeps = chosen_sweeps(s.sweep);
   if (!s.sweep.empty() && sweeps.empty()) {
     return usage_error("evaluate", "unknown sweep '" + s.sweep + "' (noise, subjects, board_offset, all)");
   }
-
-  // the base run, then each sweep variant, each over the scenarios of this shard
   std::vector<Task> tasks;
-  std::vector<int> task_sweep;  // -1 for the base run
-  for (size_t k = 0; k < files.size(); ++k) {
-    if (static_cast<int>(k % s.shards) != s.shard - 1) continue;
-    tasks.push_back({files[k], Variant{}});
-    task_sweep.push_back(-1);
-    for (size_t w = 0; w < sweeps.size(); ++w) {
-      for (const auto& v : sweeps[w].variants) {
-        tasks.push_back({files[k], v});
-        task_sweep.push_back(static_cast<int>(w));
-      }
-    }
-  }
+  std::vector<int> task_sweep;
+  plan_tasks(files, sweeps, s, &tasks, &task_sweep);
   if (tasks.empty()) return usage_error("evaluate", "shard " + std::to_string(s.shard) + "/" +
                                                         std::to_string(s.shards) + " holds no scenario");
   std::vector<std::string> methods = {s.method};
@@ -382,35 +436,7 @@ int run_evaluate(const std::vector<std::string>& args) {
     std::fprintf(stderr, "evaluate: every scenario failed\n");
     return 1;
   }
-
-  std::printf("%s", metrics_table(base).c_str());
-  ReportOptions report;
-  if (s.compare) {
-    const auto rows = compare_rows(compared);
-    std::printf("\nmethods side by side (best marked *):\n%s", compare_table(rows).c_str());
-    report.extra_sections.push_back({"Methods side by side", compare_table_html(rows)});
-    // the paper's Fig. 7: the camera alone against the camera with the boards, per scenario
-    std::vector<ScenarioEvaluation> camera;
-    for (const auto& ev : compared) {
-      if (ev.method == "kinect" || ev.method == kKinectAlone) camera.push_back(ev);
-    }
-    std::printf("\nKinect with boards (kinect) vs Kinect alone (kinect_alone), per scenario:\n%s",
-                metrics_table(camera).c_str());
-    report.extra_sections.push_back({"Kinect alone vs Kinect with boards (Fig. 7)", metrics_table_html(camera)});
-  }
-  for (size_t w = 0; w < sweeps.size(); ++w) {
-    std::printf("\nsweep %s:\n%s", sweeps[w].name.c_str(), compare_table(compare_rows(swept[w])).c_str());
-    report.extra_sections.push_back({"Sweep: " + sweeps[w].name, sweep_section(sweeps[w], swept[w])});
-  }
-  std::vector<ScenarioEvaluation> all = s.compare ? compared : base;
-  for (const auto& sw : swept) all.insert(all.end(), sw.begin(), sw.end());
-  write_evaluation_json(s.json, all);
-  std::printf("\nscores: %s\n", s.json.string().c_str());
-  if (s.write_html) {
-    const ReportResult written = write_report(s.report, base, report);
-    for (const auto& w : written.warnings) std::fprintf(stderr, "report: %s\n", w.c_str());
-    std::printf("report: %s\n", written.index.string().c_str());
-  }
+  write_results(s, sweeps, base, compared, swept);
   if (failures > 0) {
     std::fprintf(stderr, "evaluate: %d scenario run(s) failed (see above)\n", failures);
     return 1;

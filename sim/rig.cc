@@ -62,44 +62,33 @@ void seat_reference(const mjModel* m, ReferenceMotion* reference) {
   for (Eigen::VectorXd& q : reference->qpos) q(2) += lift;
 }
 
-}  // namespace
+// ids of everything the loop reads
+struct RigIds {
+  int pelvis = -1;
+  std::array<int, 2> move_site{}, foot_site{}, foot_geom{}, accel_adr{}, gyro_adr{};
+  std::array<int, kNumSkeletonJoints> kin_site{};
+};
 
-Session simulate_scenario(const Scenario& scenario, const SimulateOptions& options) {
-  if (!(options.truth_rate_hz > 0)) throw std::invalid_argument("truth rate must be > 0");
-  const Humanoid humanoid = make_humanoid(scenario.subject);
-  ReferenceMotion reference = make_reference(scenario, humanoid);
-  const ModelPtr model = compile_mjcf(scene_mjcf(humanoid, scenario));
-  const mjModel* m = model.get();
-  seat_reference(m, &reference);
-  TrackingController controller(m, humanoid, reference);
-  const BoardStaticsModel statics = make_board_statics(m, scenario.boards);
-  SensorRig sensors(scenario.sensors, scenario.camera, scenario.seed);
-
-  // ids of everything the loop reads
-  const int pelvis = require(m, mjOBJ_BODY, "pelvis");
-  const std::array<int, 2> move_site = {require(m, mjOBJ_SITE, "lhand_move"),
-                                        require(m, mjOBJ_SITE, "rhand_move")};
-  const std::array<int, 2> foot_site = {require(m, mjOBJ_SITE, "lfoot"), require(m, mjOBJ_SITE, "rfoot")};
-  const std::array<int, 2> foot_geom = {require(m, mjOBJ_GEOM, "lfoot_geom"),
-                                        require(m, mjOBJ_GEOM, "rfoot_geom")};
-  std::array<int, 2> accel_adr{}, gyro_adr{};
+RigIds find_ids(const mjModel* m) {
+  RigIds ids;
+  ids.pelvis = require(m, mjOBJ_BODY, "pelvis");
+  ids.move_site = {require(m, mjOBJ_SITE, "lhand_move"), require(m, mjOBJ_SITE, "rhand_move")};
+  ids.foot_site = {require(m, mjOBJ_SITE, "lfoot"), require(m, mjOBJ_SITE, "rfoot")};
+  ids.foot_geom = {require(m, mjOBJ_GEOM, "lfoot_geom"), require(m, mjOBJ_GEOM, "rfoot_geom")};
   const std::array<const char*, 2> hands = {"lhand", "rhand"};
   for (int h = 0; h < 2; ++h) {
-    accel_adr[h] = m->sensor_adr[require(m, mjOBJ_SENSOR, std::string(hands[h]) + "_accel")];
-    gyro_adr[h] = m->sensor_adr[require(m, mjOBJ_SENSOR, std::string(hands[h]) + "_gyro")];
+    ids.accel_adr[h] = m->sensor_adr[require(m, mjOBJ_SENSOR, std::string(hands[h]) + "_accel")];
+    ids.gyro_adr[h] = m->sensor_adr[require(m, mjOBJ_SENSOR, std::string(hands[h]) + "_gyro")];
   }
-  std::array<int, kNumSkeletonJoints> kin_site{};
   for (int j = 0; j < kNumSkeletonJoints; ++j) {
-    kin_site[j] = require(m, mjOBJ_SITE, std::string("kin_") + skeleton_joint_names()[j]);
+    ids.kin_site[j] = require(m, mjOBJ_SITE, std::string("kin_") + skeleton_joint_names()[j]);
   }
-  const double mass = m->body_subtreemass[pelvis];
-  const double weight = mass * kGravity;
-  const double h = m->opt.timestep;
-  const Eigen::Vector3d gravity(0, 0, -kGravity);
+  return ids;
+}
 
-  // session metadata
-  Session session;
-  SessionMeta& meta = session.meta;
+// the session's metadata: source, subject, boards, devices and their rates
+SessionMeta session_meta(const Scenario& scenario, const Humanoid& humanoid) {
+  SessionMeta meta;
   meta.source = "sim";
   meta.subject = scenario.subject;
   meta.boards = scenario.boards;
@@ -115,19 +104,18 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
   meta.scenario = scenario.name;
   meta.seed = scenario.seed;
   meta.qpos_names = qpos_names(humanoid);
+  return meta;
+}
 
-  // initial state: the reference's first frame, at rest on the boards
-  DataPtr data(mj_makeData(m));
-  mjData* d = data.get();
-  {
-    Eigen::VectorXd q0(m->nq), v0(m->nv);
-    controller.reference_state(0.0, q0, v0);
-    std::copy(q0.data(), q0.data() + m->nq, d->qpos);
-    std::copy(v0.data(), v0.data() + m->nv, d->qvel);
-  }
-  // settle onto the boards before the clock starts, holding the first frame, so that the session
-  // does not begin with the drop into the contacts' equilibrium depth
-  for (int k = 0; k < static_cast<int>(kSettleS / h); ++k) {
+// the reference's first frame, at rest on the boards: settled before the clock starts, holding
+// the first frame, so that the session does not begin with the drop into the contacts'
+// equilibrium depth
+void settle(const mjModel* m, mjData* d, TrackingController& controller) {
+  Eigen::VectorXd q0(m->nq), v0(m->nv);
+  controller.reference_state(0.0, q0, v0);
+  std::copy(q0.data(), q0.data() + m->nq, d->qpos);
+  std::copy(v0.data(), v0.data() + m->nv, d->qvel);
+  for (int k = 0; k < static_cast<int>(kSettleS / m->opt.timestep); ++k) {
     d->time = 0;
     mj_step1(m, d);
     controller.step(m, d);
@@ -135,6 +123,87 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
   }
   d->time = 0;
   mj_forward(m, d);
+}
+
+// the ideal device signals of the current step
+void observe_devices(const mjData* d, const RigIds& ids, const std::array<BoardReading, kNumBoards>& reading,
+                     double t, IdealSensorFrame* frame) {
+  frame->t = t;
+  for (int b = 0; b < kNumBoards; ++b) frame->corner_load[b] = reading[b].corners;
+  for (int s = 0; s < 2; ++s) {
+    frame->move_pos[s] = vec3(d->site_xpos + 3 * ids.move_site[s]);
+    frame->imu_accel[s] = vec3(d->sensordata + ids.accel_adr[s]);
+    frame->imu_gyro[s] = vec3(d->sensordata + ids.gyro_adr[s]);
+  }
+  for (int j = 0; j < kNumSkeletonJoints; ++j) frame->skeleton[j] = vec3(d->site_xpos + 3 * ids.kin_site[j]);
+}
+
+// foot slide: a loaded foot stays where it landed
+struct SlideCheck {
+  std::array<bool, 2> loaded{{false, false}};
+  std::array<Eigen::Vector2d, 2> anchor;
+
+  void step(const mjModel* m, const mjData* d, const RigIds& ids, double t, PhysicsChecks* checks) {
+    for (int f = 0; f < 2; ++f) {
+      double load = 0;
+      for (int i = 0; i < d->ncon; ++i) {
+        const mjContact& con = d->contact[i];
+        if (con.geom1 == ids.foot_geom[f] || con.geom2 == ids.foot_geom[f]) {
+          load += contact_force_on_geom(m, d, i, ids.foot_geom[f]).z();
+        }
+      }
+      const Eigen::Vector2d at = vec3(d->site_xpos + 3 * ids.foot_site[f]).head<2>();
+      if (load <= kContactLoadN) {
+        loaded[f] = false;
+      } else if (!loaded[f]) {
+        loaded[f] = true;
+        anchor[f] = at;
+      } else if (!checks->foot_slid && (at - anchor[f]).norm() > kSlideLimitM) {
+        checks->foot_slid = true;
+        checks->failure = std::string(f == 0 ? "left" : "right") + " foot slid " +
+                          format_time(100 * (at - anchor[f]).norm()) + " cm at t = " + format_time(t) + " s";
+      }
+    }
+  }
+};
+
+// fall: pelvis low or trunk tipped over; true (and the failure recorded) when it fell
+bool fell(const mjData* d, int pelvis, double standing_pelvis, double t, PhysicsChecks* checks) {
+  const double pelvis_height = d->xpos[3 * pelvis + 2] - kBoardSurfaceHeight;
+  const double tilt = std::acos(std::clamp(d->xmat[9 * pelvis + 8], -1.0, 1.0));
+  if (!(pelvis_height < kFallHeightFraction * standing_pelvis || tilt > kFallTiltRad)) return false;
+  checks->fell = true;
+  const std::string what = tilt > kFallTiltRad ? "trunk tilted " + format_time(tilt * 180 / M_PI) + " deg"
+                                               : "pelvis dropped to " + format_time(pelvis_height) + " m";
+  checks->failure = (checks->failure.empty() ? "" : checks->failure + "; ") + "fell: " + what +
+                    " at t = " + format_time(t) + " s";
+  return true;
+}
+
+}  // namespace
+
+Session simulate_scenario(const Scenario& scenario, const SimulateOptions& options) {
+  if (!(options.truth_rate_hz > 0)) throw std::invalid_argument("truth rate must be > 0");
+  const Humanoid humanoid = make_humanoid(scenario.subject);
+  ReferenceMotion reference = make_reference(scenario, humanoid);
+  const ModelPtr model = compile_mjcf(scene_mjcf(humanoid, scenario));
+  const mjModel* m = model.get();
+  seat_reference(m, &reference);
+  TrackingController controller(m, humanoid, reference);
+  const BoardStaticsModel statics = make_board_statics(m, scenario.boards);
+  SensorRig sensors(scenario.sensors, scenario.camera, scenario.seed);
+  const RigIds ids = find_ids(m);
+  const int pelvis = ids.pelvis;
+  const double mass = m->body_subtreemass[pelvis];
+  const double weight = mass * kGravity;
+  const double h = m->opt.timestep;
+  const Eigen::Vector3d gravity(0, 0, -kGravity);
+
+  Session session;
+  session.meta = session_meta(scenario, humanoid);
+  DataPtr data(mj_makeData(m));
+  mjData* d = data.get();
+  settle(m, d, controller);
   const double standing_pelvis = d->xpos[3 * pelvis + 2] - kBoardSurfaceHeight;
 
   const long long steps = std::llround(scenario.duration() / h);
@@ -147,12 +216,11 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
   ContactWrench prev_wrench;
   double newton_sq = 0, euler_sq = 0;
   long long residual_steps = 0;
-  std::array<bool, 2> foot_loaded{{false, false}};
-  std::array<Eigen::Vector2d, 2> foot_anchor;
+  SlideCheck slide;
   std::array<BoardReading, kNumBoards> reading;
   IdealSensorFrame frame;
   Eigen::VectorXd qpos_now(m->nq);
-  PhysicsChecks& checks = meta.physics;
+  PhysicsChecks& checks = session.meta.physics;
 
   for (long long k = 0; k <= steps; ++k) {
     // positions and velocities of state k
@@ -183,16 +251,7 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
     prev_l = l;
     prev_wrench = tree_contact_wrench(m, d, pelvis, com);
     read_boards(statics, m, d, &reading);
-
-    // the devices
-    frame.t = t;
-    for (int b = 0; b < kNumBoards; ++b) frame.corner_load[b] = reading[b].corners;
-    for (int s = 0; s < 2; ++s) {
-      frame.move_pos[s] = vec3(d->site_xpos + 3 * move_site[s]);
-      frame.imu_accel[s] = vec3(d->sensordata + accel_adr[s]);
-      frame.imu_gyro[s] = vec3(d->sensordata + gyro_adr[s]);
-    }
-    for (int j = 0; j < kNumSkeletonJoints; ++j) frame.skeleton[j] = vec3(d->site_xpos + 3 * kin_site[j]);
+    observe_devices(d, ids, reading, t, &frame);
     sensors.observe(frame, &session);
 
     // ground truth
@@ -205,48 +264,16 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
       r.l = l;
       r.lhand = frame.move_pos[0];
       r.rhand = frame.move_pos[1];
-      r.lfoot = vec3(d->site_xpos + 3 * foot_site[0]);
-      r.rfoot = vec3(d->site_xpos + 3 * foot_site[1]);
+      r.lfoot = vec3(d->site_xpos + 3 * ids.foot_site[0]);
+      r.rfoot = vec3(d->site_xpos + 3 * ids.foot_site[1]);
       r.lgrf = reading[0].force;
       r.rgrf = reading[1].force;
       r.lcontact = reading[0].vertical > kContactLoadN;
       r.rcontact = reading[1].vertical > kContactLoadN;
       session.truth.push_back(std::move(r));
     }
-
-    // foot slide: a loaded foot stays where it landed
-    for (int f = 0; f < 2; ++f) {
-      double load = 0;
-      for (int i = 0; i < d->ncon; ++i) {
-        const mjContact& con = d->contact[i];
-        if (con.geom1 == foot_geom[f] || con.geom2 == foot_geom[f]) {
-          load += contact_force_on_geom(m, d, i, foot_geom[f]).z();
-        }
-      }
-      const Eigen::Vector2d at = vec3(d->site_xpos + 3 * foot_site[f]).head<2>();
-      if (load <= kContactLoadN) {
-        foot_loaded[f] = false;
-      } else if (!foot_loaded[f]) {
-        foot_loaded[f] = true;
-        foot_anchor[f] = at;
-      } else if (!checks.foot_slid && (at - foot_anchor[f]).norm() > kSlideLimitM) {
-        checks.foot_slid = true;
-        checks.failure = std::string(f == 0 ? "left" : "right") + " foot slid " +
-                         format_time(100 * (at - foot_anchor[f]).norm()) + " cm at t = " + format_time(t) + " s";
-      }
-    }
-
-    // fall: pelvis low or trunk tipped over
-    const double pelvis_height = d->xpos[3 * pelvis + 2] - kBoardSurfaceHeight;
-    const double tilt = std::acos(std::clamp(d->xmat[9 * pelvis + 8], -1.0, 1.0));
-    if (pelvis_height < kFallHeightFraction * standing_pelvis || tilt > kFallTiltRad) {
-      checks.fell = true;
-      const std::string what = tilt > kFallTiltRad ? "trunk tilted " + format_time(tilt * 180 / M_PI) + " deg"
-                                                   : "pelvis dropped to " + format_time(pelvis_height) + " m";
-      checks.failure = (checks.failure.empty() ? "" : checks.failure + "; ") + "fell: " + what +
-                       " at t = " + format_time(t) + " s";
-      break;
-    }
+    slide.step(m, d, ids, t, &checks);
+    if (fell(d, pelvis, standing_pelvis, t, &checks)) break;
     if (options.progress && k % progress_stride == 0) options.progress(static_cast<double>(k) / steps);
   }
   sensors.finish(&session);
