@@ -10,20 +10,12 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/recon/contract/contract_test_util.h"
+
 namespace forcecap {
 namespace {
 
-// Runs fn and returns the SessionError it throws; fails the test if it throws nothing.
-template <typename Fn>
-SessionError error_of(Fn&& fn) {
-  try {
-    fn();
-  } catch (const SessionError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "no SessionError thrown";
-  return SessionError("", -1, "");
-}
+using contract_test::error_of;
 
 double parse_back(const std::string& s) {
   double v = 0;
