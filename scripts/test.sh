@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
-# The test job: install, build, run every test (unit, regression, install), then the unit tests
-# again under AddressSanitizer + UndefinedBehaviorSanitizer, then each fuzzer for a bounded time.
+# The test job: install, check the house (file and function lengths), build, run every test (unit,
+# regression, install, scripts), then the unit tests again under AddressSanitizer +
+# UndefinedBehaviorSanitizer, then each fuzzer for a bounded time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$(date +%s)
 bash scripts/install-deps.sh
+# the house: no source file over 800 lines, no function over 120 (scripts/check_house.py)
+python3 scripts/check_house.py
 bash scripts/build.sh release
 (cd build && ctest --output-on-failure -j "$(nproc)")
 # the report as a person sees it: a short evaluation, opened in headless Chromium

@@ -26,6 +26,10 @@ foreach(area recon sim hw app)
 endforeach()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
+# scripts/check_house.py on fixture trees: fails naming a long function and a long file, passes a clean tree
+add_test(NAME scripts.check_house COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_house_test.sh)
+set_tests_properties(scripts.check_house PROPERTIES LABELS scripts)
+
 # cmake --install and find_package(forcecap) from another project
 add_test(NAME install.find_package
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-check)

@@ -1,0 +1,249 @@
+#!/usr/bin/env python3
+"""Keeps the house: no source file over 800 lines, no function over 120 lines.
+
+Usage: check_house.py [ROOT]   (ROOT defaults to the repository this script is in)
+
+Scans the .h and .cc files under ROOT/{recon,sim,hw,app,bench} (tests/ is not scanned) and prints
+one line per violation, "path:line: what", then exits 1; exits 0 when there is none.
+
+A file's length is its number of lines. A function's length is the number of lines from its
+opening brace to its closing brace. Functions are found by matching braces at namespace and class
+scope after comments, string and character literals and preprocessor lines are blanked out; a
+lambda is part of the function it is written in, and a lambda at namespace scope counts as a
+function of its own.
+"""
+import os
+import re
+import sys
+
+MAX_FILE_LINES = 800
+MAX_FUNCTION_LINES = 120
+AREAS = ("recon", "sim", "hw", "app", "bench")
+CLASS_KEYWORDS = re.compile(r"\b(class|struct|union|enum)\b")
+AFTER_PARAMS = {"const", "noexcept", "override", "final", "mutable", "volatile", "try"}
+
+
+def blank(text):
+    """text with comments, literals and preprocessor lines replaced by spaces (newlines kept)."""
+    out = []
+    i, n = 0, len(text)
+    line_start = True
+    while i < n:
+        c = text[i]
+        if line_start and c == "#":
+            # a preprocessor line, with its backslash continuations
+            while i < n and not (text[i] == "\n" and text[i - 1] != "\\"):
+                out.append("\n" if text[i] == "\n" else " ")
+                i += 1
+            continue
+        if c == "/" and text.startswith("//", i):
+            while i < n and text[i] != "\n":
+                out.append(" ")
+                i += 1
+            continue
+        if c == "/" and text.startswith("/*", i):
+            end = text.find("*/", i + 2)
+            end = n if end < 0 else end + 2
+            out.extend("\n" if ch == "\n" else " " for ch in text[i:end])
+            i = end
+            continue
+        m = re.match(r'(?:u8|[uUL])?R"([^()\\ ]{0,16})\(', text[i:i + 24]) if c in 'uULR' else None
+        if m and (i == 0 or not (text[i - 1].isalnum() or text[i - 1] == "_")):
+            close = ")" + m.group(1) + '"'
+            end = text.find(close, i + m.end())
+            end = n if end < 0 else end + len(close)
+            out.extend("\n" if ch == "\n" else " " for ch in text[i:end])
+            out[-1:] = ['"']  # keep one quote so the header text stays a token apart
+            i = end
+            continue
+        if c in "\"'":
+            if c == "'" and i > 0 and text[i - 1].isalnum():
+                out.append(" ")  # a digit separator (1'000), not a character literal
+                i += 1
+                continue
+            j = i + 1
+            while j < n and text[j] != c and text[j] != "\n":
+                j += 2 if text[j] == "\\" else 1
+            out.append(c)
+            out.extend(" " for _ in range(i + 1, min(j, n)))
+            if j < n and text[j] == c:
+                out.append(c)
+                j += 1
+            i = j
+            continue
+        out.append(c)
+        line_start = c == "\n" or (line_start and c in " \t")
+        i += 1
+    return "".join(out)
+
+
+def strip_template(header):
+    """header without a leading template <...> parameter list."""
+    h = header.lstrip()
+    while h.startswith("template"):
+        k = h.find("<")
+        if k < 0:
+            return h
+        depth = 0
+        for j in range(k, len(h)):
+            if h[j] == "<":
+                depth += 1
+            elif h[j] == ">":
+                depth -= 1
+                if depth == 0:
+                    h = h[j + 1:].lstrip()
+                    break
+        else:
+            return h
+    return h
+
+
+def classify(header):
+    """What a '{' opens, from the text before it: namespace, class, function or other."""
+    h = strip_template(re.sub(r"\s+", " ", header)).strip()
+    h = re.sub(r"^(public|protected|private)\s*:\s*", "", h)
+    if re.match(r"^(inline )?namespace\b", h) or re.match(r'^extern\s*"?\s*"?$', h) or h == "":
+        return "namespace" if h else "other"
+    paren = h.find("(")
+    before = h if paren < 0 else h[:paren]
+    if CLASS_KEYWORDS.search(before):
+        return "other" if re.search(r"\benum\b", before) else "class"
+    eq = re.search(r"(?<!operator)(?<![=!<>])=(?!=)", before)
+    if eq:
+        return "function" if re.search(r"\]\s*\(.*\)", h[eq.end():]) else "other"
+    if ")" in h:
+        return "function"
+    return "other"
+
+
+def function_name(header):
+    h = strip_template(re.sub(r"\s+", " ", header))
+    m = re.search(r"(operator\s*\S+?|~?[A-Za-z_][\w:~]*)\s*\(", h)
+    return m.group(1) if m else h.strip()[:40]
+
+
+def in_init_list(header):
+    """True when header is a constructor's signature followed by ':' and a member-init list."""
+    depth = 0
+    seen_params = False
+    i = 0
+    while i < len(header):
+        c = header[i]
+        if c == "(":
+            depth += 1
+        elif c == ")":
+            depth -= 1
+            if depth == 0:
+                seen_params = True
+        elif c == ":" and depth == 0 and seen_params:
+            if header.startswith("::", i):
+                i += 2
+                continue
+            return True
+        i += 1
+    return False
+
+
+def scan_functions(text):
+    """(name, header line, body lines) for each function at namespace or class scope."""
+    code = blank(text)
+    found = []
+    stack = []  # kinds of the open braces at namespace/class scope
+    header, header_line = "", None
+    line = 1
+    i, n = 0, len(code)
+    while i < n:
+        c = code[i]
+        if c == "\n":
+            line += 1
+            header += " "
+        elif c == "{":
+            if in_init_list(header) and re.search(r"[\w>]\s*$", header) and \
+                    re.search(r"(\w+)\s*$", header).group(1) not in AFTER_PARAMS:
+                # a member initialised with braces in a constructor's init list
+                depth, j = 0, i
+                while j < n:
+                    if code[j] == "{":
+                        depth += 1
+                    elif code[j] == "}":
+                        depth -= 1
+                        if depth == 0:
+                            break
+                    j += 1
+                header += code[i:j + 1]
+                line += code[i:j + 1].count("\n")
+                i = j + 1
+                continue
+            kind = classify(header)
+            if kind in ("namespace", "class"):
+                stack.append(kind)
+            else:
+                # skip to the matching brace: a function body (lambdas included) or an initializer
+                start_line, depth, j = line, 0, i
+                while j < n:
+                    if code[j] == "{":
+                        depth += 1
+                    elif code[j] == "}":
+                        depth -= 1
+                        if depth == 0:
+                            break
+                    elif code[j] == "\n":
+                        line += 1
+                    j += 1
+                if kind == "function":
+                    found.append((function_name(header), header_line or start_line,
+                                  line - start_line + 1))
+                i = j
+            header, header_line = "", None
+        elif c == "}":
+            if stack:
+                stack.pop()
+            header, header_line = "", None
+        elif c == ";":
+            header, header_line = "", None
+        else:
+            if header_line is None and not c.isspace():
+                header_line = line
+            header += c
+        i += 1
+    return found
+
+
+def check(root):
+    problems = []
+    for area in AREAS:
+        base = os.path.join(root, area)
+        for dirpath, dirnames, filenames in os.walk(base):
+            dirnames[:] = sorted(d for d in dirnames if d != "tests")
+            for name in sorted(filenames):
+                if not name.endswith((".h", ".cc")):
+                    continue
+                path = os.path.join(dirpath, name)
+                rel = os.path.relpath(path, root)
+                with open(path, encoding="utf-8", errors="replace") as f:
+                    text = f.read()
+                lines = text.count("\n") + (0 if text.endswith("\n") or not text else 1)
+                if lines > MAX_FILE_LINES:
+                    problems.append(f"{rel}:{MAX_FILE_LINES + 1}: file has {lines} lines "
+                                    f"(limit {MAX_FILE_LINES})")
+                for fname, at, length in scan_functions(text):
+                    if length > MAX_FUNCTION_LINES:
+                        problems.append(f"{rel}:{at}: function '{fname}' is {length} lines "
+                                        f"(limit {MAX_FUNCTION_LINES})")
+    return problems
+
+
+def main(argv):
+    root = argv[1] if len(argv) > 1 else os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    problems = check(root)
+    for p in problems:
+        print(p)
+    if problems:
+        print(f"check_house: {len(problems)} violation(s)", file=sys.stderr)
+        return 1
+    print("check_house: every file within 800 lines, every function within 120")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# Self-test of scripts/check_house.py on generated fixture trees: a tree with one long function
+# and one long file must fail naming both (file and line); a clean tree with the constructs the
+# scan must not mistake for long functions (brace-initialised members, lambdas, long tables, a
+# function of exactly 120 lines, a long function under tests/) must pass.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+script="$here/../../scripts/check_house.py"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "check_house_test: $*"; exit 1; }
+
+# body_lines N: N lines of statements
+body_lines() { for ((i = 0; i < $1; ++i)); do echo "  x += $i;  // { not a brace \"}\""; done; }
+
+# --- a tree with violations
+bad="$tmp/bad"
+mkdir -p "$bad/recon/ik" "$bad/sim"
+{
+  echo '// a short function, then a long one'
+  echo 'int short_one(int x) { return x; }'
+  echo 'namespace forcecap {'
+  echo 'int too_long(int x) {'
+  body_lines 130
+  echo '  return x;'
+  echo '}'
+  echo '}  // namespace forcecap'
+} > "$bad/recon/ik/long_function.cc"
+{ for ((i = 0; i < 810; ++i)); do echo "// line $i"; done; } > "$bad/sim/long_file.h"
+set +e
+out=$(python3 "$script" "$bad" 2>&1)
+rc=$?
+set -e
+[ "$rc" -ne 0 ] || fail "a tree with a long function and a long file passed"
+grep -q "^recon/ik/long_function.cc:4: function 'too_long' is 133 lines" <<< "$out" ||
+  fail "long function not named with file and line: $out"
+grep -q "^sim/long_file.h:801: file has 810 lines" <<< "$out" || fail "long file not named: $out"
+[ "$(grep -c ': function \|: file has ' <<< "$out")" -eq 2 ] || fail "expected exactly 2 findings: $out"
+
+# --- a clean tree
+good="$tmp/good"
+mkdir -p "$good/recon" "$good/app" "$good/bench" "$good/recon/tests"
+{
+  echo '#include <vector>'
+  echo '#define BLOCK(x) { x; }'
+  echo 'namespace forcecap {'
+  echo 'namespace {'
+  echo '// a table at namespace scope is not a function, however long'
+  echo 'const std::vector<int> kTable = {'
+  for ((i = 0; i < 150; ++i)); do echo "    $i,"; done
+  echo '};'
+  echo 'const auto twice = [](int x) { return 2 * x; };'
+  echo '}  // namespace'
+  echo 'struct Stage {'
+  echo '  Stage(int a, int b) : a_{a}, b_(b), v_{1, 2, 3} {'
+  body_lines 100
+  echo '  }'
+  echo '  int get() const { return a_; }'
+  echo '  int a_, b_;'
+  echo '  std::vector<int> v_;'
+  echo '};'
+  echo 'const char* text = R"(a raw { string'
+  for ((i = 0; i < 130; ++i)); do echo "  with { braces"; done
+  echo ')";'
+  echo 'int exactly_at_the_limit(int x) {'
+  body_lines 117
+  echo '  return x;'
+  echo '}'
+  echo 'int with_lambda(int x) {'
+  echo '  auto f = [&](int y) {'
+  body_lines 60
+  echo '    return y;'
+  echo '  };'
+  body_lines 50
+  echo '  return f(x);'
+  echo '}'
+  echo '}  // namespace forcecap'
+} > "$good/recon/tricky.cc"
+{
+  echo 'int under_tests(int x) {'
+  body_lines 200
+  echo '}'
+} > "$good/recon/tests/ignored.cc"
+echo 'enum class Mode { kA, kB };' > "$good/app/mode.h"
+python3 "$script" "$good" > "$tmp/good.out" 2>&1 || fail "a clean tree failed: $(cat "$tmp/good.out")"
+echo "check_house_test: passed"
