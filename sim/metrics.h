@@ -1,6 +1,7 @@
 // Scores of a reconstructed pose stream against the rig's truth (docs/metrics.md has every formula).
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,10 @@ struct Metrics {
 // size or no frame can be paired.
 Metrics score_poses(const BodyModel& body, const std::vector<TruthRecord>& truth,
                     const std::vector<PoseRecord>& poses, double max_dt_s = 0.005);
+
+// Each metric under the name a scenario's `thresholds:` gives it (com_rmse_cm_horizontal, mpjpe_cm,
+// ...; docs/metrics.md), frames left out.
+std::map<std::string, double> metric_map(const Metrics& m);
 
 // The geodesic angle between two rotations, rad.
 double rotation_angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);

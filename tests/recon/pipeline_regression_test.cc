@@ -20,20 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::map<std::string, double> metric_map(const Metrics& m) {
-  return {{"com_rmse_cm_horizontal", m.com_rmse_cm_horizontal},
-          {"com_rmse_cm_vertical", m.com_rmse_cm_vertical},
-          {"com_drift_cm_per_min", m.com_drift_cm_per_min},
-          {"linmom_rmse", m.linmom_rmse},
-          {"angmom_rmse", m.angmom_rmse},
-          {"mpjpe_cm", m.mpjpe_cm},
-          {"joint_angle_err_deg", m.joint_angle_err_deg},
-          {"hand_err_cm", m.hand_err_cm},
-          {"foot_err_cm", m.foot_err_cm},
-          {"footskate_cm_s", m.footskate_cm_s},
-          {"jitter", m.jitter}};
-}
-
 TEST(PipelineRegressionTest, CiSuiteWithinThresholds) {
   const fs::path root = FORCECAP_SOURCE_DATA_DIR;
   const TrainedModels models = load_trained_models(root / "models" / "trained");

@@ -127,5 +127,18 @@ TEST_F(MetricsTest, UnpairedOrMalformedInputIsAnError) {
   EXPECT_THROW(score_poses(body_, truth_, bad), std::invalid_argument);
 }
 
+TEST(MetricMap, NamesEveryMetricAsScenarioThresholdsDo) {
+  Metrics m;
+  m.com_rmse_cm_horizontal = 1;
+  m.mpjpe_cm = 2;
+  m.jitter = 3;
+  const std::map<std::string, double> map = metric_map(m);
+  EXPECT_EQ(map.size(), 11u);
+  EXPECT_EQ(map.at("com_rmse_cm_horizontal"), 1);
+  EXPECT_EQ(map.at("mpjpe_cm"), 2);
+  EXPECT_EQ(map.at("jitter"), 3);
+  EXPECT_EQ(map.at("footskate_cm_s"), 0);
+}
+
 }  // namespace
 }  // namespace forcecap
