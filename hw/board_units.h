@@ -1,4 +1,4 @@
-// Balance-board device units, converted here and nowhere else (FACTS.md).
+// Balance-board device units, converted here and nowhere else (docs/sensors.md).
 #pragma once
 
 #include <array>

@@ -1,4 +1,4 @@
-// Settings of the simulated sensors. Defaults come from FACTS.md (docs/sensors.md gives the
+// Settings of the simulated sensors. Defaults come from the real devices (docs/sensors.md gives the
 // sources and the models that use them).
 #pragma once
 
@@ -41,7 +41,7 @@ struct ImuConfig {
   double gyro_noise = 0.005;      // rad/s
   double accel_bias_sd = 0.1;     // m/s^2, drawn once per run
   double gyro_bias_sd = 0.01;     // rad/s, drawn once per run
-  // device resolution (FACTS.md: 10-bit accel minus 0x200, 14-bit MotionPlus gyro)
+  // device resolution (docs/sensors.md: 10-bit accel minus 0x200, 14-bit MotionPlus gyro)
   double accel_counts_per_g = 100;   // after the zero / 1 g calibration
   double gyro_slow_range_dps = 440;  // 14-bit full scale in the MotionPlus slow mode, deg/s
   double gyro_fast_range_dps = 2000; // full scale in fast mode, used above the slow range

@@ -1,6 +1,6 @@
 // Simulated sensors: turn what the physics produces at each step into the sample streams the real
 // devices give (Wii Balance Boards, Move spheres, Wiimote IMU, Kinect skeleton), with their timing,
-// noise, quantization and failures. Models and numbers: docs/sensors.md, FACTS.md.
+// noise, quantization and failures. Models, numbers and sources: docs/sensors.md.
 //
 // Every sampler takes the physics steps in time order and appends its samples, dated by the
 // simulation clock, to an output vector. Each has its own generator seeded from the run's seed,

@@ -1,5 +1,5 @@
 // Balance-board geometry: board frame <-> world, corner loads <-> total force and centre of
-// pressure (FACTS.md). Used by the rig (to make corner loads) and the reconstruction (to read them).
+// pressure (docs/sensors.md). Used by the rig (to make corner loads) and the reconstruction (to read them).
 //
 // Board frame: origin at the centre of the sensor rectangle (in plan; board_to_world keeps z, so
 // its origin maps to floor level and points on the plate carry kBoardSurfaceHeight), x to the board's

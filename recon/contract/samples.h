@@ -22,7 +22,7 @@ inline constexpr int kNumBoards = 2;
 enum Corner : int { kTR = 0, kBR = 1, kTL = 2, kBL = 3 };
 inline constexpr int kNumCorners = 4;
 
-// Sensor rectangle of a Wii Balance Board (FACTS.md): 433 mm left-right, 238 mm top-bottom.
+// Sensor rectangle of a Wii Balance Board (docs/sensors.md): 433 mm left-right, 238 mm top-bottom.
 inline constexpr double kBoardSensorSpanX = 0.433;
 inline constexpr double kBoardSensorSpanY = 0.238;
 // Outer plate size (board frame x, y) and the height of its top surface above the floor.

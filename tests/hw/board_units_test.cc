@@ -5,7 +5,7 @@
 namespace forcecap {
 namespace {
 
-// The real board's calibration from FACTS.md (WiiBrew test vector).
+// The real board's calibration (WiiBrew test vector, docs/sensors.md).
 BoardCalibrationBlock wiibrew_block() {
   const std::array<std::uint8_t, 24> bytes = {
       0x07, 0xC3, 0x3C, 0xF8, 0x04, 0x8C, 0x29, 0x6B,   // 0 kg
@@ -37,7 +37,7 @@ TEST(BoardUnits, ExtrapolatesAbove34KgAndClampsBelowZero) {
   const auto raw51 = static_cast<std::uint16_t>(cal.counts[2][kTR] + span);
   EXPECT_EQ(raw_to_kernel_units(cal, kTR, raw51), 5100);
   EXPECT_EQ(raw_to_kernel_units(cal, kTR, static_cast<std::uint16_t>(cal.counts[0][kTR] - 50)), 0);
-  // about 100 counts per kg, as FACTS.md says
+  // about 100 counts per kg, as docs/sensors.md says
   EXPECT_NEAR(span / 17.0, 100.0, 10.0);
 }
 
