@@ -1,5 +1,5 @@
 // Evaluation results of the closed loop (one scenario, one method per entry): the JSON file of
-// `forcecap evaluate --json FILE` (DESIGN.md), its reader for merging shards, and printed tables.
+// `forcecap evaluate --json FILE` (docs/metrics.md), its reader for merging shards, and printed tables.
 #pragma once
 
 #include <array>
@@ -48,7 +48,7 @@ struct MetricColumn {
   bool absolute;  // the best value is the smallest magnitude (a signed slope), not the smallest
 };
 
-// The metric columns in the order of DESIGN.md.
+// The metric columns in the order of docs/metrics.md.
 const std::vector<MetricColumn>& metric_columns();
 
 // A value as the tables print it: about three significant figures, "-" for NaN.
@@ -69,7 +69,7 @@ struct EvaluationSummary {
 // Plain means over the given scenarios (each scenario weighs the same). An empty list gives zeros.
 EvaluationSummary summarize(const std::vector<ScenarioEvaluation>& evaluations);
 
-// The evaluation file: {"scenarios": [...], "summary": {...}} with the keys of DESIGN.md plus
+// The evaluation file: {"scenarios": [...], "summary": {...}} with the keys of docs/metrics.md plus
 // method, subject, thresholds, boards and session. The summary holds the means of summarize (its
 // physics.fell is the number of scenarios that fell, its frames the total). With more than one
 // method, "summary_by_method" holds one summary per method. Non-finite numbers are written as null.

@@ -15,7 +15,7 @@ namespace forcecap {
 
 // Resampler settings.
 struct ResampleParams {
-  // Pipeline frame rate, Hz (DESIGN.md: default 100 Hz).
+  // Pipeline frame rate, Hz (default 100 Hz: docs/algorithms.md).
   double rate_hz = 100.0;
   // Averaging window w in frames: w = window_frames / rate_hz. One frame keeps the latency at one
   // frame while still using every report that falls inside the frame; 3 frames measured slightly
