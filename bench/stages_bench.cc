@@ -100,8 +100,19 @@ struct Recording {
     hands = time_ordered(session.hands);
     imu = time_ordered(session.imu);
     skeleton = time_ordered(session.skeleton);
-    const double t_end = session.truth.back().t;
+    slice_frames();
+    // T-pose calibration on the still middle of the calibration period
+    for (const ResampledFrame& f : frames) {
+      if (f.t >= 0.5 && f.t <= kCalibrationS - 0.1) standing.push_back(f);
+    }
+    cal = calibrate_tpose(calibration_params, session.meta.boards, standing);
+    stage_inputs();
+    train_small_models();
+  }
 
+  // the resampled frames, and the reports, hand, IMU and skeleton samples that belong to each
+  void slice_frames() {
+    const double t_end = session.truth.back().t;
     // resampled frames and the reports, hand, IMU and skeleton samples that belong to each
     ResampleParams rp;
     rp.rate_hz = kRateHz;
@@ -118,13 +129,9 @@ struct Recording {
       skeleton_end.push_back(s);
       if (f.t < kCalibrationS) motion_begin = boards_end.size();
     }
+  }
 
-    // T-pose calibration on the still middle of the calibration period
-    for (const ResampledFrame& f : frames) {
-      if (f.t >= 0.5 && f.t <= kCalibrationS - 0.1) standing.push_back(f);
-    }
-    cal = calibrate_tpose(calibration_params, session.meta.boards, standing);
-
+  void stage_inputs() {
     // per-frame stage inputs from the boards, truth where a stage takes an upstream estimate
     BodyData data(body);
     Eigen::VectorXd v(body.nv());
@@ -169,7 +176,10 @@ struct Recording {
       t.foot_loaded = {r.lcontact, r.rcontact};
       ik_targets.push_back(t);
     }
+  }
 
+  // small nets, pose space and arm nets trained on this session
+  void train_small_models() {
     // small horizontal COM nets trained on this session
     ComSequence seq;
     seq.body_weight_n = cal.weight_n;
