@@ -22,8 +22,7 @@ bool total_cop(const std::array<Eigen::Vector3d, kNumBoards>& cop,
   return true;
 }
 
-ComHorizontalPhysics::ComHorizontalPhysics(const ComHorizontalPhysicsParams& params,
-                                           const Eigen::Vector2d& c0)
+ComHorizontalPhysicsModel::ComHorizontalPhysicsModel(const ComHorizontalPhysicsParams& params)
     : params_(params) {
   if (!(params_.dt > 0) || !(params_.g > 0) || !(params_.jerk_sd_mps3 > 0) ||
       !(params_.cop_sd_m > 0) || !(params_.initial_sd_m > 0) ||
@@ -37,14 +36,13 @@ ComHorizontalPhysics::ComHorizontalPhysics(const ComHorizontalPhysicsParams& par
                   h2 * h2 / 8, h3 / 3, h2 / 2,
                   h3 / 6, h2 / 2, h;
   process_cov_ *= params_.jerk_sd_mps3 * params_.jerk_sd_mps3;
-  reset(c0);
 }
 
-void ComHorizontalPhysics::reset(const Eigen::Vector2d& c0) {
-  state_ = ComHorizontalPhysicsState{};
-  state_.c = c0;
-  state_.cop = c0;
-  for (auto& p : state_.cov) {
+void ComHorizontalPhysicsModel::reset(ComHorizontalPhysicsData& d, const Eigen::Vector2d& c0) const {
+  d = ComHorizontalPhysicsData{};
+  d.c = c0;
+  d.cop = c0;
+  for (auto& p : d.cov) {
     p.setZero();
     p(0, 0) = params_.initial_sd_m * params_.initial_sd_m;
     // at rest: small velocity and acceleration uncertainty
@@ -53,10 +51,10 @@ void ComHorizontalPhysics::reset(const Eigen::Vector2d& c0) {
   }
 }
 
-void ComHorizontalPhysics::step(const ComHorizontalPhysicsInput& in) {
+void ComHorizontalPhysicsModel::step(ComHorizontalPhysicsData& d, const ComHorizontalPhysicsInput& in) const {
   Eigen::Vector2d cop;
-  state_.measured = total_cop(in.cop, in.fz, &cop, params_.min_load_n);
-  if (state_.measured) state_.cop = cop;
+  d.measured = total_cop(in.cop, in.fz, &cop, params_.min_load_n);
+  if (d.measured) d.cop = cop;
   // ZMP lever: c_z / (g + c_z''), the vertical acceleration kept above -0.9 g
   const double lever =
       std::max(in.com_z, 0.0) / std::max(params_.g + in.com_z_acc, 0.1 * params_.g);
@@ -65,13 +63,13 @@ void ComHorizontalPhysics::step(const ComHorizontalPhysicsInput& in) {
 
   for (int axis = 0; axis < 2; ++axis) {
     // predict
-    Eigen::Vector3d x(state_.c(axis), state_.v(axis), state_.a(axis));
-    Eigen::Matrix3d& p = state_.cov[axis];
+    Eigen::Vector3d x(d.c(axis), d.v(axis), d.a(axis));
+    Eigen::Matrix3d& p = d.cov[axis];
     x = transition_ * x;
     p = transition_ * p * transition_.transpose() + process_cov_;
 
     // update with the COP through the ZMP relation
-    if (state_.measured) {
+    if (d.measured) {
       const double innovation = cop(axis) - h_row * x;
       const Eigen::Vector3d ph = p * h_row.transpose();
       const double s = h_row * ph + r;
@@ -86,9 +84,9 @@ void ComHorizontalPhysics::step(const ComHorizontalPhysicsInput& in) {
       p -= k0 * p.row(0);
       p = 0.5 * (p + p.transpose());
     }
-    state_.c(axis) = x(0);
-    state_.v(axis) = x(1);
-    state_.a(axis) = x(2);
+    d.c(axis) = x(0);
+    d.v(axis) = x(1);
+    d.a(axis) = x(2);
   }
 }
 

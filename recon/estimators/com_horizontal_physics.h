@@ -24,19 +24,15 @@ struct ComHorizontalPhysicsParams {
   double dt = 0.01;
   // Gravity, m/s^2.
   double g = 9.81;
-  // SD of the white jerk driving [c, c', c''], m/s^3. Tuned on the sinusoidal sway tests
-  // (tests/recon/estimators/com_horizontal_physics_test.cc, 1 cm at 0.1-0.5 Hz, 2 mm COP noise): from 0.3 to
-  // 10 m/s^3 the error changes by under 0.5 mm; 10 m/s^3 was best at 0.2 Hz.
+  // SD of the white jerk driving [c, c', c''], m/s^3 (tuned on the sway tests; docs/algorithms.md).
   double jerk_sd_mps3 = 10.0;
-  // SD of the total COP, m: the board's COP accuracy, 1.5 mm within a board and 4.1 mm across
-  // boards (Bartlett et al. 2014), plus the ZMP model's neglect of angular momentum change.
+  // SD of the total COP, m: the boards' COP accuracy across boards plus the ZMP model's neglect of
+  // angular momentum change.
   double cop_sd_m = 0.004;
   // SD of the initial COM position, m.
   double initial_sd_m = 0.02;
-  // SD of a pseudo-measurement "the COM is above the COP", m. The ZMP relation alone cannot see
-  // the falling mode c ~ exp(t sqrt(g / c_z)) (it leaves the COP unchanged), and without this
-  // prior its covariance grows without bound. 1 cm: the COM-COP offset of ordinary sway is a few
-  // mm (3 cm at 0.2 Hz gives 4.6 mm); 1 to 10 cm changed the sway errors by under 1 mm.
+  // SD of a pseudo-measurement "the COM is above the COP", m: the ZMP relation alone cannot see
+  // the falling mode c ~ exp(t sqrt(g / c_z)), whose covariance would grow without bound.
   double com_over_cop_sd_m = 0.01;
   // Below this total vertical load there is no COP to measure, N; the filter only predicts.
   double min_load_n = 20.0;
@@ -66,28 +62,45 @@ bool total_cop(const std::array<Eigen::Vector3d, kNumBoards>& cop,
                const std::array<double, kNumBoards>& fz, Eigen::Vector2d* out,
                double min_load_n);
 
-// Per-axis ZMP Kalman filter of the horizontal COM. Allocates nothing after construction.
-class ComHorizontalPhysics {
- public:
-  // c0 is the starting COM (the calibrated COP, the subject standing still). Throws
-  // std::invalid_argument for a non-positive dt, g or SD.
-  ComHorizontalPhysics(const ComHorizontalPhysicsParams& params, const Eigen::Vector2d& c0);
+// The mutable part of the ZMP filter: its state.
+using ComHorizontalPhysicsData = ComHorizontalPhysicsState;
 
-  // Restarts at c0, at rest.
-  void reset(const Eigen::Vector2d& c0);
+// The constant part of the per-axis ZMP Kalman filter of the horizontal COM: settings and the
+// filter's matrices. Neither it nor a step allocates.
+class ComHorizontalPhysicsModel {
+ public:
+  // Throws std::invalid_argument for a non-positive dt, g or SD.
+  explicit ComHorizontalPhysicsModel(const ComHorizontalPhysicsParams& params);
+
+  // Restarts at c0 (the calibrated COP, the subject standing still), at rest.
+  void reset(ComHorizontalPhysicsData& d, const Eigen::Vector2d& c0) const;
 
   // One frame: predict, then update with the total COP when there is one. The COP plane is taken
   // as the boards' surface: com_z is measured from it.
-  void step(const ComHorizontalPhysicsInput& in);
+  void step(ComHorizontalPhysicsData& d, const ComHorizontalPhysicsInput& in) const;
 
-  const ComHorizontalPhysicsState& state() const { return state_; }
   const ComHorizontalPhysicsParams& params() const { return params_; }
 
  private:
-  const ComHorizontalPhysicsParams params_;
+  ComHorizontalPhysicsParams params_;
   Eigen::Matrix3d transition_;
   Eigen::Matrix3d process_cov_;
-  ComHorizontalPhysicsState state_;
+};
+
+// A model with its own data, for tools and tests that run the filter alone.
+class ComHorizontalPhysics {
+ public:
+  ComHorizontalPhysics(const ComHorizontalPhysicsParams& params, const Eigen::Vector2d& c0) : model_(params) {
+    model_.reset(data_, c0);
+  }
+  void reset(const Eigen::Vector2d& c0) { model_.reset(data_, c0); }
+  void step(const ComHorizontalPhysicsInput& in) { model_.step(data_, in); }
+  const ComHorizontalPhysicsState& state() const { return data_; }
+  const ComHorizontalPhysicsParams& params() const { return model_.params(); }
+
+ private:
+  ComHorizontalPhysicsModel model_;
+  ComHorizontalPhysicsData data_;
 };
 
 }  // namespace forcecap

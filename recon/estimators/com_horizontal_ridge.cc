@@ -50,53 +50,53 @@ ComRidgeInput ridge_input(const ComHorizontalPhysicsState& zmp, const std::array
   return in;
 }
 
-ComRidgeFeatures::ComRidgeFeatures(const ComRidgeParams& params) : params_(params) {
+ComRidgeFeaturesModel::ComRidgeFeaturesModel(const ComRidgeParams& params) : params_(params) {
   bool ok = params_.dt > 0 && params_.missing_tau_s > 0;
   for (const double tau : params_.cop_tau_s) ok = ok && tau > 0;
   if (!ok) throw std::invalid_argument("ComRidgeFeatures: dt and every time constant must be positive");
   for (std::size_t i = 0; i < alpha_.size(); ++i) alpha_[i] = params_.dt / (params_.cop_tau_s[i] + params_.dt);
   missing_alpha_ = params_.dt / (params_.missing_tau_s + params_.dt);
-  reset();
 }
 
-void ComRidgeFeatures::reset() {
-  started_ = false;
-  missing_ = 0;
-  rows_ = {};
+void ComRidgeFeaturesModel::reset(ComRidgeFeaturesData& d) const {
+  d.started = false;
+  d.missing = 0;
+  d.rows = {};
 }
 
-const std::array<ComRidgeRow, 2>& ComRidgeFeatures::step(const ComRidgeInput& in) {
+const std::array<ComRidgeRow, 2>& ComRidgeFeaturesModel::step(ComRidgeFeaturesData& d,
+                                                              const ComRidgeInput& in) const {
   const bool cop_ok = in.cop_valid && in.cop.allFinite();
-  if (cop_ok) cop_ = in.cop;
-  if (!started_) {
-    if (!cop_ok) cop_ = in.zmp_com;
-    for (Eigen::Vector2d& e : ema_) e = cop_;
-    started_ = true;
+  if (cop_ok) d.cop = in.cop;
+  if (!d.started) {
+    if (!cop_ok) d.cop = in.zmp_com;
+    for (Eigen::Vector2d& e : d.ema) e = d.cop;
+    d.started = true;
   }
-  for (std::size_t i = 0; i < ema_.size(); ++i) ema_[i] += alpha_[i] * (cop_ - ema_[i]);
+  for (std::size_t i = 0; i < d.ema.size(); ++i) d.ema[i] += alpha_[i] * (d.cop - d.ema[i]);
   const double load = in.fz_left + in.fz_right;
   const double raw = in.weight_n > 0 && std::isfinite(load) ? std::max(0.0, 1.0 - load / in.weight_n) : 0.0;
-  missing_ += missing_alpha_ * (raw - missing_);
-  const double u = missing_;
+  d.missing += missing_alpha_ * (raw - d.missing);
+  const double u = d.missing;
   // 0 at a tie (both boards empty), so that the mirror image gives exactly the opposite feature
   const double side = in.fz_left > in.fz_right ? 1.0 : in.fz_left < in.fz_right ? -1.0 : 0.0;
   const Eigen::Vector2d hands = in.hands_valid && in.hands_mid.allFinite() ? in.hands_mid : in.zmp_com;
   for (int a = 0; a < 2; ++a) {
     const double m = in.feet_mid(a);
-    ComRidgeRow& r = rows_[static_cast<std::size_t>(a)];
-    r[0] = cop_(a) - m;
+    ComRidgeRow& r = d.rows[static_cast<std::size_t>(a)];
+    r[0] = d.cop(a) - m;
     r[1] = in.zmp_com(a) - m;
     r[2] = in.zmp_vel(a);
-    r[3] = ema_[0](a) - m;
-    r[4] = ema_[1](a) - m;
-    r[5] = ema_[2](a) - m;
+    r[3] = d.ema[0](a) - m;
+    r[4] = d.ema[1](a) - m;
+    r[5] = d.ema[2](a) - m;
     r[6] = u * r[0];
     r[7] = u * r[2];
     r[8] = u * r[1];
     r[9] = u * (hands(a) - m);
     r[10] = a == 0 ? 1.0 : u * side;
   }
-  return rows_;
+  return d.rows;
 }
 
 Eigen::Vector2d ComRidge::predict(const std::array<ComRidgeRow, 2>& rows, const Eigen::Vector2d& feet_mid) const {

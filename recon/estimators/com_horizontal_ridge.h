@@ -20,8 +20,7 @@
 // from the COP and the COM sits between the board's COP and the unmeasured foot, toward the side
 // the foot left and the way the hands went. There is no u term alone for x: which way along x the
 // floor foot stands (behind, or beside) is not in the loads, and a constant shift learned from the
-// training set's step directions was wrong for the others (held out on scenarios/train 1.39 cm
-// with it, 1.37 without). Every y feature changes sign under the left-right
+// training set's step directions was wrong for the others (docs/learning.md). Every y feature changes sign under the left-right
 // mirror and every x feature keeps it, so the fitted model is mirror-equivariant by construction:
 // a stance learned on one leg holds on the other.
 //
@@ -48,8 +47,8 @@ using ComRidgeRow = std::array<double, kComRidgeFeatures>;
 struct ComRidgeParams {
   // Frame period, s.
   double dt = 0.01;
-  // Time constants of the three COP moving averages, s. Chosen by leave-one-session-out on
-  // scenarios/train (docs/algorithms.md).
+  // Time constants of the three COP moving averages, s (chosen by leave-one-session-out;
+  // docs/algorithms.md).
   std::array<double, 3> cop_tau_s{0.1, 0.3, 1.0};
   // Time constant of the low-pass on the unmeasured weight share, s.
   double missing_tau_s = 0.1;
@@ -76,29 +75,47 @@ struct ComRidgeInput {
 ComRidgeInput ridge_input(const ComHorizontalPhysicsState& zmp, const std::array<double, kNumBoards>& fz,
                           double weight_n, const Eigen::Vector2d& feet_mid, const Eigen::Vector2d* hands_mid);
 
-// The streaming features: the COP averages and the low-passed missing share. Allocates nothing.
-class ComRidgeFeatures {
+// The mutable part of the streaming features: the COP averages, the low-passed missing share
+// and the last rows.
+struct ComRidgeFeaturesData {
+  bool started = false;
+  Eigen::Vector2d cop = Eigen::Vector2d::Zero();  // the last valid total COP, m
+  std::array<Eigen::Vector2d, 3> ema{};
+  double missing = 0;
+  std::array<ComRidgeRow, 2> rows{};
+};
+
+// The constant part: the settings and the filters' gains. Neither it nor a step allocates.
+class ComRidgeFeaturesModel {
  public:
   // Throws std::invalid_argument for a non-positive dt or time constant.
-  explicit ComRidgeFeatures(const ComRidgeParams& params);
+  explicit ComRidgeFeaturesModel(const ComRidgeParams& params);
 
   // Forgets the history; the next step starts the averages at its COP.
-  void reset();
+  void reset(ComRidgeFeaturesData& d) const;
 
-  // Takes one frame and returns the rows of both axes (x, y).
-  const std::array<ComRidgeRow, 2>& step(const ComRidgeInput& in);
+  // Takes one frame and returns the rows of both axes (x, y), kept in d.rows.
+  const std::array<ComRidgeRow, 2>& step(ComRidgeFeaturesData& d, const ComRidgeInput& in) const;
 
-  const std::array<ComRidgeRow, 2>& rows() const { return rows_; }
+  const ComRidgeParams& params() const { return params_; }
 
  private:
   ComRidgeParams params_;
   std::array<double, 3> alpha_{};
   double missing_alpha_ = 0;
-  bool started_ = false;
-  Eigen::Vector2d cop_ = Eigen::Vector2d::Zero();
-  std::array<Eigen::Vector2d, 3> ema_{};
-  double missing_ = 0;
-  std::array<ComRidgeRow, 2> rows_{};
+};
+
+// A model with its own data, for tools and tests that compute the features alone.
+class ComRidgeFeatures {
+ public:
+  explicit ComRidgeFeatures(const ComRidgeParams& params) : model_(params) { model_.reset(data_); }
+  void reset() { model_.reset(data_); }
+  const std::array<ComRidgeRow, 2>& step(const ComRidgeInput& in) { return model_.step(data_, in); }
+  const std::array<ComRidgeRow, 2>& rows() const { return data_.rows; }
+
+ private:
+  ComRidgeFeaturesModel model_;
+  ComRidgeFeaturesData data_;
 };
 
 // The fitted model. Constant after training.

@@ -8,23 +8,18 @@
 
 namespace forcecap {
 
-AngularMomentum::AngularMomentum(const AngularMomentumParams& params, double mass_kg)
+AngularMomentumModel::AngularMomentumModel(const AngularMomentumParams& params, double mass_kg)
     : params_(params), mass_(mass_kg), decay_factor_(std::exp(-params.dt / params.decay_tau_s)) {
   if (!(mass_kg > 0)) {
     throw std::invalid_argument("AngularMomentum: mass must be positive, got " +
                                 std::to_string(mass_kg));
   }
-  if (!(params_.dt > 0) || !(params_.decay_tau_s > 0)) {
-    throw std::invalid_argument("AngularMomentum: dt and decay_tau_s must be positive");
+  if (!(params_.dt > 0) || !(params_.decay_tau_s > 0) || !(params_.highpass_s >= 0)) {
+    throw std::invalid_argument("AngularMomentum: dt and decay_tau_s must be positive, highpass_s >= 0");
   }
-  reset();
 }
 
-void AngularMomentum::reset() {
-  state_ = AngularMomentumState{};
-}
-
-void AngularMomentum::step(const AngularMomentumInput& in) {
+void AngularMomentumModel::step(AngularMomentumData& d, const AngularMomentumInput& in) const {
   // vertical load of the boards that carry any
   double total = 0;
   for (int b = 0; b < kNumBoards; ++b) {
@@ -34,7 +29,7 @@ void AngularMomentum::step(const AngularMomentumInput& in) {
   // horizontal force m c''_xy shared by load; torque of each board's force about the COM
   Eigen::Vector3d torque = Eigen::Vector3d::Zero();
   for (int b = 0; b < kNumBoards; ++b) {
-    Eigen::Vector3d& f = state_.force[b];
+    Eigen::Vector3d& f = d.force[b];
     if (in.fz[b] < params_.min_board_load_n || total <= 0) {
       f.setZero();
       continue;
@@ -43,17 +38,24 @@ void AngularMomentum::step(const AngularMomentumInput& in) {
     f << share * mass_ * in.com_acc.x(), share * mass_ * in.com_acc.y(), in.fz[b];
     torque += (in.cop[b] - in.com).cross(f);
   }
-  state_.torque = torque;
-  state_.l += torque * params_.dt;
+  d.torque = torque;
+  d.l += torque * params_.dt;
 
   // decay once the rate has stayed near zero for the hold time
   if (torque.norm() < params_.still_torque_nm) {
-    state_.still_s += params_.dt;
+    d.still_s += params_.dt;
   } else {
-    state_.still_s = 0;
+    d.still_s = 0;
   }
-  state_.decaying = params_.decay && state_.still_s > params_.still_hold_s;
-  if (state_.decaying) state_.l *= decay_factor_;
+  d.decaying = params_.decay && d.still_s > params_.still_hold_s;
+  if (d.decaying) d.l *= decay_factor_;
+
+  // the high-pass bounds what a constant torque bias integrates to
+  d.l_out = d.l;
+  if (params_.highpass_s > 0) {
+    d.l_low += params_.dt / (params_.highpass_s + params_.dt) * (d.l_out - d.l_low);
+    d.l_out -= d.l_low;
+  }
 }
 
 }  // namespace forcecap

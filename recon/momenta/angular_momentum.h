@@ -22,16 +22,19 @@ struct AngularMomentumParams {
   double dt = 0.01;
   // A board carrying less than this has no COP and takes no force, N.
   double min_board_load_n = 5.0;
-  // |dL/dt| below this counts as "near zero", N m. The COP accuracy across boards (+-4.1 mm) at
-  // 700 N gives about 3 N m of torque error at rest; 5 N m stays above that.
+  // |dL/dt| below this counts as "near zero", N m: above the torque error of the COP accuracy at
+  // rest (about 3 N m at 700 N).
   double still_torque_nm = 5.0;
   // |dL/dt| must stay under still_torque_nm this long before L decays, s (the paper's 0.05 s).
   double still_hold_s = 0.05;
-  // Time constant of the decay once it acts, s: three frames, quick enough that a spurious L is
-  // gone within a tenth of a second of stillness.
+  // Time constant of the decay once it acts, s (three frames).
   double decay_tau_s = 0.03;
   // Turns the decay off (for comparisons).
   bool decay = true;
+  // Time constant of the high-pass that gives the output l_out, s (0: off): a horizontal COM error
+  // is a constant torque bias, which the high-pass bounds to bias * tau instead of letting the
+  // integral ramp. 0.2 s: the lowest MPJPE on scenarios/train (docs/algorithms.md, "Pipeline").
+  double highpass_s = 0.2;
 };
 
 // One frame of input, world frame.
@@ -43,36 +46,53 @@ struct AngularMomentumInput {
   Eigen::Vector3d com_acc = Eigen::Vector3d::Zero();  // COM acceleration, m/s^2 (x, y used)
 };
 
-// The integrator's state after a step.
+// The integrator's state after a step: the stage's Data.
 struct AngularMomentumState {
-  Eigen::Vector3d l = Eigen::Vector3d::Zero();       // about the COM, kg m^2/s
+  Eigen::Vector3d l = Eigen::Vector3d::Zero();       // about the COM, kg m^2/s (Eq. 3 integrated)
   Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // dL/dt of the last frame, N m
   std::array<Eigen::Vector3d, kNumBoards> force{Eigen::Vector3d::Zero(),
                                                  Eigen::Vector3d::Zero()};  // per board, N
   double still_s = 0;
   bool decaying = false;
+  Eigen::Vector3d l_low = Eigen::Vector3d::Zero();  // low-passed l (highpass_s)
+  Eigen::Vector3d l_out = Eigen::Vector3d::Zero();  // l minus l_low: the stage's output
 };
+using AngularMomentumData = AngularMomentumState;
 
-// Integrator of Eq. 3. Allocates nothing after construction.
-class AngularMomentum {
+// The constant part of the integrator of Eq. 3. Neither it nor a step allocates.
+class AngularMomentumModel {
  public:
-  // Throws std::invalid_argument for a non-positive mass, dt or decay time.
-  AngularMomentum(const AngularMomentumParams& params, double mass_kg);
+  // Throws std::invalid_argument for a non-positive mass, dt or decay time, or a negative
+  // high-pass time.
+  AngularMomentumModel(const AngularMomentumParams& params, double mass_kg);
 
   // Back to L = 0.
-  void reset();
+  void reset(AngularMomentumData& d) const { d = AngularMomentumData{}; }
 
-  // One frame: L += dt * sum over loaded boards of (p_b - c) x F_b, then the decay rule.
-  void step(const AngularMomentumInput& in);
+  // One frame: L += dt * sum over loaded boards of (p_b - c) x F_b, then the decay rule, then the
+  // high-pass into l_out.
+  void step(AngularMomentumData& d, const AngularMomentumInput& in) const;
 
-  const AngularMomentumState& state() const { return state_; }
   const AngularMomentumParams& params() const { return params_; }
 
  private:
-  const AngularMomentumParams params_;
-  const double mass_;
-  const double decay_factor_;
-  AngularMomentumState state_;
+  AngularMomentumParams params_;
+  double mass_;
+  double decay_factor_;
+};
+
+// A model with its own data, for tools and tests that run the integrator alone.
+class AngularMomentum {
+ public:
+  AngularMomentum(const AngularMomentumParams& params, double mass_kg) : model_(params, mass_kg) {}
+  void reset() { model_.reset(data_); }
+  void step(const AngularMomentumInput& in) { model_.step(data_, in); }
+  const AngularMomentumState& state() const { return data_; }
+  const AngularMomentumParams& params() const { return model_.params(); }
+
+ private:
+  AngularMomentumModel model_;
+  AngularMomentumData data_;
 };
 
 }  // namespace forcecap

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace forcecap {
 
@@ -149,39 +150,56 @@ ComHorizontalNets load_com_horizontal_nets(const std::filesystem::path& file) {
   return nets;
 }
 
-ComHorizontalEstimator::ComHorizontalEstimator(const ComHorizontalNets& nets, double body_weight_n)
-    : nets_(&nets), inv_weight_(1.0 / body_weight_n) {
+ComHorizontalNetModel::ComHorizontalNetModel(ComHorizontalNets nets, double body_weight_n, double max_gap_m)
+    : nets_(std::move(nets)), inv_weight_(1.0 / body_weight_n), max_gap_m_(max_gap_m) {
   if (!(body_weight_n > 0))
     throw std::invalid_argument("ComHorizontalEstimator: body weight must be > 0");
-  for (const CascorNet& n : nets.net)
+  if (!(max_gap_m > 0)) throw std::invalid_argument("ComHorizontalEstimator: max_gap_m must be > 0");
+  for (const CascorNet& n : nets_.net)
     if (n.n_in != kComNetInputs || n.n_out != 1)
       throw std::invalid_argument("ComHorizontalEstimator: a net has " + std::to_string(n.n_in) +
                                   " inputs and " + std::to_string(n.n_out) + " outputs, expected " +
                                   std::to_string(kComNetInputs) + " and 1");
-  scratch_.resize(std::max(cascor_scratch_size(nets.net[0]), cascor_scratch_size(nets.net[1])));
 }
 
-void ComHorizontalEstimator::reset(const Eigen::Vector2d& com_xy, const FrameLoads& loads) {
-  prev_loads_ = loads;
-  for (int a = 0; a < 2; ++a) c_[a].fill(com_xy(a));
+void ComHorizontalNetModel::reset(ComHorizontalNetData& d, const Eigen::Vector2d& com_xy,
+                                  const FrameLoads& loads) const {
+  d.scratch.resize(std::max(cascor_scratch_size(nets_.net[0]), cascor_scratch_size(nets_.net[1])));
+  d.prev_loads = loads;
+  for (int a = 0; a < 2; ++a) d.c[a].fill(com_xy(a));
 }
 
-Eigen::Vector2d ComHorizontalEstimator::step(const FrameLoads& loads, double com_z) {
+Eigen::Vector2d ComHorizontalNetModel::step(ComHorizontalNetData& d, const FrameLoads& loads,
+                                            double com_z) const {
   Eigen::Vector2d next;
   for (int a = 0; a < 2; ++a) {
     // predict the increment over the current estimate
-    std::array<double, 3>& c = c_[static_cast<std::size_t>(a)];
-    fill_input(prev_loads_, loads, inv_weight_, c[0], c[1], c[2], com_z, input_.data());
+    std::array<double, 3>& c = d.c[static_cast<std::size_t>(a)];
+    fill_input(d.prev_loads, loads, inv_weight_, c[0], c[1], c[2], com_z, d.input.data());
     double delta = 0;
-    cascor_predict(nets_->net[static_cast<std::size_t>(a)], input_.data(), &delta, scratch_.data());
+    cascor_predict(nets_.net[static_cast<std::size_t>(a)], d.input.data(), &delta, d.scratch.data());
     next(a) = c[2] + delta;
     // shift the history
     c[0] = c[1];
     c[1] = c[2];
     c[2] = next(a);
   }
-  prev_loads_ = loads;
+  d.prev_loads = loads;
   return next;
+}
+
+Eigen::Vector2d ComHorizontalNetModel::step_anchored(ComHorizontalNetData& d, const FrameLoads& loads,
+                                                     double com_z, const Eigen::Vector2d& zmp_xy,
+                                                     bool first_frame) const {
+  if (first_frame) reset(d, zmp_xy, loads);
+  Eigen::Vector3d c;
+  c << step(d, loads, com_z), com_z;
+  if (!c.allFinite() || (c.head<2>() - zmp_xy).norm() > max_gap_m_) {
+    reset(d, zmp_xy, loads);
+    ++d.reanchored;
+    return zmp_xy;
+  }
+  return c.head<2>();
 }
 
 }  // namespace forcecap

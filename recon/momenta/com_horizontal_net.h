@@ -75,29 +75,65 @@ void save_com_horizontal_nets(const ComHorizontalNets& nets, const std::filesyst
 // bad checksum, or a net that does not take kComNetInputs inputs to 1 output.
 ComHorizontalNets load_com_horizontal_nets(const std::filesystem::path& file);
 
-// Streaming estimator: holds the nets by reference and its own history, sized at construction.
-class ComHorizontalEstimator {
- public:
-  // The nets must outlive the estimator. body_weight_n is the subject's calibrated weight.
-  ComHorizontalEstimator(const ComHorizontalNets& nets, double body_weight_n);
+// The mutable part of the streaming estimator: the COM and load history, and the nets' scratch
+// (sized by ComHorizontalNetModel::reset).
+struct ComHorizontalNetData {
+  FrameLoads prev_loads{};
+  std::array<std::array<double, 3>, 2> c{};  // per axis: c(t-2), c(t-1), c(t)
+  std::array<double, kComNetInputs> input{};
+  std::vector<double> scratch;
+  long reanchored = 0;  // times step_anchored re-anchored since reset
 
-  // Starts from rest: every history slot holds com_xy and the given loads.
-  void reset(const Eigen::Vector2d& com_xy, const FrameLoads& loads);
+  // The current estimate c_xy(t).
+  Eigen::Vector2d com() const { return {c[0][2], c[1][2]}; }
+};
+
+// The constant part of the streaming estimator: the trained nets, the subject's weight and the
+// re-anchoring distance.
+class ComHorizontalNetModel {
+ public:
+  // body_weight_n is the subject's calibrated weight. max_gap_m is step_anchored's distance.
+  // Throws std::invalid_argument for a non-positive weight or gap, or nets that do not take
+  // kComNetInputs inputs to 1 output.
+  ComHorizontalNetModel(ComHorizontalNets nets, double body_weight_n, double max_gap_m = 0.10);
+
+  // Starts from rest: every history slot holds com_xy and the given loads. Sizes the scratch
+  // (allocates only the first time).
+  void reset(ComHorizontalNetData& d, const Eigen::Vector2d& com_xy, const FrameLoads& loads) const;
 
   // Takes frame t's loads and c_z(t), returns the estimate of c_xy(t+1) and shifts the history so
   // that it becomes the current COM of the next frame. Allocates nothing.
-  Eigen::Vector2d step(const FrameLoads& loads, double com_z);
+  Eigen::Vector2d step(ComHorizontalNetData& d, const FrameLoads& loads, double com_z) const;
 
-  // The current estimate c_xy(t).
-  Eigen::Vector2d com() const { return {c_[0][2], c_[1][2]}; }
+  // The pipeline's step: step(), then, when (estimate, com_z) is not finite or the estimate lies
+  // farther than max_gap_m from the ZMP filter's zmp_xy, the nets are re-anchored there (reset)
+  // and zmp_xy is returned: a net that runs away on loads unlike its training data (a board
+  // lost, a jump) recovers instead of taking the pose with it. On the first frame the history
+  // starts at zmp_xy.
+  Eigen::Vector2d step_anchored(ComHorizontalNetData& d, const FrameLoads& loads, double com_z,
+                                const Eigen::Vector2d& zmp_xy, bool first_frame) const;
+
+  const ComHorizontalNets& nets() const { return nets_; }
 
  private:
-  const ComHorizontalNets* nets_;
+  ComHorizontalNets nets_;
   double inv_weight_;
-  FrameLoads prev_loads_{};
-  std::array<std::array<double, 3>, 2> c_{};  // per axis: c(t-2), c(t-1), c(t)
-  std::array<double, kComNetInputs> input_{};
-  std::vector<double> scratch_;
+  double max_gap_m_;
+};
+
+// A model with its own data, for tools and tests that run the nets alone.
+class ComHorizontalEstimator {
+ public:
+  ComHorizontalEstimator(const ComHorizontalNets& nets, double body_weight_n) : model_(nets, body_weight_n) {
+    model_.reset(data_, Eigen::Vector2d::Zero(), FrameLoads{});
+  }
+  void reset(const Eigen::Vector2d& com_xy, const FrameLoads& loads) { model_.reset(data_, com_xy, loads); }
+  Eigen::Vector2d step(const FrameLoads& loads, double com_z) { return model_.step(data_, loads, com_z); }
+  Eigen::Vector2d com() const { return data_.com(); }
+
+ private:
+  ComHorizontalNetModel model_;
+  ComHorizontalNetData data_;
 };
 
 }  // namespace forcecap

@@ -6,15 +6,15 @@
 
 namespace forcecap {
 
-ComVertical::ComVertical(const ComVerticalParams& params, double mass_kg, double c0)
+ComVerticalModel::ComVerticalModel(const ComVerticalParams& params, double mass_kg)
     : params_(params), mass_(mass_kg) {
   if (!(mass_kg > 0)) {
     throw std::invalid_argument("ComVertical: mass must be positive, got " +
                                 std::to_string(mass_kg));
   }
   if (!(params_.dt > 0) || !(params_.accel_sd_mps2 > 0) || !(params_.initial_height_sd_m > 0) ||
-      !(params_.zero_velocity_sd_mps > 0)) {
-    throw std::invalid_argument("ComVertical: dt and every SD must be positive");
+      !(params_.zero_velocity_sd_mps > 0) || !(params_.board_gap_s > 0)) {
+    throw std::invalid_argument("ComVertical: dt, board_gap_s and every SD must be positive");
   }
   if (!(params_.off_boards_s >= 0) || params_.off_boards_s / params_.dt > kComVerticalHistory - 2 ||
       !(params_.on_boards_s >= 0)) {
@@ -27,79 +27,113 @@ ComVertical::ComVertical(const ComVerticalParams& params, double mass_kg, double
   transition_ << 1, h, 0, 1;
   input_ << h * h / 2, h;
   process_cov_ = input_ * input_.transpose() * (params_.accel_sd_mps2 * params_.accel_sd_mps2);
-  reset(c0);
 }
 
-void ComVertical::reset(double c0) {
-  state_ = ComVerticalState{};
-  state_.c = c0;
-  rest_ = c0;
-  height_leak_s_ = params_.height_leak_s;
-  velocity_leak_s_ = params_.velocity_leak_s;
-  state_.cov(0, 0) = params_.initial_height_sd_m * params_.initial_height_sd_m;
+void ComVerticalModel::reset(ComVerticalData& d, double c0) const {
+  d.state = ComVerticalState{};
+  d.state.c = c0;
+  d.rest = c0;
+  d.height_leak_s = params_.height_leak_s;
+  d.velocity_leak_s = params_.velocity_leak_s;
+  d.state.cov(0, 0) = params_.initial_height_sd_m * params_.initial_height_sd_m;
   // the subject starts at rest on the boards
-  state_.cov(1, 1) = params_.zero_velocity_sd_mps * params_.zero_velocity_sd_mps;
-  history_next_ = 0;
-  history_count_ = 0;
+  d.state.cov(1, 1) = params_.zero_velocity_sd_mps * params_.zero_velocity_sd_mps;
+  d.history_next = 0;
+  d.history_count = 0;
+  d.fz_before_gap = 0;
+  d.gap_frames = 0;
+  d.was_silent = false;
 }
 
-void ComVertical::push_history() {
-  history_[history_next_] = state_;
-  history_next_ = (history_next_ + 1) % kComVerticalHistory;
-  if (history_count_ < kComVerticalHistory) ++history_count_;
+void ComVerticalModel::push_history(ComVerticalData& d) const {
+  d.history[d.history_next] = d.state;
+  d.history_next = (d.history_next + 1) % kComVerticalHistory;
+  if (d.history_count < kComVerticalHistory) ++d.history_count;
 }
 
-void ComVertical::stop() {
-  state_.v = 0;
-  state_.a = 0;
-  state_.decaying = false;
-  state_.still_s = 0;
+namespace {
+
+// zero velocity and acceleration, stillness bookkeeping cleared (the off-board hold)
+void stop(ComVerticalState& s) {
+  s.v = 0;
+  s.a = 0;
+  s.decaying = false;
+  s.still_s = 0;
 }
 
-void ComVertical::hold(double fz_total) {
+}  // namespace
+
+void ComVerticalModel::hold(ComVerticalData& d, double fz_total) const {
   // off the boards: the height stays, the velocity is zero, until the load is back
+  ComVerticalState& st = d.state;
   const double weight = mass_ * params_.g;
   if (fz_total >= params_.on_boards_fraction * weight) {
-    state_.high_s += params_.dt;
+    st.high_s += params_.dt;
   } else {
-    state_.high_s = 0;
+    st.high_s = 0;
   }
-  stop();
-  if (state_.high_s > params_.on_boards_s) {
-    state_.off_boards = false;
-    state_.high_s = 0;
-    state_.low_s = 0;
+  stop(st);
+  if (st.high_s > params_.on_boards_s) {
+    st.off_boards = false;
+    st.high_s = 0;
+    st.low_s = 0;
   }
 }
 
-void ComVertical::correct(double delta_acc, int frames_ago) {
-  if (state_.off_boards || !std::isfinite(delta_acc) || frames_ago < 0) return;
+void ComVerticalModel::correct(ComVerticalData& d, double delta_acc, int frames_ago) const {
+  ComVerticalState& st = d.state;
+  if (st.off_boards || !std::isfinite(delta_acc) || frames_ago < 0) return;
   const double h = params_.dt;
-  state_.v += delta_acc * h;
-  state_.c += delta_acc * h * h * (0.5 + frames_ago);
+  st.v += delta_acc * h;
+  st.c += delta_acc * h * h * (0.5 + frames_ago);
 }
 
-void ComVertical::step(double fz_total, int gap_frames) {
-  if (state_.off_boards) {
-    hold(fz_total);
-    push_history();
+void ComVerticalModel::detect_off_boards(ComVerticalData& d, double fz_total) const {
+  ComVerticalState& st = d.state;
+  // a total load that stays well under the weight: part of it rests off the boards
+  if (fz_total < params_.off_boards_fraction * mass_ * params_.g) {
+    st.low_s += params_.dt;
+  } else {
+    st.low_s = 0;
+  }
+  if (params_.off_boards_hold && st.low_s > params_.off_boards_s) {
+    // rewind to the last frame before the low load began
+    const int back = static_cast<int>(std::lround(st.low_s / params_.dt));
+    if (back <= d.history_count) {
+      const int i = ((d.history_next - back) % kComVerticalHistory + kComVerticalHistory) %
+                    kComVerticalHistory;
+      const ComVerticalState before = d.history[i];
+      st.c = before.c;
+      st.cov = before.cov;
+    }
+    st.off_boards = true;
+    st.high_s = 0;
+    stop(st);
+  }
+}
+
+void ComVerticalModel::step(ComVerticalData& d, double fz_total, int gap_frames) const {
+  ComVerticalState& st = d.state;
+  if (st.off_boards) {
+    hold(d, fz_total);
+    push_history(d);
     return;
   }
   // predict with Eq. 2's acceleration
   const double a = (fz_total - mass_ * params_.g) / mass_;
-  Eigen::Vector2d x(state_.c, state_.v);
+  Eigen::Vector2d x(st.c, st.v);
   x = transition_ * x + input_ * a;
-  if (velocity_leak_s_ > 0) x(1) -= x(1) * params_.dt / velocity_leak_s_;
-  if (height_leak_s_ > 0) x(0) -= (x(0) - rest_) * params_.dt / height_leak_s_;
-  Eigen::Matrix2d p = transition_ * state_.cov * transition_.transpose() + process_cov_;
+  if (d.velocity_leak_s > 0) x(1) -= x(1) * params_.dt / d.velocity_leak_s;
+  if (d.height_leak_s > 0) x(0) -= (x(0) - d.rest) * params_.dt / d.height_leak_s;
+  Eigen::Matrix2d p = transition_ * st.cov * transition_.transpose() + process_cov_;
   if (gap_frames > 0) {
     // a force error constant over the gap: its integral's variance grows with the gap squared
     const double s = params_.gap_force_sd_n / mass_;
     p += input_ * input_.transpose() * (s * s * (2.0 * gap_frames - 1.0));
   }
   // the leaks shrink the spread they pull in
-  const double lv = velocity_leak_s_ > 0 ? 1 - params_.dt / velocity_leak_s_ : 1;
-  const double lh = height_leak_s_ > 0 ? 1 - params_.dt / height_leak_s_ : 1;
+  const double lv = d.velocity_leak_s > 0 ? 1 - params_.dt / d.velocity_leak_s : 1;
+  const double lh = d.height_leak_s > 0 ? 1 - params_.dt / d.height_leak_s : 1;
   p(0, 0) *= lh * lh;
   p(1, 1) *= lv * lv;
   p(0, 1) *= lh * lv;
@@ -108,13 +142,13 @@ void ComVertical::step(double fz_total, int gap_frames) {
   // how long the acceleration has stayed near zero; a reporting gap measures nothing (the held
   // total is constant, so it would look still), so it neither counts nor ends a stillness
   const bool gap_blind = gap_frames > 0;
-  if (!gap_blind) state_.still_s = std::abs(a) < params_.still_accel_mps2 ? state_.still_s + params_.dt : 0;
-  state_.decaying = params_.decay && !gap_blind && state_.still_s > params_.still_hold_s;
+  if (!gap_blind) st.still_s = std::abs(a) < params_.still_accel_mps2 ? st.still_s + params_.dt : 0;
+  st.decaying = params_.decay && !gap_blind && st.still_s > params_.still_hold_s;
   const double gate = params_.zero_velocity_gate;
-  state_.gated = state_.decaying && gate > 0 &&
-                 x(1) * x(1) > gate * gate * (p(1, 1) + params_.zero_velocity_sd_mps * params_.zero_velocity_sd_mps);
-  if (state_.gated) state_.decaying = false;
-  if (state_.decaying) {
+  st.gated = st.decaying && gate > 0 &&
+             x(1) * x(1) > gate * gate * (p(1, 1) + params_.zero_velocity_sd_mps * params_.zero_velocity_sd_mps);
+  if (st.gated) st.decaying = false;
+  if (st.decaying) {
     // the update touches the velocity alone: a Kalman update would also move the height by
     // cov(c, v) / var(v) times the velocity, which after a few seconds without stillness is
     // several decimetres, and the detector fires falsely at a motion's peak speed, where the
@@ -127,32 +161,35 @@ void ComVertical::step(double fz_total, int gap_frames) {
     p(1, 0) = p(0, 1);
   }
 
-  state_.c = x(0);
-  state_.v = x(1);
-  state_.a = a;
-  state_.cov = p;
+  st.c = x(0);
+  st.v = x(1);
+  st.a = a;
+  st.cov = p;
 
-  // a total load that stays well under the weight: part of it rests off the boards
-  if (fz_total < params_.off_boards_fraction * mass_ * params_.g) {
-    state_.low_s += params_.dt;
-  } else {
-    state_.low_s = 0;
-  }
-  if (params_.off_boards_hold && state_.low_s > params_.off_boards_s) {
-    // rewind to the last frame before the low load began
-    const int back = static_cast<int>(std::lround(state_.low_s / params_.dt));
-    if (back <= history_count_) {
-      const int i = ((history_next_ - back) % kComVerticalHistory + kComVerticalHistory) %
-                    kComVerticalHistory;
-      const ComVerticalState before = history_[i];
-      state_.c = before.c;
-      state_.cov = before.cov;
+  detect_off_boards(d, fz_total);
+  push_history(d);
+}
+
+void ComVerticalModel::step_boards(ComVerticalData& d, const std::array<double, kNumBoards>& fz,
+                                   const std::array<double, kNumBoards>& age, bool first_frame) const {
+  bool silent = false;
+  for (int b = 0; b < kNumBoards; ++b) silent = silent || age[b] > params_.board_gap_s;
+  // the frame in which the board reports again still holds its stale load until the report
+  const bool in_gap = silent || d.was_silent;
+  d.was_silent = silent;
+  if (first_frame || !in_gap) {
+    const double fz_after = fz[0] + fz[1];
+    // a gap just ended: its frames took the total before it; blend them to the total after it
+    for (int j = 1; j <= d.gap_frames; ++j) {
+      const double delta = (fz_after - d.fz_before_gap) * j / (d.gap_frames + 1) / mass_;
+      correct(d, delta, d.gap_frames - j);
     }
-    state_.off_boards = true;
-    state_.high_s = 0;
-    stop();
+    d.gap_frames = 0;
+    d.fz_before_gap = fz_after;
+  } else {
+    ++d.gap_frames;
   }
-  push_history();
+  step(d, d.fz_before_gap, d.gap_frames);
 }
 
 }  // namespace forcecap

@@ -2,17 +2,24 @@
 // integration of c_z'' = (F_z - m g) / m in a Kalman filter with state [c_z, v_z]. The only
 // measurements are the calibrated initial height and a zero-velocity pseudo-measurement applied
 // while the acceleration stays near zero for longer than a hold time, which removes the drift of
-// the double integral (the paper: under 0.5 % of motion keeps a constant non-zero COM velocity for
-// longer than 0.05 s); the update moves the velocity alone. Slow leaks of the velocity to zero and
-// of the height to the standing height bound what the rule misses. When part of the weight rests
-// off the boards (a foot on the floor), Eq. 2
-// no longer holds: the filter detects it from a total load well under the weight, rewinds to the
-// frame before it began and holds the height until the load is back.
+// the double integral; the update moves the velocity alone. Slow leaks of the velocity to zero and
+// of the height to a rest height bound what the rule misses. When part of the weight rests off
+// the boards (a foot on the floor), Eq. 2 no longer holds: the filter rewinds to the frame before
+// the low load began and holds the height until the load is back. Through a board's reporting gap
+// the pipeline's step (step_boards) takes the total before the gap and corrects the gap's frames
+// when it ends. Why each rule and how its default was measured: docs/algorithms.md, "Vertical COM".
+//
+//   const ComVerticalModel model(params, mass_kg);   // constants
+//   ComVerticalData data;                            // state
+//   model.reset(data, c0);
+//   for each frame: model.step(data, fz_total);      // or step_boards(data, fz, age, first)
 #pragma once
 
 #include <array>
 
 #include <Eigen/Core>
+
+#include "recon/contract/samples.h"
 
 namespace forcecap {
 
@@ -20,63 +27,44 @@ namespace forcecap {
 struct ComVerticalParams {
   // Gravity, m/s^2.
   double g = 9.81;
-  // Frame period, s (the resampled board clock, 100 Hz).
+  // Frame period, s (the resampled board clock).
   double dt = 0.01;
-  // Process noise: SD of the acceleration error, m/s^2. The measured force noise is 0.8 N, about
-  // 0.011 m/s^2 for 70 kg; the board's force accuracy (4.5 N within a board) and the resampling
-  // lag make the model error larger, so 0.05 m/s^2.
+  // Process noise: SD of the acceleration error, m/s^2 (force noise plus model error).
   double accel_sd_mps2 = 0.05;
   // SD of the initial calibrated height, m.
   double initial_height_sd_m = 0.01;
-  // |c_z''| below this counts as "near zero", m/s^2: about 4 SD of the measured force noise for a
-  // 70 kg subject (0.8 N), yet small enough that a 0.5 Hz, 10 cm bounce crosses the band in
-  // 32 ms, under the hold time.
+  // |c_z''| below this counts as "near zero", m/s^2 (about 4 SD of the force noise).
   double still_accel_mps2 = 0.05;
   // The acceleration must stay near zero this long before velocity is pulled to zero, s (the
   // paper's 0.05 s).
   double still_hold_s = 0.05;
-  // SD of the zero-velocity pseudo-measurement, m/s. Small against the velocity noise one frame
-  // adds (accel_sd_mps2 * dt = 5e-4 m/s), so the gain is about 0.96 and the velocity is gone
-  // within one or two frames; a slower decay lets a force bias under the threshold drift the
-  // height linearly at bias * dt / gain.
+  // SD of the zero-velocity pseudo-measurement, m/s: small, so the velocity is gone within a frame
+  // or two.
   double zero_velocity_sd_mps = 1e-4;
   // Turns the zero-velocity decay off (for comparisons).
   bool decay = true;
-  // Innovation gate of the zero-velocity pseudo-measurement, in SDs (0: off): a stillness whose
-  // velocity estimate lies farther than this from zero, against the filter's own velocity SD, is
-  // taken for a motion's peak speed (where the acceleration crosses zero) and not applied.
-  // 3: on scenarios/train (paper method with the height prior) mean vertical RMSE / MPJPE 2.53 /
-  // 4.80 cm without the gate, 2.25 / 4.57 cm with it (and the leaks' shrinking of the covariance).
+  // Innovation gate of the zero-velocity pseudo-measurement, in SDs of the filter's own velocity
+  // (0: off): a "stillness" at a motion's peak speed is refused.
   double zero_velocity_gate = 3.0;
-  // SD of the load a board carries during a reporting gap beyond what the held total says, N:
-  // each gap frame adds to the covariance as if that force error had lasted the whole gap so far
-  // (the error of a held load is correlated over the gap, not white).
+  // SD of a board's load error held through a reporting gap, N (correlated over the gap).
   double gap_force_sd_n = 10.0;
-  // Leaks, s (0: off): the velocity decays to zero with time constant velocity_leak_s and the
-  // height to the standing height with height_leak_s. They bound what the zero-velocity rule
-  // misses (a force bias b moves the height by at most b * velocity_leak_s * height_leak_s; a
-  // false stillness at a motion's peak speed, where the acceleration crosses zero, loses that
-  // speed for good without them), at the price of pulling a held squat up. Chosen on
-  // scenarios/train (paper method), mean / median vertical RMSE: no leaks 18.1 / 6.0 cm (three
-  // scenarios ran away to 40-80 cm), 3 s / 6 s 7.9 / 6.4, 1.5 s / 3 s 6.6 / 5.6, 1 s / 2 s
-  // 6.5 / 5.0, 0.7 s / 1.5 s 6.5 / 4.8; 1 s / 2 s had the lowest MPJPE (6.4 cm). A speed gate on
-  // the zero-velocity rule (0.1 m/s) measured worse with the leaks (8.1 cm) and is not used.
+  // Leaks, s (0: off): the velocity decays to zero with velocity_leak_s and the height to the rest
+  // height with height_leak_s, bounding what the zero-velocity rule misses.
   double velocity_leak_s = 1.0;
   double height_leak_s = 2.0;
-  // Weight partly off the boards (a foot resting on the floor beside them): the total load stays
-  // under off_boards_fraction of the weight for longer than off_boards_s. Eq. 2 then no longer
-  // holds, since the floor's share of the weight is unmeasured; the filter rewinds to the frame
-  // the low load began, zeroes the velocity and holds the height until the total is back at or
-  // above on_boards_fraction of the weight for on_boards_s. Staying 15 % under the weight for
-  // 0.2 s would take a fall of 0.29 m/s; on scenarios/train the longest run under 0.85 of the
-  // weight outside the step-off scenarios is 0.08 s (an arm swing's unloading), and a foot on the
-  // floor keeps the total under it for 0.5-2.4 s.
+  // Weight partly off the boards: the total stays under off_boards_fraction of the weight for
+  // longer than off_boards_s; the height is held until it is back at on_boards_fraction for
+  // on_boards_s.
   double off_boards_fraction = 0.85;
   double off_boards_s = 0.20;
   double on_boards_fraction = 0.95;
   double on_boards_s = 0.30;
   // Turns the off-board hold off (for comparisons).
   bool off_boards_hold = true;
+  // A board silent for longer than this, s, is in a reporting gap (step_boards): the filter takes
+  // the total of the last frame before the gap, since a held board load is stale while the load
+  // moves between the boards. 2.5 times the median report interval.
+  double board_gap_s = 0.025;
 };
 
 // Frames of filter history kept for the off-board rewind; off_boards_s must fit in it.
@@ -96,61 +84,96 @@ struct ComVerticalState {
   double high_s = 0;    // while off the boards: how long it has stayed above on_boards_fraction, s
 };
 
-// Kalman double integrator of the vertical COM. Allocates nothing after construction.
-class ComVertical {
+// The mutable part of the stage: the filter's state, its leak target and history, and the
+// reporting-gap bookkeeping of step_boards.
+struct ComVerticalData {
+  ComVerticalState state;
+  double rest = 0;             // the height the height leak pulls toward, m
+  double height_leak_s = 0;    // the leaks in force (set_rest_height)
+  double velocity_leak_s = 0;
+  // ring of the states after each of the last frames, for the off-board rewind
+  std::array<ComVerticalState, kComVerticalHistory> history{};
+  int history_next = 0;
+  int history_count = 0;
+  double fz_before_gap = 0;  // total load of the last frame with no board in a reporting gap, N
+  int gap_frames = 0;        // frames of the current reporting gap
+  bool was_silent = false;   // a board was in a reporting gap at the previous frame
+};
+
+// The constant part: settings, mass and the filter's matrices. Allocates nothing after
+// construction; neither does any step.
+class ComVerticalModel {
  public:
-  // mass_kg is the calibrated mass; c0 the calibrated standing COM height. Throws
-  // std::invalid_argument for a non-positive mass, dt or SD, or off_boards_s longer than the
-  // history.
-  ComVertical(const ComVerticalParams& params, double mass_kg, double c0);
+  // mass_kg is the calibrated mass. Throws std::invalid_argument for a non-positive mass, dt or
+  // SD, or off_boards_s longer than the history.
+  ComVerticalModel(const ComVerticalParams& params, double mass_kg);
 
-  // Restarts at height c0 with zero velocity; c0 is also the rest height.
-  void reset(double c0);
+  // Restarts at height c0 with zero velocity and no gap; c0 is also the rest height, and the
+  // params' leaks are in force.
+  void reset(ComVerticalData& d, double c0) const;
 
-  // The height the height leak pulls toward from the next step on, m: the standing height of the
-  // body in its current arm pose (the pipeline moves it with the arms; see
-  // PipelineOptions::arm_rest_height).
-  // height_leak_s and velocity_leak_s replace the params' leaks from then on (0: no leak); reset
-  // restores the params' leaks.
-  void set_rest_height(double c, double height_leak_s, double velocity_leak_s) {
-    rest_ = c;
-    height_leak_s_ = height_leak_s;
-    velocity_leak_s_ = velocity_leak_s;
+  // The height the height leak pulls toward from the next step on, m, and the leaks (0: none)
+  // that replace those in force.
+  static void set_rest_height(ComVerticalData& d, double c, double height_leak_s, double velocity_leak_s) {
+    d.rest = c;
+    d.height_leak_s = height_leak_s;
+    d.velocity_leak_s = velocity_leak_s;
   }
-  double rest_height() const { return rest_; }
 
   // One frame: fz_total is the sum of the vertical loads of both boards, N (tare removed);
   // gap_frames is how many frames a board has been in a reporting gap (0: none).
-  void step(double fz_total, int gap_frames = 0);
+  void step(ComVerticalData& d, double fz_total, int gap_frames = 0) const;
+
+  // The pipeline's frame: each board's tared load and the time since its last report, s. While a
+  // board is silent for longer than board_gap_s (and in the frame it reports again, which still
+  // holds the stale load) the filter takes the total before the gap; when the gap ends its frames
+  // are corrected to the linear blend between the totals before and after it. The first frame of
+  // a sequence is never a gap frame.
+  void step_boards(ComVerticalData& d, const std::array<double, kNumBoards>& fz,
+                   const std::array<double, kNumBoards>& age, bool first_frame) const;
 
   // Adds a late-known input correction: the acceleration of `frames_ago` frames back was short by
-  // delta_acc (m/s^2), e.g. because a board's load was held through a reporting gap. Moves the
-  // velocity by delta_acc * dt and the height by the double integral up to now. Ignored while the
-  // height is held off the boards.
-  void correct(double delta_acc, int frames_ago);
+  // delta_acc (m/s^2). Moves the velocity by delta_acc * dt and the height by the double integral
+  // up to now. Ignored while the height is held off the boards.
+  void correct(ComVerticalData& d, double delta_acc, int frames_ago) const;
 
-  const ComVerticalState& state() const { return state_; }
   const ComVerticalParams& params() const { return params_; }
+  double mass() const { return mass_; }
 
  private:
-  void push_history();
-  // zero velocity and acceleration, stillness bookkeeping cleared (the off-board hold)
-  void stop();
-  void hold(double fz_total);
+  void push_history(ComVerticalData& d) const;
+  void hold(ComVerticalData& d, double fz_total) const;
+  // a total load that stays well under the weight: part of it rests off the boards (rewind, hold)
+  void detect_off_boards(ComVerticalData& d, double fz_total) const;
 
-  const ComVerticalParams params_;
-  const double mass_;
-  double rest_ = 0;
-  double height_leak_s_ = 0;
-  double velocity_leak_s_ = 0;
+  ComVerticalParams params_;
+  double mass_;
   Eigen::Matrix2d transition_;
   Eigen::Vector2d input_;
   Eigen::Matrix2d process_cov_;
-  ComVerticalState state_;
-  // ring of the states after each of the last frames, for the off-board rewind
-  std::array<ComVerticalState, kComVerticalHistory> history_{};
-  int history_next_ = 0;
-  int history_count_ = 0;
+};
+
+// A model with its own data, for tools and tests that run the filter alone.
+class ComVertical {
+ public:
+  ComVertical(const ComVerticalParams& params, double mass_kg, double c0) : model_(params, mass_kg) {
+    model_.reset(data_, c0);
+  }
+  void reset(double c0) { model_.reset(data_, c0); }
+  void set_rest_height(double c, double height_leak_s, double velocity_leak_s) {
+    ComVerticalModel::set_rest_height(data_, c, height_leak_s, velocity_leak_s);
+  }
+  double rest_height() const { return data_.rest; }
+  void step(double fz_total, int gap_frames = 0) { model_.step(data_, fz_total, gap_frames); }
+  void correct(double delta_acc, int frames_ago) { model_.correct(data_, delta_acc, frames_ago); }
+  const ComVerticalState& state() const { return data_.state; }
+  const ComVerticalParams& params() const { return model_.params(); }
+  const ComVerticalModel& model() const { return model_; }
+  const ComVerticalData& data() const { return data_; }
+
+ private:
+  ComVerticalModel model_;
+  ComVerticalData data_;
 };
 
 }  // namespace forcecap

@@ -22,7 +22,7 @@ Eigen::Vector3d foot_forward_on_board(const BoardPose& pose) {
   return best.normalized();
 }
 
-Feet::Feet(const FeetParams& params, const Calibration& cal) : params_(params), cal_(cal) {
+FeetModel::FeetModel(const FeetParams& params, const Calibration& cal) : params_(params), cal_(cal) {
   if (!(params_.dt > 0) || !(params_.land_blend_s > 0) || !(params_.lift_min_s >= 0)) {
     throw std::invalid_argument("Feet: dt and land_blend_s must be positive, lift_min_s >= 0");
   }
@@ -33,30 +33,29 @@ Feet::Feet(const FeetParams& params, const Calibration& cal) : params_(params), 
     const int board = cal_.single_board ? (cal_.board_used[0] ? 0 : 1) : b;
     forward_[b] = foot_forward_on_board(cal_.boards[board]);
   }
-  reset();
 }
 
-void Feet::set_targets(int b, const Eigen::Vector3d& pos) {
-  FootState& f = state_.foot[b];
+void FeetModel::set_targets(FeetData& d, int b, const Eigen::Vector3d& pos) const {
+  FootState& f = d.foot[b];
   f.pos = pos;
   f.heel = pos - forward_[b] * (params_.foot_length_m / 2);
   f.toe = pos + forward_[b] * (params_.foot_length_m / 2);
 }
 
-void Feet::reset() {
-  state_ = FeetState{};
+void FeetModel::reset(FeetData& d) const {
+  d = FeetData{};
   for (int b = 0; b < kNumBoards; ++b) {
-    state_.foot[b].target = cal_.foot_world[b];
-    set_targets(b, cal_.foot_world[b]);
+    d.foot[b].target = cal_.foot_world[b];
+    set_targets(d, b, cal_.foot_world[b]);
   }
 }
 
-void Feet::step(const FeetInput& in) {
+void FeetModel::step(FeetData& d, const FeetInput& in) const {
   // one board under both feet: nothing tells the feet apart, they stay put
   if (cal_.single_board) return;
 
   for (int b = 0; b < kNumBoards; ++b) {
-    FootState& f = state_.foot[b];
+    FootState& f = d.foot[b];
     const bool low = !(in.fz[b] >= params_.lift_threshold_n);
     f.low_frames = low ? f.low_frames + 1 : 0;
 
@@ -68,7 +67,7 @@ void Feet::step(const FeetInput& in) {
           const Eigen::Vector3d ground = f.phase == FootPhase::kStance ? f.pos : f.target;
           f.phase = FootPhase::kLifted;
           f.contact = false;
-          set_targets(b, ground + Eigen::Vector3d(0, 0, params_.lift_height_m));
+          set_targets(d, b, ground + Eigen::Vector3d(0, 0, params_.lift_height_m));
           break;
         }
         if (f.phase == FootPhase::kLanding) {
@@ -77,7 +76,7 @@ void Feet::step(const FeetInput& in) {
           ++f.blend_frames;
           const double s = std::min(1.0, static_cast<double>(f.blend_frames) / blend_total_);
           const double w = s * s * (3 - 2 * s);
-          set_targets(b, f.blend_from + w * (f.target - f.blend_from));
+          set_targets(d, b, f.blend_from + w * (f.target - f.blend_from));
           if (f.blend_frames >= blend_total_) f.phase = FootPhase::kStance;
         }
         break;

@@ -23,8 +23,8 @@ namespace forcecap {
 struct FeetParams {
   // Frame period, s.
   double dt = 0.01;
-  // A board load under this counts as "zero load", N: about 3 % of a 70 kg body weight and 25
-  // times the measured sample noise (0.8 N), under the load a resting but unweighted foot keeps.
+  // A board load under this counts as "zero load", N: well above the sample noise, under the load
+  // a resting but unweighted foot keeps.
   double lift_threshold_n = 20.0;
   // The load must stay under lift_threshold_n for longer than this to be a lift, s: a weight shift
   // or a board's reporting gap is shorter; a step takes longer.
@@ -32,13 +32,12 @@ struct FeetParams {
   // A lifted foot lands when its board carries at least this, N (hysteresis above the lift
   // threshold so that noise around it does not land and lift the foot again).
   double land_threshold_n = 40.0;
-  // Rise of the sole, heel and toe targets while lifted, m. The paper says 15 cm; the rig's
-  // one-leg stances lift 8-10 cm, and on scenarios/train a 10 cm target halves the lifted foot's
-  // error against 15 cm (train_one_leg_right: foot error 1.93 -> 0.98 cm, MPJPE 6.2 -> 5.5 cm).
+  // Rise of the sole, heel and toe targets while lifted, m: the rig's lifts, lower than the
+  // paper's 15 cm.
   double lift_height_m = 0.10;
   // Time to blend from the lifted target to the new position on landing, s.
   double land_blend_s = 0.20;
-  // Heel-to-toe distance of the targets, m (about 0.15 of body height for a 1.75 m subject).
+  // Heel-to-toe distance of the targets, m (about 0.15 of body height).
   double foot_length_m = 0.26;
 };
 
@@ -73,34 +72,51 @@ struct FeetState {
 // board's four in-plane axes (+-x, +-y of the board frame), the one nearest the world +x.
 Eigen::Vector3d foot_forward_on_board(const BoardPose& pose);
 
-// COP-driven foot tracker. Allocates nothing after construction.
-class Feet {
+// The mutable part of the foot tracker: each foot's state.
+using FeetData = FeetState;
+
+// The constant part of the COP-driven foot tracker: settings, calibration and what follows from
+// them. Neither it nor a step allocates.
+class FeetModel {
  public:
   // Foot b is on board b (left foot on the left board) unless cal.single_board. Throws
   // std::invalid_argument for a non-positive dt or blend time.
-  Feet(const FeetParams& params, const Calibration& cal);
+  FeetModel(const FeetParams& params, const Calibration& cal);
 
   // Back to the calibrated stance.
-  void reset();
+  void reset(FeetData& d) const;
 
   // One frame.
-  void step(const FeetInput& in);
+  void step(FeetData& d, const FeetInput& in) const;
 
-  const FeetState& state() const { return state_; }
   // Unit heel-to-toe direction of foot b (foot_forward_on_board of its board).
   const Eigen::Vector3d& forward(int b) const { return forward_[b]; }
   const FeetParams& params() const { return params_; }
 
  private:
-  void set_targets(int b, const Eigen::Vector3d& pos);
+  void set_targets(FeetData& d, int b, const Eigen::Vector3d& pos) const;
 
-  const FeetParams params_;
-  const Calibration cal_;
+  FeetParams params_;
+  Calibration cal_;
   int lift_frames_ = 0;   // a lift needs more than this many low frames
   int blend_total_ = 1;   // frames of the landing blend
   std::array<Eigen::Vector3d, kNumBoards> offset_{};   // foot minus COP at calibration
   std::array<Eigen::Vector3d, kNumBoards> forward_{};  // unit heel-to-toe direction per foot
-  FeetState state_;
+};
+
+// A model with its own data, for tools and tests that run the tracker alone.
+class Feet {
+ public:
+  Feet(const FeetParams& params, const Calibration& cal) : model_(params, cal) { model_.reset(data_); }
+  void reset() { model_.reset(data_); }
+  void step(const FeetInput& in) { model_.step(data_, in); }
+  const FeetState& state() const { return data_; }
+  const Eigen::Vector3d& forward(int b) const { return model_.forward(b); }
+  const FeetParams& params() const { return model_.params(); }
+
+ private:
+  FeetModel model_;
+  FeetData data_;
 };
 
 }  // namespace forcecap

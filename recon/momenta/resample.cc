@@ -7,7 +7,7 @@
 
 namespace forcecap {
 
-BoardResampler::BoardResampler(const ResampleParams& params) : params_(params) {
+ResampleModel::ResampleModel(const ResampleParams& params) : params_(params) {
   if (!(params_.rate_hz > 0) || !std::isfinite(params_.rate_hz)) {
     throw std::invalid_argument("BoardResampler: rate_hz must be positive, got " +
                                 std::to_string(params_.rate_hz));
@@ -23,7 +23,9 @@ BoardResampler::BoardResampler(const ResampleParams& params) : params_(params) {
   }
 }
 
-void BoardResampler::integrate_to(Board* b, double t) const {
+namespace {
+
+void integrate_to(ResampleData::Board* b, double t) {
   // the held value, relative to the reference, times the time it was held
   const double dt = t - b->seg_t;
   if (dt <= 0) return;
@@ -32,19 +34,21 @@ void BoardResampler::integrate_to(Board* b, double t) const {
   b->seg_t = t;
 }
 
-void BoardResampler::add(const BoardSample& s) {
+}  // namespace
+
+void ResampleModel::add(ResampleData& d, const BoardSample& s) const {
   // reject malformed reports, keeping the held value
   bool ok = (s.board == 0 || s.board == 1) && std::isfinite(s.t);
   for (int c = 0; ok && c < kNumCorners; ++c) ok = std::isfinite(s.load[c]) && s.load[c] >= 0;
-  if (ok && boards_[s.board].has && s.t < boards_[s.board].last_sample_t) ok = false;
+  if (ok && d.boards[s.board].has && s.t < d.boards[s.board].last_sample_t) ok = false;
   if (!ok) {
-    ++dropped_since_frame_;
-    ++dropped_total_;
+    ++d.dropped_since_frame;
+    ++d.dropped_total;
     return;
   }
-  Board& b = boards_[s.board];
+  ResampleData::Board& b = d.boards[s.board];
   // a report never changes the past: it takes effect at max(its time, the last frame)
-  const double effective = started_ ? std::max(s.t, last_frame_t_) : s.t;
+  const double effective = d.started ? std::max(s.t, d.last_frame_t) : s.t;
   if (b.has) {
     integrate_to(&b, effective);
   } else {
@@ -56,17 +60,17 @@ void BoardResampler::add(const BoardSample& s) {
   b.last_sample_t = s.t;
 }
 
-void BoardResampler::frame(double t, ResampledFrame* out) {
-  if (started_ && !(t > last_frame_t_)) {
+void ResampleModel::frame(ResampleData& d, double t, ResampledFrame* out) const {
+  if (d.started && !(t > d.last_frame_t)) {
     throw std::invalid_argument("BoardResampler::frame: frame time " + std::to_string(t) +
                                 " is not after the previous frame " +
-                                std::to_string(last_frame_t_));
+                                std::to_string(d.last_frame_t));
   }
   const double h = 1.0 / params_.rate_hz;
-  const int slot = static_cast<int>(frames_ % params_.window_frames);
+  const int slot = static_cast<int>(d.frames % params_.window_frames);
   out->t = t;
   for (int bi = 0; bi < kNumBoards; ++bi) {
-    Board& b = boards_[bi];
+    ResampleData::Board& b = d.boards[bi];
     out->has_data[bi] = b.has;
     out->fresh[bi] = b.has && (t - b.last_sample_t) <= params_.stale_s;
     out->age[bi] = b.has ? t - b.last_sample_t : 0.0;
@@ -75,20 +79,20 @@ void BoardResampler::frame(double t, ResampledFrame* out) {
       continue;
     }
     // every ring slot covers one frame, the first one too
-    if (!started_ && b.seg_t < t - h) {
-      b.open = Partial{};
+    if (!d.started && b.seg_t < t - h) {
+      b.open = ResampleData::Partial{};
       b.seg_t = t - h;
     }
     // close this frame's share of the integral and file it in the ring
     integrate_to(&b, t);
     b.ring[slot] = b.open;
-    b.open = Partial{};
+    b.open = ResampleData::Partial{};
     // window mean = reference + (integral relative to the reference) / covered time
     double covered = 0;
     std::array<double, kNumCorners> integral{};
-    const int n = static_cast<int>(std::min<long>(frames_ + 1, params_.window_frames));
+    const int n = static_cast<int>(std::min<long>(d.frames + 1, params_.window_frames));
     for (int i = 0; i < n; ++i) {
-      const Partial& p = b.ring[(slot - i + params_.window_frames) % params_.window_frames];
+      const ResampleData::Partial& p = b.ring[(slot - i + params_.window_frames) % params_.window_frames];
       covered += p.covered;
       for (int c = 0; c < kNumCorners; ++c) integral[c] += p.integral[c];
     }
@@ -100,12 +104,12 @@ void BoardResampler::frame(double t, ResampledFrame* out) {
   out->flags = kPoseOk;
   if (!out->fresh[0]) out->flags |= kPoseNoLeftBoard;
   if (!out->fresh[1]) out->flags |= kPoseNoRightBoard;
-  if (dropped_since_frame_ > 0) out->flags |= kPoseBadSample;
-  out->dropped = dropped_since_frame_;
-  dropped_since_frame_ = 0;
-  started_ = true;
-  last_frame_t_ = t;
-  ++frames_;
+  if (d.dropped_since_frame > 0) out->flags |= kPoseBadSample;
+  out->dropped = d.dropped_since_frame;
+  d.dropped_since_frame = 0;
+  d.started = true;
+  d.last_frame_t = t;
+  ++d.frames;
 }
 
 std::vector<ResampledFrame> resample_stream(const ResampleParams& params,

@@ -18,12 +18,10 @@ struct ResampleParams {
   // Pipeline frame rate, Hz (DESIGN.md: default 100 Hz).
   double rate_hz = 100.0;
   // Averaging window w in frames: w = window_frames / rate_hz. One frame keeps the latency at one
-  // frame while still using every report that falls inside the frame; 3 frames measured slightly
-  // worse in the whole pipeline on scenarios/train (docs/algorithms.md).
+  // frame while still using every report that falls inside it (docs/algorithms.md, "Resampling").
   int window_frames = 1;
-  // A board with no report for longer than this is reported as silent, s. The real board sends
-  // only on change, with measured gaps up to 0.73 s in quiet standing; 0.25 s is long enough that
-  // ordinary gaps during motion do not trip it and short enough to flag a dead link quickly.
+  // A board with no report for longer than this is reported as silent, s: longer than the gaps of
+  // a board that sends only on change during motion, short enough to flag a dead link quickly.
   double stale_s = 0.25;
 };
 
@@ -41,32 +39,9 @@ struct ResampledFrame {
   int dropped = 0;                          // samples dropped since the previous frame
 };
 
-// Streaming window-average resampler. Samples are added in time order (per board); frame(t) is
-// called with increasing frame times after every sample with timestamp <= t has been added.
-// Allocates only at construction.
-class BoardResampler {
- public:
-  // Throws std::invalid_argument for a non-positive rate or stale time, or a window outside
-  // 1..kMaxResampleWindowFrames.
-  explicit BoardResampler(const ResampleParams& params = {});
-
-  // Adds one report. A sample with a board index other than 0/1, a non-finite timestamp, a
-  // timestamp earlier than that board's previous report, or any NaN, infinite or negative corner
-  // load is dropped and counted; the held value is kept.
-  void add(const BoardSample& sample);
-
-  // Closes frame t (strictly greater than the previous frame time) and writes it to out. Before a
-  // board's first report its loads are zero and has_data is false. Throws std::invalid_argument
-  // for a non-increasing t.
-  void frame(double t, ResampledFrame* out);
-
-  // Frame period 1 / rate_hz, s.
-  double frame_period() const { return 1.0 / params_.rate_hz; }
-  // Samples dropped since construction.
-  long dropped_total() const { return dropped_total_; }
-  const ResampleParams& params() const { return params_; }
-
- private:
+// The mutable part of the resampler: each board's held value and window integrals, and the
+// frame clock.
+struct ResampleData {
   // one frame's share of the window integral, relative to the board's reference value
   struct Partial {
     std::array<double, kNumCorners> integral{};
@@ -81,16 +56,58 @@ class BoardResampler {
     Partial open;              // integral since the previous frame
     std::array<Partial, kMaxResampleWindowFrames> ring{};
   };
+  std::array<Board, kNumBoards> boards{};
+  bool started = false;
+  double last_frame_t = 0;
+  long frames = 0;
+  int dropped_since_frame = 0;
+  long dropped_total = 0;  // samples dropped since reset
+};
 
-  void integrate_to(Board* b, double t) const;
+// The constant part of the streaming window-average resampler: its settings. Samples are added in
+// time order (per board); frame(t) is called with increasing frame times after every sample with
+// timestamp <= t has been added. Neither adding nor a frame allocates.
+class ResampleModel {
+ public:
+  // Throws std::invalid_argument for a non-positive rate or stale time, or a window outside
+  // 1..kMaxResampleWindowFrames.
+  explicit ResampleModel(const ResampleParams& params = {});
 
-  const ResampleParams params_;
-  std::array<Board, kNumBoards> boards_{};
-  bool started_ = false;
-  double last_frame_t_ = 0;
-  long frames_ = 0;
-  int dropped_since_frame_ = 0;
-  long dropped_total_ = 0;
+  // No board history, no frame yet.
+  static void reset(ResampleData& d) { d = ResampleData{}; }
+
+  // Adds one report. A sample with a board index other than 0/1, a non-finite timestamp, a
+  // timestamp earlier than that board's previous report, or any NaN, infinite or negative corner
+  // load is dropped and counted; the held value is kept.
+  void add(ResampleData& d, const BoardSample& sample) const;
+
+  // Closes frame t (strictly greater than the previous frame time) and writes it to out. Before a
+  // board's first report its loads are zero and has_data is false. Throws std::invalid_argument
+  // for a non-increasing t.
+  void frame(ResampleData& d, double t, ResampledFrame* out) const;
+
+  // Frame period 1 / rate_hz, s.
+  double frame_period() const { return 1.0 / params_.rate_hz; }
+  const ResampleParams& params() const { return params_; }
+
+ private:
+  ResampleParams params_;
+};
+
+// A model with its own data, for tools and tests that resample alone.
+class BoardResampler {
+ public:
+  explicit BoardResampler(const ResampleParams& params = {}) : model_(params) {}
+  void add(const BoardSample& sample) { model_.add(data_, sample); }
+  void frame(double t, ResampledFrame* out) { model_.frame(data_, t, out); }
+  double frame_period() const { return model_.frame_period(); }
+  // Samples dropped since construction.
+  long dropped_total() const { return data_.dropped_total; }
+  const ResampleParams& params() const { return model_.params(); }
+
+ private:
+  ResampleModel model_;
+  ResampleData data_;
 };
 
 // Offline helper: resamples a whole time-ordered stream onto frames t0, t0 + 1/rate, ... up to
