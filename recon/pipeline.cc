@@ -98,6 +98,69 @@ double mass_of(const Calibration& cal, const Subject& subject) {
   return cal.mass_kg > 0 ? cal.mass_kg : subject.mass;
 }
 
+// the options with every stage's frame step set from rate_hz, checked against the models given
+PipelineOptions checked_options(const PipelineOptions& options, const ComHorizontalNets& com_nets,
+                                const std::optional<WiimoteArmNets>& arm_nets,
+                                const std::optional<ComRidge>& com_ridge) {
+  PipelineOptions o = with_rate(options);
+  if (method_needs_com_ridge(o) && !(com_ridge && !com_ridge->empty())) {
+    throw std::invalid_argument("method '" + o.method +
+                                "' needs the trained horizontal COM ridge (com_ridge.json)");
+  }
+  if (method_needs_com_nets(o) &&
+      (com_nets.net[0].n_in != kComNetInputs || com_nets.net[1].n_in != kComNetInputs)) {
+    throw std::invalid_argument("method '" + o.method +
+                                "' needs the trained horizontal COM nets (com_nets.json)");
+  }
+  if (method_needs_arm_nets(o) && !arm_nets) {
+    throw std::invalid_argument("method '" + o.method +
+                                "' needs the trained Wiimote arm nets (arm_nets.json)");
+  }
+  if (!(o.fusion_net_weight >= 0 && o.fusion_net_weight <= 1) || !(o.velocity_tau_s > 0) ||
+      !(o.vertical.board_gap_s > 0) || !(o.height_prior_leak_s > 0) ||
+      !(o.height_prior_velocity_leak_s > 0) || !(o.height_prior_max_age_s > 0)) {
+    throw std::invalid_argument(
+        "PipelineOptions: fusion_net_weight in [0, 1], velocity_tau_s, vertical.board_gap_s, "
+        "height_prior_leak_s, height_prior_velocity_leak_s and height_prior_max_age_s > 0");
+  }
+  return o;
+}
+
+// the T-pose standing on the calibrated feet
+Eigen::VectorXd initial_pose_of(const BodyModel& body, const Humanoid& humanoid, const Calibration& cal) {
+  Eigen::VectorXd pose = Eigen::VectorXd::Zero(body.nq());
+  const int root = body.qpos_index("root");
+  Eigen::Vector2d mid(0, 0);
+  if (cal.weight_n > 0) {
+    mid = cal.feet_midpoint();
+  } else {
+    mid = 0.5 * (Eigen::Vector2d(cal.boards[0].x, cal.boards[0].y) +
+                 Eigen::Vector2d(cal.boards[1].x, cal.boards[1].y));
+  }
+  pose(root + 0) = mid.x();
+  pose(root + 1) = mid.y();
+  pose(root + 2) = humanoid.standing_root_height + kBoardSurfaceHeight;
+  pose(root + 3) = 1.0;
+  pose(body.qpos_index("lshoulder_x")) = M_PI / 2;
+  pose(body.qpos_index("rshoulder_x")) = -M_PI / 2;
+  return pose;
+}
+
+// the horizontal COM stage's model: the nets when the method uses them, the ridge when given
+ComHorizontalModel horizontal_model(const PipelineOptions& o, ComHorizontalNets com_nets,
+                                    std::optional<ComRidge> com_ridge, const Calibration& cal,
+                                    const Subject& subject) {
+  std::optional<ComHorizontalNetModel> nets;
+  if (method_needs_com_nets(o)) {
+    const double weight = cal.weight_n > 0 ? cal.weight_n : subject.mass * 9.81;
+    nets.emplace(std::move(com_nets), weight, o.nets_max_gap_m);
+  }
+  if (com_ridge && com_ridge->empty()) com_ridge.reset();
+  return ComHorizontalModel(o.com, 1.0 / o.rate_hz, o.physics, o.ridge, std::move(nets),
+                            std::move(com_ridge), o.fusion_net_weight, o.velocity_tau_s,
+                            cal.feet_midpoint(), cal.weight_n);
+}
+
 }  // namespace
 
 PipelineOptions parse_method(const std::string& method) {
@@ -149,55 +212,18 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
                              std::optional<WiimoteArmNets> arm_nets,
                              const PipelineOptions& options, std::optional<HeightPrior> height_prior,
                              std::optional<ComRidge> com_ridge)
-    : humanoid_(make_humanoid(subject)),
+    : options_(checked_options(options, com_nets, arm_nets, com_ridge)),
+      humanoid_(make_humanoid(subject)),
       body_(humanoid_),
       calibration_(calibration),
-      com_nets_(std::move(com_nets)),
       pose_space_(std::move(pose_space)),
       arm_nets_(std::move(arm_nets)),
-      height_prior_(std::move(height_prior)),
-      com_ridge_(std::move(com_ridge)),
-      options_(with_rate(options)) {
-  if (height_prior_ && height_prior_->empty()) height_prior_.reset();
-  if (com_ridge_ && com_ridge_->empty()) com_ridge_.reset();
-  if (method_needs_com_ridge(options_) && !com_ridge_) {
-    throw std::invalid_argument("method '" + options_.method +
-                                "' needs the trained horizontal COM ridge (com_ridge.json)");
-  }
-  if (method_needs_com_nets(options_) &&
-      (com_nets_.net[0].n_in != kComNetInputs || com_nets_.net[1].n_in != kComNetInputs)) {
-    throw std::invalid_argument("method '" + options_.method +
-                                "' needs the trained horizontal COM nets (com_nets.json)");
-  }
-  if (method_needs_arm_nets(options_) && !arm_nets_) {
-    throw std::invalid_argument("method '" + options_.method +
-                                "' needs the trained Wiimote arm nets (arm_nets.json)");
-  }
-  if (!(options_.fusion_net_weight >= 0 && options_.fusion_net_weight <= 1) ||
-      !(options_.velocity_tau_s > 0) || !(options_.board_gap_s > 0) ||
-      !(options_.height_prior_leak_s > 0) || !(options_.height_prior_velocity_leak_s > 0) ||
-      !(options_.height_prior_max_age_s > 0)) {
-    throw std::invalid_argument(
-        "PipelineOptions: fusion_net_weight in [0, 1], velocity_tau_s, board_gap_s, "
-        "height_prior_leak_s, height_prior_velocity_leak_s and height_prior_max_age_s > 0");
-  }
-
-  // the T-pose standing on the calibrated feet
-  initial_pose_ = Eigen::VectorXd::Zero(body_.nq());
-  const int root = body_.qpos_index("root");
-  Eigen::Vector2d mid(0, 0);
-  if (calibrated()) {
-    mid = calibration_.feet_midpoint();
-  } else {
-    mid = 0.5 * (Eigen::Vector2d(calibration_.boards[0].x, calibration_.boards[0].y) +
-                 Eigen::Vector2d(calibration_.boards[1].x, calibration_.boards[1].y));
-  }
-  initial_pose_(root + 0) = mid.x();
-  initial_pose_(root + 1) = mid.y();
-  initial_pose_(root + 2) = humanoid_.standing_root_height + kBoardSurfaceHeight;
-  initial_pose_(root + 3) = 1.0;
-  initial_pose_(body_.qpos_index("lshoulder_x")) = M_PI / 2;
-  initial_pose_(body_.qpos_index("rshoulder_x")) = -M_PI / 2;
+      initial_pose_(initial_pose_of(body_, humanoid_, calibration_)),
+      resample_(options_.resample),
+      vertical_(options_.vertical, mass_of(calibration_, subject)),
+      horizontal_(horizontal_model(options_, std::move(com_nets), std::move(com_ridge), calibration_, subject)),
+      angular_(options_.angular, mass_of(calibration_, subject)),
+      feet_(options_.feet, calibration_) {
   BodyData data(body_);
   set_state(body_, data, initial_pose_);
   initial_com_ = com(body_, data);
@@ -210,17 +236,22 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
     heel_offset_[b] = site_position(body_, data, body_.site(heel[b])) - centre;
     toe_offset_[b] = site_position(body_, data, body_.site(toe[b])) - centre;
   }
+  // the height leak's targets (the prior only from the Move hands)
+  if (height_prior && !height_prior->empty()) height_target_.prior = std::move(height_prior);
+  height_target_.use_prior = options_.height_prior && options_.hands == PipelineOptions::Hands::kMove;
+  height_target_.prior_leak_s = options_.height_prior_leak_s;
+  height_target_.prior_velocity_leak_s = options_.height_prior_velocity_leak_s;
+  height_target_.arm_rest_height = options_.arm_rest_height;
+  height_target_.leak_s = options_.vertical.height_leak_s;
+  height_target_.velocity_leak_s = options_.vertical.velocity_leak_s;
+  height_target_.standing_height_m = initial_com_.z();
+  height_target_.subject_height_m = humanoid_.subject.height;
+  for (int b = 0; b < kNumBoards; ++b) height_target_.feet[b] = calibration_.foot_world[b].head<2>();
 }
 
 Pipeline::Pipeline(const PipelineModel& model)
     : model_(model),
       dt_(model.dt()),
-      vertical_(model.options().vertical, mass_of(model.calibration(), model.humanoid().subject),
-                model.initial_com().z()),
-      physics_(model.options().physics, model.initial_com().head<2>()),
-      ridge_features_(model.options().ridge),
-      angular_(model.options().angular, mass_of(model.calibration(), model.humanoid().subject)),
-      feet_(model.options().feet, model.calibration()),
       arm_model_(model.body(), model.options().arms, model.arm_nets()),
       arms_(arm_model_),
       ik_(model.body(), model.pose_space(), ik_options_of(model.options())),
@@ -234,11 +265,6 @@ Pipeline::Pipeline(const PipelineModel& model)
   }
   set_state(model.body(), rest_data_, rest_pose_);
   tpose_com_z_ = com(model.body(), rest_data_).z();
-  if (method_needs_com_nets(model.options())) {
-    const double weight = model.calibrated() ? model.calibration().weight_n
-                                             : model.humanoid().subject.mass * 9.81;
-    nets_.emplace(model.com_nets(), weight);
-  }
   out_.qpos = model.initial_pose();
   reset();
 }
@@ -247,33 +273,23 @@ Pipeline::~Pipeline() = default;
 
 void Pipeline::reset() {
   const PipelineModel& m = model_;
-  resampler_.emplace(m.options().resample);
+  ResampleModel::reset(resample_);
   // the COM starts above the calibrated centre of pressure of both boards
   Eigen::Vector2d c0 = m.initial_com().head<2>();
   const Calibration& cal = m.calibration();
   if (m.calibrated()) c0 = cal.standing_cop(c0);
-  vertical_.reset(m.initial_com().z());
-  physics_.reset(c0);
-  ridge_features_.reset();
-  angular_.reset();
-  feet_.reset();
+  m.vertical().reset(vertical_, m.initial_com().z());
+  m.horizontal().reset(horizontal_, c0, m.initial_com().z());
+  m.angular().reset(angular_);
+  m.feet().reset(feet_);
   arms_.reset(m.initial_pose());
   ik_.reset(m.initial_pose());
-  com_physics_ << c0, m.initial_com().z();
-  com_nets_ = com_physics_;
-  com_xy_prev_ = c0;
-  vel_xy_.setZero();
-  nets_reanchored_ = 0;
-  l_low_.setZero();
-  fz_before_gap_ = 0;
-  gap_frames_ = 0;
-  was_silent_ = false;
   first_frame_ = true;
   have_hand_ = false;
   have_skeleton_ = false;
   out_.t = 0;
   out_.qpos = m.initial_pose();
-  out_.com = com_physics_;
+  out_.com = horizontal_.com_physics;
   out_.p.setZero();
   out_.l.setZero();
   out_.flags = kPoseOk;
@@ -300,19 +316,40 @@ void Pipeline::record_time(double us) {
   if (timing_count_ < kPipelineTimingFrames) ++timing_count_;
 }
 
+// One frame: the paper's steps, one stage each (docs/algorithms.md, "Pipeline").
 void Pipeline::compute(const FrameInput& in) {
-  const PipelineModel& m = model_;
-  const PipelineOptions& o = m.options();
-  const Calibration& cal = m.calibration();
   last_t_ = in.t;
+  std::uint32_t flags = resample(in);
+  flags |= validate_samples(in);
+  out_.t = in.t;
+  if (!model_.calibrated()) {
+    output_uncalibrated(flags);
+    return;
+  }
+  const TaredFrame tared = tare_frame(model_.calibration(), frame_);
+  step_vertical(tared);
+  if (vertical_.state.off_boards) flags |= kPoseOffBoards;
+  step_horizontal(tared);
+  const Eigen::Vector3d c(horizontal_.c.x(), horizontal_.c.y(), vertical_.state.c);
+  const Eigen::Vector3d& l = step_angular(tared, c);
+  model_.feet().step(feet_, FeetInput{tared.cop, tared.fz});
+  const ArmTargets& arms = step_arms(in);
+  flags |= set_ik_targets(c, l, arms);
+  output(ik_.solve(targets_), flags);
+}
+
+// resample the board stream onto this frame (the resampler drops NaN and negative loads)
+std::uint32_t Pipeline::resample(const FrameInput& in) {
+  const ResampleModel& r = model_.resample();
+  for (int i = 0; i < in.board_count; ++i) r.add(resample_, in.boards[i]);
+  r.frame(resample_, in.t, &frame_);
+  return frame_.flags;
+}
+
+// latest valid hand and skeleton samples, this frame's valid IMU samples, and whether both Move
+// hands are fresh
+std::uint32_t Pipeline::validate_samples(const FrameInput& in) {
   std::uint32_t flags = kPoseOk;
-
-  // resample the board stream onto this frame (the resampler drops NaN and negative loads)
-  for (int i = 0; i < in.board_count; ++i) resampler_->add(in.boards[i]);
-  resampler_->frame(in.t, &frame_);
-  flags |= frame_.flags;
-
-  // latest valid hand and skeleton samples, this frame's valid IMU samples
   for (int i = 0; i < in.hand_count; ++i) {
     const HandSample& h = in.hands[i];
     if (!std::isfinite(h.t) || !finite(h.left) || !finite(h.right)) {
@@ -334,165 +371,100 @@ void Pipeline::compute(const FrameInput& in) {
     skeleton_ = s;
     have_skeleton_ = true;
   }
-  int imu_count = 0;
+  imu_count_ = 0;
   for (int i = 0; i < in.imu_count; ++i) {
     const ImuSample& s = in.imu[i];
-    if (!std::isfinite(s.t) || !finite(s.accel) || !finite(s.gyro) || imu_count == kPipelineMaxImuPerFrame) {
+    if (!std::isfinite(s.t) || !finite(s.accel) || !finite(s.gyro) || imu_count_ == kPipelineMaxImuPerFrame) {
       flags |= kPoseBadSample;
       continue;
     }
-    imu_[imu_count++] = s;
+    imu_[imu_count_++] = s;
   }
+  const PipelineOptions& o = model_.options();
+  move_hands_fresh_ = o.hands == PipelineOptions::Hands::kMove && have_hand_ && hand_.left_valid &&
+                      hand_.right_valid && in.t - hand_.t <= o.height_prior_max_age_s;
+  if (move_hands_fresh_) hands_mid_ = 0.5 * (hand_.left.head<2>() + hand_.right.head<2>());
+  return flags;
+}
 
-  out_.t = in.t;
-  if (!m.calibrated()) {
-    out_.qpos = m.initial_pose();
-    out_.com = m.initial_com();
-    out_.p.setZero();
-    out_.l.setZero();
-    out_.lcontact = out_.rcontact = true;
-    out_.flags = flags | kPoseNotCalibrated;
-    return;
-  }
+void Pipeline::output_uncalibrated(std::uint32_t flags) {
+  out_.qpos = model_.initial_pose();
+  out_.com = model_.initial_com();
+  out_.p.setZero();
+  out_.l.setZero();
+  out_.lcontact = out_.rcontact = true;
+  out_.flags = flags | kPoseNotCalibrated;
+}
 
-  // per-board load, tare removed, and centre of pressure
-  const TaredFrame tared = tare_frame(cal, frame_);
-  const FrameLoads& loads = tared.corners;
-  const std::array<Eigen::Vector3d, kNumBoards>& cop = tared.cop;
-  const std::array<double, kNumBoards>& fz = tared.fz;
+double Pipeline::arms_standing_height() {
+  const PipelineModel& m = model_;
+  const Eigen::VectorXd& last = ik_.pose();
+  for (const int i : arm_qpos_) rest_pose_(i) = last(i);
+  set_state(m.body(), rest_data_, rest_pose_);
+  return m.initial_com().z() + com(m.body(), rest_data_).z() - tpose_com_z_;
+}
 
-  // vertical COM (Eq. 2), from the total before a reporting gap while a board is in one
-  bool silent = false;
-  for (int b = 0; b < kNumBoards; ++b) silent = silent || frame_.age[b] > o.board_gap_s;
-  // the frame in which the board reports again still holds its stale load until the report
-  const bool in_gap = silent || was_silent_;
-  was_silent_ = silent;
-  if (first_frame_ || !in_gap) {
-    const double fz_after = fz[0] + fz[1];
-    // a gap just ended: its frames took the total before it; blend them to the total after it
-    const double mass = mass_of(cal, m.humanoid().subject);
-    for (int j = 1; j <= gap_frames_; ++j) {
-      const double delta = (fz_after - fz_before_gap_) * j / (gap_frames_ + 1) / mass;
-      vertical_.correct(delta, gap_frames_ - j);
-    }
-    gap_frames_ = 0;
-    fz_before_gap_ = fz_after;
-  } else {
-    ++gap_frames_;
-  }
-  // the height leak's target: the learned prior from the Move hands when they are fresh, else the
-  // standing height with the last frame's arms, else the T-pose's standing height
-  const HeightPrior* prior = m.height_prior();
-  const bool hands_fresh = have_hand_ && hand_.left_valid && hand_.right_valid &&
-                           in.t - hand_.t <= o.height_prior_max_age_s;
-  if (prior != nullptr && o.height_prior && o.hands == PipelineOptions::Hands::kMove && hands_fresh) {
-    const double height = m.humanoid().subject.height;
-    const HeightFeatures f = height_prior_features(hand_.left, hand_.right, cal.foot_world[0].head<2>(),
-                                                   cal.foot_world[1].head<2>(), height);
-    vertical_.set_rest_height(prior->predict(f, height), o.height_prior_leak_s,
-                              o.height_prior_velocity_leak_s);
-  } else if (o.arm_rest_height) {
-    const Eigen::VectorXd& last = ik_.pose();
-    for (const int i : arm_qpos_) rest_pose_(i) = last(i);
-    set_state(m.body(), rest_data_, rest_pose_);
-    vertical_.set_rest_height(m.initial_com().z() + com(m.body(), rest_data_).z() - tpose_com_z_,
-                              o.vertical.height_leak_s, o.vertical.velocity_leak_s);
-  } else {
-    vertical_.set_rest_height(m.initial_com().z(), o.vertical.height_leak_s, o.vertical.velocity_leak_s);
-  }
-  vertical_.step(fz_before_gap_, gap_frames_);
-  const ComVerticalState& vz = vertical_.state();
-  const double c_z = vz.c;
-  if (vz.off_boards) flags |= kPoseOffBoards;
+// vertical COM (Eq. 2) with the height leak's target of this frame
+void Pipeline::step_vertical(const TaredFrame& tared) {
+  const bool prior_hands = move_hands_fresh_;
+  const HeightTarget target = model_.height_target().target(
+      prior_hands ? &hand_.left : nullptr, prior_hands ? &hand_.right : nullptr,
+      [this] { return arms_standing_height(); });
+  ComVerticalModel::set_rest_height(vertical_, target.height_m, target.height_leak_s, target.velocity_leak_s);
+  model_.vertical().step_boards(vertical_, tared.fz, frame_.age, first_frame_);
+}
 
-  // horizontal COM: the ZMP filter always runs (its acceleration feeds Eq. 3), the nets when used
-  ComHorizontalPhysicsInput pin;
-  pin.cop = cop;
-  pin.fz = fz;
-  pin.com_z = c_z - kBoardSurfaceHeight;
-  pin.com_z_acc = vz.a;
-  physics_.step(pin);
-  const ComHorizontalPhysicsState& ps = physics_.state();
-  com_physics_ << ps.c, c_z;
-  if (nets_) {
-    if (first_frame_) nets_->reset(ps.c, loads);
-    com_nets_ << nets_->step(loads, c_z), c_z;
-    if (!com_nets_.allFinite() || (com_nets_.head<2>() - ps.c).norm() > o.nets_max_gap_m) {
-      nets_->reset(ps.c, loads);
-      com_nets_ = com_physics_;
-      ++nets_reanchored_;
-    }
-  } else {
-    com_nets_ = com_physics_;
-  }
-  Eigen::Vector2d c_xy = ps.c;
-  if (const ComRidge* ridge = m.com_ridge(); ridge != nullptr && o.com == PipelineOptions::HorizontalCom::kRidge) {
-    const Eigen::Vector2d hands_mid = 0.5 * (hand_.left.head<2>() + hand_.right.head<2>());
-    const bool move_hands = o.hands == PipelineOptions::Hands::kMove && hands_fresh;
-    const Eigen::Vector2d feet_mid = cal.feet_midpoint();
-    c_xy = ridge->predict(
-        ridge_features_.step(ridge_input(ps, fz, cal.weight_n, feet_mid, move_hands ? &hands_mid : nullptr)),
-        feet_mid);
-  }
-  switch (o.com) {
-    case PipelineOptions::HorizontalCom::kNets: c_xy = com_nets_.head<2>(); break;
-    case PipelineOptions::HorizontalCom::kPhysics: c_xy = ps.c; break;
-    case PipelineOptions::HorizontalCom::kRidge: break;
-    case PipelineOptions::HorizontalCom::kFusion:
-      c_xy = o.fusion_net_weight * com_nets_.head<2>() + (1 - o.fusion_net_weight) * ps.c;
-      break;
-  }
-  // horizontal velocity: the filter's own for the ZMP filter, else the low-passed difference
-  if (o.com == PipelineOptions::HorizontalCom::kPhysics) {
-    vel_xy_ = ps.v;
-  } else if (!first_frame_) {
-    const double alpha = dt_ / (o.velocity_tau_s + dt_);
-    vel_xy_ += alpha * ((c_xy - com_xy_prev_) / dt_ - vel_xy_);
-  }
-  com_xy_prev_ = c_xy;
-  const Eigen::Vector3d c(c_xy.x(), c_xy.y(), c_z);
-  const double mass = cal.mass_kg;
+void Pipeline::step_horizontal(const TaredFrame& tared) {
+  ComHorizontalInput in;
+  in.loads = &tared.corners;
+  in.cop = tared.cop;
+  in.fz = tared.fz;
+  in.com_z = vertical_.state.c;
+  in.com_z_acc = vertical_.state.a;
+  in.hands_mid = move_hands_fresh_ ? &hands_mid_ : nullptr;
+  in.first_frame = first_frame_;
+  model_.horizontal().step(horizontal_, in);
+}
 
-  // angular momentum about the COM (Eq. 3)
+// angular momentum about the COM (Eq. 3), high-passed
+const Eigen::Vector3d& Pipeline::step_angular(const TaredFrame& tared, const Eigen::Vector3d& c) {
   AngularMomentumInput ain;
-  ain.cop = cop;
-  ain.fz = fz;
+  ain.cop = tared.cop;
+  ain.fz = tared.fz;
   ain.com = c;
-  ain.com_acc << ps.a, vz.a;
-  angular_.step(ain);
-  Eigen::Vector3d l = angular_.state().l;
-  if (o.angular_momentum_highpass_s > 0) {
-    l_low_ += dt_ / (o.angular_momentum_highpass_s + dt_) * (l - l_low_);
-    l -= l_low_;
-  }
+  ain.com_acc << horizontal_.physics.a, vertical_.state.a;
+  model_.angular().step(angular_, ain);
+  return angular_.l_out;
+}
 
-  // feet
-  FeetInput fin;
-  fin.cop = cop;
-  fin.fz = fz;
-  feet_.step(fin);
-  const FeetState& feet = feet_.state();
-
-  // arms: only the selected source reaches the arm stage
+// arms: only the selected source reaches the arm stage
+const ArmTargets& Pipeline::step_arms(const FrameInput& in) {
+  const PipelineOptions& o = model_.options();
   ArmFrameInput arm_in;
   arm_in.t = in.t;
   arm_in.body_pose = &ik_.pose();
   if (o.hands == PipelineOptions::Hands::kMove && have_hand_) arm_in.hands = &hand_;
   if (o.hands == PipelineOptions::Hands::kWiimote) {
     arm_in.imu = imu_.data();
-    arm_in.imu_count = imu_count;
+    arm_in.imu_count = imu_count_;
   }
   if (o.hands == PipelineOptions::Hands::kKinect && have_skeleton_) arm_in.skeleton = &skeleton_;
-  const ArmTargets& arms = arms_.step(arm_in);
+  return arms_.step(arm_in);
+}
 
-  // IK targets (Eq. 6)
+// IK targets (Eq. 6); returns kPoseNoHands when a hand source tracks neither hand
+std::uint32_t Pipeline::set_ik_targets(const Eigen::Vector3d& c, const Eigen::Vector3d& l,
+                                       const ArmTargets& arms) {
+  const PipelineModel& m = model_;
+  const PipelineOptions& o = m.options();
+  const double mass = m.calibration().mass_kg;
   targets_.dt = dt_;
   targets_.com = c;
-  targets_.linear_momentum << mass * vel_xy_, mass * vz.v;
+  targets_.linear_momentum << mass * horizontal_.v, mass * vertical_.state.v;
   targets_.angular_momentum = l;
   targets_.angular_momentum_weight = o.angular_momentum ? 1.0 : 0.0;
   for (int b = 0; b < kNumBoards; ++b) {
-    const FootState& f = feet.foot[b];
+    const FootState& f = feet_.foot[b];
     const int heel = b == 0 ? kLeftHeel : kRightHeel;
     const int toe = b == 0 ? kLeftToe : kRightToe;
     targets_.sites[heel] = f.pos + m.heel_offset(b);
@@ -507,19 +479,20 @@ void Pipeline::compute(const FrameInput& in) {
   }
   if (targets_.site_weight[kLeftHand] <= 0 && targets_.site_weight[kRightHand] <= 0 &&
       o.hands != PipelineOptions::Hands::kNone) {
-    flags |= kPoseNoHands;
+    return kPoseNoHands;
   }
+  return kPoseOk;
+}
 
-  const Eigen::VectorXd& q = ik_.solve(targets_);
-
+void Pipeline::output(const Eigen::VectorXd& q, std::uint32_t flags) {
   out_.qpos = q;
-  out_.com = c;
+  out_.com = targets_.com;
   out_.p = targets_.linear_momentum;
-  out_.l = l;
-  out_.lfoot = feet.foot[0].pos;
-  out_.rfoot = feet.foot[1].pos;
-  out_.lcontact = feet.foot[0].contact;
-  out_.rcontact = feet.foot[1].contact;
+  out_.l = targets_.angular_momentum;
+  out_.lfoot = feet_.foot[0].pos;
+  out_.rfoot = feet_.foot[1].pos;
+  out_.lcontact = feet_.foot[0].contact;
+  out_.rcontact = feet_.foot[1].contact;
   out_.flags = flags;
   first_frame_ = false;
 }

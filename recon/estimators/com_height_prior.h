@@ -8,13 +8,13 @@
 // ridge regression on a small fixed feature set, with every feature clamped to the range it had in
 // training so that an unseen hand pose cannot extrapolate a quadratic term far off.
 //
-// It is a prior, not a measurement: its error on held-out train sessions is about 1 cm on squats
-// and a few centimetres on reaches with the hands far from the body (docs/algorithms.md gives the
-// leave-one-out table), so the filter blends it in through the slow height leak only.
+// It is a prior, not a measurement (its held-out error: docs/algorithms.md), so the filter blends
+// it in through the slow height leak only.
 #pragma once
 
 #include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,10 +28,8 @@ inline constexpr int kHeightPriorFeatures = 1 + kHeightPriorBase + kHeightPriorB
 using HeightFeatures = std::array<double, kHeightPriorFeatures>;
 
 // The arm's length from the shoulder to the Move sphere in the hand, and the shoulder's half
-// width, as fractions of body height (anthropometric: upper arm 0.186, forearm 0.146 and the grip
-// about 0.05 of height; biacromial width about 0.26). Leave-one-session-out on scenarios/train the
-// prior's error changed by under 0.03 cm for an arm of 0.34 to 0.42 and a half width of 0.10 to
-// 0.16.
+// width, as fractions of body height (anthropometric; the prior is insensitive to both,
+// docs/learning.md).
 inline constexpr double kHeightPriorArmLength = 0.38;
 inline constexpr double kHeightPriorShoulderHalfWidth = 0.13;
 
@@ -44,11 +42,9 @@ inline constexpr double kHeightPriorShoulderHalfWidth = 0.13;
 //   {z_lo / H, z_hi / H, (z_lo / H)^2, (d_l + d_r) / H, |left - right|_xy / H,
 //    min(s_l, s_r) / H, max(s_l, s_r) / H},
 // and the features {1, b_1 .. b_7, b_i b_j for i <= j in order (b_1 b_1, b_1 b_2, ..., b_7 b_7)}:
-// a quadratic model in the base features, linear in its weights (held out on scenarios/train the
-// prior's error went 1.70 -> 1.24 cm with the products).
-// The shoulder terms carry the trunk's height whatever the arms do while the arms stay straight,
-// which is most of the squats and shifts (held out on scenarios/train the prior's mean error went
-// 2.20 -> 1.70 cm with them). Nothing depends on where the subject faces, and mirroring the hands
+// a quadratic model in the base features, linear in its weights. The shoulder terms carry the
+// trunk's height whatever the arms do while the arms stay straight, which is most of the squats
+// and shifts (what the products and the shoulder terms gain: docs/learning.md). Nothing depends on where the subject faces, and mirroring the hands
 // and feet left-right gives the same features. Feet closer than 1 mm (one board under both) put
 // both shoulders above m. Throws std::invalid_argument for a non-positive or non-finite height.
 HeightFeatures height_prior_features(const Eigen::Vector3d& left, const Eigen::Vector3d& right,
@@ -90,5 +86,43 @@ void save_height_prior(const HeightPrior& prior, const std::filesystem::path& fi
 // wrong sizes, a min above a max, a bad checksum, or an older version (1: the six features of
 // session 3; 2: the linear eight of session 4's first version), which the error says to retrain.
 HeightPrior load_height_prior(const std::filesystem::path& file);
+
+// Where the vertical COM's height leak pulls, and the leaks' time constants, s.
+struct HeightTarget {
+  double height_m = 0;
+  double height_leak_s = 0;
+  double velocity_leak_s = 0;
+};
+
+// The choice of the height leak's target, frame by frame (docs/algorithms.md, "Vertical COM",
+// items 5 and 6): the prior's height from fresh Move hands when there is a prior, else the
+// standing height with the body's current arms (arm_rest_height), else the T-pose's standing
+// height.
+struct HeightTargetModel {
+  std::optional<HeightPrior> prior;  // none trained
+  bool use_prior = true;               // false: the prior is not used (switched off, no Move hands)
+  double prior_leak_s = 0.1;           // the leaks while the prior sets the target
+  double prior_velocity_leak_s = 3.0;
+  bool arm_rest_height = true;         // false: the T-pose's standing height
+  double leak_s = 2.0;                 // the leaks otherwise (the vertical filter's own)
+  double velocity_leak_s = 1.0;
+  double standing_height_m = 0;        // the T-pose's standing COM height, m
+  double subject_height_m = 0;         // H of height_prior_features, m
+  std::array<Eigen::Vector2d, 2> feet{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};  // calibrated, x y
+
+  // The target of one frame. hands: both Move hands when fresh (null otherwise); arms_height():
+  // the standing height with the current arms, m, called only when that is the target.
+  template <class ArmsHeight>
+  HeightTarget target(const Eigen::Vector3d* left_hand, const Eigen::Vector3d* right_hand,
+                      ArmsHeight&& arms_height) const {
+    if (use_prior && prior && left_hand != nullptr && right_hand != nullptr) {
+      const HeightFeatures f =
+          height_prior_features(*left_hand, *right_hand, feet[0], feet[1], subject_height_m);
+      return {prior->predict(f, subject_height_m), prior_leak_s, prior_velocity_leak_s};
+    }
+    if (arm_rest_height) return {arms_height(), leak_s, velocity_leak_s};
+    return {standing_height_m, leak_s, velocity_leak_s};
+  }
+};
 
 }  // namespace forcecap

@@ -79,7 +79,7 @@ TEST(PipelineGap, ReportingGapDuringAWeightShiftLeavesTheHeight) {
 
   const PipelineOptions rule = parse_method("physics_com+no_cleanup");
   PipelineOptions held = rule;
-  held.board_gap_s = 10.0;  // never a gap: the held board load enters Eq. 2
+  held.vertical.board_gap_s = 10.0;  // never a gap: the held board load enters Eq. 2
   const std::vector<double> full = heights(f.session, rule);
   const double with_rule = max_gap(heights(gap, rule), full);
   const double without = max_gap(heights(gap, held), full);

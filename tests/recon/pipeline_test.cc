@@ -4,8 +4,13 @@
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -103,6 +108,96 @@ TEST(PipelineTest, MethodStrings) {
   EXPECT_FALSE(parse_method("no_angmom").angular_momentum);
   EXPECT_THROW(parse_method("paper+fast"), std::invalid_argument);
   EXPECT_THROW(parse_method(""), std::invalid_argument);
+}
+
+// every word method_help() lists parses, the two vertical-COM words do what they say, and the words
+// docs/algorithms.md names for parse_method are exactly the table's
+std::vector<std::string> help_words() {
+  std::vector<std::string> words;
+  std::stringstream lines(method_help());
+  std::string line;
+  while (std::getline(lines, line)) {
+    const std::size_t start = line.find_first_not_of(' ');
+    const std::size_t colon = line.find(':');
+    if (start == std::string::npos || colon == std::string::npos) continue;
+    words.push_back(line.substr(start, colon - start));
+  }
+  return words;
+}
+
+TEST(PipelineTest, EveryHelpWordParses) {
+  const std::vector<std::string> words = help_words();
+  EXPECT_EQ(words.size(), 15u);
+  for (const std::string& w : words) {
+    EXPECT_NO_THROW(parse_method(w)) << w;
+    EXPECT_NO_THROW(parse_method("paper+" + w)) << w;
+  }
+  EXPECT_FALSE(parse_method("no_height_prior").height_prior);
+  EXPECT_TRUE(parse_method("paper").height_prior);
+  EXPECT_FALSE(parse_method("tpose_rest").arm_rest_height);
+  EXPECT_TRUE(parse_method("paper").arm_rest_height);
+}
+
+TEST(PipelineTest, DocumentedMethodWordsAreTheTable) {
+  std::ifstream file(std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "docs" / "algorithms.md");
+  ASSERT_TRUE(file) << "docs/algorithms.md";
+  const std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  const std::string marker = "`parse_method` builds them from a method string";
+  std::size_t begin = text.find(marker);
+  ASSERT_NE(begin, std::string::npos);
+  begin += marker.size();
+  const std::size_t end = text.find("is the paper's COM as published", begin);
+  ASSERT_NE(end, std::string::npos);
+  const std::string paragraph = text.substr(begin, end - begin);
+  // every backticked method string of the paragraph parses
+  std::vector<std::string> documented;
+  for (std::size_t open = paragraph.find('`'); open != std::string::npos;) {
+    const std::size_t close = paragraph.find('`', open + 1);
+    ASSERT_NE(close, std::string::npos);
+    const std::string word = paragraph.substr(open + 1, close - open - 1);
+    if (word != "+") documented.push_back(word);
+    open = paragraph.find('`', close + 1);
+  }
+  ASSERT_GT(documented.size(), 10u);
+  for (const std::string& w : documented) EXPECT_NO_THROW(parse_method(w)) << "docs/algorithms.md: " << w;
+  // and every word of the table is documented there
+  for (const std::string& w : help_words()) {
+    EXPECT_NE(std::find(documented.begin(), documented.end(), w), documented.end()) << w;
+  }
+}
+
+// a moved PipelineModel gives the very poses of one built in place, the trained models included
+TEST(PipelineTest, MovedModelGivesTheSamePoses) {
+  const Fixture& f = fixture();
+  for (const char* method : {"paper", "fusion_com"}) {
+    const PipelineOptions options = parse_method(method);
+    const auto build = [&] {
+      return std::make_unique<PipelineModel>(f.session.meta.subject, f.calibration, f.models.com_nets,
+                                             f.models.pose_space, std::nullopt, options,
+                                             f.models.height_prior, f.models.com_ridge);
+    };
+    const std::unique_ptr<PipelineModel> in_place = build();
+    std::unique_ptr<PipelineModel> source = build();
+    const PipelineModel moved(std::move(*source));
+    source.reset();  // nothing of the moved-from model may be left in use
+    ASSERT_NE(moved.height_prior(), nullptr);
+    ASSERT_NE(moved.com_ridge(), nullptr);
+    Pipeline a(*in_place), b(moved);
+    const Replay replay = make_replay(f.session, 1, moved.dt());
+    ASSERT_GT(replay.frames.size(), 500u);
+    long differing = 0;
+    for (const FrameInput& in : replay.frames) {
+      const PoseRecord& pa = a.step(in);
+      const PoseRecord& pb = b.step(in);
+      ASSERT_EQ(pa.qpos.size(), pb.qpos.size());
+      for (Eigen::Index i = 0; i < pa.qpos.size(); ++i) differing += pa.qpos(i) != pb.qpos(i);
+      for (int i = 0; i < 3; ++i) differing += (pa.com(i) != pb.com(i)) + (pa.l(i) != pb.l(i));
+      differing += pa.flags != pb.flags;
+    }
+    EXPECT_EQ(differing, 0) << method;
+    // and the poses moved at all: the check is not of two T-poses
+    EXPECT_GT((b.pose().qpos - moved.initial_pose()).norm(), 1e-3) << method;
+  }
 }
 
 // thousands of frames allocate nothing on the heap, neither by operator new nor on the C heap
