@@ -51,7 +51,7 @@ struct ReconstructOptions {
   CalibrationParams calibration;
   // A board with no report for longer than this inside the calibration window is silent, s. The
   // board reports only on change and a still T-pose changes little: gaps up to 0.73 s were
-  // measured in quiet standing (FACTS.md), so the window uses 1 s rather than the pipeline's
+  // measured in quiet standing (docs/sensors.md), so the window uses 1 s rather than the pipeline's
   // 0.25 s.
   double calibration_stale_s = 1.0;
   // Use session.json's calibration when it holds one (weight > 0).
