@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include <Eigen/Cholesky>
+#include "recon/ik/lm_step.h"
 
 namespace forcecap {
 
@@ -36,9 +36,11 @@ SkeletonFit::SkeletonFit(const BodyModel& model, const SkeletonFitOptions& optio
   trial_ = q_;
   difference_ = Eigen::VectorXd::Zero(nv);
   gradient_ = Eigen::VectorXd::Zero(nv);
-  step_ = Eigen::VectorXd::Zero(nv);
   hessian_ = Eigen::MatrixXd::Zero(nv, nv);
-  system_ = Eigen::MatrixXd::Zero(nv, nv);
+  lm_.resize(nv);
+  lm_settings_.max_retries = options.max_retries;
+  lm_settings_.min_damping = 1e-9;
+  lm_settings_.require_factorization = true;
   jacp_ = Jacobian3::Zero(3, nv);
 }
 
@@ -109,26 +111,15 @@ double SkeletonFit::fit(const SkeletonSample& sample) {
     gradient_.noalias() += wp2 * difference_;
 
     // marquardt-damped step, damping raised until the cost drops
-    bool accepted = false;
-    for (int retry = 0; retry <= options_.max_retries && !accepted; ++retry) {
-      system_ = hessian_;
-      system_.diagonal().array() += damping * (hessian_.diagonal().array() + 1e-9);
-      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(system_);
-      step_ = -gradient_;
-      llt.solveInPlace(step_);
-      trial_ = q_;
-      qpos_integrate(model_, trial_, step_);
-      clamp_to_limits(trial_);
-      const double trial_cost = evaluate(trial_);
-      if (llt.info() == Eigen::Success && trial_cost < cost) {
-        q_ = trial_;
-        cost = trial_cost;
-        damping = std::max(damping / 3.0, 1e-9);
-        accepted = true;
-      } else {
-        damping *= 4.0;
-      }
-    }
+    const bool accepted = lm_step(
+        hessian_, gradient_, lm_settings_, lm_, damping, cost,
+        [&](const Eigen::VectorXd& step) {
+          trial_ = q_;
+          qpos_integrate(model_, trial_, step);
+          clamp_to_limits(trial_);
+          return evaluate(trial_);
+        },
+        [&] { q_ = trial_; });
     // no step lowers the cost any more: leave the state at the best pose
     if (!accepted) {
       cost = evaluate(q_);

@@ -12,6 +12,7 @@
 
 #include "recon/body/humanoid.h"
 #include "recon/body/kinematics.h"
+#include "recon/ik/lm_step.h"
 #include "recon/reconstruct.h"
 #include "recon/contract/samples.h"
 #include "recon/contract/session.h"
@@ -71,9 +72,9 @@ class SkeletonFit {
   Eigen::VectorXd trial_;
   Eigen::VectorXd difference_;
   Eigen::VectorXd gradient_;
-  Eigen::VectorXd step_;
   Eigen::MatrixXd hessian_;
-  Eigen::MatrixXd system_;
+  LmSettings lm_settings_;  // max_retries, damping floor 1e-9, no ceiling
+  LmWorkspace lm_;
   Jacobian3 jacp_;
 };
 

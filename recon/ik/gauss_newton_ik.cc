@@ -1,9 +1,8 @@
 #include "recon/ik/gauss_newton_ik.h"
 
-#include <algorithm>
 #include <stdexcept>
 
-#include <Eigen/Cholesky>
+#include "recon/ik/lm_step.h"
 
 namespace forcecap {
 
@@ -25,9 +24,11 @@ GaussNewtonIk::GaussNewtonIk(const BodyModel& model, const PoseSpace& space, con
   }
   jz_ = Eigen::MatrixXd::Zero(rows, n);
   hessian_ = Eigen::MatrixXd::Zero(n, n);
-  system_ = Eigen::MatrixXd::Zero(n, n);
   gradient_ = Eigen::VectorXd::Zero(n);
-  step_ = Eigen::VectorXd::Zero(n);
+  lm_.resize(n);
+  lm_settings_.max_retries = o.max_retries;
+  lm_settings_.min_damping = o.min_damping;
+  lm_settings_.max_damping = o.max_damping;
   tangent_ = Eigen::VectorXd::Zero(model.nv());
   trial_ = Eigen::VectorXd::Zero(model.nq());
 }
@@ -53,27 +54,16 @@ double GaussNewtonIk::solve(const IkTargets& targets, const Eigen::VectorXd& q_p
     hessian_.noalias() = jz_.transpose() * jz_;
     gradient_.noalias() = jz_.transpose() * objective_.residual();
     const double start_cost = cost;
-    bool accepted = false;
-    for (int retry = 0; retry <= options_.max_retries && !accepted; ++retry) {
-      system_ = hessian_;
-      system_.diagonal().array() += damping * (hessian_.diagonal().array() + 1e-9);
-      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(system_);
-      step_ = -gradient_;
-      llt.solveInPlace(step_);
-      tangent_.noalias() = map_ * step_;
-      trial_ = q;
-      qpos_integrate(model, trial_, tangent_);
-      const double trial_cost = objective_.evaluate(trial_);
-      ++evaluations_;
-      if (trial_cost < cost) {
-        q = trial_;
-        cost = trial_cost;
-        damping = std::max(damping / 3.0, options_.min_damping);
-        accepted = true;
-      } else {
-        damping = std::min(damping * 4.0, options_.max_damping);
-      }
-    }
+    const bool accepted = lm_step(
+        hessian_, gradient_, lm_settings_, lm_, damping, cost,
+        [&](const Eigen::VectorXd& step) {
+          tangent_.noalias() = map_ * step;
+          trial_ = q;
+          qpos_integrate(model, trial_, tangent_);
+          ++evaluations_;
+          return objective_.evaluate(trial_);
+        },
+        [&] { q = trial_; });
     // converged: the step no longer pays for another Jacobian
     if (!accepted || start_cost - cost <= options_.relative_tolerance * start_cost) break;
   }

@@ -10,6 +10,7 @@
 
 #include "recon/ik/ik.h"
 #include "recon/ik/ik_objective.h"
+#include "recon/ik/lm_step.h"
 
 namespace forcecap {
 
@@ -33,9 +34,9 @@ class GaussNewtonIk {
   Eigen::MatrixXd map_;  // nv x (6 + k): tangent step from a step in the solver's coordinates
   Eigen::MatrixXd jz_;
   Eigen::MatrixXd hessian_;
-  Eigen::MatrixXd system_;
   Eigen::VectorXd gradient_;
-  Eigen::VectorXd step_;
+  LmSettings lm_settings_;
+  LmWorkspace lm_;
   Eigen::VectorXd tangent_;
   Eigen::VectorXd trial_;
   int evaluations_ = 0;
