@@ -632,8 +632,8 @@ void run_arms(benchmark::State& state, WiimoteMethod method) {
   };
   // the tracker holds an mjData and cannot be copied: the snapshot is a reset to the first pose
   run_batches(
-      state, rec, [&] { arms.reset(rec.qpos(rec.motion_begin)); },
-      [&](std::size_t k) { benchmark::DoNotOptimize(arms.step(input(k)).hand); });
+      state, rec, [&] { arms.reset(model, rec.qpos(rec.motion_begin)); },
+      [&](std::size_t k) { benchmark::DoNotOptimize(arms.step(model, input(k)).hand); });
 }
 
 void BM_ArmsGyroGravity(benchmark::State& state) { run_arms(state, WiimoteMethod::kGyroGravity); }

@@ -257,7 +257,7 @@ void Pipeline::reset() {
   ridge_features_.reset();
   angular_.reset();
   feet_.reset();
-  arms_.reset(m.initial_pose());
+  arms_.reset(arm_model_, m.initial_pose());
   ik_.reset(m.initial_pose());
   com_physics_ << c0, m.initial_com().z();
   com_nets_ = com_physics_;
@@ -483,7 +483,7 @@ void Pipeline::compute(const FrameInput& in) {
     arm_in.imu_count = imu_count;
   }
   if (o.hands == PipelineOptions::Hands::kKinect && have_skeleton_) arm_in.skeleton = &skeleton_;
-  const ArmTargets& arms = arms_.step(arm_in);
+  const ArmTargets& arms = arms_.step(arm_model_, arm_in);
 
   // IK targets (Eq. 6)
   targets_.dt = dt_;
