@@ -10,8 +10,23 @@
 
 namespace forcecap {
 
-SkeletonFit::SkeletonFit(const BodyModel& model, const SkeletonFitOptions& options)
-    : model_(model), options_(options), data_(model) {
+namespace {
+
+// clamps every limited hinge or slide of q into its range
+void clamp_to_limits(const BodyModel& body, Eigen::Ref<Eigen::VectorXd> q) {
+  const mjModel* m = body.model();
+  for (int j = 0; j < m->njnt; ++j) {
+    const bool scalar = m->jnt_type[j] == mjJNT_HINGE || m->jnt_type[j] == mjJNT_SLIDE;
+    if (!scalar || m->jnt_limited[j] == 0) continue;
+    const int a = m->jnt_qposadr[j];
+    q(a) = std::clamp(q(a), m->jnt_range[2 * j], m->jnt_range[2 * j + 1]);
+  }
+}
+
+}  // namespace
+
+SkeletonFitModel::SkeletonFitModel(const BodyModel& body, const SkeletonFitOptions& options)
+    : body_(body), options_(options) {
   if (options.iterations < 1 || options.initial_iterations < 1 || options.max_retries < 0) {
     throw std::invalid_argument("SkeletonFit: iteration counts must be at least 1");
   }
@@ -22,15 +37,22 @@ SkeletonFit::SkeletonFit(const BodyModel& model, const SkeletonFitOptions& optio
   }
   const auto& names = skeleton_joint_names();
   for (int j = 0; j < kNumSkeletonJoints; ++j) {
-    sites_[j] = model.site((std::string("kin_") + names[j]).c_str());
-    targets_[j].setZero();
+    sites_[j] = body.site((std::string("kin_") + names[j]).c_str());
   }
+  lm_.max_retries = options.max_retries;
+  lm_.min_damping = 1e-9;
+  lm_.require_factorization = true;
+}
+
+SkeletonFit::SkeletonFit(const SkeletonFitModel& model) : data_(model.body()) {
+  const BodyModel& body = model.body();
+  for (int j = 0; j < kNumSkeletonJoints; ++j) targets_[j].setZero();
   weights_.fill(0.0);
-  const int nq = model.nq();
-  const int nv = model.nv();
+  const int nq = body.nq();
+  const int nv = body.nv();
   q_ = Eigen::VectorXd::Zero(nq);
-  const int root = model.qpos_index("root");
-  q_(root + 2) = model.humanoid().standing_root_height;
+  const int root = body.qpos_index("root");
+  q_(root + 2) = body.humanoid().standing_root_height;
   q_(root + 3) = 1.0;
   q_prev_ = q_;
   trial_ = q_;
@@ -38,70 +60,62 @@ SkeletonFit::SkeletonFit(const BodyModel& model, const SkeletonFitOptions& optio
   gradient_ = Eigen::VectorXd::Zero(nv);
   hessian_ = Eigen::MatrixXd::Zero(nv, nv);
   lm_.resize(nv);
-  lm_settings_.max_retries = options.max_retries;
-  lm_settings_.min_damping = 1e-9;
-  lm_settings_.require_factorization = true;
   jacp_ = Jacobian3::Zero(3, nv);
 }
 
-void SkeletonFit::reset(const Eigen::Ref<const Eigen::VectorXd>& qpos) {
-  if (qpos.size() != model_.nq()) {
+void SkeletonFit::reset(const SkeletonFitModel& model,
+                        const Eigen::Ref<const Eigen::VectorXd>& qpos) {
+  if (qpos.size() != model.body().nq()) {
     throw std::invalid_argument("SkeletonFit::reset: qpos has size " +
                                 std::to_string(qpos.size()) + ", the model has nq " +
-                                std::to_string(model_.nq()));
+                                std::to_string(model.body().nq()));
   }
   q_ = qpos;
   first_ = true;
 }
 
-double SkeletonFit::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
-  set_state(model_, data_, q);
+double SkeletonFit::evaluate(const SkeletonFitModel& model,
+                             const Eigen::Ref<const Eigen::VectorXd>& q) {
+  const BodyModel& body = model.body();
+  set_state(body, data_, q);
   double cost = 0;
   for (int j = 0; j < kNumSkeletonJoints; ++j) {
     if (weights_[j] == 0) continue;
-    const Eigen::Vector3d error = site_position(model_, data_, sites_[j]) - targets_[j];
+    const Eigen::Vector3d error = site_position(body, data_, model.site(j)) - targets_[j];
     cost += weights_[j] * weights_[j] * error.squaredNorm();
   }
-  qpos_difference(model_, q, q_prev_, difference_);
-  const double wp = options_.previous_weight;
+  qpos_difference(body, q, q_prev_, difference_);
+  const double wp = model.options().previous_weight;
   return cost + wp * wp * difference_.squaredNorm();
 }
 
-void SkeletonFit::clamp_to_limits(Eigen::Ref<Eigen::VectorXd> q) const {
-  const mjModel* m = model_.model();
-  for (int j = 0; j < m->njnt; ++j) {
-    const bool scalar = m->jnt_type[j] == mjJNT_HINGE || m->jnt_type[j] == mjJNT_SLIDE;
-    if (!scalar || m->jnt_limited[j] == 0) continue;
-    const int a = m->jnt_qposadr[j];
-    q(a) = std::clamp(q(a), m->jnt_range[2 * j], m->jnt_range[2 * j + 1]);
-  }
-}
-
-double SkeletonFit::fit(const SkeletonSample& sample) {
+double SkeletonFit::fit(const SkeletonFitModel& model, const SkeletonSample& sample) {
+  const BodyModel& body = model.body();
+  const SkeletonFitOptions& options = model.options();
   // per-joint weights: confidence scales the pull, a lost or non-finite joint pulls nothing
   double weight_sum = 0;
   for (int j = 0; j < kNumSkeletonJoints; ++j) {
     const double c = sample.confidence[j];
     const bool usable = std::isfinite(c) && c > 0 && sample.pos[j].allFinite();
-    weights_[j] = usable ? options_.joint_weight * std::min(c, 1.0) : 0.0;
+    weights_[j] = usable ? options.joint_weight * std::min(c, 1.0) : 0.0;
     targets_[j] = usable ? sample.pos[j] : Eigen::Vector3d::Zero();
     weight_sum += usable ? std::min(c, 1.0) : 0.0;
   }
   q_prev_ = q_;
-  const int iterations = first_ ? options_.initial_iterations : options_.iterations;
+  const int iterations = first_ ? options.initial_iterations : options.iterations;
   first_ = false;
-  const double wp2 = options_.previous_weight * options_.previous_weight;
+  const double wp2 = options.previous_weight * options.previous_weight;
 
-  double damping = options_.initial_damping;
-  double cost = evaluate(q_);
+  double damping = options.initial_damping;
+  double cost = evaluate(model, q_);
   for (int iteration = 0; iteration < iterations; ++iteration) {
     // normal equations at q_ (evaluate left the state there)
     hessian_.setZero();
     gradient_.setZero();
     for (int j = 0; j < kNumSkeletonJoints; ++j) {
       if (weights_[j] == 0) continue;
-      site_jacobian(model_, data_, sites_[j], jacp_);
-      const Eigen::Vector3d error = site_position(model_, data_, sites_[j]) - targets_[j];
+      site_jacobian(body, data_, model.site(j), jacp_);
+      const Eigen::Vector3d error = site_position(body, data_, model.site(j)) - targets_[j];
       const double w2 = weights_[j] * weights_[j];
       hessian_.noalias() += w2 * (jacp_.transpose() * jacp_);
       gradient_.noalias() += w2 * (jacp_.transpose() * error);
@@ -112,17 +126,17 @@ double SkeletonFit::fit(const SkeletonSample& sample) {
 
     // marquardt-damped step, damping raised until the cost drops
     const bool accepted = lm_step(
-        hessian_, gradient_, lm_settings_, lm_, damping, cost,
+        hessian_, gradient_, model.lm(), lm_, damping, cost,
         [&](const Eigen::VectorXd& step) {
           trial_ = q_;
-          qpos_integrate(model_, trial_, step);
-          clamp_to_limits(trial_);
-          return evaluate(trial_);
+          qpos_integrate(body, trial_, step);
+          clamp_to_limits(body, trial_);
+          return evaluate(model, trial_);
         },
         [&] { q_ = trial_; });
     // no step lowers the cost any more: leave the state at the best pose
     if (!accepted) {
-      cost = evaluate(q_);
+      cost = evaluate(model, q_);
       break;
     }
   }
@@ -132,8 +146,8 @@ double SkeletonFit::fit(const SkeletonSample& sample) {
   double sum = 0;
   for (int j = 0; j < kNumSkeletonJoints; ++j) {
     if (weights_[j] == 0) continue;
-    const double c = weights_[j] / options_.joint_weight;
-    sum += c * (site_position(model_, data_, sites_[j]) - targets_[j]).squaredNorm();
+    const double c = weights_[j] / options.joint_weight;
+    sum += c * (site_position(body, data_, model.site(j)) - targets_[j]).squaredNorm();
   }
   return std::sqrt(sum / weight_sum);
 }
@@ -149,7 +163,8 @@ ReconstructResult reconstruct_kinect_alone(const Session& session, const Humanoi
                            "' has no skeleton samples");
   }
   const BodyModel model(humanoid);
-  SkeletonFit fitter(model);
+  const SkeletonFitModel fit_model(model);
+  SkeletonFit fitter(fit_model);
   BodyData data(model);
   const int lfoot = model.site("lfoot");
   const int rfoot = model.site("rfoot");
@@ -175,7 +190,7 @@ ReconstructResult reconstruct_kinect_alone(const Session& session, const Humanoi
     // latest sample at or before the frame time
     while (next + 1 < samples.size() && samples[next + 1].t <= t + 1e-9) ++next;
     const SkeletonSample& sample = samples[next];
-    fitter.fit(sample);
+    fitter.fit(fit_model, sample);
     const Eigen::VectorXd& q = fitter.qpos();
     if (k > 0) {
       qpos_difference(model, q, previous, qvel);

@@ -31,39 +31,53 @@ struct SkeletonFitOptions {
   int max_retries = 6;             // damping increases per iteration before giving up
 };
 
-// The per-frame skeleton fit: the model is const, the state (pose and every buffer) is sized at
-// construction and fit() allocates nothing.
+// The const part of the skeleton fit: the body, the options, the kin_<name> site of each joint
+// and the damping settings. The body must outlive it.
+class SkeletonFitModel {
+ public:
+  // Throws std::invalid_argument for iteration counts below 1, negative weights, a damping that is
+  // not positive or a body without the kin_ sites.
+  explicit SkeletonFitModel(const BodyModel& body, const SkeletonFitOptions& options = {});
+
+  const BodyModel& body() const { return body_; }
+  const SkeletonFitOptions& options() const { return options_; }
+  // The body site of skeleton joint j (recon/contract/samples.h order).
+  int site(int j) const { return sites_[j]; }
+  // Marquardt damping: max_retries, floor 1e-9, no ceiling, a failed Cholesky rejects the step.
+  const LmSettings& lm() const { return lm_; }
+
+ private:
+  const BodyModel& body_;
+  SkeletonFitOptions options_;
+  std::array<int, kNumSkeletonJoints> sites_{};
+  LmSettings lm_;
+};
+
+// The per-frame skeleton fit's state: the pose, this frame's targets and every buffer, sized at
+// construction for one SkeletonFitModel; reset and fit take that model, and fit allocates nothing.
 class SkeletonFit {
  public:
-  // Binds the fit to a model containing the humanoid's kin_<name> sites and starts it from upright
-  // standing (qpos zero, root at the standing height). Throws std::invalid_argument for
-  // iteration counts below 1, negative weights or a model without the kin_ sites.
-  SkeletonFit(const BodyModel& model, const SkeletonFitOptions& options = {});
+  // Starts from upright standing (qpos zero, root at the standing height).
+  explicit SkeletonFit(const SkeletonFitModel& model);
 
   // Sets the pose the next fit starts from and is regularized toward; the next fit runs
   // initial_iterations. Throws std::invalid_argument when qpos does not have size nq.
-  void reset(const Eigen::Ref<const Eigen::VectorXd>& qpos);
+  void reset(const SkeletonFitModel& model, const Eigen::Ref<const Eigen::VectorXd>& qpos);
 
   // Fits the pose to one skeleton sample, starting from and regularized toward the current pose,
   // and returns the confidence-weighted RMS distance between the kin_ sites and the joints, m
   // (0 when no joint has confidence). A joint with a non-finite position counts as confidence 0.
-  double fit(const SkeletonSample& sample);
+  double fit(const SkeletonFitModel& model, const SkeletonSample& sample);
 
   // The current pose (size nq), and the kinematics evaluated at it.
   const Eigen::VectorXd& qpos() const { return q_; }
   const BodyData& data() const { return data_; }
-  const BodyModel& model() const { return model_; }
 
  private:
   // sets the state at q and returns the weighted cost of the current sample
-  double evaluate(const Eigen::Ref<const Eigen::VectorXd>& q);
-  // clamps every limited hinge or slide of q into its range
-  void clamp_to_limits(Eigen::Ref<Eigen::VectorXd> q) const;
+  double evaluate(const SkeletonFitModel& model, const Eigen::Ref<const Eigen::VectorXd>& q);
 
-  const BodyModel& model_;
-  SkeletonFitOptions options_;
   BodyData data_;
-  std::array<int, kNumSkeletonJoints> sites_{};
   std::array<Eigen::Vector3d, kNumSkeletonJoints> targets_{};
   std::array<double, kNumSkeletonJoints> weights_{};  // joint_weight * confidence
   bool first_ = true;
@@ -73,7 +87,6 @@ class SkeletonFit {
   Eigen::VectorXd difference_;
   Eigen::VectorXd gradient_;
   Eigen::MatrixXd hessian_;
-  LmSettings lm_settings_;  // max_retries, damping floor 1e-9, no ceiling
   LmWorkspace lm_;
   Jacobian3 jacp_;
 };

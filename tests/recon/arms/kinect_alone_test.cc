@@ -86,12 +86,13 @@ class KinectAloneTest : public ::testing::Test {
 
   Humanoid humanoid_;
   BodyModel model_;
+  SkeletonFitModel fit_model_{model_};
 };
 
 TEST_F(KinectAloneTest, RecoversAKnownPoseFromStanding) {
-  SkeletonFit fit(model_);
+  SkeletonFit fit(fit_model_);
   const SkeletonSample s = sample_of(known_pose());
-  const double rms = fit.fit(s);
+  const double rms = fit.fit(fit_model_, s);
   const double worst = max_joint_error(fit, s);
   std::printf("known pose from standing: rms %.3g m, worst joint %.3g m\n", rms, worst);
   EXPECT_LT(worst, 0.01);
@@ -99,9 +100,9 @@ TEST_F(KinectAloneTest, RecoversAKnownPoseFromStanding) {
 }
 
 TEST_F(KinectAloneTest, LostLowerBodyKeepsThePreviousLegPose) {
-  SkeletonFit fit(model_);
-  fit.reset(known_pose());
-  fit.fit(sample_of(known_pose()));
+  SkeletonFit fit(fit_model_);
+  fit.reset(fit_model_, known_pose());
+  fit.fit(fit_model_, sample_of(known_pose()));
   const VectorXd before = fit.qpos();
 
   // the arms move and so do the legs, but the camera loses hips, knees and feet
@@ -116,7 +117,7 @@ TEST_F(KinectAloneTest, LostLowerBodyKeepsThePreviousLegPose) {
                           SkeletonJoint::kRKnee, SkeletonJoint::kLFoot, SkeletonJoint::kRFoot}) {
     s.confidence[static_cast<int>(j)] = 0;
   }
-  fit.fit(s);
+  fit.fit(fit_model_, s);
 
   double leg_change = 0;
   for (const HumanoidJoint& joint : humanoid_.joints) {
@@ -136,13 +137,13 @@ TEST_F(KinectAloneTest, LostLowerBodyKeepsThePreviousLegPose) {
 }
 
 TEST_F(KinectAloneTest, UnreachableTargetsStayInsideTheJointRanges) {
-  SkeletonFit fit(model_);
+  SkeletonFit fit(fit_model_);
   SkeletonSample s = sample_of(known_pose());
   // hands a metre behind the head and feet far apart: no pose in range reaches them
   s.pos[static_cast<int>(SkeletonJoint::kLHand)] += Eigen::Vector3d(-1.0, 0.2, 0.8);
   s.pos[static_cast<int>(SkeletonJoint::kRHand)] += Eigen::Vector3d(-1.0, -0.2, 0.8);
   s.pos[static_cast<int>(SkeletonJoint::kLFoot)] += Eigen::Vector3d(0.0, 0.8, 0.3);
-  fit.fit(s);
+  fit.fit(fit_model_, s);
   const mjModel* m = model_.model();
   int limited = 0;
   for (int j = 0; j < m->njnt; ++j) {
@@ -206,15 +207,15 @@ TEST_F(KinectAloneTest, SessionFramesFollowTheLatestSample) {
 }
 
 TEST_F(KinectAloneTest, FitAllocatesNothing) {
-  SkeletonFit fit(model_);
+  SkeletonFit fit(fit_model_);
   const SkeletonSample a = sample_of(known_pose());
   VectorXd other = known_pose();
   other(model_.qpos_index("lshoulder_y")) = -0.5;
   const SkeletonSample b = sample_of(other);
-  fit.fit(a);
+  fit.fit(fit_model_, a);
   const long before = testing::allocation_count();
-  fit.fit(b);
-  fit.fit(a);
+  fit.fit(fit_model_, b);
+  fit.fit(fit_model_, a);
   const long after = testing::allocation_count();
   EXPECT_EQ(after - before, 0);
 }
