@@ -98,19 +98,20 @@ void run(benchmark::State& state, IkOptions::Solver solver, bool cleanup) {
   IkOptions options;
   options.solver = solver;
   options.footskate_cleanup = cleanup;
-  IkSolver ik(fx.model, fx.space, options);
+  const IkModel ik_model(fx.model, fx.space, options);
+  IkSolver ik(ik_model);
   BodyData a(fx.model);
   BodyData b(fx.model);
-  ik.reset(fx.truth[0]);
+  ik.reset(ik_model, fx.truth[0]);
   std::size_t frame = 0;
   double error_sum = 0;
   long error_count = 0;
   for (auto _ : state) {
     if (frame == fx.targets.size()) {
       frame = 0;
-      ik.reset(fx.truth[0]);
+      ik.reset(ik_model, fx.truth[0]);
     }
-    benchmark::DoNotOptimize(ik.solve(fx.targets[frame]).data());
+    benchmark::DoNotOptimize(ik.solve(ik_model, fx.targets[frame]).data());
     ++frame;
     // accuracy on a sparse sample of frames, outside the timing
     if (frame % 16 == 0) {

@@ -223,7 +223,8 @@ Pipeline::Pipeline(const PipelineModel& model)
       feet_(model.options().feet, model.calibration()),
       arm_model_(model.body(), model.options().arms, model.arm_nets()),
       arms_(arm_model_),
-      ik_(model.body(), model.pose_space(), ik_options_of(model.options())),
+      ik_model_(model.body(), model.pose_space(), ik_options_of(model.options())),
+      ik_(ik_model_),
       rest_pose_(model.initial_pose()),
       rest_data_(model.body()) {
   for (int hand = 0; hand < 2; ++hand) {
@@ -258,7 +259,7 @@ void Pipeline::reset() {
   angular_.reset();
   feet_.reset();
   arms_.reset(arm_model_, m.initial_pose());
-  ik_.reset(m.initial_pose());
+  ik_.reset(ik_model_, m.initial_pose());
   com_physics_ << c0, m.initial_com().z();
   com_nets_ = com_physics_;
   com_xy_prev_ = c0;
@@ -510,7 +511,7 @@ void Pipeline::compute(const FrameInput& in) {
     flags |= kPoseNoHands;
   }
 
-  const Eigen::VectorXd& q = ik_.solve(targets_);
+  const Eigen::VectorXd& q = ik_.solve(ik_model_, targets_);
 
   out_.qpos = q;
   out_.com = c;

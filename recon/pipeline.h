@@ -284,6 +284,7 @@ class Pipeline {
   Feet feet_;
   ArmModel arm_model_;
   ArmTracker arms_;
+  IkModel ik_model_;
   IkSolver ik_;
   // the standing pose with the IK's arms (arm_rest_height), its kinematics and the arm joints
   Eigen::VectorXd rest_pose_;

@@ -6,23 +6,25 @@
 
 namespace forcecap {
 
-FibonacciIk::FibonacciIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options)
-    : objective_(model, space, options.weights),
-      options_(options.fibonacci),
-      trial_(Eigen::VectorXd::Zero(model.nq())),
-      rotation_(Eigen::VectorXd::Zero(model.nv())) {
-  const FibonacciOptions& o = options_;
+FibonacciModel::FibonacciModel(const PoseSpace& space, const IkOptions& ik_options)
+    : options(ik_options.fibonacci) {
+  const FibonacciOptions& o = options;
   if (o.evaluations < 2 || o.evaluations > 40 || o.sweeps < 1 || o.max_components < 0 ||
       !(o.bracket_sigmas >= 0) || !(o.orientation_bracket >= 0) || !(o.sweep_shrink > 0)) {
     throw std::invalid_argument("FibonacciOptions: evaluations must be in 2..40, sweeps >= 1, "
                                 "max_components >= 0, brackets >= 0, sweep_shrink > 0");
   }
-  components_ = space.n_kept();
-  if (o.max_components > 0) components_ = std::min(components_, o.max_components);
-  fib_[0] = 1;
-  fib_[1] = 1;
-  for (std::size_t k = 2; k < fib_.size(); ++k) fib_[k] = fib_[k - 1] + fib_[k - 2];
+  components = space.n_kept();
+  if (o.max_components > 0) components = std::min(components, o.max_components);
+  fib[0] = 1;
+  fib[1] = 1;
+  for (std::size_t k = 2; k < fib.size(); ++k) fib[k] = fib[k - 1] + fib[k - 2];
 }
+
+FibonacciIk::FibonacciIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options)
+    : objective_(model, space, options.weights),
+      trial_(Eigen::VectorXd::Zero(model.nq())),
+      rotation_(Eigen::VectorXd::Zero(model.nv())) {}
 
 double FibonacciIk::score() {
   ++evaluations_;
@@ -32,9 +34,10 @@ double FibonacciIk::score() {
 }
 
 template <typename Apply>
-void FibonacciIk::search(double half_width, Apply apply, Eigen::VectorXd& q, double& cost) {
+void FibonacciIk::search(const FibonacciModel& fm, double half_width, Apply apply,
+                         Eigen::VectorXd& q, double& cost) {
   if (!(half_width > 0)) return;
-  const int n = options_.evaluations;
+  const int n = fm.options.evaluations;
   double best_x = 0;
   double best_f = cost;
   Eigen::Vector3d best_d = Eigen::Vector3d::Zero();
@@ -53,8 +56,8 @@ void FibonacciIk::search(double half_width, Apply apply, Eigen::VectorXd& q, dou
   // fibonacci search: the interval shrinks by F(k-1)/F(k) per evaluation
   double a = -half_width;
   double b = half_width;
-  double x1 = a + fib_[n - 2] / fib_[n] * (b - a);
-  double x2 = a + fib_[n - 1] / fib_[n] * (b - a);
+  double x1 = a + fm.fib[n - 2] / fm.fib[n] * (b - a);
+  double x2 = a + fm.fib[n - 1] / fm.fib[n] * (b - a);
   double f1 = eval(x1);
   double f2 = eval(x2);
   for (int k = n; k > 2; --k) {
@@ -64,13 +67,13 @@ void FibonacciIk::search(double half_width, Apply apply, Eigen::VectorXd& q, dou
       b = x2;
       x2 = x1;
       f2 = f1;
-      x1 = a + fib_[k - 3] / fib_[k - 1] * (b - a) - offset;
+      x1 = a + fm.fib[k - 3] / fm.fib[k - 1] * (b - a) - offset;
       f1 = eval(x1);
     } else {
       a = x1;
       x1 = x2;
       f1 = f2;
-      x2 = a + fib_[k - 2] / fib_[k - 1] * (b - a) + offset;
+      x2 = a + fm.fib[k - 2] / fm.fib[k - 1] * (b - a) + offset;
       f2 = eval(x2);
     }
   }
@@ -82,8 +85,8 @@ void FibonacciIk::search(double half_width, Apply apply, Eigen::VectorXd& q, dou
   cost = best_f;
 }
 
-double FibonacciIk::solve(const IkTargets& targets, const Eigen::VectorXd& q_prev,
-                          Eigen::VectorXd& q) {
+double FibonacciIk::solve(const FibonacciModel& fm, const IkTargets& targets,
+                          const Eigen::VectorXd& q_prev, Eigen::VectorXd& q) {
   objective_.set_frame(targets, q_prev);
   evaluations_ = 0;
   const BodyModel& model = objective_.model();
@@ -115,15 +118,15 @@ double FibonacciIk::solve(const IkTargets& targets, const Eigen::VectorXd& q_pre
   };
 
   double scale = 1.0;
-  for (int sweep = 0; sweep < options_.sweeps; ++sweep) {
-    for (component = 0; component < components_; ++component) {
+  for (int sweep = 0; sweep < fm.options.sweeps; ++sweep) {
+    for (component = 0; component < fm.components; ++component) {
       const double sigma = std::sqrt(std::max(space.variance(component), 0.0));
-      search(options_.bracket_sigmas * sigma * scale, along_component, q, cost);
+      search(fm, fm.options.bracket_sigmas * sigma * scale, along_component, q, cost);
     }
     for (axis = 0; axis < 3; ++axis) {
-      search(options_.orientation_bracket * scale, about_axis, q, cost);
+      search(fm, fm.options.orientation_bracket * scale, about_axis, q, cost);
     }
-    scale *= options_.sweep_shrink;
+    scale *= fm.options.sweep_shrink;
   }
   return cost;
 }

@@ -16,15 +16,28 @@
 
 namespace forcecap {
 
+// The solver's const part: its options, the number of components searched and the Fibonacci
+// numbers of the search.
+struct FibonacciModel {
+  // Throws std::invalid_argument on bad options (evaluations outside 2..40, sweeps < 1, negative
+  // brackets).
+  FibonacciModel(const PoseSpace& space, const IkOptions& options);
+
+  FibonacciOptions options;
+  int components = 0;            // PCA components searched, by importance
+  std::array<double, 48> fib{};  // F(0) = F(1) = 1, F(k) = F(k-1) + F(k-2)
+};
+
+// The solver's state: the objective's workspace and the trial pose, sized at construction.
 class FibonacciIk {
  public:
-  // Throws std::invalid_argument on bad options (evaluations outside 2..40, sweeps < 1, negative
-  // brackets) or a pose space that does not match the body.
+  // Throws std::invalid_argument on a pose space that does not match the body.
   FibonacciIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options);
 
   // Solves one frame: q holds the warm start on entry and the solution on return (size nq);
   // q_prev is the previous frame's pose. Returns the final cost. Allocates nothing.
-  double solve(const IkTargets& targets, const Eigen::VectorXd& q_prev, Eigen::VectorXd& q);
+  double solve(const FibonacciModel& fm, const IkTargets& targets, const Eigen::VectorXd& q_prev,
+               Eigen::VectorXd& q);
 
   // Cost evaluations (kinematics passes) of the last solve.
   int evaluations() const { return evaluations_; }
@@ -36,12 +49,10 @@ class FibonacciIk {
   // 1-D Fibonacci search of delta in [-half_width, half_width] along a coordinate; moves q to the
   // best trial when it beats cost
   template <typename Apply>
-  void search(double half_width, Apply apply, Eigen::VectorXd& q, double& cost);
+  void search(const FibonacciModel& fm, double half_width, Apply apply, Eigen::VectorXd& q,
+              double& cost);
 
   IkObjective objective_;
-  FibonacciOptions options_;
-  int components_ = 0;
-  std::array<double, 48> fib_{};
   Eigen::VectorXd trial_;
   Eigen::VectorXd rotation_;
   Eigen::Vector3d translation_ = Eigen::Vector3d::Zero();

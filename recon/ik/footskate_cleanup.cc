@@ -59,13 +59,8 @@ Vector6 box_qp(const Matrix6& a, const Vector6& g, const Vector6& lo, const Vect
 
 }  // namespace
 
-FootskateCleanup::FootskateCleanup(const BodyModel& model, const FootskateOptions& options)
-    : model_(model),
-      options_(options),
-      data_(model),
-      q_(Eigen::VectorXd::Zero(model.nq())),
-      heel_jac_(Jacobian3::Zero(3, model.nv())),
-      toe_jac_(Jacobian3::Zero(3, model.nv())) {
+FootskateModel::FootskateModel(const BodyModel& model, const FootskateOptions& options_in)
+    : options(options_in) {
   if (options.solver != FootskateOptions::kDampedLeastSquares &&
       options.solver != FootskateOptions::kNlopt) {
     throw std::invalid_argument("FootskateOptions: unknown solver");
@@ -82,7 +77,7 @@ FootskateCleanup::FootskateCleanup(const BodyModel& model, const FootskateOption
   const std::array<const char*, 6> joints = {"hip_x", "hip_y", "hip_z", "knee", "ankle_x", "ankle_y"};
   for (int side = 0; side < 2; ++side) {
     const std::string prefix = side == 0 ? "l" : "r";
-    Leg& leg = legs_[side];
+    FootskateLeg& leg = legs[side];
     for (int j = 0; j < 6; ++j) {
       const std::string name = prefix + joints[j];
       const int id = mj_name2id(m, mjOBJ_JOINT, name.c_str());
@@ -95,11 +90,23 @@ FootskateCleanup::FootskateCleanup(const BodyModel& model, const FootskateOption
     }
     leg.heel = model.site((prefix + "heel").c_str());
     leg.toe = model.site((prefix + "toe").c_str());
-    if (options.solver != FootskateOptions::kNlopt) continue;
+  }
+}
+
+FootskateCleanup::FootskateCleanup(const BodyModel& model, const FootskateModel& fm)
+    : model_(model),
+      data_(model),
+      q_(Eigen::VectorXd::Zero(model.nq())),
+      heel_jac_(Jacobian3::Zero(3, model.nv())),
+      toe_jac_(Jacobian3::Zero(3, model.nv())) {
+  if (fm.options.solver != FootskateOptions::kNlopt) return;
+  const FootskateOptions& options = fm.options;
+  for (int side = 0; side < 2; ++side) {
+    const FootskateLeg& leg = fm.legs[side];
     // one nlopt problem per leg, created once
     nlopt_opt opt = nlopt_create(NLOPT_LD_SLSQP, 6);
     if (opt == nullptr) throw std::runtime_error("FootskateCleanup: nlopt_create failed");
-    leg.opt = opt;
+    opt_[side] = opt;
     nlopt_set_lower_bounds(opt, leg.lower.data());
     nlopt_set_upper_bounds(opt, leg.upper.data());
     nlopt_set_min_objective(opt, &FootskateCleanup::nlopt_cost, this);
@@ -110,17 +117,18 @@ FootskateCleanup::FootskateCleanup(const BodyModel& model, const FootskateOption
 }
 
 FootskateCleanup::~FootskateCleanup() {
-  for (Leg& leg : legs_) {
-    if (leg.opt != nullptr) nlopt_destroy(static_cast<nlopt_opt>(leg.opt));
+  for (void* opt : opt_) {
+    if (opt != nullptr) nlopt_destroy(static_cast<nlopt_opt>(opt));
   }
 }
 
-double FootskateCleanup::evaluate(const Leg& leg, const Vector6& x, Residual& r, LegJacobian* jac) {
+double FootskateCleanup::evaluate(const FootskateModel& fm, const FootskateLeg& leg, const Vector6& x,
+                                  Residual& r, LegJacobian* jac) {
   ++evaluations_;
   for (int j = 0; j < 6; ++j) q_(leg.qpos[j]) = x(j);
   set_state(model_, data_, q_);
-  const double wf = options_.foot_weight;
-  const double ws = options_.stay_weight;
+  const double wf = fm.options.foot_weight;
+  const double ws = fm.options.stay_weight;
   r.segment<3>(0) = wf * (site_position(model_, data_, leg.heel) - heel_target_);
   r.segment<3>(3) = wf * (site_position(model_, data_, leg.toe) - toe_target_);
   r.segment<6>(6) = ws * (x - start_);
@@ -137,11 +145,12 @@ double FootskateCleanup::evaluate(const Leg& leg, const Vector6& x, Residual& r,
   return 0.5 * r.squaredNorm();
 }
 
-void FootskateCleanup::solve_damped(const Leg& leg, Vector6& x) {
-  double cost = evaluate(leg, x, residual_, &jac_);
-  double damping = options_.initial_damping;
+void FootskateCleanup::solve_damped(const FootskateModel& fm, const FootskateLeg& leg, Vector6& x) {
+  const FootskateOptions& options = fm.options;
+  double cost = evaluate(fm, leg, x, residual_, &jac_);
+  double damping = options.initial_damping;
   double growth = 2;
-  for (int pass = 1; pass < options_.max_iterations; ++pass) {
+  for (int pass = 1; pass < options.max_iterations; ++pass) {
     const Vector6 g = jac_.transpose() * residual_;
     const Matrix6 h = jac_.transpose() * jac_;
     // Marquardt damping on the diagonal, with a floor so that a zero column (w_s = 0) still damps
@@ -151,9 +160,9 @@ void FootskateCleanup::solve_damped(const Leg& leg, Vector6& x) {
     const Vector6 d = box_qp(a, g, leg.lower - x, leg.upper - x);
     // converged when the Gauss-Newton model promises almost nothing
     const double predicted = -(g.dot(d) + 0.5 * d.dot(h * d));
-    if (!(predicted > options_.cost_tolerance * cost)) break;
+    if (!(predicted > options.cost_tolerance * cost)) break;
     const Vector6 trial = (x + d).cwiseMax(leg.lower).cwiseMin(leg.upper);
-    const double trial_cost = evaluate(leg, trial, trial_residual_, &trial_jac_);
+    const double trial_cost = evaluate(fm, leg, trial, trial_residual_, &trial_jac_);
     if (trial_cost < cost) {
       // Nielsen's update: less damping the better the model predicted the decrease
       const double rho = (cost - trial_cost) / predicted;
@@ -174,7 +183,8 @@ void FootskateCleanup::solve_damped(const Leg& leg, Vector6& x) {
 double FootskateCleanup::nlopt_cost(unsigned /*n*/, const double* x, double* grad, void* self) {
   auto* c = static_cast<FootskateCleanup*>(self);
   const Vector6 angles = Eigen::Map<const Vector6>(x);
-  const double cost = c->evaluate(*c->leg_, angles, c->residual_, grad != nullptr ? &c->jac_ : nullptr);
+  const double cost =
+      c->evaluate(*c->fm_, *c->leg_, angles, c->residual_, grad != nullptr ? &c->jac_ : nullptr);
   if (grad != nullptr) {
     Eigen::Map<Vector6> gradient(grad);
     gradient = c->jac_.transpose() * c->residual_;
@@ -182,15 +192,16 @@ double FootskateCleanup::nlopt_cost(unsigned /*n*/, const double* x, double* gra
   return cost;
 }
 
-void FootskateCleanup::solve_nlopt(const Leg& leg, Vector6& x) {
-  leg_ = &leg;
+void FootskateCleanup::solve_nlopt(const FootskateModel& fm, int side, Vector6& x) {
+  fm_ = &fm;
+  leg_ = &fm.legs[side];
   double f = 0;
-  nlopt_optimize(static_cast<nlopt_opt>(leg.opt), x.data(), &f);
+  nlopt_optimize(static_cast<nlopt_opt>(opt_[side]), x.data(), &f);
   // the residual at the returned point, which need not be the last one evaluated
-  evaluate(leg, x, residual_, nullptr);
+  evaluate(fm, *leg_, x, residual_, nullptr);
 }
 
-void FootskateCleanup::apply(const IkTargets& targets, Eigen::VectorXd& q) {
+void FootskateCleanup::apply(const FootskateModel& fm, const IkTargets& targets, Eigen::VectorXd& q) {
   if (q.size() != model_.nq()) {
     throw std::invalid_argument("FootskateCleanup::apply: q has size " + std::to_string(q.size()));
   }
@@ -201,21 +212,21 @@ void FootskateCleanup::apply(const IkTargets& targets, Eigen::VectorXd& q) {
     const int toe_site = side == 0 ? kLeftToe : kRightToe;
     if (!targets.foot_loaded[side]) continue;
     if (!(targets.site_weight[heel_site] > 0) && !(targets.site_weight[toe_site] > 0)) continue;
-    const Leg& leg = legs_[side];
+    const FootskateLeg& leg = fm.legs[side];
     q_ = q;
     heel_target_ = targets.sites[heel_site];
     toe_target_ = targets.sites[toe_site];
     // start from the main solution, inside the limits
     for (int j = 0; j < 6; ++j) start_(j) = std::clamp(q(leg.qpos[j]), leg.lower(j), leg.upper(j));
     Vector6 x = start_;
-    if (options_.solver == FootskateOptions::kNlopt) {
-      solve_nlopt(leg, x);
+    if (fm.options.solver == FootskateOptions::kNlopt) {
+      solve_nlopt(fm, side, x);
     } else {
-      solve_damped(leg, x);
+      solve_damped(fm, leg, x);
     }
     for (int j = 0; j < 6; ++j) q(leg.qpos[j]) = x(j);
     // final error of this foot, from the residual at x
-    const double wf = options_.foot_weight;
+    const double wf = fm.options.foot_weight;
     max_error_ = std::max({max_error_, residual_.segment<3>(0).norm() / wf,
                            residual_.segment<3>(3).norm() / wf});
   }

@@ -18,10 +18,32 @@
 
 namespace forcecap {
 
+// The six leg hinges of one leg (hip x/y/z, knee, ankle x/y) and its heel and toe sites.
+struct FootskateLeg {
+  using Vector6 = Eigen::Matrix<double, 6, 1>;
+  std::array<int, 6> qpos{};
+  std::array<int, 6> dof{};
+  Vector6 lower = Vector6::Zero();  // joint limits, rad (infinite when unlimited)
+  Vector6 upper = Vector6::Zero();
+  int heel = 0;
+  int toe = 0;
+};
+
+// The cleanup's const part: its options and both legs (0 left, 1 right).
+struct FootskateModel {
+  // Throws std::invalid_argument on bad options or a body without the leg joints.
+  FootskateModel(const BodyModel& model, const FootskateOptions& options);
+
+  FootskateOptions options;
+  std::array<FootskateLeg, 2> legs{};
+};
+
+// The cleanup's state: kinematics, residuals, Jacobians and, for FootskateOptions::kNlopt, one
+// nlopt problem per leg, created at construction for one FootskateModel.
 class FootskateCleanup {
  public:
-  // Throws std::invalid_argument on bad options or a body without the leg joints.
-  FootskateCleanup(const BodyModel& model, const FootskateOptions& options);
+  // The body must outlive the cleanup. Throws std::runtime_error when nlopt cannot create a problem.
+  FootskateCleanup(const BodyModel& model, const FootskateModel& fm);
   ~FootskateCleanup();
   FootskateCleanup(const FootskateCleanup&) = delete;
   FootskateCleanup& operator=(const FootskateCleanup&) = delete;
@@ -29,7 +51,7 @@ class FootskateCleanup {
   // Moves the legs of the feet marked loaded in targets (whose heel or toe weight is positive)
   // toward their heel and toe targets; q (size nq) is updated in place. Allocates nothing with
   // FootskateOptions::kDampedLeastSquares.
-  void apply(const IkTargets& targets, Eigen::VectorXd& q);
+  void apply(const FootskateModel& fm, const IkTargets& targets, Eigen::VectorXd& q);
 
   // Largest heel/toe distance to its target over the pinned feet after the last apply, m (0 when
   // no foot was pinned).
@@ -43,31 +65,23 @@ class FootskateCleanup {
   using Residual = Eigen::Matrix<double, 12, 1>;
   using LegJacobian = Eigen::Matrix<double, 12, 6>;
 
-  struct Leg {
-    void* opt = nullptr;  // nlopt_opt
-    std::array<int, 6> qpos{};
-    std::array<int, 6> dof{};
-    Vector6 lower = Vector6::Zero();
-    Vector6 upper = Vector6::Zero();
-    int heel = 0;
-    int toe = 0;
-  };
-
   // The residual r = [w_f (heel - target); w_f (toe - target); w_s (x - start)] at leg angles x,
   // and with jac its Jacobian; returns the cost 0.5 |r|^2.
-  double evaluate(const Leg& leg, const Vector6& x, Residual& r, LegJacobian* jac);
-  void solve_damped(const Leg& leg, Vector6& x);
-  void solve_nlopt(const Leg& leg, Vector6& x);
+  double evaluate(const FootskateModel& fm, const FootskateLeg& leg, const Vector6& x, Residual& r,
+                  LegJacobian* jac);
+  void solve_damped(const FootskateModel& fm, const FootskateLeg& leg, Vector6& x);
+  void solve_nlopt(const FootskateModel& fm, int side, Vector6& x);
   static double nlopt_cost(unsigned n, const double* x, double* grad, void* self);
 
   const BodyModel& model_;
-  FootskateOptions options_;
   BodyData data_;
-  std::array<Leg, 2> legs_{};
+  std::array<void*, 2> opt_{};  // nlopt_opt per leg (kNlopt only)
   Eigen::VectorXd q_;
   Jacobian3 heel_jac_;
   Jacobian3 toe_jac_;
-  const Leg* leg_ = nullptr;
+  // the model and leg of the nlopt solve in progress
+  const FootskateModel* fm_ = nullptr;
+  const FootskateLeg* leg_ = nullptr;
   Vector6 start_ = Vector6::Zero();
   Eigen::Vector3d heel_target_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d toe_target_ = Eigen::Vector3d::Zero();

@@ -6,35 +6,45 @@
 
 namespace forcecap {
 
-GaussNewtonIk::GaussNewtonIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options)
-    : objective_(model, space, options.weights), options_(options.gauss_newton) {
-  const GaussNewtonOptions& o = options_;
+GaussNewtonModel::GaussNewtonModel(const BodyModel& model, const PoseSpace& space,
+                                   const IkOptions& ik_options)
+    : options(ik_options.gauss_newton) {
+  const GaussNewtonOptions& o = options;
   if (o.iterations < 1 || o.max_retries < 0 || !(o.initial_damping > 0) || !(o.min_damping > 0) ||
       !(o.max_damping >= o.min_damping) || !(o.relative_tolerance >= 0)) {
     throw std::invalid_argument("GaussNewtonOptions: iterations >= 1, max_retries >= 0, "
                                 "damping factors positive, min <= max, relative_tolerance >= 0");
   }
+  // the objective checks the pose space against the body and gives the DOF addresses
+  const IkObjective objective(model, space, ik_options.weights);
   const int n = 6 + space.n_kept();
-  const int rows = objective_.residual_size();
-  map_ = Eigen::MatrixXd::Zero(model.nv(), n);
-  for (int i = 0; i < 6; ++i) map_(objective_.root_dof() + i, i) = 1.0;
-  for (std::size_t j = 0; j < objective_.space_dof().size(); ++j) {
-    map_.row(objective_.space_dof()[j]).tail(space.n_kept()) =
+  map = Eigen::MatrixXd::Zero(model.nv(), n);
+  for (int i = 0; i < 6; ++i) map(objective.root_dof() + i, i) = 1.0;
+  for (std::size_t j = 0; j < objective.space_dof().size(); ++j) {
+    map.row(objective.space_dof()[j]).tail(space.n_kept()) =
         space.components.row(static_cast<Eigen::Index>(j));
   }
+  lm.max_retries = o.max_retries;
+  lm.min_damping = o.min_damping;
+  lm.max_damping = o.max_damping;
+}
+
+GaussNewtonIk::GaussNewtonIk(const BodyModel& model, const PoseSpace& space,
+                             const IkOptions& options)
+    : objective_(model, space, options.weights) {
+  const int n = 6 + space.n_kept();
+  const int rows = objective_.residual_size();
   jz_ = Eigen::MatrixXd::Zero(rows, n);
   hessian_ = Eigen::MatrixXd::Zero(n, n);
   gradient_ = Eigen::VectorXd::Zero(n);
   lm_.resize(n);
-  lm_settings_.max_retries = o.max_retries;
-  lm_settings_.min_damping = o.min_damping;
-  lm_settings_.max_damping = o.max_damping;
   tangent_ = Eigen::VectorXd::Zero(model.nv());
   trial_ = Eigen::VectorXd::Zero(model.nq());
 }
 
-double GaussNewtonIk::solve(const IkTargets& targets, const Eigen::VectorXd& q_prev,
-                            Eigen::VectorXd& q) {
+double GaussNewtonIk::solve(const GaussNewtonModel& gn, const IkTargets& targets,
+                            const Eigen::VectorXd& q_prev, Eigen::VectorXd& q) {
+  const GaussNewtonOptions& options = gn.options;
   objective_.set_frame(targets, q_prev);
   const BodyModel& model = objective_.model();
   evaluations_ = 1;
@@ -44,20 +54,20 @@ double GaussNewtonIk::solve(const IkTargets& targets, const Eigen::VectorXd& q_p
   objective_.evaluate(q);
   q.segment<3>(objective_.root_qpos()) += objective_.best_translation();
 
-  double damping = options_.initial_damping;
+  double damping = options.initial_damping;
   double cost = 0;
-  for (int iteration = 0; iteration < options_.iterations; ++iteration) {
+  for (int iteration = 0; iteration < options.iterations; ++iteration) {
     cost = objective_.evaluate_with_jacobian(q);
     ++jacobian_evaluations_;
     // normal equations in the solver's coordinates
-    jz_.noalias() = objective_.jacobian() * map_;
+    jz_.noalias() = objective_.jacobian() * gn.map;
     hessian_.noalias() = jz_.transpose() * jz_;
     gradient_.noalias() = jz_.transpose() * objective_.residual();
     const double start_cost = cost;
     const bool accepted = lm_step(
-        hessian_, gradient_, lm_settings_, lm_, damping, cost,
+        hessian_, gradient_, gn.lm, lm_, damping, cost,
         [&](const Eigen::VectorXd& step) {
-          tangent_.noalias() = map_ * step;
+          tangent_.noalias() = gn.map * step;
           trial_ = q;
           qpos_integrate(model, trial_, tangent_);
           ++evaluations_;
@@ -65,7 +75,7 @@ double GaussNewtonIk::solve(const IkTargets& targets, const Eigen::VectorXd& q_p
         },
         [&] { q = trial_; });
     // converged: the step no longer pays for another Jacobian
-    if (!accepted || start_cost - cost <= options_.relative_tolerance * start_cost) break;
+    if (!accepted || start_cost - cost <= options.relative_tolerance * start_cost) break;
   }
   return cost;
 }

@@ -14,14 +14,26 @@
 
 namespace forcecap {
 
+// The solver's const part: its options, the map from its coordinates to the tangent space and
+// the damping settings.
+struct GaussNewtonModel {
+  // Throws std::invalid_argument on bad options or a pose space that does not match the body.
+  GaussNewtonModel(const BodyModel& model, const PoseSpace& space, const IkOptions& options);
+
+  GaussNewtonOptions options;
+  Eigen::MatrixXd map;  // nv x (6 + k): tangent step from a step in the solver's coordinates
+  LmSettings lm;        // max_retries, min_damping, max_damping of the options
+};
+
+// The solver's state: the objective's workspace and the normal equations, sized at construction.
 class GaussNewtonIk {
  public:
-  // Throws std::invalid_argument on bad options or a pose space that does not match the body.
   GaussNewtonIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options);
 
   // Solves one frame: q holds the warm start on entry and the solution on return (size nq);
   // q_prev is the previous frame's pose. Returns the final cost. Allocates nothing.
-  double solve(const IkTargets& targets, const Eigen::VectorXd& q_prev, Eigen::VectorXd& q);
+  double solve(const GaussNewtonModel& gn, const IkTargets& targets, const Eigen::VectorXd& q_prev,
+               Eigen::VectorXd& q);
 
   // Cost evaluations without and with Jacobian of the last solve.
   int evaluations() const { return evaluations_; }
@@ -30,12 +42,9 @@ class GaussNewtonIk {
 
  private:
   IkObjective objective_;
-  GaussNewtonOptions options_;
-  Eigen::MatrixXd map_;  // nv x (6 + k): tangent step from a step in the solver's coordinates
   Eigen::MatrixXd jz_;
   Eigen::MatrixXd hessian_;
   Eigen::VectorXd gradient_;
-  LmSettings lm_settings_;
   LmWorkspace lm_;
   Eigen::VectorXd tangent_;
   Eigen::VectorXd trial_;

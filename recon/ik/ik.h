@@ -2,9 +2,10 @@
 // the same Eq. 6 objective (recon/ik/ik_objective.h) and the optional footskate cleanup. Details,
 // parameters and measured speeds: docs/ik.md.
 //
-//   IkSolver ik(body, space, options);
-//   ik.reset(q0);                       // the first pose
-//   for each frame: const Eigen::VectorXd& q = ik.solve(targets);
+//   const IkModel model(body, space, options);   // const: options, the solver's constants
+//   IkSolver ik(model);                          // state: workspaces and the pose, sized once
+//   ik.reset(model, q0);                         // the first pose
+//   for each frame: const Eigen::VectorXd& q = ik.solve(model, targets);
 //
 // Each frame is warm-started from the previous solution, which is also the q_prev of the momenta.
 #pragma once
@@ -77,34 +78,70 @@ struct IkOptions {
   FootskateOptions footskate;
 };
 
+struct FibonacciModel;
+struct GaussNewtonModel;
+struct NloptModel;
+struct FootskateModel;
 class FibonacciIk;
 class GaussNewtonIk;
 class NloptIk;
 class FootskateCleanup;
 
-// Streaming IK. The body and the pose space must outlive the solver. solve allocates nothing for
-// kFibonacci and kGaussNewton, with or without the default footskate cleanup; kNloptFull and the
-// FootskateOptions::kNlopt cleanup allocate inside nlopt only.
-class IkSolver {
+// The IK stage's const Model: the body, the pose space, the options and the derived constants of
+// the chosen solver and of the cleanup (built once, checked at construction). The body and the
+// pose space must outlive it; it is movable.
+class IkModel {
  public:
   // Throws std::invalid_argument on a pose space that does not match the body or bad options.
-  IkSolver(const BodyModel& model, const PoseSpace& space, const IkOptions& options);
+  IkModel(const BodyModel& body, const PoseSpace& space, const IkOptions& options);
+  ~IkModel();
+  IkModel(IkModel&&) noexcept;
+  IkModel& operator=(IkModel&&) = delete;
+  IkModel(const IkModel&) = delete;
+  IkModel& operator=(const IkModel&) = delete;
+
+  const BodyModel& body() const { return *body_; }
+  const PoseSpace& space() const { return *space_; }
+  const IkOptions& options() const { return options_; }
+  // The chosen solver's constants (null for the others) and the cleanup's (null when it is off).
+  const FibonacciModel* fibonacci() const { return fibonacci_.get(); }
+  const GaussNewtonModel* gauss_newton() const { return gauss_newton_.get(); }
+  const NloptModel* nlopt() const { return nlopt_.get(); }
+  const FootskateModel* footskate() const { return footskate_.get(); }
+  // The pose the IK starts from before a reset: upright at the standing height.
+  const Eigen::VectorXd& neutral_pose() const { return neutral_; }
+
+ private:
+  const BodyModel* body_;
+  const PoseSpace* space_;
+  IkOptions options_;
+  std::unique_ptr<const FibonacciModel> fibonacci_;
+  std::unique_ptr<const GaussNewtonModel> gauss_newton_;
+  std::unique_ptr<const NloptModel> nlopt_;
+  std::unique_ptr<const FootskateModel> footskate_;
+  Eigen::VectorXd neutral_;
+};
+
+// The IK stage's mutable Data: the chosen solver's and the cleanup's workspaces and the pose of the
+// sequence, sized at construction for one IkModel; reset and solve take that model. solve
+// allocates nothing for kFibonacci and kGaussNewton, with or without the default footskate
+// cleanup; kNloptFull and the FootskateOptions::kNlopt cleanup allocate inside nlopt only.
+class IkSolver {
+ public:
+  explicit IkSolver(const IkModel& model);
   ~IkSolver();
   IkSolver(const IkSolver&) = delete;
   IkSolver& operator=(const IkSolver&) = delete;
 
   // Starts a sequence at pose q0 (size nq): the previous pose and the warm start of the next frame.
   // Throws std::invalid_argument on a wrong size.
-  void reset(const Eigen::VectorXd& q0);
+  void reset(const IkModel& model, const Eigen::VectorXd& q0);
   // Solves one frame from the previous solution; returns the pose (size nq).
-  const Eigen::VectorXd& solve(const IkTargets& targets);
+  const Eigen::VectorXd& solve(const IkModel& model, const IkTargets& targets);
   // The last solution.
   const Eigen::VectorXd& pose() const { return q_; }
-  const IkOptions& options() const { return options_; }
 
  private:
-  const BodyModel& model_;
-  IkOptions options_;
   std::unique_ptr<FibonacciIk> fibonacci_;
   std::unique_ptr<GaussNewtonIk> gauss_newton_;
   std::unique_ptr<NloptIk> nlopt_;

@@ -61,21 +61,14 @@ struct IkTargets {
 struct IkWeights {
   double com = 100.0;              // 1/m
   double linear_momentum = 0.05;   // 1/(kg m/s)
-  // 1/(kg m^2/s). Chosen on scenarios/train (paper method, with the pose prior below), MPJPE /
-  // joint angle error: 0 4.14 cm / 7.6 deg, 0.05 4.17 / 7.7, 0.1 4.22 / 7.6, 0.2 4.66 / 8.1, 0.5
-  // 4.57 / 8.3. Eq. 3's integral from the boards' loads drifts, so the term helps little; 0.1
-  // keeps it in the objective (the paper's Eq. 6) at a weight that costs no accuracy.
+  // 1/(kg m^2/s); low because Eq. 3's integral drifts (the choice: docs/ik.md)
   double angular_momentum = 0.1;
   double angular_momentum_saturation = 1.0;  // kg m^2/s
   double hand = 50.0;              // 1/m
   double foot = 100.0;             // 1/m
   double previous = 0.05;          // 1/rad, 1/m for the root translation
-  // 1/rad, on the hinges of the pose space. Chosen on scenarios/train (paper method with the
-  // height prior), MPJPE / joint angle error: 0.01 6.3 cm / 15.1 deg, 1 6.1 / -, 2 5.4 / 10.3,
-  // 3 5.1 / 9.1, 4 7.0 / 13.2, 6 7.6 / 15.7. With the COM height right in a squat, a weak pull
-  // lets the search reach the height by arching the trunk back over straight knees (the arms
-  // rotating to keep the hands), a pose the examples never hold; a strong one drags every pose
-  // toward the mean.
+  // 1/rad, on the pose space's hinges: the pose prior toward the PCA mean; strong enough that a
+  // squat is not reached by arching the trunk (the choice: docs/ik.md)
   double mean = 3.0;
 };
 

@@ -8,44 +8,49 @@
 
 namespace forcecap {
 
-NloptIk::NloptIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options)
-    : objective_(model, space, options.weights), options_(options.nlopt) {
-  if (options_.max_evaluations < 1 || !(options_.relative_tolerance >= 0)) {
+NloptModel::NloptModel(const BodyModel& model, const IkOptions& ik_options)
+    : options(ik_options.nlopt) {
+  if (options.max_evaluations < 1 || !(options.relative_tolerance >= 0)) {
     throw std::invalid_argument("NloptFullOptions: max_evaluations >= 1, relative_tolerance >= 0");
   }
   const mjModel* m = model.model();
   const int nv = model.nv();
-  base_ = Eigen::VectorXd::Zero(model.nq());
-  trial_ = Eigen::VectorXd::Zero(model.nq());
-  x_ = Eigen::VectorXd::Zero(nv);
-  range_lower_ = Eigen::VectorXd::Constant(nv, -HUGE_VAL);
-  range_upper_ = Eigen::VectorXd::Constant(nv, HUGE_VAL);
-  lower_ = range_lower_;
-  upper_ = range_upper_;
-  dof_qpos_ = Eigen::VectorXi::Constant(nv, -1);
+  range_lower = Eigen::VectorXd::Constant(nv, -HUGE_VAL);
+  range_upper = Eigen::VectorXd::Constant(nv, HUGE_VAL);
+  dof_qpos = Eigen::VectorXi::Constant(nv, -1);
   // the body's DOFs are free (root) or hinges with limits; DOFs outside the body stay fixed
   std::vector<bool> in_body(static_cast<std::size_t>(m->nbody), false);
   for (const int b : model.bodies()) in_body[static_cast<std::size_t>(b)] = true;
   for (int dof = 0; dof < nv; ++dof) {
     const int joint = m->dof_jntid[dof];
     if (!in_body[static_cast<std::size_t>(m->dof_bodyid[dof])]) {
-      range_lower_(dof) = 0;
-      range_upper_(dof) = 0;
+      range_lower(dof) = 0;
+      range_upper(dof) = 0;
       continue;
     }
     if (m->jnt_type[joint] != mjJNT_HINGE) continue;
-    dof_qpos_(dof) = m->jnt_qposadr[joint];
+    dof_qpos(dof) = m->jnt_qposadr[joint];
     if (m->jnt_limited[joint] != 0) {
-      range_lower_(dof) = m->jnt_range[2 * joint];
-      range_upper_(dof) = m->jnt_range[2 * joint + 1];
+      range_lower(dof) = m->jnt_range[2 * joint];
+      range_upper(dof) = m->jnt_range[2 * joint + 1];
     }
   }
+}
+
+NloptIk::NloptIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options)
+    : objective_(model, space, options.weights) {
+  const int nv = model.nv();
+  base_ = Eigen::VectorXd::Zero(model.nq());
+  trial_ = Eigen::VectorXd::Zero(model.nq());
+  x_ = Eigen::VectorXd::Zero(nv);
+  lower_ = Eigen::VectorXd::Zero(nv);
+  upper_ = Eigen::VectorXd::Zero(nv);
   nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, static_cast<unsigned>(nv));
   if (opt == nullptr) throw std::runtime_error("NloptIk: nlopt_create failed");
   opt_ = opt;
   nlopt_set_min_objective(opt, &NloptIk::cost, this);
-  nlopt_set_maxeval(opt, options_.max_evaluations);
-  nlopt_set_ftol_rel(opt, options_.relative_tolerance);
+  nlopt_set_maxeval(opt, options.nlopt.max_evaluations);
+  nlopt_set_ftol_rel(opt, options.nlopt.relative_tolerance);
 }
 
 NloptIk::~NloptIk() {
@@ -65,7 +70,8 @@ double NloptIk::cost(unsigned n, const double* x, double* grad, void* self) {
   return f;
 }
 
-double NloptIk::solve(const IkTargets& targets, const Eigen::VectorXd& q_prev, Eigen::VectorXd& q) {
+double NloptIk::solve(const NloptModel& nm, const IkTargets& targets, const Eigen::VectorXd& q_prev,
+                      Eigen::VectorXd& q) {
   objective_.set_frame(targets, q_prev);
   evaluations_ = 0;
   // closed-form root translation, then the warm start is the base of the step
@@ -74,12 +80,12 @@ double NloptIk::solve(const IkTargets& targets, const Eigen::VectorXd& q_prev, E
   base_ = q;
   // bounds of the step: the joint limits relative to the warm start (which may lie outside)
   for (Eigen::Index dof = 0; dof < x_.size(); ++dof) {
-    const double current = dof_qpos_(dof) >= 0 ? q(dof_qpos_(dof)) : 0.0;
-    lower_(dof) = std::min(range_lower_(dof) - current, 0.0);
-    upper_(dof) = std::max(range_upper_(dof) - current, 0.0);
-    if (dof_qpos_(dof) < 0) {
-      lower_(dof) = range_lower_(dof);
-      upper_(dof) = range_upper_(dof);
+    const double current = nm.dof_qpos(dof) >= 0 ? q(nm.dof_qpos(dof)) : 0.0;
+    lower_(dof) = std::min(nm.range_lower(dof) - current, 0.0);
+    upper_(dof) = std::max(nm.range_upper(dof) - current, 0.0);
+    if (nm.dof_qpos(dof) < 0) {
+      lower_(dof) = nm.range_lower(dof);
+      upper_(dof) = nm.range_upper(dof);
     }
   }
   auto opt = static_cast<nlopt_opt>(opt_);

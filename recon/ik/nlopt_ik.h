@@ -13,9 +13,21 @@
 
 namespace forcecap {
 
+// The solver's const part: its options and, per DOF, the joint limits and the hinge's qpos address.
+struct NloptModel {
+  // Throws std::invalid_argument on bad options.
+  NloptModel(const BodyModel& model, const IkOptions& options);
+
+  NloptFullOptions options;
+  Eigen::VectorXd range_lower;  // per DOF, absolute joint limits (infinite when unlimited; 0 for a
+  Eigen::VectorXd range_upper;  // DOF outside the body, which stays fixed)
+  Eigen::VectorXi dof_qpos;     // qpos address of each hinge DOF, -1 for other DOFs
+};
+
+// The solver's state: the nlopt problem, the objective's workspace and the step's bounds.
 class NloptIk {
  public:
-  // Throws std::invalid_argument on bad options or a pose space that does not match the body.
+  // Throws std::invalid_argument on a pose space that does not match the body.
   NloptIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options);
   ~NloptIk();
   NloptIk(const NloptIk&) = delete;
@@ -23,7 +35,8 @@ class NloptIk {
 
   // Solves one frame: q holds the warm start on entry and the solution on return (size nq);
   // q_prev is the previous frame's pose. Returns the final cost.
-  double solve(const IkTargets& targets, const Eigen::VectorXd& q_prev, Eigen::VectorXd& q);
+  double solve(const NloptModel& nm, const IkTargets& targets, const Eigen::VectorXd& q_prev,
+               Eigen::VectorXd& q);
 
   // Objective evaluations of the last solve.
   int evaluations() const { return evaluations_; }
@@ -33,16 +46,12 @@ class NloptIk {
   static double cost(unsigned n, const double* x, double* grad, void* self);
 
   IkObjective objective_;
-  NloptFullOptions options_;
   void* opt_ = nullptr;  // nlopt_opt
   Eigen::VectorXd base_;
   Eigen::VectorXd trial_;
   Eigen::VectorXd x_;
-  Eigen::VectorXd range_lower_;  // per DOF, absolute joint limits (infinite when unlimited)
-  Eigen::VectorXd range_upper_;
-  Eigen::VectorXd lower_;        // per DOF, bounds of the step from the warm start
+  Eigen::VectorXd lower_;  // per DOF, bounds of the step from the warm start
   Eigen::VectorXd upper_;
-  Eigen::VectorXi dof_qpos_;     // qpos address of each hinge DOF, -1 for other DOFs
   int evaluations_ = 0;
 };
 

@@ -14,18 +14,12 @@
 #include "recon/body/humanoid.h"
 #include "recon/body/kinematics.h"
 #include "recon/ik/pose_space.h"
+#include "tests/recon/ik/ik_test_helpers.h"
 
 namespace forcecap {
 namespace {
 
 using Eigen::VectorXd;
-
-// hinge names of the humanoid, in qpos order
-std::vector<std::string> hinge_names(const Humanoid& h) {
-  std::vector<std::string> names;
-  for (const HumanoidJoint& j : h.joints) names.push_back(j.name);
-  return names;
-}
 
 // a random pose: every hinge uniform in the middle half of its range, a tilted root
 VectorXd random_pose(const BodyModel& model, std::mt19937_64& rng) {
@@ -51,23 +45,6 @@ PoseSpace random_space(const BodyModel& model, std::mt19937_64& rng) {
     poses.row(r) = q.tail(poses.cols()).transpose();
   }
   return fit_pose_space(poses, hinge_names(h));
-}
-
-// targets read from the body at q with the previous pose q_prev
-IkTargets targets_of(const BodyModel& model, const VectorXd& q, const VectorXd& q_prev, double dt) {
-  BodyData data(model);
-  VectorXd v(model.nv());
-  qpos_difference(model, q, q_prev, v);
-  set_state(model, data, q, v / dt);
-  IkTargets t;
-  t.dt = dt;
-  t.com = com(model, data);
-  t.linear_momentum = linear_momentum(model, data);
-  t.angular_momentum = angular_momentum(model, data);
-  for (int s = 0; s < kIkSiteCount; ++s) {
-    t.sites[s] = site_position(model, data, model.site(kIkSiteNames[s]));
-  }
-  return t;
 }
 
 // the previous pose: q moved back by a random tangent step of the given size

@@ -21,6 +21,7 @@
 #include "recon/body/kinematics.h"
 #include "recon/ik/pose_space.h"
 #include "tests/recon/alloc_counter.h"
+#include "tests/recon/ik/ik_test_helpers.h"
 
 namespace forcecap {
 namespace {
@@ -81,12 +82,6 @@ Params random_params(std::mt19937_64& rng) {
           -0.4 + 0.8 * u(rng)};
 }
 
-std::vector<std::string> hinge_names(const Humanoid& h) {
-  std::vector<std::string> names;
-  for (const HumanoidJoint& j : h.joints) names.push_back(j.name);
-  return names;
-}
-
 PoseSpace family_space(const BodyModel& model, std::mt19937_64& rng) {
   const int n = static_cast<int>(model.humanoid().joints.size());
   Eigen::MatrixXd poses(300, n);
@@ -96,22 +91,6 @@ PoseSpace family_space(const BodyModel& model, std::mt19937_64& rng) {
   PoseSpaceOptions o;
   o.variance_fraction = 0.99999;
   return fit_pose_space(poses, hinge_names(model.humanoid()), o);
-}
-
-IkTargets targets_of(const BodyModel& model, const VectorXd& q, const VectorXd& q_prev) {
-  BodyData data(model);
-  VectorXd v(model.nv());
-  qpos_difference(model, q, q_prev, v);
-  set_state(model, data, q, v / kDt);
-  IkTargets t;
-  t.dt = kDt;
-  t.com = com(model, data);
-  t.linear_momentum = linear_momentum(model, data);
-  t.angular_momentum = angular_momentum(model, data);
-  for (int s = 0; s < kIkSiteCount; ++s) {
-    t.sites[s] = site_position(model, data, model.site(kIkSiteNames[s]));
-  }
-  return t;
 }
 
 // mean distance of the 15 skeleton joints (kin_ sites), m
@@ -165,14 +144,15 @@ class IkTest : public ::testing::Test {
 
   // the worst MPJPE of a solver over several pairs, and the worst of the previous pose
   double worst_error(const IkOptions& options, int pairs, double* worst_start = nullptr) {
-    IkSolver ik(model, space, options);
+    const IkModel ik_model(model, space, options);
+    IkSolver ik(ik_model);
     std::mt19937_64 pair_rng(99);
     double worst = 0;
     double start = 0;
     for (int i = 0; i < pairs; ++i) {
       const Pair pair = random_pair(model, pair_rng);
-      ik.reset(pair.previous);
-      const VectorXd& q = ik.solve(targets_of(model, pair.truth, pair.previous));
+      ik.reset(ik_model, pair.previous);
+      const VectorXd& q = ik.solve(ik_model, targets_of(model, pair.truth, pair.previous, kDt));
       worst = std::max(worst, mpjpe(model, q, pair.truth));
       start = std::max(start, mpjpe(model, pair.previous, pair.truth));
     }
@@ -219,16 +199,18 @@ TEST_F(IkTest, FootskateCleanupPinsTheFeet) {
     options.solver = IkOptions::kFibonacci;
     options.footskate_cleanup = true;
     options.footskate.solver = solver;
-    IkSolver ik(model, space, options);
-    FootskateCleanup cleanup(model, options.footskate);
+    const IkModel ik_model(model, space, options);
+    IkSolver ik(ik_model);
+    const FootskateModel cleanup_model(model, options.footskate);
+    FootskateCleanup cleanup(model, cleanup_model);
     std::mt19937_64 pair_rng(5);
     for (int i = 0; i < 5; ++i) {
       const Pair pair = random_pair(model, pair_rng);
-      IkTargets t = targets_of(model, pair.truth, pair.previous);
+      IkTargets t = targets_of(model, pair.truth, pair.previous, kDt);
       // the feet are pinned 1.5 cm away from where the pose has them
       for (const int s : {kLeftHeel, kLeftToe, kRightHeel, kRightToe}) t.sites[s].x() += 0.015;
-      ik.reset(pair.previous);
-      const VectorXd q = ik.solve(t);
+      ik.reset(ik_model, pair.previous);
+      const VectorXd q = ik.solve(ik_model, t);
       BodyData data(model);
       set_state(model, data, q);
       double worst = 0;
@@ -237,7 +219,7 @@ TEST_F(IkTest, FootskateCleanupPinsTheFeet) {
       }
       // the same cleanup alone reports the same error
       VectorXd again = q;
-      cleanup.apply(t, again);
+      cleanup.apply(cleanup_model, t, again);
       std::printf("%s: feet after cleanup: worst %.3f mm (reported %.3f mm)\n",
                   solver == FootskateOptions::kNlopt ? "nlopt" : "damped", 1e3 * worst,
                   1e3 * cleanup.max_error());
@@ -313,7 +295,7 @@ LegProblem random_leg_problem(const BodyModel& model, std::mt19937_64& rng, int 
     pair.truth(l.qpos[3]) = l.lower[3] - 0.15;
     pair.truth(l.qpos[4]) = l.upper[4] + 0.15;
   }
-  LegProblem p{pair.truth, targets_of(model, pair.truth, pair.previous)};
+  LegProblem p{pair.truth, targets_of(model, pair.truth, pair.previous, kDt)};
   for (int side = 0; side < 2; ++side) {
     const LegLimits l = leg_limits(model, side);
     for (int j = 0; j < 6; ++j) p.main(l.qpos[j]) += 0.05 * u(rng);
@@ -332,8 +314,10 @@ TEST_F(IkTest, CleanupSolversReachTheSameCost) {
   FootskateOptions damped_options;
   FootskateOptions nlopt_options;
   nlopt_options.solver = FootskateOptions::kNlopt;
-  FootskateCleanup damped(model, damped_options);
-  FootskateCleanup nlopt(model, nlopt_options);
+  const FootskateModel damped_model(model, damped_options);
+  const FootskateModel nlopt_model(model, nlopt_options);
+  FootskateCleanup damped(model, damped_model);
+  FootskateCleanup nlopt(model, nlopt_model);
   std::mt19937_64 problem_rng(2024);
   const int problems = 200;
   double worst_excess = 0;  // damped cost above nlopt's, relative
@@ -348,8 +332,8 @@ TEST_F(IkTest, CleanupSolversReachTheSameCost) {
     const LegProblem p = random_leg_problem(model, problem_rng, i);
     VectorXd qd = p.main;
     VectorXd qn = p.main;
-    damped.apply(p.targets, qd);
-    nlopt.apply(p.targets, qn);
+    damped.apply(damped_model, p.targets, qd);
+    nlopt.apply(nlopt_model, p.targets, qn);
     damped_evaluations += damped.evaluations();
     nlopt_evaluations += nlopt.evaluations();
     most_damped_evaluations = std::max(most_damped_evaluations, damped.evaluations());
@@ -409,7 +393,8 @@ TEST_F(IkTest, CleanupSolversReachTheSameCost) {
 // body: zero slope along each free hinge, a slope into the box at a hinge on its limit
 TEST_F(IkTest, CleanupSolutionIsStationaryByFiniteDifferences) {
   const FootskateOptions options;
-  FootskateCleanup cleanup(model, options);
+  const FootskateModel cleanup_model(model, options);
+  FootskateCleanup cleanup(model, cleanup_model);
   std::mt19937_64 problem_rng(77);
   const double h = 1e-6;
   double worst_free = 0;
@@ -417,7 +402,7 @@ TEST_F(IkTest, CleanupSolutionIsStationaryByFiniteDifferences) {
   for (int i = 0; i < 24; ++i) {
     const LegProblem p = random_leg_problem(model, problem_rng, i);
     VectorXd q = p.main;
-    cleanup.apply(p.targets, q);
+    cleanup.apply(cleanup_model, p.targets, q);
     const double scale = leg_cost(model, options, p.targets, p.main, q);
     for (int side = 0; side < 2; ++side) {
       const LegLimits l = leg_limits(model, side);
@@ -451,14 +436,15 @@ TEST_F(IkTest, WithoutAngularMomentumTheOtherTermsHold) {
   options.solver = IkOptions::kGaussNewton;
   options.weights.angular_momentum = 0;
   options.weights.mean = kExactMeanWeight;
-  IkSolver ik(model, space, options);
+  const IkModel ik_model(model, space, options);
+  IkSolver ik(ik_model);
   std::mt19937_64 pair_rng(11);
   for (int i = 0; i < 5; ++i) {
     const Pair pair = random_pair(model, pair_rng);
-    const IkTargets t = targets_of(model, pair.truth, pair.previous);
-    ik.reset(pair.previous);
-    const VectorXd& q = ik.solve(t);
-    const IkTargets got = targets_of(model, q, pair.previous);
+    const IkTargets t = targets_of(model, pair.truth, pair.previous, kDt);
+    ik.reset(ik_model, pair.previous);
+    const VectorXd& q = ik.solve(ik_model, t);
+    const IkTargets got = targets_of(model, q, pair.previous, kDt);
     double sites = 0;
     for (int s = 0; s < kIkSiteCount; ++s) sites = std::max(sites, (got.sites[s] - t.sites[s]).norm());
     const double c = (got.com - t.com).norm();
@@ -479,7 +465,8 @@ TEST_F(IkTest, TracksASequence) {
     options.weights.mean = kExactMeanWeight;
     options.weights.angular_momentum = kExactAngularMomentumWeight;
     options.solver = solver;
-    IkSolver ik(model, space, options);
+    const IkModel ik_model(model, space, options);
+    IkSolver ik(ik_model);
     const double z = model.humanoid().standing_root_height;
     auto truth_at = [&](int frame) {
       const double t = frame * kDt;
@@ -489,13 +476,13 @@ TEST_F(IkTest, TracksASequence) {
       return family_pose(model, p, Eigen::Vector3d(0.02 * std::sin(t), 0, z - 0.1 * p[0]),
                          0.2 * std::sin(t));
     };
-    ik.reset(truth_at(0));
+    ik.reset(ik_model, truth_at(0));
     double sum = 0;
     double worst = 0;
     const int frames = 120;
     for (int f = 1; f <= frames; ++f) {
       const VectorXd truth = truth_at(f);
-      const double e = mpjpe(model, ik.solve(targets_of(model, truth, truth_at(f - 1))), truth);
+      const double e = mpjpe(model, ik.solve(ik_model, targets_of(model, truth, truth_at(f - 1), kDt)), truth);
       sum += e;
       worst = std::max(worst, e);
     }
@@ -515,17 +502,18 @@ TEST_F(IkTest, PerFrameSolveAllocatesNothing) {
       IkOptions options;
       options.solver = solver;
       options.footskate_cleanup = cleanup;
-      IkSolver ik(model, space, options);
+      const IkModel ik_model(model, space, options);
+      IkSolver ik(ik_model);
       std::mt19937_64 pair_rng(3);
       const Pair pair = random_pair(model, pair_rng);
-      IkTargets t = targets_of(model, pair.truth, pair.previous);
+      IkTargets t = targets_of(model, pair.truth, pair.previous, kDt);
       for (const int s : {kLeftHeel, kLeftToe, kRightHeel, kRightToe}) t.sites[s].x() += 0.01;
-      ik.reset(pair.previous);
-      ik.solve(t);
+      ik.reset(ik_model, pair.previous);
+      ik.solve(ik_model, t);
       const long before = testing::allocation_count();
       const long new_before = testing::new_count();
-      ik.solve(t);
-      ik.solve(t);
+      ik.solve(ik_model, t);
+      ik.solve(ik_model, t);
       // read both before any assertion, whose failure message allocates
       const long heap = testing::allocation_count() - before;
       const long news = testing::new_count() - new_before;
@@ -536,16 +524,17 @@ TEST_F(IkTest, PerFrameSolveAllocatesNothing) {
   IkOptions options;
   options.footskate_cleanup = true;
   options.footskate.solver = FootskateOptions::kNlopt;
-  IkSolver ik(model, space, options);
+  const IkModel ik_model(model, space, options);
+  IkSolver ik(ik_model);
   std::mt19937_64 pair_rng(3);
   const Pair pair = random_pair(model, pair_rng);
-  IkTargets t = targets_of(model, pair.truth, pair.previous);
+  IkTargets t = targets_of(model, pair.truth, pair.previous, kDt);
   for (const int s : {kLeftHeel, kLeftToe, kRightHeel, kRightToe}) t.sites[s].x() += 0.01;
-  ik.reset(pair.previous);
-  ik.solve(t);
+  ik.reset(ik_model, pair.previous);
+  ik.solve(ik_model, t);
   const long before = testing::allocation_count();
   const long new_before = testing::new_count();
-  ik.solve(t);
+  ik.solve(ik_model, t);
   const long heap = testing::allocation_count() - before;
   const long news = testing::new_count() - new_before;
   std::printf("nlopt cleanup: %ld heap allocations per frame (%ld by operator new)\n", heap, news);
@@ -555,15 +544,16 @@ TEST_F(IkTest, PerFrameSolveAllocatesNothing) {
 TEST_F(IkTest, RejectsBadInput) {
   IkOptions options;
   options.fibonacci.evaluations = 1;
-  EXPECT_THROW(IkSolver(model, space, options), std::invalid_argument);
-  IkSolver ik(model, space, IkOptions{});
-  EXPECT_THROW(ik.reset(VectorXd::Zero(3)), std::invalid_argument);
+  EXPECT_THROW(IkModel(model, space, options), std::invalid_argument);
+  const IkModel ik_model(model, space, IkOptions{});
+  IkSolver ik(ik_model);
+  EXPECT_THROW(ik.reset(ik_model, VectorXd::Zero(3)), std::invalid_argument);
   FootskateOptions cleanup;
   cleanup.max_iterations = 0;
-  EXPECT_THROW(FootskateCleanup(model, cleanup), std::invalid_argument);
+  EXPECT_THROW(FootskateModel(model, cleanup), std::invalid_argument);
   cleanup = FootskateOptions{};
   cleanup.initial_damping = 0;
-  EXPECT_THROW(FootskateCleanup(model, cleanup), std::invalid_argument);
+  EXPECT_THROW(FootskateModel(model, cleanup), std::invalid_argument);
 }
 
 }  // namespace
