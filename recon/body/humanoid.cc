@@ -241,6 +241,140 @@ struct Builder {
   }
 };
 
+// segment mass, length, radii and COM fraction of one subject from the de Leva table
+struct Segments {
+  const Table& table;
+  double pct_sum;  // mass normalization over the 16 segments
+  double h;        // subject height, m
+  double mass_kg;
+  double mass(const char* s) const { return table.at(s).mass_pct / pct_sum * mass_kg; }
+  double length(const char* s) const { return table.at(s).length_frac * h; }
+  Eigen::Vector3d radii(const char* s, bool foot) const {
+    const TableRow& r = table.at(s);
+    return foot ? Eigen::Vector3d(r.r_longitudinal, r.r_transverse, r.r_sagittal)
+                : Eigen::Vector3d(r.r_sagittal, r.r_transverse, r.r_longitudinal);
+  }
+  double com_frac(const char* s) const { return table.at(s).com_frac; }
+};
+
+// the lengths and widths the skeleton is built from, m
+struct Dimensions {
+  double l_head, l_upper, l_middle, l_lower, l_thigh, l_shank, l_foot;
+  double ankle_height, hip_half_width, shoulder_half_width, shoulder_drop, foot_width, heel_back;
+};
+
+Dimensions dimensions(const Segments& seg) {
+  const double h = seg.h;
+  Dimensions d{};
+  d.l_head = seg.length("head");
+  d.l_upper = seg.length("upper_trunk");
+  d.l_middle = seg.length("middle_trunk");
+  d.l_lower = seg.length("lower_trunk");
+  d.l_thigh = seg.length("thigh");
+  d.l_shank = seg.length("shank");
+  d.l_foot = seg.length("foot");
+  d.ankle_height = h - (d.l_head + d.l_upper + d.l_middle + d.l_lower + d.l_thigh + d.l_shank);
+  if (!(d.ankle_height > 0.02 * h)) {
+    throw std::runtime_error("de Leva table leaves no room for the foot below the ankle");
+  }
+  d.hip_half_width = 0.05 * h;
+  d.shoulder_half_width = 0.10 * h;
+  d.shoulder_drop = 0.025 * h;
+  d.foot_width = 0.38 * d.l_foot;
+  d.heel_back = 0.25 * d.l_foot;
+  return d;
+}
+
+// one arm on the thorax: side +1 left, -1 right
+void add_arm(Builder& b, const Segments& seg, const Dimensions& d, double side) {
+  using V = Eigen::Vector3d;
+  const double h = seg.h;
+  const double l_upper = d.l_upper;
+  const double shoulder_half_width = d.shoulder_half_width;
+  const double shoulder_drop = d.shoulder_drop;
+  auto mass = [&](const char* s) { return seg.mass(s); };
+  auto length = [&](const char* s) { return seg.length(s); };
+  auto radii = [&](const char* s, bool foot) { return seg.radii(s, foot); };
+  auto com_frac = [&](const char* s) { return seg.com_frac(s); };
+  const std::string s = side > 0 ? "l" : "r";
+  const double l_arm = length("upper_arm");
+  const double l_fore = length("forearm");
+  const double l_hand = length("hand");
+  b.open_body(s + "upperarm", V(0, side * shoulder_half_width, l_upper - shoulder_drop));
+  b.hinges(s + "shoulder", s + "upperarm", {{"_x", 'x', -30, 170, 80}, {"_y", 'y', -170, 60, 90},
+                                            {"_z", 'z', -70, 90, 50}}, side, 0.01, 0.3);
+  b.inertial(s + "upperarm", mass("upper_arm"), l_arm, V(0, 0, -l_arm * com_frac("upper_arm")),
+             radii("upper_arm", false));
+  b.capsule(s + "upperarm_geom", V(0, 0, 0), V(0, 0, -l_arm), 0.025 * h);
+
+  b.open_body(s + "forearm", V(0, 0, -l_arm));
+  b.hinges(s + "elbow", s + "forearm", {{"", 'y', -150, 5, 70}}, side, 0.01, 0.3);
+  b.inertial(s + "forearm", mass("forearm"), l_fore, V(0, 0, -l_fore * com_frac("forearm")),
+             radii("forearm", false));
+  b.capsule(s + "forearm_geom", V(0, 0, 0), V(0, 0, -l_fore), 0.02 * h);
+  b.site("kin_" + s + "elbow", V(0, 0, 0));
+
+  b.open_body(s + "hand", V(0, 0, -l_fore));
+  b.inertial(s + "hand", mass("hand"), l_hand, V(0, 0, -l_hand * com_frac("hand")),
+             radii("hand", false));
+  b.capsule(s + "hand_geom", V(0, 0, 0), V(0, 0, -l_hand), 0.015 * h);
+  const V palm(0, 0, -0.5 * l_hand);
+  b.site(s + "hand_move", palm);
+  b.site(s + "hand_imu", palm, " xyaxes=\"0 0 -1 1 0 0\"");
+  b.site("kin_" + s + "hand", palm);
+  b.close_body();
+  b.close_body();
+  b.close_body();
+}
+
+// one leg on the pelvis: side +1 left, -1 right
+void add_leg(Builder& b, const Segments& seg, const Dimensions& d, double side) {
+  using V = Eigen::Vector3d;
+  const double h = seg.h;
+  const double l_thigh = d.l_thigh;
+  const double l_shank = d.l_shank;
+  const double l_foot = d.l_foot;
+  const double ankle_height = d.ankle_height;
+  const double hip_half_width = d.hip_half_width;
+  const double foot_width = d.foot_width;
+  const double heel_back = d.heel_back;
+  auto mass = [&](const char* s) { return seg.mass(s); };
+  auto radii = [&](const char* s, bool foot) { return seg.radii(s, foot); };
+  auto com_frac = [&](const char* s) { return seg.com_frac(s); };
+  const std::string s = side > 0 ? "l" : "r";
+  b.open_body(s + "thigh", V(0, side * hip_half_width, 0));
+  b.hinges(s + "hip", s + "thigh", {{"_x", 'x', -30, 45, 150}, {"_y", 'y', -120, 30, 200},
+                                    {"_z", 'z', -40, 45, 80}}, side, 0.02, 1.0);
+  b.inertial(s + "thigh", mass("thigh"), l_thigh, V(0, 0, -l_thigh * com_frac("thigh")),
+             radii("thigh", false));
+  b.capsule(s + "thigh_geom", V(0, 0, 0), V(0, 0, -l_thigh), 0.035 * h);
+  b.site("kin_" + s + "hip", V(0, 0, 0));
+
+  b.open_body(s + "shank", V(0, 0, -l_thigh));
+  b.hinges(s + "knee", s + "shank", {{"", 'y', -5, 150, 180}}, side, 0.02, 1.0);
+  b.inertial(s + "shank", mass("shank"), l_shank, V(0, 0, -l_shank * com_frac("shank")),
+             radii("shank", false));
+  b.capsule(s + "shank_geom", V(0, 0, 0), V(0, 0, -l_shank), 0.028 * h);
+  b.site("kin_" + s + "knee", V(0, 0, 0));
+
+  b.open_body(s + "foot", V(0, 0, -l_shank));
+  b.hinges(s + "ankle", s + "foot", {{"_x", 'x', -35, 20, 60}, {"_y", 'y', -30, 50, 150}}, side,
+           0.02, 1.0);
+  b.inertial(s + "foot", mass("foot"), l_foot,
+             V(l_foot * com_frac("foot") - heel_back, 0, -0.5 * ankle_height), radii("foot", true));
+  b.xml << b.pad() << "<geom name=\"" << s << "foot_geom\" type=\"box\" pos=\""
+        << vec(0.5 * l_foot - heel_back, 0, -0.5 * ankle_height) << "\" size=\""
+        << vec(0.5 * l_foot, 0.5 * foot_width, 0.5 * ankle_height)
+        << "\" mass=\"0\" contype=\"1\" conaffinity=\"1\" rgba=\"0.3 0.3 0.35 1\"/>\n";
+  b.site("kin_" + s + "foot", V(0, 0, 0));
+  b.site(s + "heel", V(-heel_back, 0, -ankle_height));
+  b.site(s + "toe", V(l_foot - heel_back, 0, -ankle_height));
+  b.site(s + "foot", V(0.5 * l_foot - heel_back, 0, -ankle_height));
+  b.close_body();
+  b.close_body();
+  b.close_body();
+}
+
 }  // namespace
 
 Humanoid make_humanoid(const Subject& subject) {
@@ -260,37 +394,24 @@ Humanoid make_humanoid(const Subject& subject) {
     const bool bilateral = name != "head" && name.find("trunk") == std::string::npos;
     pct_sum += (bilateral ? 2.0 : 1.0) * row.mass_pct;
   }
-  auto mass = [&](const char* s) { return table.at(s).mass_pct / pct_sum * subject.mass; };
-  auto length = [&](const char* s) { return table.at(s).length_frac * h; };
-  auto radii = [&](const char* s, bool foot) {
-    const TableRow& r = table.at(s);
-    return foot ? Eigen::Vector3d(r.r_longitudinal, r.r_transverse, r.r_sagittal)
-                : Eigen::Vector3d(r.r_sagittal, r.r_transverse, r.r_longitudinal);
-  };
-  auto com_frac = [&](const char* s) { return table.at(s).com_frac; };
-
-  const double l_head = length("head");
-  const double l_upper = length("upper_trunk");
-  const double l_middle = length("middle_trunk");
-  const double l_lower = length("lower_trunk");
-  const double l_thigh = length("thigh");
-  const double l_shank = length("shank");
-  const double l_foot = length("foot");
-  const double ankle_height = h - (l_head + l_upper + l_middle + l_lower + l_thigh + l_shank);
-  if (!(ankle_height > 0.02 * h)) {
-    throw std::runtime_error("de Leva table leaves no room for the foot below the ankle");
-  }
-  const double hip_half_width = 0.05 * h;
-  const double shoulder_half_width = 0.10 * h;
-  const double shoulder_drop = 0.025 * h;
-  const double foot_width = 0.38 * l_foot;
-  const double heel_back = 0.25 * l_foot;
+  const Segments seg{table, pct_sum, h, subject.mass};
+  auto mass = [&](const char* s) { return seg.mass(s); };
+  auto radii = [&](const char* s, bool foot) { return seg.radii(s, foot); };
+  auto com_frac = [&](const char* s) { return seg.com_frac(s); };
+  const Dimensions d = dimensions(seg);
+  const double l_head = d.l_head;
+  const double l_upper = d.l_upper;
+  const double l_middle = d.l_middle;
+  const double l_lower = d.l_lower;
+  const double hip_half_width = d.hip_half_width;
+  const double shoulder_half_width = d.shoulder_half_width;
+  const double shoulder_drop = d.shoulder_drop;
 
   Humanoid out;
   out.subject = subject;
-  out.standing_root_height = ankle_height + l_shank + l_thigh;
-  out.foot_length = l_foot;
-  out.foot_width = foot_width;
+  out.standing_root_height = d.ankle_height + d.l_shank + d.l_thigh;
+  out.foot_length = d.l_foot;
+  out.foot_width = d.foot_width;
   out.lateral_foot_offset = hip_half_width;
   Builder b{subject, out, {}, 0};
   using V = Eigen::Vector3d;
@@ -336,75 +457,12 @@ Humanoid make_humanoid(const Subject& subject) {
   b.close_body();
 
   // arms, left then right
-  for (const double side : {1.0, -1.0}) {
-    const std::string s = side > 0 ? "l" : "r";
-    const double l_arm = length("upper_arm");
-    const double l_fore = length("forearm");
-    const double l_hand = length("hand");
-    b.open_body(s + "upperarm", V(0, side * shoulder_half_width, l_upper - shoulder_drop));
-    b.hinges(s + "shoulder", s + "upperarm", {{"_x", 'x', -30, 170, 80}, {"_y", 'y', -170, 60, 90},
-                                              {"_z", 'z', -70, 90, 50}}, side, 0.01, 0.3);
-    b.inertial(s + "upperarm", mass("upper_arm"), l_arm, V(0, 0, -l_arm * com_frac("upper_arm")),
-               radii("upper_arm", false));
-    b.capsule(s + "upperarm_geom", V(0, 0, 0), V(0, 0, -l_arm), 0.025 * h);
-
-    b.open_body(s + "forearm", V(0, 0, -l_arm));
-    b.hinges(s + "elbow", s + "forearm", {{"", 'y', -150, 5, 70}}, side, 0.01, 0.3);
-    b.inertial(s + "forearm", mass("forearm"), l_fore, V(0, 0, -l_fore * com_frac("forearm")),
-               radii("forearm", false));
-    b.capsule(s + "forearm_geom", V(0, 0, 0), V(0, 0, -l_fore), 0.02 * h);
-    b.site("kin_" + s + "elbow", V(0, 0, 0));
-
-    b.open_body(s + "hand", V(0, 0, -l_fore));
-    b.inertial(s + "hand", mass("hand"), l_hand, V(0, 0, -l_hand * com_frac("hand")),
-               radii("hand", false));
-    b.capsule(s + "hand_geom", V(0, 0, 0), V(0, 0, -l_hand), 0.015 * h);
-    const V palm(0, 0, -0.5 * l_hand);
-    b.site(s + "hand_move", palm);
-    b.site(s + "hand_imu", palm, " xyaxes=\"0 0 -1 1 0 0\"");
-    b.site("kin_" + s + "hand", palm);
-    b.close_body();
-    b.close_body();
-    b.close_body();
-  }
+  for (const double side : {1.0, -1.0}) add_arm(b, seg, d, side);
   b.close_body();  // thorax
   b.close_body();  // abdomen
 
   // legs, left then right
-  for (const double side : {1.0, -1.0}) {
-    const std::string s = side > 0 ? "l" : "r";
-    b.open_body(s + "thigh", V(0, side * hip_half_width, 0));
-    b.hinges(s + "hip", s + "thigh", {{"_x", 'x', -30, 45, 150}, {"_y", 'y', -120, 30, 200},
-                                      {"_z", 'z', -40, 45, 80}}, side, 0.02, 1.0);
-    b.inertial(s + "thigh", mass("thigh"), l_thigh, V(0, 0, -l_thigh * com_frac("thigh")),
-               radii("thigh", false));
-    b.capsule(s + "thigh_geom", V(0, 0, 0), V(0, 0, -l_thigh), 0.035 * h);
-    b.site("kin_" + s + "hip", V(0, 0, 0));
-
-    b.open_body(s + "shank", V(0, 0, -l_thigh));
-    b.hinges(s + "knee", s + "shank", {{"", 'y', -5, 150, 180}}, side, 0.02, 1.0);
-    b.inertial(s + "shank", mass("shank"), l_shank, V(0, 0, -l_shank * com_frac("shank")),
-               radii("shank", false));
-    b.capsule(s + "shank_geom", V(0, 0, 0), V(0, 0, -l_shank), 0.028 * h);
-    b.site("kin_" + s + "knee", V(0, 0, 0));
-
-    b.open_body(s + "foot", V(0, 0, -l_shank));
-    b.hinges(s + "ankle", s + "foot", {{"_x", 'x', -35, 20, 60}, {"_y", 'y', -30, 50, 150}}, side,
-             0.02, 1.0);
-    b.inertial(s + "foot", mass("foot"), l_foot,
-               V(l_foot * com_frac("foot") - heel_back, 0, -0.5 * ankle_height), radii("foot", true));
-    b.xml << b.pad() << "<geom name=\"" << s << "foot_geom\" type=\"box\" pos=\""
-          << vec(0.5 * l_foot - heel_back, 0, -0.5 * ankle_height) << "\" size=\""
-          << vec(0.5 * l_foot, 0.5 * foot_width, 0.5 * ankle_height)
-          << "\" mass=\"0\" contype=\"1\" conaffinity=\"1\" rgba=\"0.3 0.3 0.35 1\"/>\n";
-    b.site("kin_" + s + "foot", V(0, 0, 0));
-    b.site(s + "heel", V(-heel_back, 0, -ankle_height));
-    b.site(s + "toe", V(l_foot - heel_back, 0, -ankle_height));
-    b.site(s + "foot", V(0.5 * l_foot - heel_back, 0, -ankle_height));
-    b.close_body();
-    b.close_body();
-    b.close_body();
-  }
+  for (const double side : {1.0, -1.0}) add_leg(b, seg, d, side);
   b.close_body();  // pelvis
   out.body_xml = b.xml.str();
   return out;
