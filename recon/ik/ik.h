@@ -48,9 +48,8 @@ struct NloptFullOptions {
 
 // Hip-to-foot IK on each loaded leg after the main solve: the same bounded least-squares problem
 // by one of two solvers. kDampedLeastSquares (the default) is box-constrained Levenberg-Marquardt
-// on the six leg hinges and allocates nothing; kNlopt is nlopt's LD_SLSQP, the original solver, kept
-// to compare against: nlopt_optimize allocates its work arrays on every call, which broke the
-// allocation-free frame of the paper method.
+// on the six leg hinges and allocates nothing; kNlopt is nlopt's LD_SLSQP, kept to compare against
+// (nlopt_optimize allocates on every call). History and measurements: docs/ik.md.
 struct FootskateOptions {
   enum Solver { kDampedLeastSquares, kNlopt };
   Solver solver = kDampedLeastSquares;
