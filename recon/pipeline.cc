@@ -214,27 +214,28 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
                              std::optional<ComRidge> com_ridge)
     : options_(checked_options(options, com_nets, arm_nets, com_ridge)),
       humanoid_(make_humanoid(subject)),
-      body_(humanoid_),
+      shared_(new Shared{BodyModel(humanoid_), std::move(pose_space), std::move(arm_nets)}),
       calibration_(calibration),
-      pose_space_(std::move(pose_space)),
-      arm_nets_(std::move(arm_nets)),
-      initial_pose_(initial_pose_of(body_, humanoid_, calibration_)),
+      initial_pose_(initial_pose_of(shared_->body, humanoid_, calibration_)),
       resample_(options_.resample),
       vertical_(options_.vertical, mass_of(calibration_, subject)),
       horizontal_(horizontal_model(options_, std::move(com_nets), std::move(com_ridge), calibration_, subject)),
       angular_(options_.angular, mass_of(calibration_, subject)),
-      feet_(options_.feet, calibration_) {
-  BodyData data(body_);
-  set_state(body_, data, initial_pose_);
-  initial_com_ = com(body_, data);
+      feet_(options_.feet, calibration_),
+      arms_(shared_->body, options_.arms, shared_->arm_nets ? &*shared_->arm_nets : nullptr),
+      ik_(shared_->body, shared_->pose_space, ik_options_of(options_)) {
+  const BodyModel& body = shared_->body;
+  BodyData data(body);
+  set_state(body, data, initial_pose_);
+  initial_com_ = com(body, data);
   initial_com_.z() += options_.stance_com_offset_m;
   const std::array<const char*, kNumBoards> sole = {"lfoot", "rfoot"};
   const std::array<const char*, kNumBoards> heel = {"lheel", "rheel"};
   const std::array<const char*, kNumBoards> toe = {"ltoe", "rtoe"};
   for (int b = 0; b < kNumBoards; ++b) {
-    const Eigen::Vector3d centre = site_position(body_, data, body_.site(sole[b]));
-    heel_offset_[b] = site_position(body_, data, body_.site(heel[b])) - centre;
-    toe_offset_[b] = site_position(body_, data, body_.site(toe[b])) - centre;
+    const Eigen::Vector3d centre = site_position(body, data, body.site(sole[b]));
+    heel_offset_[b] = site_position(body, data, body.site(heel[b])) - centre;
+    toe_offset_[b] = site_position(body, data, body.site(toe[b])) - centre;
   }
   // the height leak's targets (the prior only from the Move hands)
   if (height_prior && !height_prior->empty()) height_target_.prior = std::move(height_prior);
@@ -252,9 +253,8 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
 Pipeline::Pipeline(const PipelineModel& model)
     : model_(model),
       dt_(model.dt()),
-      arm_model_(model.body(), model.options().arms, model.arm_nets()),
-      arms_(arm_model_),
-      ik_(model.body(), model.pose_space(), ik_options_of(model.options())),
+      arms_(model.arms()),
+      ik_(model.ik()),
       rest_pose_(model.initial_pose()),
       rest_data_(model.body()) {
   for (int hand = 0; hand < 2; ++hand) {
@@ -282,8 +282,8 @@ void Pipeline::reset() {
   m.horizontal().reset(horizontal_, c0, m.initial_com().z());
   m.angular().reset(angular_);
   m.feet().reset(feet_);
-  arms_.reset(m.initial_pose());
-  ik_.reset(m.initial_pose());
+  arms_.reset(m.arms(), m.initial_pose());
+  ik_.reset(m.ik(), m.initial_pose());
   first_frame_ = true;
   have_hand_ = false;
   have_skeleton_ = false;
@@ -335,7 +335,7 @@ void Pipeline::compute(const FrameInput& in) {
   model_.feet().step(feet_, FeetInput{tared.cop, tared.fz});
   const ArmTargets& arms = step_arms(in);
   flags |= set_ik_targets(c, l, arms);
-  output(ik_.solve(targets_), flags);
+  output(ik_.solve(model_.ik(), targets_), flags);
 }
 
 // resample the board stream onto this frame (the resampler drops NaN and negative loads)
@@ -449,7 +449,7 @@ const ArmTargets& Pipeline::step_arms(const FrameInput& in) {
     arm_in.imu_count = imu_count_;
   }
   if (o.hands == PipelineOptions::Hands::kKinect && have_skeleton_) arm_in.skeleton = &skeleton_;
-  return arms_.step(arm_in);
+  return arms_.step(model_.arms(), arm_in);
 }
 
 // IK targets (Eq. 6); returns kPoseNoHands when a hand source tracks neither hand

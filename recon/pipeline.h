@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -130,10 +131,10 @@ class PipelineModel {
   PipelineModel& operator=(PipelineModel&&) = delete;
 
   const Humanoid& humanoid() const { return humanoid_; }
-  const BodyModel& body() const { return body_; }
+  const BodyModel& body() const { return shared_->body; }
   const Calibration& calibration() const { return calibration_; }
-  const PoseSpace& pose_space() const { return pose_space_; }
-  const WiimoteArmNets* arm_nets() const { return arm_nets_ ? &*arm_nets_ : nullptr; }
+  const PoseSpace& pose_space() const { return shared_->pose_space; }
+  const WiimoteArmNets* arm_nets() const { return shared_->arm_nets ? &*shared_->arm_nets : nullptr; }
   // The COM height prior, or null when the model has none.
   const HeightPrior* height_prior() const { return height_target_.prior ? &*height_target_.prior : nullptr; }
   // The horizontal COM ridge, or null when the model has none.
@@ -161,14 +162,21 @@ class PipelineModel {
   const ComHorizontalModel& horizontal() const { return horizontal_; }
   const AngularMomentumModel& angular() const { return angular_; }
   const FeetModel& feet() const { return feet_; }
+  const ArmModel& arms() const { return arms_; }
+  const IkModel& ik() const { return ik_; }
 
  private:
   PipelineOptions options_;  // first: checked before any stage is built
   Humanoid humanoid_;
-  BodyModel body_;
+  // the body, the pose space and the arm nets, on the heap: the arm and IK Models refer to them
+  // and stay valid when the PipelineModel moves
+  struct Shared {
+    BodyModel body;
+    PoseSpace pose_space;
+    std::optional<WiimoteArmNets> arm_nets;
+  };
+  std::unique_ptr<const Shared> shared_;
   Calibration calibration_;
-  PoseSpace pose_space_;
-  std::optional<WiimoteArmNets> arm_nets_;
   Eigen::VectorXd initial_pose_;
   Eigen::Vector3d initial_com_ = Eigen::Vector3d::Zero();
   std::array<Eigen::Vector3d, kNumBoards> heel_offset_{};
@@ -179,6 +187,8 @@ class PipelineModel {
   ComHorizontalModel horizontal_;
   AngularMomentumModel angular_;
   FeetModel feet_;
+  ArmModel arms_;
+  IkModel ik_;
 };
 
 // The samples that arrived since the last frame, each stream in time order, and the frame time.
@@ -261,7 +271,6 @@ class Pipeline {
   ComHorizontalData horizontal_;
   AngularMomentumData angular_;
   FeetData feet_;
-  ArmModel arm_model_;
   ArmTracker arms_;
   IkSolver ik_;
   // the standing pose with the IK's arms (arm_rest_height), its kinematics and the arm joints
