@@ -144,6 +144,19 @@ def in_init_list(header):
     return False
 
 
+def matching_brace(code, i):
+    """Index of the '}' that closes the '{' at code[i] (len(code) when it is never closed)."""
+    depth = 0
+    for j in range(i, len(code)):
+        if code[j] == "{":
+            depth += 1
+        elif code[j] == "}":
+            depth -= 1
+            if depth == 0:
+                return j
+    return len(code)
+
+
 def scan_functions(text):
     """(name, header line, body lines) for each function at namespace or class scope."""
     code = blank(text)
@@ -161,15 +174,7 @@ def scan_functions(text):
             if in_init_list(header) and re.search(r"[\w>]\s*$", header) and \
                     re.search(r"(\w+)\s*$", header).group(1) not in AFTER_PARAMS:
                 # a member initialised with braces in a constructor's init list
-                depth, j = 0, i
-                while j < n:
-                    if code[j] == "{":
-                        depth += 1
-                    elif code[j] == "}":
-                        depth -= 1
-                        if depth == 0:
-                            break
-                    j += 1
+                j = matching_brace(code, i)
                 header += code[i:j + 1]
                 line += code[i:j + 1].count("\n")
                 i = j + 1
@@ -179,17 +184,9 @@ def scan_functions(text):
                 stack.append(kind)
             else:
                 # skip to the matching brace: a function body (lambdas included) or an initializer
-                start_line, depth, j = line, 0, i
-                while j < n:
-                    if code[j] == "{":
-                        depth += 1
-                    elif code[j] == "}":
-                        depth -= 1
-                        if depth == 0:
-                            break
-                    elif code[j] == "\n":
-                        line += 1
-                    j += 1
+                start_line = line
+                j = matching_brace(code, i)
+                line += code[i:j + 1].count("\n")
                 if kind == "function":
                     found.append((function_name(header), header_line or start_line,
                                   line - start_line + 1))
