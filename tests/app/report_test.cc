@@ -11,6 +11,7 @@
 #include "app/evaluation.h"
 #include "app/plot_svg.h"
 #include "app/render.h"
+#include "sim/metrics.h"
 #include "sim/scene.h"
 
 namespace forcecap::app {
@@ -280,6 +281,17 @@ TEST(EvaluationTables, MetricsTableHasARowPerScenarioAndMeanRows) {
   EXPECT_EQ(count(metrics_table(two), "mean ("), 2u);
   // mpjpe 6 and 18 against a threshold of 7.5: one cell flagged
   EXPECT_EQ(count(metrics_table_html(one), "class=\"over\""), 1u);
+}
+
+TEST(EvaluationTables, EveryScenarioThresholdNameFlagsItsColumn) {
+  // each name a scenario's thresholds may use (metric_map), set below the value, flags one cell
+  ScenarioEvaluation e = synthetic("squat", "fib", 1);
+  for (const auto& [name, value] : metric_map(e.metrics)) {
+    e.thresholds = {{name, 0.5 * value}};
+    EXPECT_EQ(count(metrics_table_html({e}), "class=\"over\""), 1u) << name;
+    e.thresholds = {{name, 2 * value}};
+    EXPECT_EQ(count(metrics_table_html({e}), "class=\"over\""), 0u) << name;
+  }
 }
 
 TEST(PlotSvg, OnePolylinePerFiniteRunAndBalancedTags) {
