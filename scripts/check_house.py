@@ -110,7 +110,9 @@ def classify(header):
         return "other" if re.search(r"\benum\b", before) else "class"
     eq = re.search(r"(?<!operator)(?<![=!<>])=(?!=)", before)
     if eq:
-        return "function" if re.search(r"\]\s*\(.*\)", h[eq.end():]) else "other"
+        # a lambda, with or without a parameter list: "= [&](int y) mutable -> int", "= [] "
+        lam = re.search(r"\[[^\]]*\]\s*(\(.*\))?[\w\s>-]*$", h[eq.end():])
+        return "function" if lam else "other"
     if ")" in h:
         return "function"
     return "other"

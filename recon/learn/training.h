@@ -43,9 +43,8 @@ struct TrainingOptions {
   // a frame takes, s (the pipeline's PipelineOptions::height_prior_max_age_s).
   double height_prior_ridge = 1e-4;
   double height_prior_max_age_s = 0.1;
-  // The horizontal COM ridge (recon/estimators/com_horizontal_ridge.h): ridge strength relative to the mean
-  // diagonal of the normal equations. 1e-3 by leave-one-session-out on scenarios/train: 1e-5
-  // 1.55, 1e-4 1.52, 1e-3 1.39, 1e-2 1.59 cm (scanned with a twelfth feature, since dropped).
+  // The horizontal COM ridge (recon/estimators/com_horizontal_ridge.h): ridge strength relative to the
+  // mean diagonal of the normal equations, chosen by leave-one-session-out (docs/learning.md).
   double com_ridge_ridge = 1e-3;
 };
 

@@ -153,11 +153,11 @@ ComHorizontalNets load_com_horizontal_nets(const std::filesystem::path& file) {
 ComHorizontalNetModel::ComHorizontalNetModel(ComHorizontalNets nets, double body_weight_n, double max_gap_m)
     : nets_(std::move(nets)), inv_weight_(1.0 / body_weight_n), max_gap_m_(max_gap_m) {
   if (!(body_weight_n > 0))
-    throw std::invalid_argument("ComHorizontalEstimator: body weight must be > 0");
-  if (!(max_gap_m > 0)) throw std::invalid_argument("ComHorizontalEstimator: max_gap_m must be > 0");
+    throw std::invalid_argument("ComHorizontalNetModel: body weight must be > 0");
+  if (!(max_gap_m > 0)) throw std::invalid_argument("ComHorizontalNetModel: max_gap_m must be > 0");
   for (const CascorNet& n : nets_.net)
     if (n.n_in != kComNetInputs || n.n_out != 1)
-      throw std::invalid_argument("ComHorizontalEstimator: a net has " + std::to_string(n.n_in) +
+      throw std::invalid_argument("ComHorizontalNetModel: a net has " + std::to_string(n.n_in) +
                                   " inputs and " + std::to_string(n.n_out) + " outputs, expected " +
                                   std::to_string(kComNetInputs) + " and 1");
 }

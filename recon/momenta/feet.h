@@ -1,6 +1,6 @@
 // Foot positions from the boards (paper section 4.4). A foot's position changes only by lifting
 // it: a noticeable period of (near) zero load on its board marks a lift; on lift the heel and toe
-// targets rise by 15 cm; on landing they blend to the new COP-based position, the board's COP plus
+// targets rise by the lift height (10 cm); on landing they blend to the new COP-based position, the board's COP plus
 // the foot's offset from that COP at calibration. With one board under both feet (the
 // balance-study set-up) the feet stay where the calibration put them, both in contact.
 //

@@ -26,6 +26,14 @@ mkdir -p "$bad/recon/ik" "$bad/sim"
   echo '}'
   echo '}  // namespace forcecap'
 } > "$bad/recon/ik/long_function.cc"
+{
+  echo '// a long lambda with no parameter list, called where it is defined'
+  echo 'const int kValue = [] {'
+  echo '  int x = 0;'
+  body_lines 125
+  echo '  return x;'
+  echo '}();'
+} > "$bad/recon/ik/long_lambda.cc"
 { for ((i = 0; i < 810; ++i)); do echo "// line $i"; done; } > "$bad/sim/long_file.h"
 set +e
 out=$(python3 "$script" "$bad" 2>&1)
@@ -35,7 +43,8 @@ set -e
 grep -q "^recon/ik/long_function.cc:4: function 'too_long' is 133 lines" <<< "$out" ||
   fail "long function not named with file and line: $out"
 grep -q "^sim/long_file.h:801: file has 810 lines" <<< "$out" || fail "long file not named: $out"
-[ "$(grep -c ': function \|: file has ' <<< "$out")" -eq 2 ] || fail "expected exactly 2 findings: $out"
+grep -q "^recon/ik/long_lambda.cc:2: function" <<< "$out" || fail "long lambda without parameters not named: $out"
+[ "$(grep -c ': function \|: file has ' <<< "$out")" -eq 3 ] || fail "expected exactly 3 findings: $out"
 
 # --- a clean tree
 good="$tmp/good"
