@@ -236,4 +236,12 @@ inline void expect_same_streams(const Session& a, const Session& b) {
   }
 }
 
+// every file of a full session directory is byte-identical in both
+inline void expect_same_files(const fs::path& a, const fs::path& b) {
+  for (const char* f : {"session.json", "boards.csv", "hands.csv", "imu.csv", "skeleton.csv",
+                        "truth.csv", "poses.csv"}) {
+    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+  }
+}
+
 }  // namespace forcecap::contract_test

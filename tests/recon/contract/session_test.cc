@@ -37,10 +37,7 @@ TEST(Session, EveryStreamRoundTripsBitExactly) {
   // writing what was read gives the same bytes: the format has one spelling of each value
   const fs::path again = fresh_dir("roundtrip_again");
   write_session(again, back);
-  for (const char* f : {"session.json", "boards.csv", "hands.csv", "imu.csv", "skeleton.csv",
-                        "truth.csv", "poses.csv"}) {
-    EXPECT_EQ(slurp(dir / f), slurp(again / f)) << f;
-  }
+  expect_same_files(dir, again);
 }
 
 TEST(Session, OnlyNonEmptyOrListedStreamsAreWritten) {
@@ -202,10 +199,7 @@ TEST(SessionRecorder, MatchesWriteSessionAndFinishRewritesMeta) {
   // the recorder's files are byte-identical to write_session's
   const fs::path written = fresh_dir("recorder_full_written");
   write_session(written, original);
-  for (const char* f : {"session.json", "boards.csv", "hands.csv", "imu.csv", "skeleton.csv",
-                        "truth.csv", "poses.csv"}) {
-    EXPECT_EQ(slurp(dir / f), slurp(written / f)) << f;
-  }
+  expect_same_files(dir, written);
 }
 
 TEST(SessionRecorder, FinishRefusesChangedQposColumns) {

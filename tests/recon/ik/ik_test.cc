@@ -493,37 +493,10 @@ TEST_F(IkTest, TracksASequence) {
   }
 }
 
-// both PCA-space solvers, alone and with the default cleanup, allocate nothing per frame, neither
-// by operator new nor on the C heap; the nlopt cleanup does allocate (inside nlopt_optimize), which
-// shows that the counter sees C allocations
-TEST_F(IkTest, PerFrameSolveAllocatesNothing) {
-  for (const bool cleanup : {false, true}) {
-    for (const IkOptions::Solver solver : {IkOptions::kGaussNewton, IkOptions::kFibonacci}) {
-      IkOptions options;
-      options.solver = solver;
-      options.footskate_cleanup = cleanup;
-      const IkModel ik_model(model, space, options);
-      IkSolver ik(ik_model);
-      std::mt19937_64 pair_rng(3);
-      const Pair pair = random_pair(model, pair_rng);
-      IkTargets t = targets_of(model, pair.truth, pair.previous, kDt);
-      for (const int s : {kLeftHeel, kLeftToe, kRightHeel, kRightToe}) t.sites[s].x() += 0.01;
-      ik.reset(ik_model, pair.previous);
-      ik.solve(ik_model, t);
-      const long before = testing::allocation_count();
-      const long new_before = testing::new_count();
-      ik.solve(ik_model, t);
-      ik.solve(ik_model, t);
-      // read both before any assertion, whose failure message allocates
-      const long heap = testing::allocation_count() - before;
-      const long news = testing::new_count() - new_before;
-      EXPECT_EQ(heap, 0) << solver << " cleanup " << cleanup;
-      EXPECT_EQ(news, 0) << solver << " cleanup " << cleanup;
-    }
-  }
-  IkOptions options;
-  options.footskate_cleanup = true;
-  options.footskate.solver = FootskateOptions::kNlopt;
+// heap allocations (all, and by operator new) of `solves` warm solves of a random pair whose feet
+// are 1 cm off, read before any assertion (whose failure message allocates)
+std::pair<long, long> solve_allocations(const BodyModel& model, const PoseSpace& space,
+                                        const IkOptions& options, int solves) {
   const IkModel ik_model(model, space, options);
   IkSolver ik(ik_model);
   std::mt19937_64 pair_rng(3);
@@ -534,9 +507,28 @@ TEST_F(IkTest, PerFrameSolveAllocatesNothing) {
   ik.solve(ik_model, t);
   const long before = testing::allocation_count();
   const long new_before = testing::new_count();
-  ik.solve(ik_model, t);
-  const long heap = testing::allocation_count() - before;
-  const long news = testing::new_count() - new_before;
+  for (int i = 0; i < solves; ++i) ik.solve(ik_model, t);
+  return {testing::allocation_count() - before, testing::new_count() - new_before};
+}
+
+// both PCA-space solvers, alone and with the default cleanup, allocate nothing per frame, neither
+// by operator new nor on the C heap; the nlopt cleanup does allocate (inside nlopt_optimize), which
+// shows that the counter sees C allocations
+TEST_F(IkTest, PerFrameSolveAllocatesNothing) {
+  for (const bool cleanup : {false, true}) {
+    for (const IkOptions::Solver solver : {IkOptions::kGaussNewton, IkOptions::kFibonacci}) {
+      IkOptions options;
+      options.solver = solver;
+      options.footskate_cleanup = cleanup;
+      const auto [heap, news] = solve_allocations(model, space, options, 2);
+      EXPECT_EQ(heap, 0) << solver << " cleanup " << cleanup;
+      EXPECT_EQ(news, 0) << solver << " cleanup " << cleanup;
+    }
+  }
+  IkOptions options;
+  options.footskate_cleanup = true;
+  options.footskate.solver = FootskateOptions::kNlopt;
+  const auto [heap, news] = solve_allocations(model, space, options, 1);
   std::printf("nlopt cleanup: %ld heap allocations per frame (%ld by operator new)\n", heap, news);
   EXPECT_GT(heap, 0);
 }
