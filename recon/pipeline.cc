@@ -161,6 +161,34 @@ ComHorizontalModel horizontal_model(const PipelineOptions& o, ComHorizontalNets 
                             cal.feet_midpoint(), cal.weight_n);
 }
 
+// COM of the pose, world, m, vertically raised by stance_offset_m (the standing height)
+Eigen::Vector3d standing_com(const BodyModel& body, const Eigen::VectorXd& pose, double stance_offset_m) {
+  BodyData data(body);
+  set_state(body, data, pose);
+  Eigen::Vector3d c = com(body, data);
+  c.z() += stance_offset_m;
+  return c;
+}
+
+// the height leak's targets (the prior only from the Move hands)
+HeightTargetOptions height_target_options(const PipelineOptions& o) {
+  HeightTargetOptions h;
+  h.use_prior = o.height_prior && o.hands == PipelineOptions::Hands::kMove;
+  h.prior_leak_s = o.height_prior_leak_s;
+  h.prior_velocity_leak_s = o.height_prior_velocity_leak_s;
+  h.arm_rest_height = o.arm_rest_height;
+  h.leak_s = o.vertical.height_leak_s;
+  h.velocity_leak_s = o.vertical.velocity_leak_s;
+  return h;
+}
+
+// the calibrated feet, world x y
+std::array<Eigen::Vector2d, kNumBoards> feet_xy(const Calibration& cal) {
+  std::array<Eigen::Vector2d, kNumBoards> feet{};
+  for (int b = 0; b < kNumBoards; ++b) feet[static_cast<std::size_t>(b)] = cal.foot_world[b].head<2>();
+  return feet;
+}
+
 }  // namespace
 
 PipelineOptions parse_method(const std::string& method) {
@@ -217,8 +245,11 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
       shared_(new Shared{BodyModel(humanoid_), std::move(pose_space), std::move(arm_nets)}),
       calibration_(calibration),
       initial_pose_(initial_pose_of(shared_->body, humanoid_, calibration_)),
+      initial_com_(standing_com(shared_->body, initial_pose_, options_.stance_com_offset_m)),
       resample_(options_.resample),
       vertical_(options_.vertical, mass_of(calibration_, subject)),
+      height_target_(shared_->body, initial_pose_, height_target_options(options_), std::move(height_prior),
+                     initial_com_.z(), humanoid_.subject.height, feet_xy(calibration_)),
       horizontal_(horizontal_model(options_, std::move(com_nets), std::move(com_ridge), calibration_, subject)),
       angular_(options_.angular, mass_of(calibration_, subject)),
       feet_(options_.feet, calibration_),
@@ -227,8 +258,6 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
   const BodyModel& body = shared_->body;
   BodyData data(body);
   set_state(body, data, initial_pose_);
-  initial_com_ = com(body, data);
-  initial_com_.z() += options_.stance_com_offset_m;
   const std::array<const char*, kNumBoards> sole = {"lfoot", "rfoot"};
   const std::array<const char*, kNumBoards> heel = {"lheel", "rheel"};
   const std::array<const char*, kNumBoards> toe = {"ltoe", "rtoe"};
@@ -237,17 +266,6 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
     heel_offset_[b] = site_position(body, data, body.site(heel[b])) - centre;
     toe_offset_[b] = site_position(body, data, body.site(toe[b])) - centre;
   }
-  // the height leak's targets (the prior only from the Move hands)
-  if (height_prior && !height_prior->empty()) height_target_.prior = std::move(height_prior);
-  height_target_.use_prior = options_.height_prior && options_.hands == PipelineOptions::Hands::kMove;
-  height_target_.prior_leak_s = options_.height_prior_leak_s;
-  height_target_.prior_velocity_leak_s = options_.height_prior_velocity_leak_s;
-  height_target_.arm_rest_height = options_.arm_rest_height;
-  height_target_.leak_s = options_.vertical.height_leak_s;
-  height_target_.velocity_leak_s = options_.vertical.velocity_leak_s;
-  height_target_.standing_height_m = initial_com_.z();
-  height_target_.subject_height_m = humanoid_.subject.height;
-  for (int b = 0; b < kNumBoards; ++b) height_target_.feet[b] = calibration_.foot_world[b].head<2>();
 }
 
 Pipeline::Pipeline(const PipelineModel& model)
@@ -255,16 +273,7 @@ Pipeline::Pipeline(const PipelineModel& model)
       dt_(model.dt()),
       arms_(model.arms()),
       ik_(model.ik()),
-      rest_pose_(model.initial_pose()),
-      rest_data_(model.body()) {
-  for (int hand = 0; hand < 2; ++hand) {
-    for (int j = 0; j < kArmJoints; ++j) {
-      arm_qpos_[static_cast<std::size_t>(kArmJoints * hand + j)] =
-          model.body().qpos_index(arm_joint_names(hand)[static_cast<std::size_t>(j)]);
-    }
-  }
-  set_state(model.body(), rest_data_, rest_pose_);
-  tpose_com_z_ = com(model.body(), rest_data_).z();
+      height_target_(model.body(), model.initial_pose()) {
   out_.qpos = model.initial_pose();
   reset();
 }
@@ -396,20 +405,12 @@ void Pipeline::output_uncalibrated(std::uint32_t flags) {
   out_.flags = flags | kPoseNotCalibrated;
 }
 
-double Pipeline::arms_standing_height() {
-  const PipelineModel& m = model_;
-  const Eigen::VectorXd& last = ik_.pose();
-  for (const int i : arm_qpos_) rest_pose_(i) = last(i);
-  set_state(m.body(), rest_data_, rest_pose_);
-  return m.initial_com().z() + com(m.body(), rest_data_).z() - tpose_com_z_;
-}
-
 // vertical COM (Eq. 2) with the height leak's target of this frame
 void Pipeline::step_vertical(const TaredFrame& tared) {
   const bool prior_hands = move_hands_fresh_;
-  const HeightTarget target = model_.height_target().target(
-      prior_hands ? &hand_.left : nullptr, prior_hands ? &hand_.right : nullptr,
-      [this] { return arms_standing_height(); });
+  const HeightTarget target = model_.height_target().step(
+      model_.body(), height_target_, prior_hands ? &hand_.left : nullptr,
+      prior_hands ? &hand_.right : nullptr, ik_.pose());
   ComVerticalModel::set_rest_height(vertical_, target.height_m, target.height_leak_s, target.velocity_leak_s);
   model_.vertical().step_boards(vertical_, tared.fz, frame_.age, first_frame_);
 }

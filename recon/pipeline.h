@@ -136,7 +136,7 @@ class PipelineModel {
   const PoseSpace& pose_space() const { return shared_->pose_space; }
   const WiimoteArmNets* arm_nets() const { return shared_->arm_nets ? &*shared_->arm_nets : nullptr; }
   // The COM height prior, or null when the model has none.
-  const HeightPrior* height_prior() const { return height_target_.prior ? &*height_target_.prior : nullptr; }
+  const HeightPrior* height_prior() const { return height_target_.prior(); }
   // The horizontal COM ridge, or null when the model has none.
   const ComRidge* com_ridge() const { return horizontal_.ridge(); }
   const PipelineOptions& options() const { return options_; }
@@ -260,8 +260,6 @@ class Pipeline {
   const ArmTargets& step_arms(const FrameInput& input);
   std::uint32_t set_ik_targets(const Eigen::Vector3d& c, const Eigen::Vector3d& l, const ArmTargets& arms);
   void output(const Eigen::VectorXd& q, std::uint32_t flags);
-  // the standing COM height with the last frame's IK arms (arm_rest_height), m
-  double arms_standing_height();
   void record_time(double us);
 
   const PipelineModel& model_;
@@ -273,11 +271,7 @@ class Pipeline {
   FeetData feet_;
   ArmTracker arms_;
   IkSolver ik_;
-  // the standing pose with the IK's arms (arm_rest_height), its kinematics and the arm joints
-  Eigen::VectorXd rest_pose_;
-  BodyData rest_data_;
-  std::array<int, 2 * kArmJoints> arm_qpos_{};
-  double tpose_com_z_ = 0;  // COM height of the initial pose, body model, m
+  HeightTargetData height_target_;
 
   ResampledFrame frame_;
   IkTargets targets_;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include <Eigen/Cholesky>
 #include <nlohmann/json.hpp>
@@ -178,6 +179,51 @@ HeightPrior load_height_prior(const std::filesystem::path& file) {
     throw ModelFileError(file, std::string("malformed COM height prior: ") + e.what());
   }
   return prior;
+}
+
+HeightTargetData::HeightTargetData(const BodyModel& body, const Eigen::VectorXd& initial_pose)
+    : rest_pose(initial_pose), rest_data(body) {
+  set_state(body, rest_data, rest_pose);
+}
+
+HeightTargetModel::HeightTargetModel(const BodyModel& body, const Eigen::VectorXd& initial_pose,
+                                     const HeightTargetOptions& options, std::optional<HeightPrior> prior,
+                                     double standing_height_m, double subject_height_m,
+                                     const std::array<Eigen::Vector2d, 2>& feet)
+    : options_(options),
+      standing_height_m_(standing_height_m),
+      subject_height_m_(subject_height_m),
+      feet_(feet) {
+  if (prior && !prior->empty()) prior_ = std::move(prior);
+  for (int hand = 0; hand < 2; ++hand) {
+    for (int j = 0; j < kArmJoints; ++j) {
+      arm_qpos_[static_cast<std::size_t>(kArmJoints * hand + j)] =
+          body.qpos_index(arm_joint_names(hand)[static_cast<std::size_t>(j)]);
+    }
+  }
+  BodyData data(body);
+  set_state(body, data, initial_pose);
+  tpose_com_z_ = com(body, data).z();
+}
+
+HeightTarget HeightTargetModel::step(const BodyModel& body, HeightTargetData& data,
+                                     const Eigen::Vector3d* left_hand, const Eigen::Vector3d* right_hand,
+                                     const Eigen::VectorXd& last_pose) const {
+  const HeightTargetOptions& o = options_;
+  if (o.use_prior && prior_ && left_hand != nullptr && right_hand != nullptr) {
+    const HeightFeatures f =
+        height_prior_features(*left_hand, *right_hand, feet_[0], feet_[1], subject_height_m_);
+    return {prior_->predict(f, subject_height_m_), o.prior_leak_s, o.prior_velocity_leak_s};
+  }
+  if (o.arm_rest_height) return {arms_standing_height(body, data, last_pose), o.leak_s, o.velocity_leak_s};
+  return {standing_height_m_, o.leak_s, o.velocity_leak_s};
+}
+
+double HeightTargetModel::arms_standing_height(const BodyModel& body, HeightTargetData& data,
+                                               const Eigen::VectorXd& last_pose) const {
+  for (const int i : arm_qpos_) data.rest_pose(i) = last_pose(i);
+  set_state(body, data.rest_data, data.rest_pose);
+  return standing_height_m_ + com(body, data.rest_data).z() - tpose_com_z_;
 }
 
 }  // namespace forcecap

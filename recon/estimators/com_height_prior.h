@@ -20,6 +20,9 @@
 
 #include <Eigen/Core>
 
+#include "recon/arms/arm_model.h"
+#include "recon/body/kinematics.h"
+
 namespace forcecap {
 
 // Seven base features and an intercept, expanded to every product of two base features.
@@ -94,35 +97,66 @@ struct HeightTarget {
   double velocity_leak_s = 0;
 };
 
-// The choice of the height leak's target, frame by frame (docs/algorithms.md, "Vertical COM",
-// items 5 and 6): the prior's height from fresh Move hands when there is a prior, else the
-// standing height with the body's current arms (arm_rest_height), else the T-pose's standing
-// height.
-struct HeightTargetModel {
-  std::optional<HeightPrior> prior;  // none trained
+// The height-target stage's options (PipelineOptions' values).
+struct HeightTargetOptions {
   bool use_prior = true;               // false: the prior is not used (switched off, no Move hands)
   double prior_leak_s = 0.1;           // the leaks while the prior sets the target
   double prior_velocity_leak_s = 3.0;
   bool arm_rest_height = true;         // false: the T-pose's standing height
   double leak_s = 2.0;                 // the leaks otherwise (the vertical filter's own)
   double velocity_leak_s = 1.0;
-  double standing_height_m = 0;        // the T-pose's standing COM height, m
-  double subject_height_m = 0;         // H of height_prior_features, m
-  std::array<Eigen::Vector2d, 2> feet{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};  // calibrated, x y
+};
 
-  // The target of one frame. hands: both Move hands when fresh (null otherwise); arms_height():
-  // the standing height with the current arms, m, called only when that is the target.
-  template <class ArmsHeight>
-  HeightTarget target(const Eigen::Vector3d* left_hand, const Eigen::Vector3d* right_hand,
-                      ArmsHeight&& arms_height) const {
-    if (use_prior && prior && left_hand != nullptr && right_hand != nullptr) {
-      const HeightFeatures f =
-          height_prior_features(*left_hand, *right_hand, feet[0], feet[1], subject_height_m);
-      return {prior->predict(f, subject_height_m), prior_leak_s, prior_velocity_leak_s};
-    }
-    if (arm_rest_height) return {arms_height(), leak_s, velocity_leak_s};
-    return {standing_height_m, leak_s, velocity_leak_s};
-  }
+// The height-target stage's state: the standing pose with the IK's arms and its kinematics.
+struct HeightTargetData {
+  // The initial pose (size nq) with its kinematics; the body must outlive this object.
+  HeightTargetData(const BodyModel& body, const Eigen::VectorXd& initial_pose);
+  Eigen::VectorXd rest_pose;
+  BodyData rest_data;
+};
+
+// The choice of the height leak's target, frame by frame (docs/algorithms.md, "Vertical COM",
+// items 5 and 6): the prior's height from fresh Move hands when there is a prior, else the
+// standing height with the body's current arms (arm_rest_height), else the T-pose's standing
+// height. Keeps no reference to the body (step takes it), so it moves with its owner.
+class HeightTargetModel {
+ public:
+  // body and initial_pose: the T-pose whose COM height the arms' standing height is relative to
+  // and the arm joints; standing_height_m: the T-pose's standing COM height, m; subject_height_m:
+  // H of height_prior_features, m; feet: the calibrated feet, world x y. An empty prior counts as
+  // none.
+  HeightTargetModel(const BodyModel& body, const Eigen::VectorXd& initial_pose,
+                    const HeightTargetOptions& options, std::optional<HeightPrior> prior,
+                    double standing_height_m, double subject_height_m,
+                    const std::array<Eigen::Vector2d, 2>& feet);
+
+  // The target of one frame. hands: both Move hands when fresh (null otherwise); last_pose: the
+  // IK's last pose (size nq), whose arms set the standing height when that is the target (only
+  // then is data touched). No heap allocation.
+  HeightTarget step(const BodyModel& body, HeightTargetData& data, const Eigen::Vector3d* left_hand,
+                    const Eigen::Vector3d* right_hand, const Eigen::VectorXd& last_pose) const;
+
+  // The prior, or null when there is none.
+  const HeightPrior* prior() const { return prior_ ? &*prior_ : nullptr; }
+  const HeightTargetOptions& options() const { return options_; }
+  double standing_height_m() const { return standing_height_m_; }
+  double subject_height_m() const { return subject_height_m_; }
+  const std::array<Eigen::Vector2d, 2>& feet() const { return feet_; }
+  // COM height of the initial pose, body model, m.
+  double tpose_com_z() const { return tpose_com_z_; }
+
+ private:
+  // the standing COM height with last_pose's arms, m
+  double arms_standing_height(const BodyModel& body, HeightTargetData& data,
+                              const Eigen::VectorXd& last_pose) const;
+
+  HeightTargetOptions options_;
+  std::optional<HeightPrior> prior_;  // none trained
+  double standing_height_m_ = 0;
+  double subject_height_m_ = 0;
+  std::array<Eigen::Vector2d, 2> feet_{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  std::array<int, 2 * kArmJoints> arm_qpos_{};  // the arm joints' qpos indices, left arm first
+  double tpose_com_z_ = 0;
 };
 
 }  // namespace forcecap
