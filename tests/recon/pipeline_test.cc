@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -55,6 +56,8 @@ const Fixture& fixture() {
 struct Replay {
   std::vector<BoardSample> boards;
   std::vector<HandSample> hands;
+  std::vector<ImuSample> imu;
+  std::vector<SkeletonSample> skeleton;
   std::vector<FrameInput> frames;
 };
 
@@ -70,19 +73,33 @@ Replay make_replay(const Session& s, int times, double dt) {
       h.t += k * span;
       r.hands.push_back(h);
     }
+    for (ImuSample m : s.imu) {
+      m.t += k * span;
+      r.imu.push_back(m);
+    }
+    for (SkeletonSample k2 : s.skeleton) {
+      k2.t += k * span;
+      r.skeleton.push_back(k2);
+    }
   }
-  std::size_t nb = 0, nh = 0;
+  std::size_t nb = 0, nh = 0, ni = 0, ns = 0;
   const long frames = static_cast<long>(std::floor(times * span / dt)) - 1;
   for (long k = 1; k <= frames; ++k) {
     FrameInput in;
     in.t = static_cast<double>(k) * dt;
-    const std::size_t b0 = nb, h0 = nh;
+    const std::size_t b0 = nb, h0 = nh, i0 = ni, s0 = ns;
     while (nb < r.boards.size() && r.boards[nb].t <= in.t) ++nb;
     while (nh < r.hands.size() && r.hands[nh].t <= in.t) ++nh;
+    while (ni < r.imu.size() && r.imu[ni].t <= in.t) ++ni;
+    while (ns < r.skeleton.size() && r.skeleton[ns].t <= in.t) ++ns;
     in.boards = nb > b0 ? &r.boards[b0] : nullptr;
     in.board_count = static_cast<int>(nb - b0);
     in.hands = nh > h0 ? &r.hands[h0] : nullptr;
     in.hand_count = static_cast<int>(nh - h0);
+    in.imu = ni > i0 ? &r.imu[i0] : nullptr;
+    in.imu_count = static_cast<int>(ni - i0);
+    in.skeleton = ns > s0 ? &r.skeleton[s0] : nullptr;
+    in.skeleton_count = static_cast<int>(ns - s0);
     r.frames.push_back(in);
   }
   return r;
@@ -166,14 +183,36 @@ TEST(PipelineTest, DocumentedMethodWordsAreTheTable) {
   }
 }
 
-// a moved PipelineModel gives the very poses of one built in place, the trained models included
+// a moved PipelineModel gives the very poses of one built in place, the trained models included:
+// every COM estimator's and IK's method and every hand source (the Move hands, the Wiimote IMU
+// with the shipped arm nets, the Kinect skeleton), on a session with every device
 TEST(PipelineTest, MovedModelGivesTheSamePoses) {
   const Fixture& f = fixture();
-  for (const char* method : {"paper", "fusion_com"}) {
+  Scenario scenario;
+  scenario.name = "pipeline_test_moved_model";
+  scenario.calibration_s = 3.0;
+  MotionSegment shift;
+  shift.type = "weight_shift";
+  shift.duration = 3.0;
+  shift.params["amplitude"] = 0.3;
+  shift.params["rate"] = 0.4;
+  scenario.motion.push_back(shift);
+  scenario.seed = 12;
+  scenario.sensors.imu.enabled = true;
+  scenario.sensors.kinect.enabled = true;
+  const Session session = simulate_scenario(scenario);
+  ASSERT_FALSE(session.imu.empty());
+  ASSERT_FALSE(session.skeleton.empty());
+  const Calibration calibration = calibrate_session(session, ReconstructOptions{});
+  const WiimoteArmNets arm_nets =
+      load_wiimote_arm_nets(std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "models/trained/arm_nets.json");
+  for (const char* method : {"paper", "fusion_com", "wiimote", "gauss_newton", "nlopt_full", "kinect"}) {
     const PipelineOptions options = parse_method(method);
+    const std::optional<WiimoteArmNets> nets =
+        method_needs_arm_nets(options) ? std::optional<WiimoteArmNets>(arm_nets) : std::nullopt;
     const auto build = [&] {
-      return std::make_unique<PipelineModel>(f.session.meta.subject, f.calibration, f.models.com_nets,
-                                             f.models.pose_space, std::nullopt, options,
+      return std::make_unique<PipelineModel>(session.meta.subject, calibration, f.models.com_nets,
+                                             f.models.pose_space, nets, options,
                                              f.models.height_prior, f.models.com_ridge);
     };
     const std::unique_ptr<PipelineModel> in_place = build();
@@ -182,8 +221,9 @@ TEST(PipelineTest, MovedModelGivesTheSamePoses) {
     source.reset();  // nothing of the moved-from model may be left in use
     ASSERT_NE(moved.height_prior(), nullptr);
     ASSERT_NE(moved.com_ridge(), nullptr);
+    EXPECT_EQ(moved.arm_nets() != nullptr, nets.has_value()) << method;
     Pipeline a(*in_place), b(moved);
-    const Replay replay = make_replay(f.session, 1, moved.dt());
+    const Replay replay = make_replay(session, 1, moved.dt());
     ASSERT_GT(replay.frames.size(), 500u);
     long differing = 0;
     for (const FrameInput& in : replay.frames) {
