@@ -240,17 +240,17 @@ std::vector<ScenarioEvaluation> of_method(const std::vector<ScenarioEvaluation>&
 
 const std::vector<MetricColumn>& metric_columns() {
   static const std::vector<MetricColumn> columns = {
-      {"com_rmse_cm.horizontal", "COMh cm", &Metrics::com_rmse_cm_horizontal, false},
-      {"com_rmse_cm.vertical", "COMv cm", &Metrics::com_rmse_cm_vertical, false},
-      {"com_drift_cm_per_min", "drift cm/min", &Metrics::com_drift_cm_per_min, true},
-      {"linmom_rmse", "P kg m/s", &Metrics::linmom_rmse, false},
-      {"angmom_rmse", "L kg m2/s", &Metrics::angmom_rmse, false},
-      {"mpjpe_cm", "MPJPE cm", &Metrics::mpjpe_cm, false},
-      {"joint_angle_err_deg", "angle deg", &Metrics::joint_angle_err_deg, false},
-      {"hand_err_cm", "hand cm", &Metrics::hand_err_cm, false},
-      {"foot_err_cm", "foot cm", &Metrics::foot_err_cm, false},
-      {"footskate_cm_s", "skate cm/s", &Metrics::footskate_cm_s, false},
-      {"jitter", "jitter m/s3", &Metrics::jitter, false},
+      {"com_rmse_cm.horizontal", "com_rmse_cm_horizontal", "COMh cm", &Metrics::com_rmse_cm_horizontal, false},
+      {"com_rmse_cm.vertical", "com_rmse_cm_vertical", "COMv cm", &Metrics::com_rmse_cm_vertical, false},
+      {"com_drift_cm_per_min", "com_drift_cm_per_min", "drift cm/min", &Metrics::com_drift_cm_per_min, true},
+      {"linmom_rmse", "linmom_rmse", "P kg m/s", &Metrics::linmom_rmse, false},
+      {"angmom_rmse", "angmom_rmse", "L kg m2/s", &Metrics::angmom_rmse, false},
+      {"mpjpe_cm", "mpjpe_cm", "MPJPE cm", &Metrics::mpjpe_cm, false},
+      {"joint_angle_err_deg", "joint_angle_err_deg", "angle deg", &Metrics::joint_angle_err_deg, false},
+      {"hand_err_cm", "hand_err_cm", "hand cm", &Metrics::hand_err_cm, false},
+      {"foot_err_cm", "foot_err_cm", "foot cm", &Metrics::foot_err_cm, false},
+      {"footskate_cm_s", "footskate_cm_s", "skate cm/s", &Metrics::footskate_cm_s, false},
+      {"jitter", "jitter", "jitter m/s3", &Metrics::jitter, false},
   };
   return columns;
 }

@@ -43,6 +43,7 @@ struct ScenarioEvaluation {
 // One metric column: its JSON key (dotted for nested objects), table header, and where it lives.
 struct MetricColumn {
   const char* key;
+  const char* threshold;  // the scenario threshold name, as metric_map names it
   const char* header;
   double Metrics::*field;
   bool absolute;  // the best value is the smallest magnitude (a signed slope), not the smallest

@@ -283,11 +283,7 @@ std::string metrics_table_html(const std::vector<ScenarioEvaluation>& evaluation
       << "</td>";
     for (const MetricColumn& c : metric_columns()) {
       const double v = e.metrics.*c.field;
-      // scenario files name a threshold as metric_map does: "com_rmse_cm_horizontal" for the
-      // column "com_rmse_cm.horizontal"
-      std::string name = c.key;
-      std::replace(name.begin(), name.end(), '.', '_');
-      const auto th = e.thresholds.find(name);
+      const auto th = e.thresholds.find(c.threshold);
       const bool over = th != e.thresholds.end() && (c.absolute ? std::abs(v) : v) > th->second;
       h << cell(v, over ? "over" : nullptr);
     }

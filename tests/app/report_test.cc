@@ -3,7 +3,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
+#include <string>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -469,6 +471,14 @@ TEST_F(SyntheticMotion, RendererDrawsBothBodies) {
   const std::vector<unsigned char> png = encode_png(image);
   EXPECT_GT(png.size(), 2000u);
   EXPECT_EQ(png[1], 'P');
+}
+
+// the columns' threshold names are metric_map's names, every one of them
+TEST(EvaluationTables, ColumnThresholdNamesAreMetricMapNames) {
+  std::set<std::string> columns, map;
+  for (const MetricColumn& c : metric_columns()) columns.insert(c.threshold);
+  for (const auto& kv : metric_map(Metrics{})) map.insert(kv.first);
+  EXPECT_EQ(columns, map);
 }
 
 }  // namespace
