@@ -285,39 +285,36 @@ Dimensions dimensions(const Segments& seg) {
   return d;
 }
 
+// a segment hanging from the body just opened: inertia from de Leva's row `segment` (its COM that
+// fraction of the length below the joint) and a capsule down its length
+void hanging_segment(Builder& b, const Segments& seg, const std::string& name, const char* segment,
+                     double length, double radius) {
+  using V = Eigen::Vector3d;
+  b.inertial(name, seg.mass(segment), length, V(0, 0, -length * seg.com_frac(segment)),
+             seg.radii(segment, false));
+  b.capsule(name + "_geom", V(0, 0, 0), V(0, 0, -length), radius);
+}
+
 // one arm on the thorax: side +1 left, -1 right
 void add_arm(Builder& b, const Segments& seg, const Dimensions& d, double side) {
   using V = Eigen::Vector3d;
   const double h = seg.h;
-  const double l_upper = d.l_upper;
-  const double shoulder_half_width = d.shoulder_half_width;
-  const double shoulder_drop = d.shoulder_drop;
-  auto mass = [&](const char* s) { return seg.mass(s); };
-  auto length = [&](const char* s) { return seg.length(s); };
-  auto radii = [&](const char* s, bool foot) { return seg.radii(s, foot); };
-  auto com_frac = [&](const char* s) { return seg.com_frac(s); };
   const std::string s = side > 0 ? "l" : "r";
-  const double l_arm = length("upper_arm");
-  const double l_fore = length("forearm");
-  const double l_hand = length("hand");
-  b.open_body(s + "upperarm", V(0, side * shoulder_half_width, l_upper - shoulder_drop));
+  const double l_arm = seg.length("upper_arm");
+  const double l_fore = seg.length("forearm");
+  const double l_hand = seg.length("hand");
+  b.open_body(s + "upperarm", V(0, side * d.shoulder_half_width, d.l_upper - d.shoulder_drop));
   b.hinges(s + "shoulder", s + "upperarm", {{"_x", 'x', -30, 170, 80}, {"_y", 'y', -170, 60, 90},
                                             {"_z", 'z', -70, 90, 50}}, side, 0.01, 0.3);
-  b.inertial(s + "upperarm", mass("upper_arm"), l_arm, V(0, 0, -l_arm * com_frac("upper_arm")),
-             radii("upper_arm", false));
-  b.capsule(s + "upperarm_geom", V(0, 0, 0), V(0, 0, -l_arm), 0.025 * h);
+  hanging_segment(b, seg, s + "upperarm", "upper_arm", l_arm, 0.025 * h);
 
   b.open_body(s + "forearm", V(0, 0, -l_arm));
   b.hinges(s + "elbow", s + "forearm", {{"", 'y', -150, 5, 70}}, side, 0.01, 0.3);
-  b.inertial(s + "forearm", mass("forearm"), l_fore, V(0, 0, -l_fore * com_frac("forearm")),
-             radii("forearm", false));
-  b.capsule(s + "forearm_geom", V(0, 0, 0), V(0, 0, -l_fore), 0.02 * h);
+  hanging_segment(b, seg, s + "forearm", "forearm", l_fore, 0.02 * h);
   b.site("kin_" + s + "elbow", V(0, 0, 0));
 
   b.open_body(s + "hand", V(0, 0, -l_fore));
-  b.inertial(s + "hand", mass("hand"), l_hand, V(0, 0, -l_hand * com_frac("hand")),
-             radii("hand", false));
-  b.capsule(s + "hand_geom", V(0, 0, 0), V(0, 0, -l_hand), 0.015 * h);
+  hanging_segment(b, seg, s + "hand", "hand", l_hand, 0.015 * h);
   const V palm(0, 0, -0.5 * l_hand);
   b.site(s + "hand_move", palm);
   b.site(s + "hand_imu", palm, " xyaxes=\"0 0 -1 1 0 0\"");
@@ -338,30 +335,23 @@ void add_leg(Builder& b, const Segments& seg, const Dimensions& d, double side) 
   const double hip_half_width = d.hip_half_width;
   const double foot_width = d.foot_width;
   const double heel_back = d.heel_back;
-  auto mass = [&](const char* s) { return seg.mass(s); };
-  auto radii = [&](const char* s, bool foot) { return seg.radii(s, foot); };
-  auto com_frac = [&](const char* s) { return seg.com_frac(s); };
   const std::string s = side > 0 ? "l" : "r";
   b.open_body(s + "thigh", V(0, side * hip_half_width, 0));
   b.hinges(s + "hip", s + "thigh", {{"_x", 'x', -30, 45, 150}, {"_y", 'y', -120, 30, 200},
                                     {"_z", 'z', -40, 45, 80}}, side, 0.02, 1.0);
-  b.inertial(s + "thigh", mass("thigh"), l_thigh, V(0, 0, -l_thigh * com_frac("thigh")),
-             radii("thigh", false));
-  b.capsule(s + "thigh_geom", V(0, 0, 0), V(0, 0, -l_thigh), 0.035 * h);
+  hanging_segment(b, seg, s + "thigh", "thigh", l_thigh, 0.035 * h);
   b.site("kin_" + s + "hip", V(0, 0, 0));
 
   b.open_body(s + "shank", V(0, 0, -l_thigh));
   b.hinges(s + "knee", s + "shank", {{"", 'y', -5, 150, 180}}, side, 0.02, 1.0);
-  b.inertial(s + "shank", mass("shank"), l_shank, V(0, 0, -l_shank * com_frac("shank")),
-             radii("shank", false));
-  b.capsule(s + "shank_geom", V(0, 0, 0), V(0, 0, -l_shank), 0.028 * h);
+  hanging_segment(b, seg, s + "shank", "shank", l_shank, 0.028 * h);
   b.site("kin_" + s + "knee", V(0, 0, 0));
 
   b.open_body(s + "foot", V(0, 0, -l_shank));
   b.hinges(s + "ankle", s + "foot", {{"_x", 'x', -35, 20, 60}, {"_y", 'y', -30, 50, 150}}, side,
            0.02, 1.0);
-  b.inertial(s + "foot", mass("foot"), l_foot,
-             V(l_foot * com_frac("foot") - heel_back, 0, -0.5 * ankle_height), radii("foot", true));
+  b.inertial(s + "foot", seg.mass("foot"), l_foot,
+             V(l_foot * seg.com_frac("foot") - heel_back, 0, -0.5 * ankle_height), seg.radii("foot", true));
   b.xml << b.pad() << "<geom name=\"" << s << "foot_geom\" type=\"box\" pos=\""
         << vec(0.5 * l_foot - heel_back, 0, -0.5 * ankle_height) << "\" size=\""
         << vec(0.5 * l_foot, 0.5 * foot_width, 0.5 * ankle_height)
