@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 
 #include "recon/contract/board_geometry.h"
+#include "recon/contract/data_paths.h"
 #include "recon/body/kinematics.h"
 #include "recon/contract/samples.h"
 #include "sim/bvh.h"
@@ -408,8 +409,8 @@ std::shared_ptr<const Track> bvh_track(const Stage& st, const MotionSegment& seg
   const std::filesystem::path dir = scenario.file.parent_path();
   std::vector<Eigen::VectorXd> frames;
   try {
-    const BvhClip clip = load_bvh(dir / segment_word(seg, "file"));
-    const JointMap map = load_joint_map(dir / segment_word(seg, "map"));
+    const BvhClip clip = load_bvh(resolve_clip_path(dir, segment_word(seg, "file")));
+    const JointMap map = load_joint_map(resolve_clip_path(dir, segment_word(seg, "map")));
     frames = retarget_bvh(clip, map, st.humanoid(), kDt);
   } catch (const std::exception& e) {
     throw ScenarioError(scenario.file.string(), seg.line, std::string("bvh segment: ") + e.what());
