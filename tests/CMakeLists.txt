@@ -30,6 +30,13 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 add_test(NAME scripts.check_house COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_house_test.sh)
 set_tests_properties(scripts.check_house PROPERTIES LABELS scripts)
 
+# no ci threshold went up after the ledger's baseline (scripts/check_thresholds.py on this
+# checkout's git history), and the script's self-test on a generated repository
+add_test(NAME scripts.threshold_ledger
+  COMMAND python3 ${FORCECAP_SOURCE_DATA_DIR}/scripts/check_thresholds.py ${FORCECAP_SOURCE_DATA_DIR})
+add_test(NAME scripts.check_thresholds COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_thresholds_test.sh)
+set_tests_properties(scripts.threshold_ledger scripts.check_thresholds PROPERTIES LABELS scripts)
+
 # cmake --install and find_package(forcecap) from another project
 add_test(NAME install.find_package
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-check)
