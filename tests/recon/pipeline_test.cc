@@ -25,12 +25,11 @@
 namespace forcecap {
 namespace {
 
-// RMSE of the reconstructed angular momentum about the COM, kg m^2/s: measured 2.34 in the gcc
-// release build and 2.98 in the clang -O1 sanitizer build (the simulated session itself differs
-// between the two compilers' floating point), with the small nets trained below; the larger plus
-// 25 %. The test runs the nets: the ridge fitted on this one short session gives 4.6 (on
-// scenarios/eval, trained on scenarios/train, the ridge's is the lower, 4.2 against 5.3).
-constexpr double kAngularMomentumTolerance = 3.7;
+// PipelineTest.AngularMomentumMatchesTruth: the swing's true angular momentum about y is at least
+// this (kg m^2/s; measured 0.90), and Eq. 3's RMSE at most this share of the RMSE of L = 0
+// (measured 0.47 about y and 0.25 about x, against 0.90 for L = 0, in the gcc release build).
+constexpr double kAngularMomentumMinTruth = 0.7;
+constexpr double kAngularMomentumShareOfZero = 0.7;
 
 // the simulated session, trained models and calibration shared by every test
 struct Fixture {
@@ -379,28 +378,116 @@ TEST(PipelineTest, OneBoardUnderBothFeetRuns) {
   }
 }
 
-// Eq. 3 integrated by the pipeline against the rig's true angular momentum about the COM
-TEST(PipelineTest, AngularMomentumMatchesTruth) {
-  const Fixture& f = fixture();
-  ReconstructOptions options;
-  options.pipeline = parse_method("nets_com+no_cleanup");
-  const ReconstructResult r = reconstruct_session(f.session, f.models, options);
-  double err2 = 0, truth2 = 0;
+// Angular momentum about the COM against the rig's truth, per axis, over the frames after the
+// calibration, with the error of the trivial answer L = 0 (the truth's RMS) beside it.
+struct AngularMomentumErrors {
+  Eigen::Vector3d rmse = Eigen::Vector3d::Zero();       // estimate against truth, kg m^2/s
+  Eigen::Vector3d truth_rms = Eigen::Vector3d::Zero();  // L = 0 against truth
   int n = 0;
-  std::size_t ti = 0;
-  for (const PoseRecord& p : r.poses) {
-    while (ti + 1 < f.session.truth.size() && f.session.truth[ti + 1].t <= p.t + 1e-9) ++ti;
-    const TruthRecord& tr = f.session.truth[ti];
-    if (std::abs(tr.t - p.t) > 0.005) continue;
-    err2 += (p.l - tr.l).squaredNorm();
-    truth2 += tr.l.squaredNorm();
+  void add(const Eigen::Vector3d& estimate, const Eigen::Vector3d& truth) {
+    rmse += (estimate - truth).cwiseAbs2();
+    truth_rms += truth.cwiseAbs2();
     ++n;
   }
-  ASSERT_GT(n, 400);
-  const double rmse = std::sqrt(err2 / n);
-  const double rms_truth = std::sqrt(truth2 / n);
-  std::printf("angular momentum: RMSE %.4f kg m^2/s, RMS of truth %.4f kg m^2/s\n", rmse, rms_truth);
-  EXPECT_LT(rmse, kAngularMomentumTolerance);
+  void finish(const char* what) {
+    EXPECT_GT(n, 300) << what;
+    rmse = (rmse / n).cwiseSqrt();
+    truth_rms = (truth_rms / n).cwiseSqrt();
+    std::printf("%-34s L RMSE x %.3f y %.3f z %.3f kg m^2/s; L = 0: x %.3f y %.3f z %.3f\n", what,
+                rmse.x(), rmse.y(), rmse.z(), truth_rms.x(), truth_rms.y(), truth_rms.z());
+  }
+};
+
+// the truth record nearest t (truth sorted by time)
+const TruthRecord& nearest_truth(const std::vector<TruthRecord>& truth, double t, std::size_t* i) {
+  while (*i + 1 < truth.size() && std::abs(truth[*i + 1].t - t) <= std::abs(truth[*i].t - t)) ++*i;
+  return truth[*i];
+}
+
+// Eq. 3 (the pipeline's stage and settings) on the session's own board stream, read through its
+// calibration as the pipeline reads it, with the true COM and COM acceleration: what the boards
+// tell of the angular momentum when the COM is known
+AngularMomentumErrors eq3_with_true_com(const Session& s, double calibration_s) {
+  const Calibration cal = calibrate_session(s, ReconstructOptions{});
+  const PipelineOptions options = parse_method("paper");
+  AngularMomentumParams params = options.angular;
+  params.dt = 1.0 / options.rate_hz;
+  AngularMomentum am(params, cal.mass_kg > 0 ? cal.mass_kg : s.meta.subject.mass);
+  ResampleParams rp = options.resample;
+  rp.rate_hz = options.rate_hz;
+  const double mass = s.meta.subject.mass;
+  AngularMomentumErrors e;
+  std::size_t i = 0, j = 0;
+  const double t_end = s.truth.back().t - 0.05;
+  for (const ResampledFrame& frame : resample_stream(rp, s.boards, calibration_s, t_end)) {
+    const TaredFrame tared = tare_frame(cal, frame);
+    // the frame spans (t - dt, t]: the midpoint rule takes its mean COM and mean acceleration
+    const TruthRecord& before = nearest_truth(s.truth, frame.t - params.dt, &j);
+    const TruthRecord& now = nearest_truth(s.truth, frame.t, &i);
+    if (std::abs(now.t - frame.t) > 0.005 || !(now.t > before.t)) continue;
+    AngularMomentumInput in;
+    in.cop = tared.cop;
+    in.fz = tared.fz;
+    in.com = 0.5 * (now.com + before.com);
+    in.com_acc = (now.p - before.p) / (mass * (now.t - before.t));
+    am.step(in);
+    e.add(am.state().l_out, now.l);
+  }
+  e.finish("Eq. 3 with the true COM");
+  return e;
+}
+
+// the pipeline's angular momentum (poses' l) with the shipped models
+AngularMomentumErrors pipeline_angular_momentum(const Session& s, double calibration_s,
+                                                const char* method) {
+  static const TrainedModels shipped =
+      load_trained_models(std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "models" / "trained");
+  ReconstructOptions options;
+  options.pipeline = parse_method(method);
+  const ReconstructResult r = reconstruct_session(s, shipped, options);
+  AngularMomentumErrors e;
+  std::size_t i = 0;
+  for (const PoseRecord& p : r.poses) {
+    if (p.t < calibration_s) continue;
+    const TruthRecord& tr = nearest_truth(s.truth, p.t, &i);
+    if (std::abs(tr.t - p.t) > 0.005) continue;
+    e.add(p.l, tr.l);
+  }
+  e.finish((std::string("pipeline, ") + method).c_str());
+  return e;
+}
+
+// Both arms swinging forward and back together (60 degrees at 1 Hz) carry angular momentum about
+// the lateral axis (y), which the boards see as the COP moving fore and aft under a still COM.
+// With the true COM, Eq. 3 on the simulated board stream must recover it better than L = 0, and
+// about the other axes (none in the truth) it must add less than the swing's own size. The
+// vertical axis is not the boards' to tell: they measure no shear. The pipeline's own L, whose COM
+// is estimated, is printed beside it and not asserted: on this swing the paper method's is worse
+// than L = 0 about y (measured 1.03 against 0.90) and the nets' adds 0.5 about x (a 1 cm
+// horizontal COM error is a 7 N m torque bias, docs/architecture.md); issue 11 reports it, and
+// pipeline_regression_test.cc lists it among the known losses per ci scenario.
+TEST(PipelineTest, AngularMomentumMatchesTruth) {
+  Scenario scenario;
+  scenario.name = "pipeline_test_arm_swing";
+  scenario.calibration_s = 2.0;
+  MotionSegment swing;
+  swing.type = "arm_swing";
+  swing.duration = 4.0;
+  swing.params["amplitude"] = 60;
+  swing.params["rate"] = 1.0;
+  swing.text["phase"] = "both";
+  scenario.motion.push_back(swing);
+  scenario.seed = 13;
+  const Session session = simulate_scenario(scenario);
+  ASSERT_FALSE(session.meta.physics.fell) << session.meta.physics.failure;
+  const AngularMomentumErrors e = eq3_with_true_com(session, scenario.calibration_s);
+  // the swing's angular momentum is about y: the test asks a question with an answer
+  EXPECT_GT(e.truth_rms.y(), kAngularMomentumMinTruth);
+  EXPECT_GT(e.truth_rms.y(), 10 * e.truth_rms.x());
+  EXPECT_LT(e.rmse.y(), kAngularMomentumShareOfZero * e.truth_rms.y());
+  EXPECT_LT(e.rmse.x(), kAngularMomentumShareOfZero * e.truth_rms.y());
+  for (const char* method : {"paper+no_cleanup", "nets_com+no_cleanup"})
+    pipeline_angular_momentum(session, scenario.calibration_s, method);
 }
 
 }  // namespace
