@@ -1,11 +1,15 @@
 // Closed-loop regression of the whole reconstruction: every scenario of scenarios/ci is simulated,
 // reconstructed by the paper's method with the shipped models (models/trained), scored against the
 // rig's truth, and each score checked against the scenario's `thresholds:` (measured values plus
-// the margin stated in the file).
+// the margin stated in the file), and each accuracy score, over the frames after the calibration,
+// against the trivial reconstruction: the better of the calibration T-pose and the standing pose
+// with the arms hanging held still, the COM held where the calibration put it, zero momenta.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -19,6 +23,89 @@ namespace forcecap {
 namespace {
 
 namespace fs = std::filesystem;
+
+// the poses at or after t0 s
+std::vector<PoseRecord> after(const std::vector<PoseRecord>& poses, double t0) {
+  std::vector<PoseRecord> out;
+  for (const PoseRecord& p : poses)
+    if (p.t >= t0) out.push_back(p);
+  return out;
+}
+
+// the poses held at `q` with the COM, feet and contacts of `first`, zero momenta
+std::vector<PoseRecord> held(const std::vector<PoseRecord>& poses, const PoseRecord& first,
+                             const Eigen::VectorXd& q) {
+  std::vector<PoseRecord> out = poses;
+  for (PoseRecord& p : out) {
+    const double t = p.t;
+    p = first;
+    p.t = t;
+    p.qpos = q;
+    p.p.setZero();
+    p.l.setZero();
+  }
+  return out;
+}
+
+// metric -> the trivial reconstruction's score: per metric the better of the held T-pose (the
+// first reconstructed frame, the calibration) and the standing pose (every hinge at zero: arms
+// hanging) at the same root
+std::map<std::string, double> trivial_scores(const BodyModel& body, const Session& session,
+                                             const std::vector<PoseRecord>& scored,
+                                             const PoseRecord& first) {
+  Eigen::VectorXd standing = first.qpos;
+  for (std::size_t i = 0; i < session.meta.qpos_names.size(); ++i)
+    if (session.meta.qpos_names[i].rfind("root_", 0) != 0) standing(static_cast<Eigen::Index>(i)) = 0;
+  std::map<std::string, double> best =
+      metric_map(score_poses(body, session.truth, held(scored, first, first.qpos)));
+  const std::map<std::string, double> s =
+      metric_map(score_poses(body, session.truth, held(scored, first, standing)));
+  for (auto& [name, value] : best) value = std::min(value, s.at(name));
+  return best;
+}
+
+// The accuracy scores of every ci scenario, after its calibration, against the trivial
+// reconstruction's: each must be at most `share` of the trivial score (the largest measured ratio
+// over the suite, in the commit that added the check, is in the comment).
+struct TrivialBound {
+  const char* metric;
+  double share;
+};
+constexpr TrivialBound kTrivialBounds[] = {
+    {"mpjpe_cm", 0.7},                 // worst measured 0.51 (ci_weight_shift)
+    {"joint_angle_err_deg", 0.9},      // 0.78 (ci_weight_shift)
+    {"hand_err_cm", 0.5},              // 0.15 (ci_squat)
+    {"foot_err_cm", 0.9},              // 0.78 (ci_squat)
+    {"com_rmse_cm_horizontal", 0.7},   // 0.53 (ci_squat)
+    {"com_rmse_cm_vertical", 0.5},     // 0.30 (ci_squat)
+    {"linmom_rmse", 0.95},             // 0.86 (ci_one_leg)
+    {"angmom_rmse", 0.9},              // none beats L = 0: every scenario is a known loss
+};
+
+// The scores that do not beat the trivial one today (paper method, models/trained; reported in
+// issue 11 with the numbers measured when this list was written, reconstruction / trivial). Each
+// must still lose: one that now beats the trivial score by its bound fails the test until it is
+// taken off this list, so the list only shrinks.
+struct KnownLoss {
+  const char* scenario;
+  const char* metric;
+};
+constexpr KnownLoss kKnownLosses[] = {
+    {"ci_arms_imu", "com_rmse_cm_horizontal"},  // 0.076 / 0.062 cm: the COM hardly moves
+    {"ci_arms_imu", "angmom_rmse"},             // 1.070 / 1.070 kg m^2/s
+    {"ci_one_leg", "angmom_rmse"},              // 8.970 / 0.772
+    {"ci_one_leg", "foot_err_cm"},              // 2.239 / 1.110 cm: the lifted foot
+    {"ci_squat", "angmom_rmse"},                // 0.669 / 0.426
+    {"ci_squat", "linmom_rmse"},                // 15.218 / 11.431 kg m/s: the vertical momentum
+    {"ci_weight_shift", "angmom_rmse"},         // 5.606 / 0.919
+    {"ci_weight_shift", "foot_err_cm"},         // 0.866 / 0.404 cm
+};
+
+bool known_loss(const std::string& scenario, const std::string& metric) {
+  for (const KnownLoss& k : kKnownLosses)
+    if (scenario == k.scenario && metric == k.metric) return true;
+  return false;
+}
 
 TEST(PipelineRegressionTest, CiSuiteWithinThresholds) {
   const fs::path root = FORCECAP_SOURCE_DATA_DIR;
@@ -39,6 +126,25 @@ TEST(PipelineRegressionTest, CiSuiteWithinThresholds) {
     std::printf("%s:", scenario.name.c_str());
     for (const auto& [name, value] : scores) std::printf(" %s %.3f", name.c_str(), value);
     std::printf(" p50 %.0f us p99 %.0f us\n", percentile(r.step_us, 50), percentile(r.step_us, 99));
+    // after the calibration: the reconstruction against the trivial one on the same frames
+    const std::vector<PoseRecord> scored = after(r.poses, scenario.calibration_s);
+    ASSERT_FALSE(scored.empty());
+    const std::map<std::string, double> late = metric_map(score_poses(body, session.truth, scored));
+    const std::map<std::string, double> trivial = trivial_scores(body, session, scored, r.poses.front());
+    std::printf("%s after calibration, reconstruction / trivial:", scenario.name.c_str());
+    for (const auto& [name, value] : late)
+      std::printf(" %s %.3f / %.3f", name.c_str(), value, trivial.at(name));
+    std::printf("\n");
+    for (const TrivialBound& b : kTrivialBounds) {
+      const double value = late.at(b.metric), bound = b.share * trivial.at(b.metric);
+      if (known_loss(scenario.name, b.metric)) {
+        EXPECT_FALSE(value <= bound) << b.metric << " " << value << " now beats the trivial "
+                                     << trivial.at(b.metric) << " by its bound: take it off kKnownLosses";
+      } else {
+        EXPECT_LE(value, bound) << b.metric << " " << value << " against the trivial reconstruction's "
+                                << trivial.at(b.metric) << " (bound " << b.share << " of it)";
+      }
+    }
     EXPECT_FALSE(scenario.thresholds.empty()) << "no thresholds: block";
     for (const auto& [name, limit] : scenario.thresholds) {
       const auto it = scores.find(name);
