@@ -59,6 +59,30 @@ std::vector<double> heights(const Session& s, const PipelineOptions& o) {
   return z;
 }
 
+// the trivial answer to a stretch of bad input from t0 to t1: the full stream's height at t0 held
+// to t1, the full stream elsewhere. Returns its largest distance from the full stream; `t` are the
+// frames' times.
+double hold_gap(const std::vector<double>& full, const std::vector<double>& t, double t0, double t1) {
+  double held = 0, worst = 0;
+  bool holding = false;
+  for (std::size_t i = 0; i < std::min(full.size(), t.size()); ++i) {
+    if (t[i] < t0) continue;
+    if (!holding) held = full[i];
+    holding = true;
+    if (t[i] > t1) break;
+    worst = std::max(worst, std::abs(full[i] - held));
+  }
+  return worst;
+}
+
+std::vector<double> frame_times(const Session& s, const PipelineOptions& o) {
+  ReconstructOptions options;
+  options.pipeline = o;
+  std::vector<double> t;
+  for (const PoseRecord& p : reconstruct_session(s, fixture().models, options).poses) t.push_back(p.t);
+  return t;
+}
+
 double max_gap(const std::vector<double>& a, const std::vector<double>& b) {
   double worst = 0;
   for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
@@ -83,11 +107,15 @@ TEST(PipelineGap, ReportingGapDuringAWeightShiftLeavesTheHeight) {
   const std::vector<double> full = heights(f.session, rule);
   const double with_rule = max_gap(heights(gap, rule), full);
   const double without = max_gap(heights(gap, held), full);
+  const double hold = hold_gap(full, frame_times(f.session, rule), f.fastest_t - 0.15, f.fastest_t + 0.15);
   std::printf("0.3 s gap at t = %.2f s (%zu reports): height off the full stream by %.1f mm with "
-              "the gap rule, %.1f mm holding the board's load\n",
-              f.fastest_t, removed, with_rule * 1e3, without * 1e3);
-  // measured: 47 mm with the rule (the load's profile inside the gap is unknown; the rule blends
-  // linearly), 561 mm without, in the gcc release build
+              "the gap rule, %.1f mm holding the board's load; holding the height through the gap "
+              "%.1f mm\n",
+              f.fastest_t, removed, with_rule * 1e3, without * 1e3, hold * 1e3);
+  // measured: 7.8 mm with the rule (the load's profile inside the gap is unknown; the rule blends
+  // linearly), 81 mm without, in the gcc release build (47 and 561 mm before issue 11). The
+  // trivial answer, the height held through the gap, is off by 1.8 mm only: the rule beats holding
+  // the board's load but not holding the height (reported in issue 11; not asserted)
   EXPECT_LT(with_rule, 0.08);
   EXPECT_GT(without, 4 * with_rule);
 }
@@ -118,12 +146,16 @@ TEST(PipelineGap, WeightOnTheFloorIsFlaggedAndTheHeightHeld) {
     if (flagged > 0 && i < full.size()) worst = std::max(worst, std::abs(p.com.z() - full[i]));
     ASSERT_TRUE(std::isfinite(p.com.z()));
   }
+  const double hold = hold_gap(full, frame_times(f.session, options.pipeline), 4.0, 5.0);
   std::printf("45 %% of the weight on the floor for 1 s: %d frames flagged, height off the full "
-              "stream by %.1f mm at most after the detection\n", flagged, worst * 1e3);
+              "stream by %.1f mm at most after the detection; the height at 4.0 s held to 5.0 s "
+              "%.1f mm\n", flagged, worst * 1e3, hold * 1e3);
   // 1 s minus the 0.2 s detection, plus the 0.3 s back on the boards before the hold ends
   EXPECT_GE(flagged, 70);
   EXPECT_LE(flagged, 115);
-  // measured 3.1 cm
+  // measured 8.0 mm (3.1 cm before issue 11); the height at 4.0 s held to 5.0 s is off by 10.4 mm:
+  // the hold is about the trivial answer, as it should be (not asserted against it: the full
+  // stream itself moves by only 1 cm)
   EXPECT_LT(worst, 0.04);
 }
 

@@ -94,9 +94,16 @@ TEST_F(KinectAloneTest, RecoversAKnownPoseFromStanding) {
   const SkeletonSample s = sample_of(known_pose());
   const double rms = fit.fit(fit_model_, s);
   const double worst = max_joint_error(fit, s);
-  std::printf("known pose from standing: rms %.3g m, worst joint %.3g m\n", rms, worst);
+  // the trivial answer, the standing pose the fit starts from
+  const SkeletonSample start = sample_of(standing());
+  double start_worst = 0;
+  for (int j = 0; j < kNumSkeletonJoints; ++j)
+    start_worst = std::max(start_worst, (start.pos[j] - s.pos[j]).norm());
+  std::printf("known pose from standing: rms %.3g m, worst joint %.3g m (standing: worst %.3g m)\n",
+              rms, worst, start_worst);
   EXPECT_LT(worst, 0.01);
   EXPECT_LT(rms, 0.01);
+  EXPECT_LT(worst, 0.05 * start_worst);
 }
 
 TEST_F(KinectAloneTest, LostLowerBodyKeepsThePreviousLegPose) {
@@ -194,6 +201,10 @@ TEST_F(KinectAloneTest, SessionFramesFollowTheLatestSample) {
               com_error, foot_error, last.p.norm(), percentile(r.step_us, 50));
   EXPECT_LT(com_error, 0.01);
   EXPECT_LT(foot_error, 0.01);
+  // the trivial answer, the standing pose, is decimetres off in both
+  set_state(model_, data, standing());
+  EXPECT_LT(com_error, 0.1 * (com(model_, data) - com_truth).norm());
+  EXPECT_LT(foot_error, 0.1 * (site_position(model_, data, model_.site("lfoot")) - lfoot_truth).norm());
   EXPECT_LT(last.p.norm(), 0.05);
   EXPECT_LT(last.l.norm(), 0.05);
   EXPECT_EQ(last.flags, kPoseOk);

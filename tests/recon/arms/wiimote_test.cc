@@ -1,5 +1,7 @@
 #include "recon/arms/wiimote.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -144,10 +146,14 @@ TEST_F(Arms, WiimoteNetClosedLoopOnUnseenMotionAndBaseline) {
 }
 
 // The arm stage alone over a rig session, with the true body pose as the trunk: RMSE of the 8 arm
-// angles (deg) and mean distance of the two Move-site hands (cm).
+// angles (deg) and mean distance of the two Move-site hands (cm); and the same of the trivial arm
+// stage that holds still, on the true trunk, the better of the first frame's arms (the calibration
+// T-pose) and the arms hanging (every arm angle zero).
 struct RigErrors {
   double angle_deg = 0;
   double hand_cm = 0;
+  double hold_angle_deg = 0;
+  double hold_hand_cm = 0;
 };
 
 RigErrors run_on_session(const Session& s, const WiimoteArmNets* nets, WiimoteMethod method) {
@@ -160,7 +166,11 @@ RigErrors run_on_session(const Session& s, const WiimoteArmNets* nets, WiimoteMe
   BodyData data(body);
   std::size_t ti = 0, ii = 0;
   double sa = 0, sh = 0;
+  std::array<double, 2> hold_sa{}, hold_sh{};  // holding the first frame's arms, the hanging arms
   long na = 0, nh = 0;
+  const Eigen::VectorXd first = s.truth.front().qpos;
+  BodyData hold_first(body), hold_hanging(body);
+  const std::array<BodyData*, 2> hold_data = {&hold_first, &hold_hanging};
   std::vector<ImuSample> frame;
   const long frames = static_cast<long>(std::floor(s.truth.back().t / kFrameDt));
   for (long k = 0; k <= frames; ++k) {
@@ -179,17 +189,33 @@ RigErrors run_on_session(const Session& s, const WiimoteArmNets* nets, WiimoteMe
     in.body_pose = &r.qpos;
     const ArmTargets& a = arms.step(model, in);
     set_state(body, data, r.qpos);
+    std::array<Eigen::VectorXd, 2> hold = {r.qpos, r.qpos};
     for (int h = 0; h < 2; ++h) {
       for (int j = 0; j < kArmJoints; ++j) {
-        const double e = a.arm_angles[h](j) - r.qpos(model.qpos_index(h)[j]);
+        hold[0](model.qpos_index(h)[j]) = first(model.qpos_index(h)[j]);
+        hold[1](model.qpos_index(h)[j]) = 0;
+      }
+    }
+    for (int v = 0; v < 2; ++v) set_state(body, *hold_data[v], hold[v]);
+    for (int h = 0; h < 2; ++h) {
+      for (int j = 0; j < kArmJoints; ++j) {
+        const int qi = model.qpos_index(h)[j];
+        const double e = a.arm_angles[h](j) - r.qpos(qi);
         sa += e * e;
+        for (int v = 0; v < 2; ++v) hold_sa[v] += std::pow(hold[v](qi) - r.qpos(qi), 2);
         ++na;
       }
-      sh += (a.wiimote_hand[h] - site_position(body, data, model.move_site(h))).norm();
+      const Eigen::Vector3d hand = site_position(body, data, model.move_site(h));
+      sh += (a.wiimote_hand[h] - hand).norm();
+      for (int v = 0; v < 2; ++v)
+        hold_sh[v] += (site_position(body, *hold_data[v], model.move_site(h)) - hand).norm();
       ++nh;
     }
   }
-  return {std::sqrt(sa / static_cast<double>(na)) * kDeg, 100 * sh / static_cast<double>(nh)};
+  const double na_d = static_cast<double>(na), nh_d = static_cast<double>(nh);
+  return {std::sqrt(sa / na_d) * kDeg, 100 * sh / nh_d,
+          std::sqrt(std::min(hold_sa[0], hold_sa[1]) / na_d) * kDeg,
+          100 * std::min(hold_sh[0], hold_sh[1]) / nh_d};
 }
 TEST(ArmsRig, ShippedNetsAgainstTheBaselineOnHeldOutSession) {
   // ci_arms_imu is in no training suite; the shipped nets were trained by forcecap train
@@ -200,8 +226,9 @@ TEST(ArmsRig, ShippedNetsAgainstTheBaselineOnHeldOutSession) {
   const RigErrors net = run_on_session(s, &nets, WiimoteMethod::kNet);
   const RigErrors base = run_on_session(s, nullptr, WiimoteMethod::kGyroGravity);
   std::printf("ci_arms_imu, arm stage: net %.2f deg %.2f cm; gyro-gravity baseline %.2f deg "
-              "%.2f cm\n",
-              net.angle_deg, net.hand_cm, base.angle_deg, base.hand_cm);
+              "%.2f cm; holding the first frame's arms %.2f deg %.2f cm\n",
+              net.angle_deg, net.hand_cm, base.angle_deg, base.hand_cm, net.hold_angle_deg,
+              net.hold_hand_cm);
   // measured: net 3.72 deg 5.00 cm, baseline 6.35 deg 4.78 cm (docs/arms.md: the correction
   // halves the arm angle error but not the hand error here); thresholds are the measured values
   // plus 25 %, and the net's angle must stay under the baseline's
@@ -210,6 +237,11 @@ TEST(ArmsRig, ShippedNetsAgainstTheBaselineOnHeldOutSession) {
   EXPECT_LT(base.angle_deg, 7.9);
   EXPECT_LT(base.hand_cm, 6.0);
   EXPECT_LT(net.angle_deg, base.angle_deg);
+  // both beat the arm stage that ignores the IMU and holds the calibration's arms
+  EXPECT_LT(net.angle_deg, 0.5 * net.hold_angle_deg);
+  EXPECT_LT(net.hand_cm, 0.5 * net.hold_hand_cm);
+  EXPECT_LT(base.angle_deg, 0.5 * base.hold_angle_deg);
+  EXPECT_LT(base.hand_cm, 0.5 * base.hold_hand_cm);
 }
 
 TEST_F(Arms, BadSequencesAndFilesAreRejected) {

@@ -249,12 +249,28 @@ TEST(HeightPrior, TrainedOnOneSquatHelpsAnother) {
   };
   const double with = vertical_rmse("physics_com+no_cleanup");
   const double without = vertical_rmse("physics_com+no_cleanup+no_height_prior");
-  std::printf("held-out squat: vertical COM RMSE %.2f cm with the prior, %.2f cm without\n", 100 * with,
-              100 * without);
+  // the trivial answers over the same frames: the standing height of the calibration held (the
+  // truth's first height), and the best constant (the truth's mean, not known to a reconstruction)
+  double sum = 0, sq = 0, held_sq = 0;
+  int n = 0;
+  for (const TruthRecord& tr : test.truth) {
+    if (tr.t < 2.5) continue;
+    sum += tr.com.z();
+    sq += tr.com.z() * tr.com.z();
+    held_sq += std::pow(tr.com.z() - test.truth.front().com.z(), 2);
+    ++n;
+  }
+  const double held = std::sqrt(held_sq / n), constant = std::sqrt(sq / n - std::pow(sum / n, 2));
+  std::printf("held-out squat: vertical COM RMSE %.2f cm with the prior, %.2f cm without; the "
+              "standing height held %.2f cm, the best constant %.2f cm\n", 100 * with,
+              100 * without, 100 * held, 100 * constant);
   // measured 0.89 cm with the prior (1.35 with the linear eight features, 1.55 with the six of
   // session 3), 10.4 cm without;
   // the prior must at least halve the error
   EXPECT_LT(with, 0.5 * without);
+  // and beat both trivial answers with margin
+  EXPECT_LT(with, 0.3 * constant);
+  EXPECT_LT(with, 0.3 * held);
 }
 
 }  // namespace

@@ -24,9 +24,10 @@ ComHorizontalPhysicsInput input_at(const Eigen::Vector2d& cop) {
 }
 
 // sway c = A sin(w t) in x and A/2 sin(w t + 1) in y; the COP from the ZMP relation plus white
-// COP noise. RMSE of the estimate and of the raw COP as an estimate, over the last 30 s of 40 s.
+// COP noise. RMSE of the estimate, of the raw COP as an estimate and of the best constant (the
+// truth's mean), over the last 30 s of 40 s.
 struct SwayErrors {
-  double filter = 0, cop = 0;
+  double filter = 0, cop = 0, constant = 0;
 };
 SwayErrors sway_rmse(const ComHorizontalPhysicsParams& p, double amp, double freq_hz,
                      double noise_m, std::uint64_t seed) {
@@ -36,6 +37,7 @@ SwayErrors sway_rmse(const ComHorizontalPhysicsParams& p, double amp, double fre
   ComHorizontalPhysics f(p, Eigen::Vector2d(0.0, amp / 2 * std::sin(1.0)));
   SwayErrors e;
   int n = 0;
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   for (int k = 1; k <= 4000; ++k) {
     const double t = k * p.dt;
     const Eigen::Vector2d c(amp * std::sin(w * t), amp / 2 * std::sin(w * t + 1));
@@ -46,11 +48,14 @@ SwayErrors sway_rmse(const ComHorizontalPhysicsParams& p, double amp, double fre
     if (t > 10.0) {
       e.filter += (f.state().c - c).squaredNorm() / 2;
       e.cop += (cop - c).squaredNorm() / 2;
+      e.constant += c.squaredNorm() / 2;
+      sum += c;
       ++n;
     }
   }
   e.filter = std::sqrt(e.filter / n);
   e.cop = std::sqrt(e.cop / n);
+  e.constant = std::sqrt(e.constant / n - (sum / n).squaredNorm() / 2);
   return e;
 }
 
@@ -60,15 +65,21 @@ TEST(ComHorizontalPhysics, TracksASinusoidalSway) {
   const SwayErrors e01 = sway_rmse({}, 0.01, 0.1, 0.002, 1);
   const SwayErrors e02 = sway_rmse({}, 0.01, 0.2, 0.002, 2);
   const SwayErrors e05 = sway_rmse({}, 0.01, 0.5, 0.002, 3);
-  std::printf("sway RMSE (filter / raw COP): 0.1 Hz %.2f / %.2f mm, 0.2 Hz %.2f / %.2f mm, "
-              "0.5 Hz %.2f / %.2f mm\n", e01.filter * 1e3, e01.cop * 1e3, e02.filter * 1e3,
-              e02.cop * 1e3, e05.filter * 1e3, e05.cop * 1e3);
+  std::printf("sway RMSE (filter / raw COP / best constant): 0.1 Hz %.2f / %.2f / %.2f mm, "
+              "0.2 Hz %.2f / %.2f / %.2f mm, 0.5 Hz %.2f / %.2f / %.2f mm\n", e01.filter * 1e3,
+              e01.cop * 1e3, e01.constant * 1e3, e02.filter * 1e3, e02.cop * 1e3,
+              e02.constant * 1e3, e05.filter * 1e3, e05.cop * 1e3, e05.constant * 1e3);
   // measured 0.61, 1.28 and 7.46 mm
   EXPECT_LT(e01.filter, 0.0010);
   EXPECT_LT(e02.filter, 0.0020);
   EXPECT_LT(e01.filter, 0.5 * e01.cop);
   EXPECT_LT(e02.filter, e02.cop);
-  // the causal limit of the right-half-plane zero (see the header): worse than the COP here
+  // the sway itself: the best constant is off by A sqrt(5/16) = 5.6 mm; the filter beats it
+  EXPECT_LT(e01.filter, 0.2 * e01.constant);
+  EXPECT_LT(e02.filter, 0.4 * e02.constant);
+  // the causal limit of the right-half-plane zero (see the header): worse than the COP here, and
+  // worse than the constant (measured 7.46 against 5.59 mm): the filter alone is no estimate of a
+  // sway this fast, which is why the pipeline's default is the ridge it feeds (com_horizontal_ridge)
   EXPECT_LT(e05.filter, 0.012);
 }
 

@@ -1,6 +1,7 @@
 #include "recon/estimators/com_horizontal_ridge.h"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -222,8 +223,11 @@ TEST(ComRidgeFit, RejectsBadData) {
 // other sines better than the ZMP filter and far better than the raw COP.
 struct SwayRun {
   ComRidgeData data;
-  double zmp_sq = 0, cop_sq = 0;
+  double zmp_sq = 0, cop_sq = 0, truth_sq = 0;
+  Eigen::Vector2d truth_sum = Eigen::Vector2d::Zero();
   int n = 0;
+  // RMS error of the best constant answer, the truth's mean
+  double constant_rms() const { return std::sqrt(truth_sq / n - (truth_sum / n).squaredNorm()); }
 };
 SwayRun sway(const std::array<double, 2>& freq_hz, std::uint64_t seed) {
   ComHorizontalPhysicsParams pp;
@@ -266,6 +270,8 @@ SwayRun sway(const std::array<double, 2>& freq_hz, std::uint64_t seed) {
     }
     run.zmp_sq += (zmp.state().c - c).squaredNorm();
     run.cop_sq += (p - c).squaredNorm();
+    run.truth_sq += c.squaredNorm();
+    run.truth_sum += c;
     ++run.n;
   }
   return run;
@@ -278,8 +284,13 @@ TEST(ComRidgeFit, BeatsTheZmpFilterOnAHeldOutSway) {
   const double ridge = com_ridge_rms(m, test.data);
   const double zmp = std::sqrt(test.zmp_sq / test.n);
   const double cop = std::sqrt(test.cop_sq / test.n);
+  const double constant = test.constant_rms();
+  std::printf("held-out sway RMS: ridge %.2f cm, ZMP filter %.2f cm, raw COP %.2f cm, best constant "
+              "%.2f cm\n", 100 * ridge, 100 * zmp, 100 * cop, 100 * constant);
   // measured: ridge 0.90 cm, ZMP filter 9.9 cm (it overshoots above 0.3 Hz), raw COP 7.2 cm;
-  // thresholds at the measured value plus a third
+  // thresholds at the measured value plus a third. The best constant (the sway's mean) is off by
+  // 6.7 cm: here the ZMP filter and the raw COP are both worse than a constant, the ridge is not
+  EXPECT_LT(ridge, 0.25 * constant) << "ridge " << ridge << " constant " << constant;
   EXPECT_LT(ridge, 0.012) << "ridge " << ridge;
   EXPECT_LT(ridge, 0.17 * cop) << "ridge " << ridge << " cop " << cop;
   EXPECT_LT(ridge, 0.12 * zmp) << "ridge " << ridge << " zmp " << zmp;

@@ -477,7 +477,7 @@ TEST_F(IkTest, TracksASequence) {
                          0.2 * std::sin(t));
     };
     ik.reset(ik_model, truth_at(0));
-    double sum = 0;
+    double sum = 0, held = 0;
     double worst = 0;
     const int frames = 120;
     for (int f = 1; f <= frames; ++f) {
@@ -485,11 +485,13 @@ TEST_F(IkTest, TracksASequence) {
       const double e = mpjpe(model, ik.solve(ik_model, targets_of(model, truth, truth_at(f - 1), kDt)), truth);
       sum += e;
       worst = std::max(worst, e);
+      held += mpjpe(model, truth_at(0), truth);  // the trivial answer: the first pose held
     }
-    std::printf("%s sequence: mean MPJPE %.3f mm, worst %.3f mm\n",
+    std::printf("%s sequence: mean MPJPE %.3f mm, worst %.3f mm; the first pose held %.3f mm\n",
                 solver == IkOptions::kGaussNewton ? "gauss-newton" : "fibonacci", 1e3 * sum / frames,
-                1e3 * worst);
+                1e3 * worst, 1e3 * held / frames);
     EXPECT_LT(sum / frames, solver == IkOptions::kGaussNewton ? 1e-4 : 0.015);
+    EXPECT_LT(sum, 0.3 * held);
   }
 }
 

@@ -87,8 +87,14 @@ TEST(Cascor, LearnsSeveralOutputsAtOnce) {
   yt.col(0) = xt.col(0).array().sin().matrix();
   yt.col(1) = 3.0 * xt.col(0).array().cos().matrix();
   const double mse = cascor_mse(net, xt, yt);
-  std::printf("sin, 3 cos: cascor test MSE %.3e with %d hidden units\n", mse, net.n_hidden());
+  // the trivial answer, each output's mean: its MSE is the outputs' mean variance (1/2 + 9/2) / 2
+  const double mean_mse =
+      (yt.rowwise() - yt.colwise().mean()).squaredNorm() / static_cast<double>(yt.size());
+  std::printf("sin, 3 cos: cascor test MSE %.3e with %d hidden units; the outputs' means %.3e\n", mse,
+              net.n_hidden(), mean_mse);
   EXPECT_LT(mse, 0.01);
+  EXPECT_NEAR(mean_mse, 2.5, 0.3);
+  EXPECT_LT(mse, 0.01 * mean_mse);
 }
 
 TEST(Cascor, AddsUnitsOnlyWhileTheyHelp) {

@@ -26,14 +26,15 @@ ComVerticalParams pure() {
 }
 
 // c_z(t) = c0 - A (1 - cos(w t)): the frame's force is the exact mean of m (g + c_z'') over the
-// frame it is integrated across, plus 0.8 N white noise (the measured sample-to-sample noise)
+// frame it is integrated across, plus 0.8 N white noise (the measured sample-to-sample noise).
+// constant_rmse, when given, receives the RMSE of the best constant answer (the truth's mean).
 double bounce_rmse(const ComVerticalParams& p, double amp, double w, std::uint64_t seed,
-                   double* max_err) {
+                   double* max_err, double* constant_rmse = nullptr) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> noise(0.0, 0.8);
   ComVertical f(p, kMass, kC0);
   const double h = p.dt;
-  double se = 0;
+  double se = 0, sum_truth = 0, sq_truth = 0;
   *max_err = 0;
   const int n = 400;
   for (int k = 0; k < n; ++k) {
@@ -41,10 +42,14 @@ double bounce_rmse(const ComVerticalParams& p, double amp, double w, std::uint64
     // mean of c'' over [t0, t1] = (c'(t1) - c'(t0)) / h, c' = -A w sin(w t)
     const double mean_acc = (-amp * w * std::sin(w * t1) + amp * w * std::sin(w * t0)) / h;
     f.step(kMass * (kG + mean_acc) + noise(rng));
-    const double err = f.state().c - (kC0 - amp * (1 - std::cos(w * t1)));
+    const double truth = kC0 - amp * (1 - std::cos(w * t1));
+    const double err = f.state().c - truth;
     se += err * err;
+    sum_truth += truth;
+    sq_truth += truth * truth;
     *max_err = std::max(*max_err, std::abs(err));
   }
+  if (constant_rmse != nullptr) *constant_rmse = std::sqrt(sq_truth / n - std::pow(sum_truth / n, 2));
   return std::sqrt(se / n);
 }
 
@@ -53,18 +58,22 @@ TEST(ComVertical, TracksAnAnalyticBounce) {
   // 0.31 m/s. The acceleration crosses the still band in 32 ms, under the hold time, so the decay
   // never acts and the error is the double-integrated force noise.
   const double amp = 0.10, w = 2 * M_PI * 0.5;
-  double worst_rmse = 0;
+  double worst_rmse = 0, constant = 0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     double max_err = 0;
-    const double rmse = bounce_rmse(pure(), amp, w, seed, &max_err);
+    const double rmse = bounce_rmse(pure(), amp, w, seed, &max_err, &constant);
     ComVerticalParams off = pure();
     off.decay = false;
     double max_off = 0;
     EXPECT_DOUBLE_EQ(bounce_rmse(off, amp, w, seed, &max_off), rmse) << "decay acted mid-motion";
     worst_rmse = std::max(worst_rmse, rmse);
   }
-  std::printf("bounce, 20 seeds: worst RMSE %.2f mm\n", worst_rmse * 1e3);
+  std::printf("bounce, 20 seeds: worst RMSE %.2f mm; the best constant %.2f mm\n", worst_rmse * 1e3,
+              constant * 1e3);
   EXPECT_LT(worst_rmse, 0.010);
+  // and far better than the best constant (the truth's mean: A / sqrt(2) over whole periods)
+  EXPECT_NEAR(constant, amp / std::sqrt(2.0), 1e-3);
+  EXPECT_LT(worst_rmse, 0.2 * constant);
 }
 
 // drift of the height after 10 s at rest with a constant force bias

@@ -73,9 +73,10 @@ TEST(Resample, TimeWeightedMeanOfPiecewiseConstantSignal) {
 // Derivative RMSE of a resampled smooth signal (N/s) by window averaging and by linear
 // interpolation of the same reports. While the load changes the event-driven board reports on
 // every change, so the stream is jittered (log-normal intervals, median 9.9 ms) without the long
-// gaps of quiet standing (capped at 20 ms). The derivative is the frame-to-frame difference.
+// gaps of quiet standing (capped at 20 ms). The derivative is the frame-to-frame difference;
+// `zero` is the RMSE of the trivial answer, a derivative of zero (the true derivative's RMS).
 struct DerivativeErrors {
-  double window = 0, linear = 0;
+  double window = 0, linear = 0, zero = 0;
 };
 DerivativeErrors derivative_errors(int window_frames, double noise_n, std::uint64_t seed) {
   const double f0 = 1.0, amp = 40.0, mean = 175.0;
@@ -110,9 +111,11 @@ DerivativeErrors derivative_errors(int window_frames, double noise_n, std::uint6
     const double d_lin = (lin[k] - lin[k - 1]) / h;
     e.window += std::pow(d_win - dx(frames[k].t - lag_window), 2);
     e.linear += std::pow(d_lin - dx(frames[k].t - h / 2), 2);
+    e.zero += std::pow(dx(frames[k].t - h / 2), 2);
   }
   e.window = std::sqrt(e.window / (frames.size() - 1));
   e.linear = std::sqrt(e.linear / (frames.size() - 1));
+  e.zero = std::sqrt(e.zero / (frames.size() - 1));
   return e;
 }
 
@@ -121,16 +124,19 @@ TEST(Resample, DerivativeBeatsLinearInterpolation) {
   // five times noisier stream; a five-frame (50 ms) window
   for (double noise_n : {0.4, 2.0}) {
     const DerivativeErrors e = derivative_errors(5, noise_n, 7);
-    std::printf("noise %.1f N, 5-frame window: derivative RMSE window %.1f N/s, linear %.1f N/s\n",
-                noise_n, e.window, e.linear);
+    std::printf("noise %.1f N, 5-frame window: derivative RMSE window %.1f N/s, linear %.1f N/s, "
+                "zero %.1f N/s\n", noise_n, e.window, e.linear, e.zero);
     EXPECT_LT(e.window, 0.8 * e.linear);
+    EXPECT_LT(e.window, 0.5 * e.zero);
   }
   // the one-frame default holds about one report per frame and keeps the zero-order-hold steps:
   // measured here so that the trade-off stays visible
   const DerivativeErrors one = derivative_errors(1, 0.4, 7);
-  std::printf("noise 0.4 N, 1-frame window: derivative RMSE window %.1f N/s, linear %.1f N/s\n",
-              one.window, one.linear);
+  std::printf("noise 0.4 N, 1-frame window: derivative RMSE window %.1f N/s, linear %.1f N/s, "
+              "zero %.1f N/s\n", one.window, one.linear, one.zero);
   EXPECT_GT(one.window, one.linear);
+  // still better than no derivative at all (measured 99.7 against 177.7 N/s)
+  EXPECT_LT(one.window, 0.7 * one.zero);
 }
 
 TEST(Resample, StaleFlagAfterAGap) {
