@@ -81,6 +81,12 @@ def check(root):
     if inside.returncode != 0 or inside.stdout.strip() != "true":
         print(f"check_thresholds: {root} is not a git checkout: only the ledger's format was checked")
         return []
+    shallow = git(root, "rev-parse", "--is-shallow-repository", check=False).stdout.strip() == "true"
+    if shallow and git(root, "cat-file", "-e", f"{baseline}^{{commit}}", check=False).returncode != 0:
+        # a shallow clone cannot show the history; the ledger test still holds the yaml files to it
+        print(f"check_thresholds: {root} is a shallow clone without the baseline {baseline}: "
+              "only the ledger's format was checked (git fetch --unshallow for the history)")
+        return []
     if git(root, "cat-file", "-e", f"{baseline}^{{commit}}", check=False).returncode != 0:
         raise LedgerError(f"{LEDGER}: baseline {baseline} is not in this clone's history "
                           "(a shallow clone? fetch the full history: git fetch --unshallow)")
