@@ -41,6 +41,7 @@ const char* sex_name(Sex s) { return s == Sex::kFemale ? "female" : "male"; }
 
 json summary_json(const EvaluationSummary& s) {
   return {{"scenarios", s.scenarios},
+          {"failed", s.failed},
           {"frames", s.frames},
           {"physics",
            {{"newton_residual_pct_bw", number(s.newton_residual_pct_bw)},
@@ -57,7 +58,7 @@ json scenario_json(const ScenarioEvaluation& e, const fs::path& session) {
   for (const auto& [key, value] : e.thresholds) thresholds[key] = number(value);
   json boards = json::array();
   for (const BoardPose& b : e.boards) boards.push_back({{"x", b.x}, {"y", b.y}, {"yaw", b.yaw}});
-  return {{"name", e.name},
+  json out = {{"name", e.name},
           {"method", e.method},
           {"frames", e.frames},
           {"subject",
@@ -74,7 +75,11 @@ json scenario_json(const ScenarioEvaluation& e, const fs::path& session) {
             {"us_per_frame_p99", number(e.us_per_frame_p99)}}},
           {"thresholds", thresholds},
           {"boards", boards},
-          {"session", session.generic_string()}};
+          {"session", session.generic_string()},
+          {"failure", e.failure.empty() ? json(nullptr) : json(e.failure)},
+          {"scored_from_s", std::isfinite(e.scored_from_s) ? json(e.scored_from_s) : json("all")}};
+  if (!e.table.empty()) out["table"] = e.table;
+  return out;
 }
 
 // typed access with errors that name the file, the scenario and the key
@@ -162,6 +167,19 @@ ScenarioEvaluation scenario_from_json(const json& s, const std::string& file, st
     }
   }
   if (s.contains("session")) e.session = r.text(s, "session");
+  if (s.contains("failure") && !s["failure"].is_null()) {
+    e.failure = r.text(s, "failure");
+    if (e.failure.empty()) r.fail("failure", "empty (null when the scenario was scored)");
+  }
+  if (s.contains("scored_from_s")) {
+    const json& from = s["scored_from_s"];
+    if (from.is_string() && from.get<std::string>() == "all") {
+      e.scored_from_s = -std::numeric_limits<double>::infinity();
+    } else {
+      e.scored_from_s = r.num(s, "scored_from_s");
+    }
+  }
+  if (s.contains("table")) e.table = r.text(s, "table");
   return e;
 }
 
@@ -183,9 +201,10 @@ std::string format_metric(double v) {
 
 namespace {
 
-// pads every column to its widest cell; the first `left` columns are left-aligned
+// pads every column to its widest cell; the first `left` columns (and the last, when last_left)
+// are left-aligned; a rule under the header and before each row index in `rules`
 std::string format_table(const std::vector<std::vector<std::string>>& rows, std::size_t left,
-                         std::size_t rule_before = 0) {
+                         const std::vector<std::size_t>& rules = {}, bool last_left = false) {
   std::vector<std::size_t> width;
   for (const auto& row : rows) {
     if (width.size() < row.size()) width.resize(row.size(), 0);
@@ -195,12 +214,15 @@ std::string format_table(const std::vector<std::vector<std::string>>& rows, std:
   for (std::size_t w : width) total += w + 2;
   std::ostringstream out;
   for (std::size_t r = 0; r < rows.size(); ++r) {
-    if (r == 1 || (rule_before > 0 && r == rule_before)) out << std::string(total, '-') << "\n";
+    if (r == 1 || std::find(rules.begin(), rules.end(), r) != rules.end()) {
+      out << std::string(total, '-') << "\n";
+    }
     std::string line;
     for (std::size_t c = 0; c < rows[r].size(); ++c) {
       const std::string& cell = rows[r][c];
       const std::string fill(width[c] - cell.size(), ' ');
-      line += c < left ? cell + fill : fill + cell;
+      const bool left_aligned = c < left || (last_left && c + 1 == width.size());
+      line += left_aligned ? cell + fill : fill + cell;
       line += "  ";
     }
     while (!line.empty() && line.back() == ' ') line.pop_back();
@@ -208,6 +230,8 @@ std::string format_table(const std::vector<std::vector<std::string>>& rows, std:
   }
   return out.str();
 }
+
+}  // namespace
 
 std::vector<std::string> methods_in_order(const std::vector<ScenarioEvaluation>& evaluations) {
   std::vector<std::string> methods;
@@ -217,26 +241,43 @@ std::vector<std::string> methods_in_order(const std::vector<ScenarioEvaluation>&
   return methods;
 }
 
+namespace {
+
+// the scores of an evaluation without its truth and poses
+ScenarioEvaluation light_copy(const ScenarioEvaluation& e) {
+  ScenarioEvaluation light;
+  light.name = e.name;
+  light.method = e.method;
+  light.frames = e.frames;
+  light.physics = e.physics;
+  light.metrics = e.metrics;
+  light.us_per_frame_p50 = e.us_per_frame_p50;
+  light.us_per_frame_p99 = e.us_per_frame_p99;
+  light.failure = e.failure;
+  light.scored_from_s = e.scored_from_s;
+  light.table = e.table;
+  return light;
+}
+
+}  // namespace
+
 std::vector<ScenarioEvaluation> of_method(const std::vector<ScenarioEvaluation>& evaluations,
                                           const std::string& method) {
   std::vector<ScenarioEvaluation> out;
   for (const auto& e : evaluations) {
-    if (e.method == method) {
-      ScenarioEvaluation light;
-      light.name = e.name;
-      light.method = e.method;
-      light.frames = e.frames;
-      light.physics = e.physics;
-      light.metrics = e.metrics;
-      light.us_per_frame_p50 = e.us_per_frame_p50;
-      light.us_per_frame_p99 = e.us_per_frame_p99;
-      out.push_back(std::move(light));
-    }
+    if (e.method == method) out.push_back(light_copy(e));
   }
   return out;
 }
 
-}  // namespace
+std::vector<ScenarioEvaluation> of_table(const std::vector<ScenarioEvaluation>& evaluations,
+                                         const std::string& table) {
+  std::vector<ScenarioEvaluation> out;
+  for (const auto& e : evaluations) {
+    if (e.table == table) out.push_back(light_copy(e));
+  }
+  return out;
+}
 
 const std::vector<MetricColumn>& metric_columns() {
   static const std::vector<MetricColumn> columns = {
@@ -255,14 +296,57 @@ const std::vector<MetricColumn>& metric_columns() {
   return columns;
 }
 
+ScenarioEvaluation failed_evaluation(const std::string& name, const std::string& method,
+                                     const std::string& reason) {
+  ScenarioEvaluation e;
+  e.name = name;
+  e.method = method;
+  e.failure = reason.empty() ? "failed (no reason given)" : reason;
+  e.physics.newton_residual_pct_bw = kNaN;
+  e.physics.euler_residual_pct = kNaN;
+  for (const MetricColumn& c : metric_columns()) e.metrics.*c.field = kNaN;
+  e.us_per_frame_p50 = e.us_per_frame_p99 = kNaN;
+  return e;
+}
+
+Metrics score_from(const BodyModel& body, const std::vector<TruthRecord>& truth,
+                   const std::vector<PoseRecord>& poses, double from_s) {
+  std::vector<PoseRecord> scored;
+  scored.reserve(poses.size());
+  for (const PoseRecord& p : poses) {
+    if (p.t >= from_s) scored.push_back(p);
+  }
+  if (scored.empty() && !poses.empty()) {
+    throw std::invalid_argument("score_from: no pose at or after t = " + std::to_string(from_s) +
+                                " s (the last is at " + std::to_string(poses.back().t) + " s)");
+  }
+  return score_poses(body, truth, scored);
+}
+
+std::string mean_label(const EvaluationSummary& s) {
+  if (s.failed == 0) return "mean (" + std::to_string(s.scenarios) + ")";
+  return "mean (" + std::to_string(s.scenarios - s.failed) + " of " + std::to_string(s.scenarios) +
+         "; " + std::to_string(s.failed) + " failed)";
+}
+
 EvaluationSummary summarize(const std::vector<ScenarioEvaluation>& evaluations) {
   EvaluationSummary s;
   s.scenarios = static_cast<int>(evaluations.size());
-  if (evaluations.empty()) return s;
-  const double n = static_cast<double>(evaluations.size());
   for (const auto& e : evaluations) {
-    s.frames += e.frames;
+    s.failed += e.failure.empty() ? 0 : 1;
     s.fell += e.physics.fell ? 1 : 0;
+  }
+  if (evaluations.empty()) return s;
+  if (s.failed == s.scenarios) {
+    s.newton_residual_pct_bw = s.euler_residual_pct = kNaN;
+    for (const MetricColumn& c : metric_columns()) s.metrics.*c.field = kNaN;
+    s.us_per_frame_p50 = s.us_per_frame_p99 = kNaN;
+    return s;
+  }
+  const double n = static_cast<double>(s.scenarios - s.failed);
+  for (const auto& e : evaluations) {
+    if (!e.failure.empty()) continue;
+    s.frames += e.frames;
     s.newton_residual_pct_bw += e.physics.newton_residual_pct_bw / n;
     s.euler_residual_pct += e.physics.euler_residual_pct / n;
     for (const MetricColumn& c : metric_columns()) s.metrics.*c.field += e.metrics.*c.field / n;
@@ -283,6 +367,19 @@ nlohmann::json evaluation_json(const std::vector<ScenarioEvaluation>& evaluation
     for (const auto& m : methods) by_method[m] = summary_json(summarize(of_method(evaluations, m)));
     out["summary_by_method"] = by_method;
   }
+  json tables = json::object();
+  for (const std::string& table : table_names()) {
+    const std::vector<ScenarioEvaluation> in_table = of_table(evaluations, table);
+    if (in_table.empty()) continue;
+    json by_method = json::object();
+    for (const auto& m : methods_in_order(in_table)) {
+      by_method[m] = summary_json(summarize(of_method(in_table, m)));
+    }
+    tables[table] = {{"title", table_title(table)},
+                     {"scenarios", summarize(of_method(in_table, in_table.front().method)).scenarios},
+                     {"summary_by_method", by_method}};
+  }
+  if (!tables.empty()) out["tables"] = tables;
   return out;
 }
 
@@ -360,35 +457,39 @@ std::string metrics_table(const std::vector<ScenarioEvaluation>& evaluations) {
   for (const MetricColumn& c : metric_columns()) header.push_back(c.header);
   header.push_back("p50 us");
   header.push_back("p99 us");
+  header.push_back("status");
   rows.push_back(header);
   auto add = [&](const std::string& name, const std::string& method, int frames, double newton,
-                 const std::string& fell, const Metrics& m, double p50, double p99) {
+                 const std::string& fell, const Metrics& m, double p50, double p99,
+                 const std::string& status) {
     std::vector<std::string> row = {name, method, std::to_string(frames), format_metric(newton), fell};
     for (const MetricColumn& c : metric_columns()) row.push_back(format_metric(m.*c.field));
     row.push_back(format_metric(p50));
     row.push_back(format_metric(p99));
+    row.push_back(status);
     rows.push_back(row);
   };
   for (const auto& e : evaluations) {
     add(e.name, e.method, e.frames, e.physics.newton_residual_pct_bw, e.physics.fell ? "YES" : "no",
-        e.metrics, e.us_per_frame_p50, e.us_per_frame_p99);
+        e.metrics, e.us_per_frame_p50, e.us_per_frame_p99,
+        e.failure.empty() ? "ok" : "FAILED: " + e.failure);
   }
   const std::size_t rule = rows.size();
   const auto methods = methods_in_order(evaluations);
   for (const auto& method : methods) {
-    const EvaluationSummary s =
-        summarize(methods.size() > 1 ? of_method(evaluations, method) : evaluations);
-    add("mean (" + std::to_string(s.scenarios) + ")", method, s.frames, s.newton_residual_pct_bw,
-        std::to_string(s.fell), s.metrics, s.us_per_frame_p50, s.us_per_frame_p99);
+    const EvaluationSummary s = summarize(of_method(evaluations, method));
+    add(mean_label(s), method, s.frames, s.newton_residual_pct_bw, std::to_string(s.fell), s.metrics,
+        s.us_per_frame_p50, s.us_per_frame_p99, s.failed == 0 ? "ok" : std::to_string(s.failed) + " FAILED");
   }
-  return format_table(rows, 2, rule);
+  // the status column is the last: left-aligned text after the numbers
+  return format_table(rows, 2, {rule}, true);
 }
 
 std::vector<CompareRow> compare_rows(const std::vector<ScenarioEvaluation>& evaluations) {
   std::vector<CompareRow> rows;
   for (const auto& method : methods_in_order(evaluations)) {
     const EvaluationSummary s = summarize(of_method(evaluations, method));
-    rows.push_back({method, s.metrics, s.us_per_frame_p50, s.us_per_frame_p99});
+    rows.push_back({method, s.scenarios, s.failed, s.metrics, s.us_per_frame_p50, s.us_per_frame_p99});
   }
   return rows;
 }
@@ -407,6 +508,14 @@ std::vector<std::vector<std::size_t>> best_rows(const std::vector<CompareRow>& r
   }
   columns.push_back(p50);
   columns.push_back(p99);
+  // a mean over fewer survivors is not comparable: only the rows with the fewest failures compete
+  int fewest_failed = std::numeric_limits<int>::max();
+  for (const auto& r : rows) fewest_failed = std::min(fewest_failed, r.failed);
+  for (auto& v : columns) {
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      if (rows[i].failed > fewest_failed) v[i] = kNaN;
+    }
+  }
   std::vector<std::vector<std::size_t>> best;
   for (const auto& v : columns) {
     double lowest = std::numeric_limits<double>::infinity();
@@ -424,7 +533,7 @@ std::vector<std::vector<std::size_t>> best_rows(const std::vector<CompareRow>& r
 
 std::string compare_table(const std::vector<CompareRow>& rows) {
   std::vector<std::vector<std::string>> cells;
-  std::vector<std::string> header = {"method"};
+  std::vector<std::string> header = {"method", "failed"};
   for (const MetricColumn& c : metric_columns()) header.push_back(c.header);
   header.push_back("p50 us");
   header.push_back("p99 us");
@@ -435,14 +544,51 @@ std::string compare_table(const std::vector<CompareRow>& rows) {
     for (const MetricColumn& c : metric_columns()) values.push_back(rows[r].metrics.*c.field);
     values.push_back(rows[r].us_per_frame_p50);
     values.push_back(rows[r].us_per_frame_p99);
-    std::vector<std::string> row = {rows[r].method};
+    std::vector<std::string> row = {rows[r].method,
+                                    std::to_string(rows[r].failed) + "/" + std::to_string(rows[r].scenarios)};
     for (std::size_t c = 0; c < values.size(); ++c) {
       const bool is_best = std::find(best[c].begin(), best[c].end(), r) != best[c].end();
       row.push_back(format_metric(values[c]) + (is_best ? "*" : " "));
     }
     cells.push_back(row);
   }
-  return format_table(cells, 1) + "* best in its column\n";
+  return format_table(cells, 1) +
+         "* best in its column among the methods with the fewest failed scenarios; failed "
+         "scenarios are counted (failed/scenarios), never averaged\n";
+}
+
+const std::vector<std::string>& table_names() {
+  static const std::vector<std::string> names = {"eval", "real_heldout", "cv_train"};
+  return names;
+}
+
+std::string table_title(const std::string& table) {
+  if (table == "eval") return "scenarios/eval, shipped models";
+  if (table == "real_heldout") return "scenarios/real/heldout, shipped models";
+  if (table == "cv_train") return "two-fold cross-validation on scenarios/train + scenarios/real/train";
+  return table;
+}
+
+std::string tables_table(const std::vector<ScenarioEvaluation>& evaluations) {
+  std::vector<std::vector<std::string>> cells;
+  std::vector<std::string> header = {"table", "method", "scenarios", "failed"};
+  for (const MetricColumn& c : metric_columns()) header.push_back(c.header);
+  cells.push_back(header);
+  std::vector<std::size_t> rules;
+  for (const std::string& table : table_names()) {
+    const std::vector<ScenarioEvaluation> in_table = of_table(evaluations, table);
+    if (in_table.empty()) continue;
+    if (cells.size() > 1) rules.push_back(cells.size());
+    for (const CompareRow& r : compare_rows(in_table)) {
+      std::vector<std::string> row = {table, r.method, std::to_string(r.scenarios), std::to_string(r.failed)};
+      for (const MetricColumn& c : metric_columns()) row.push_back(format_metric(r.metrics.*c.field));
+      cells.push_back(row);
+    }
+  }
+  std::string text = format_table(cells, 2, rules);
+  std::string legend;
+  for (const std::string& table : table_names()) legend += "  " + table + ": " + table_title(table) + "\n";
+  return text + "means over the scored scenarios; failed ones counted, not averaged\n" + legend;
 }
 
 }  // namespace forcecap::app

@@ -38,7 +38,31 @@ struct ScenarioEvaluation {
   std::filesystem::path session;
   // Board poses of the rig, for rendering; all zero when unknown (then no boards are drawn).
   std::array<BoardPose, kNumBoards> boards{};
+  // Why this scenario has no scores (the simulation threw, the rig fell or slid, its Newton
+  // residual reached kMaxNewtonResidualPctBw, the reconstruction threw); empty when it was scored.
+  // A failed scenario's metrics are NaN; it is counted in the mean rows, never averaged.
+  std::string failure;
+  // The frames scored are those at or after this time, s (the end of the calibration T-pose by
+  // default; minus infinity when every frame is scored).
+  double scored_from_s = 0;
+  // The accuracy table this scenario belongs to (`forcecap evaluate --tables`: eval,
+  // real_heldout, cv_train); empty otherwise.
+  std::string table;
 };
+
+// A rig run whose Newton residual (RMS, percent of body weight) reaches this is not a motion the
+// rig performed faithfully: the scenario fails rather than scoring a reconstruction of it.
+constexpr double kMaxNewtonResidualPctBw = 1.0;
+
+// A failed entry: name, method and reason, every metric NaN.
+ScenarioEvaluation failed_evaluation(const std::string& name, const std::string& method,
+                                     const std::string& reason);
+
+// Scores the poses at or after from_s (s, the truth's clock) against the truth: score_poses over
+// that part alone, so that the calibration T-pose neither flatters nor pads the scores. Throws
+// std::invalid_argument as score_poses does (also when no pose lies at or after from_s).
+Metrics score_from(const BodyModel& body, const std::vector<TruthRecord>& truth,
+                   const std::vector<PoseRecord>& poses, double from_s);
 
 // One metric column: its JSON key (dotted for nested objects), table header, and where it lives.
 struct MetricColumn {
@@ -55,9 +79,11 @@ const std::vector<MetricColumn>& metric_columns();
 // A value as the tables print it: about three significant figures, "-" for NaN.
 std::string format_metric(double value);
 
-// Means over scenarios: metrics, timing and physics residuals; frames and falls are totals.
+// Means over the scored scenarios: metrics, timing and physics residuals; frames and falls are
+// totals. scenarios counts every scenario, failed those among them that have no scores.
 struct EvaluationSummary {
   int scenarios = 0;
+  int failed = 0;
   int frames = 0;
   int fell = 0;
   double newton_residual_pct_bw = 0;
@@ -67,13 +93,28 @@ struct EvaluationSummary {
   double us_per_frame_p99 = 0;
 };
 
-// Plain means over the given scenarios (each scenario weighs the same). An empty list gives zeros.
+// Plain means over the scored scenarios (each weighs the same); failed ones are counted in
+// `failed` and left out of every mean. An empty list gives zeros; a list of failures NaN means.
 EvaluationSummary summarize(const std::vector<ScenarioEvaluation>& evaluations);
 
+// The methods of the evaluations in order of first appearance.
+std::vector<std::string> methods_in_order(const std::vector<ScenarioEvaluation>& evaluations);
+// The scores (no truth, no poses) of one method's evaluations, or of one table's.
+std::vector<ScenarioEvaluation> of_method(const std::vector<ScenarioEvaluation>& evaluations,
+                                          const std::string& method);
+std::vector<ScenarioEvaluation> of_table(const std::vector<ScenarioEvaluation>& evaluations,
+                                         const std::string& table);
+
+// "mean (12)" when none failed, else "mean (9 of 12; 3 failed)": the label of a mean row.
+std::string mean_label(const EvaluationSummary& summary);
+
 // The evaluation file: {"scenarios": [...], "summary": {...}} with the keys of docs/metrics.md plus
-// method, subject, thresholds, boards and session. The summary holds the means of summarize (its
-// physics.fell is the number of scenarios that fell, its frames the total). With more than one
-// method, "summary_by_method" holds one summary per method. Non-finite numbers are written as null.
+// method, subject, thresholds, boards, session, failure (null when scored), scored_from_s and table
+// (when set). The summary holds the means of summarize (its physics.fell is the number of
+// scenarios that fell, its frames the total, failed the number without scores). With more than
+// one method, "summary_by_method" holds one summary per method. When some scenario has a table,
+// "tables" holds per table {"scenarios": count, "summary_by_method": {...}}, in the order of
+// table_names(). Non-finite numbers are written as null.
 nlohmann::json evaluation_json(const std::vector<ScenarioEvaluation>& evaluations);
 
 // Parses an evaluation file's JSON (the scenarios; the summary is recomputed, never trusted).
@@ -97,13 +138,15 @@ std::vector<ScenarioEvaluation> merge_evaluations(
 
 // Fixed-width text table: one row per scenario, then a mean row (one per method when there are
 // several methods). Columns: scenario, method, frames, Newton residual, fell, the metric columns,
-// timing p50 and p99.
+// timing p50 and p99, status (ok, or FAILED and the reason).
 std::string metrics_table(const std::vector<ScenarioEvaluation>& evaluations);
 
 // One row of a comparison between methods: summary metrics and timing. Unknown values (e.g. a
 // peer's published figure that lacks a metric) are NaN and print as "-".
 struct CompareRow {
   std::string method;
+  int scenarios = 0;  // every scenario of the method
+  int failed = 0;     // those without scores (left out of the means)
   Metrics metrics;
   double us_per_frame_p50 = 0;
   double us_per_frame_p99 = 0;
@@ -112,11 +155,23 @@ struct CompareRow {
 // One row per method (in order of first appearance), each the mean over that method's scenarios.
 std::vector<CompareRow> compare_rows(const std::vector<ScenarioEvaluation>& evaluations);
 
-// Fixed-width text table of methods; the best value of each column (the smallest, or the smallest
-// magnitude for the drift slope) carries a '*', ties all marked.
+// Fixed-width text table of methods with each one's failed count; the best value of each column
+// (the smallest, or the smallest magnitude for the drift slope) carries a '*', ties all marked.
 std::string compare_table(const std::vector<CompareRow>& rows);
 
 // For each column of compare_table (metric columns, then p50, p99): the indices of the best rows.
+// Only rows with the fewest failures compete: a mean over fewer survivors is not comparable.
 std::vector<std::vector<std::size_t>> best_rows(const std::vector<CompareRow>& rows);
+
+// The tables of `forcecap evaluate --tables`, in order: eval (scenarios/eval, shipped models),
+// real_heldout (scenarios/real/heldout, shipped models), cv_train (two-fold cross-validation on
+// scenarios/train + scenarios/real/train).
+const std::vector<std::string>& table_names();
+// The heading of a table name ("scenarios/eval, shipped models", ...).
+std::string table_title(const std::string& table);
+
+// The three tables in one: a row per (table, method), with scenario and failed counts and the
+// metric columns; the tables are the row groups, so their numbers stand side by side.
+std::string tables_table(const std::vector<ScenarioEvaluation>& evaluations);
 
 }  // namespace forcecap::app

@@ -31,6 +31,7 @@ tr.mean td { font-weight: bold; background: #fafafa; }
 td.over { background: #f8d0d0; } td.best { background: #d4f0d4; font-weight: bold; }
 .plots { display: flex; flex-wrap: wrap; gap: 8px; }
 .plots svg { border: 1px solid #eee; }
+.tables { display: flex; flex-wrap: wrap; gap: 16px; align-items: flex-start; }
 figure { display: inline-block; margin: 6px; } figcaption { font-size: 12px; color: #444; }
 .note { color: #a33; } .physics { font-size: 13px; color: #444; }
 nav a { margin-right: 12px; font-size: 13px; }
@@ -152,7 +153,12 @@ void plots_and_stills(const ScenarioEvaluation& e, const ReportOptions& options,
 
   // stills at the worst frames
   if (options.stills > 0) {
-    const auto worst = worst_frames(series.mpjpe_cm, series.t, options.stills, options.min_still_gap_s);
+    // the worst of the scored frames (the calibration T-pose is not scored)
+    std::vector<double> scored_mpjpe = series.mpjpe_cm;
+    for (std::size_t i = 0; i < scored_mpjpe.size(); ++i) {
+      if (series.t[i] < e.scored_from_s) scored_mpjpe[i] = NAN;
+    }
+    const auto worst = worst_frames(scored_mpjpe, series.t, options.stills, options.min_still_gap_s);
     OffscreenRenderer* renderer = stills.get();
     html << "<h3>Worst frames by MPJPE</h3>\n";
     if (!renderer) {
@@ -193,6 +199,7 @@ ScenarioSection scenario_section(const ScenarioEvaluation& e, const ReportOption
   head << "<p class=\"physics\">" << xml_escape(physics);
   if (!e.physics.failure.empty()) head << " (" << xml_escape(e.physics.failure) << ")";
   head << "</p>\n";
+  if (!e.failure.empty()) head << "<p class=\"note\">FAILED: " << xml_escape(e.failure) << "</p>\n";
   out.html = head.str();
   if (e.truth.empty() || e.poses.empty()) {
     out.html += "<p class=\"note\">No truth and poses available for this scenario: metrics only.</p>\n";
@@ -275,7 +282,7 @@ std::string metrics_table_html(const std::vector<ScenarioEvaluation>& evaluation
   h << "<table class=\"metrics\">\n<tr><th>scenario</th><th>method</th><th>frames</th><th>newton %</th>"
        "<th>fell</th>";
   for (const MetricColumn& c : metric_columns()) h << "<th>" << xml_escape(c.header) << "</th>";
-  h << "<th>p50 us</th><th>p99 us</th></tr>\n";
+  h << "<th>p50 us</th><th>p99 us</th><th>status</th></tr>\n";
   for (const auto& e : evaluations) {
     h << "<tr><td class=\"name\"><a href=\"#" << anchor(e) << "\">" << xml_escape(e.name) << "</a></td>"
       << "<td class=\"name\">" << xml_escape(e.method) << "</td><td>" << e.frames << "</td>"
@@ -287,24 +294,22 @@ std::string metrics_table_html(const std::vector<ScenarioEvaluation>& evaluation
       const bool over = th != e.thresholds.end() && (c.absolute ? std::abs(v) : v) > th->second;
       h << cell(v, over ? "over" : nullptr);
     }
-    h << cell(e.us_per_frame_p50) << cell(e.us_per_frame_p99) << "</tr>\n";
+    h << cell(e.us_per_frame_p50) << cell(e.us_per_frame_p99)
+      << (e.failure.empty() ? "<td class=\"name\">ok</td>"
+                            : "<td class=\"name over\">FAILED: " + xml_escape(e.failure) + "</td>")
+      << "</tr>\n";
   }
-  // one mean row per method
-  for (const CompareRow& r : compare_rows(evaluations)) {
-    int n = 0, frames = 0, fell = 0;
-    double newton = 0;
-    for (const auto& e : evaluations) {
-      if (e.method != r.method) continue;
-      ++n;
-      frames += e.frames;
-      fell += e.physics.fell ? 1 : 0;
-      newton += e.physics.newton_residual_pct_bw;
-    }
-    h << "<tr class=\"mean\"><td class=\"name\">mean (" << n << ")</td><td class=\"name\">"
-      << xml_escape(r.method) << "</td><td>" << frames << "</td>" << cell(n ? newton / n : NAN) << "<td>"
-      << fell << "</td>";
-    for (const MetricColumn& c : metric_columns()) h << cell(r.metrics.*c.field);
-    h << cell(r.us_per_frame_p50) << cell(r.us_per_frame_p99) << "</tr>\n";
+  // one mean row per method: the mean over the scored scenarios, the failed ones counted
+  for (const std::string& method : methods_in_order(evaluations)) {
+    const EvaluationSummary s = summarize(of_method(evaluations, method));
+    h << "<tr class=\"mean\"><td class=\"name\">" << xml_escape(mean_label(s)) << "</td><td class=\"name\">"
+      << xml_escape(method) << "</td><td>" << s.frames << "</td>" << cell(s.newton_residual_pct_bw) << "<td>"
+      << s.fell << "</td>";
+    for (const MetricColumn& c : metric_columns()) h << cell(s.metrics.*c.field);
+    h << cell(s.us_per_frame_p50) << cell(s.us_per_frame_p99)
+      << (s.failed == 0 ? "<td class=\"name\">ok</td>"
+                        : "<td class=\"name over\">" + std::to_string(s.failed) + " FAILED</td>")
+      << "</tr>\n";
   }
   h << "</table>\n";
   return h.str();
@@ -313,7 +318,7 @@ std::string metrics_table_html(const std::vector<ScenarioEvaluation>& evaluation
 std::string compare_table_html(const std::vector<CompareRow>& rows) {
   const auto best = best_rows(rows);
   std::ostringstream h;
-  h << "<table class=\"compare\">\n<tr><th>method</th>";
+  h << "<table class=\"compare\">\n<tr><th>method</th><th>failed</th>";
   for (const MetricColumn& c : metric_columns()) h << "<th>" << xml_escape(c.header) << "</th>";
   h << "<th>p50 us</th><th>p99 us</th></tr>\n";
   for (std::size_t r = 0; r < rows.size(); ++r) {
@@ -321,7 +326,9 @@ std::string compare_table_html(const std::vector<CompareRow>& rows) {
     for (const MetricColumn& c : metric_columns()) values.push_back(rows[r].metrics.*c.field);
     values.push_back(rows[r].us_per_frame_p50);
     values.push_back(rows[r].us_per_frame_p99);
-    h << "<tr><td class=\"name\">" << xml_escape(rows[r].method) << "</td>";
+    h << "<tr><td class=\"name\">" << xml_escape(rows[r].method) << "</td><td"
+      << (rows[r].failed > 0 ? " class=\"over\">" : ">") << rows[r].failed << "/" << rows[r].scenarios
+      << "</td>";
     for (std::size_t c = 0; c < values.size(); ++c) {
       const bool is_best = std::find(best[c].begin(), best[c].end(), r) != best[c].end();
       h << (is_best ? "<td class=\"best\">" : "<td>") << xml_escape(format_metric(values[c]))
@@ -329,7 +336,22 @@ std::string compare_table_html(const std::vector<CompareRow>& rows) {
     }
     h << "</tr>\n";
   }
-  h << "</table>\n<p class=\"physics\">* best in its column (smallest; smallest magnitude for drift)</p>\n";
+  h << "</table>\n<p class=\"physics\">* best in its column (smallest; smallest magnitude for drift) "
+       "among the methods with the fewest failed scenarios; failed scenarios are counted, never "
+       "averaged</p>\n";
+  return h.str();
+}
+
+std::string tables_html(const std::vector<ScenarioEvaluation>& evaluations) {
+  std::ostringstream h;
+  h << "<div class=\"tables\">\n";
+  for (const std::string& table : table_names()) {
+    const std::vector<ScenarioEvaluation> in_table = of_table(evaluations, table);
+    if (in_table.empty()) continue;
+    h << "<div>\n<h3>" << xml_escape(table_title(table)) << "</h3>\n"
+      << compare_table_html(compare_rows(in_table)) << "</div>\n";
+  }
+  h << "</div>\n";
   return h.str();
 }
 
