@@ -1,14 +1,11 @@
-// forcecap evaluate: the closed loop on the rig. Simulates a suite, reconstructs every session,
-// scores it against the truth, prints a table, writes the JSON and the HTML report. Also runs the
-// side-by-side comparison of methods and the robustness sweeps.
+// forcecap evaluate: the closed loop on the rig. Simulates suites and scenario files,
+// reconstructs every session, scores it against the truth, prints a table, writes the JSON and
+// the HTML report. Also runs the side-by-side comparison of methods, the robustness sweeps and the
+// three accuracy tables (app/evaluate_tables.h). The running itself is app/evaluate_run.h's.
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <functional>
 #include <map>
-#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -17,15 +14,14 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
+#include "app/evaluate_run.h"
+#include "app/evaluate_tables.h"
 #include "app/evaluation.h"
 #include "app/plot_svg.h"
 #include "app/report.h"
 #include "recon/contract/data_paths.h"
-#include "recon/arms/kinect_alone.h"
 #include "recon/reconstruct.h"
 #include "recon/contract/session.h"
-#include "sim/metrics.h"
-#include "sim/rig.h"
 #include "sim/scenario.h"
 
 namespace forcecap::app {
@@ -34,16 +30,25 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kKinectAlone = "kinect_alone";
-
 void print_usage() {
   std::printf(
-      "usage: forcecap evaluate [SUITE_DIR] [options]\n\n"
-      "Simulates every scenario of a suite on the rig, reconstructs each session, scores it\n"
-      "against the truth (docs/metrics.md), prints a table and writes a JSON file and an HTML report.\n"
+      "usage: forcecap evaluate [SUITE_DIR|SCENARIO.yaml]... [options]\n\n"
+      "Simulates every scenario of the suites and files on the rig, reconstructs each session,\n"
+      "scores it against the truth (docs/metrics.md) over the frames after the calibration T-pose,\n"
+      "prints a table and writes a JSON file and an HTML report. A scenario that cannot be scored\n"
+      "(the simulation fails, the rig falls or slides, its Newton residual reaches 1 %% of body\n"
+      "weight, the reconstruction fails) is a FAILED row with its reason; the mean rows count the\n"
+      "failed ones and average the others; the exit code is then 1.\n"
       "With no argument: the default suite scenarios/eval, method \"paper\".\n\n"
       "options:\n"
-      "  --suite DIR        the suite (default scenarios/eval)\n"
+      "  --suite DIR        a suite (as a positional argument; default scenarios/eval)\n"
+      "  --all-frames       score every frame, the calibration T-pose too\n"
+      "  --tables           the three accuracy tables: scenarios/eval and scenarios/real/heldout with\n"
+      "                     the models (--models), and two-fold cross-validation on scenarios/train +\n"
+      "                     scenarios/real/train, each half trained as `forcecap train` trains and\n"
+      "                     scored on the other (long: every fold simulates and trains; needs the\n"
+      "                     motion-capture clips, FORCECAP_MOCAP_DIR, docs/mocap.md)\n"
+      "  --cache DIR        with --tables: keep the training sessions there and reuse them\n"
       "  --method M         reconstruction method (default paper; see below)\n"
       "  --compare          run every method side by side on the same sessions (all devices on),\n"
       "                     with the camera-only baseline kinect_alone (no boards; Fig. 7)\n"
@@ -61,15 +66,6 @@ void print_usage() {
       "methods:\n%s",
       method_help());
 }
-
-// one way of running the suite: a scenario modification before simulating, and a session
-// modification before reconstructing
-struct Variant {
-  std::string label;
-  std::function<void(Scenario&)> modify_scenario;
-  std::function<void(Session&, const Scenario& nominal)> modify_session;
-  double value = 0;  // the swept quantity, for plots
-};
 
 struct Sweep {
   std::string name;
@@ -115,18 +111,13 @@ Sweep board_offset_sweep() {
   return s;
 }
 
-const std::vector<std::string>& compare_methods() {
-  static const std::vector<std::string> methods = {
-      "paper", "nets_com", "nets_com+no_height_prior", "no_angmom", "no_cleanup", "physics_com",
-      "fusion_com", "gauss_newton", "nlopt_full",
-      "wiimote", "kinect", "kinect_alone"};
-  return methods;
-}
-
 struct Settings {
-  fs::path suite;
+  std::vector<fs::path> inputs;  // suite folders and scenario files
   std::string method = "paper";
   bool compare = false;
+  bool all_frames = false;
+  bool tables = false;
+  fs::path cache;
   std::string sweep;
   fs::path out = "out/evaluate";
   fs::path json;
@@ -147,113 +138,6 @@ bool parse_shard(const std::string& text, int* shard, int* shards) {
     return false;
   }
   return *shards >= 1 && *shard >= 1 && *shard <= *shards;
-}
-
-// one unit of work: a scenario under a variant, reconstructed by one or more methods
-struct Task {
-  fs::path file;
-  Variant variant;
-};
-
-struct TaskResult {
-  std::vector<ScenarioEvaluation> evaluations;  // one per method
-  std::string error;                            // why the task failed, when it did
-};
-
-ScenarioEvaluation score_one(const Scenario& scenario, const Session& session,
-                             const ReconstructResult& result, const BodyModel& body,
-                             const std::string& method) {
-  ScenarioEvaluation ev;
-  ev.name = scenario.name;
-  ev.method = method;
-  ev.physics = session.meta.physics;
-  ev.truth = session.truth;
-  ev.poses = result.poses;
-  ev.qpos_names = session.meta.qpos_names;
-  ev.subject = session.meta.subject;
-  ev.thresholds = scenario.thresholds;
-  ev.boards = session.meta.boards;
-  ev.metrics = score_poses(body, session.truth, result.poses);
-  ev.frames = ev.metrics.frames;
-  ev.us_per_frame_p50 = percentile(result.step_us, 50);
-  ev.us_per_frame_p99 = percentile(result.step_us, 99);
-  return ev;
-}
-
-TaskResult run_task(const Task& task, const std::vector<std::string>& methods, bool all_devices,
-                    const TrainedModels& models, const fs::path& session_dir) {
-  TaskResult out;
-  const Scenario nominal = load_scenario(task.file);
-  Scenario scenario = nominal;
-  if (task.variant.modify_scenario) task.variant.modify_scenario(scenario);
-  if (all_devices) {
-    scenario.sensors.move.enabled = true;
-    scenario.sensors.imu.enabled = true;
-    scenario.sensors.kinect.enabled = true;
-  }
-  Session session = simulate_scenario(scenario, SimulateOptions{});
-  if (session.meta.physics.fell || session.meta.physics.foot_slid) {
-    out.error = "the rig failed: " + session.meta.physics.failure;
-    return out;
-  }
-  if (task.variant.modify_session) task.variant.modify_session(session, nominal);
-  const Humanoid humanoid = make_humanoid(session.meta.subject);
-  const BodyModel body(humanoid);
-  for (const auto& method : methods) {
-    // "kinect_alone" is the camera-only baseline of the paper's Fig. 7: no boards at all
-    ReconstructResult result;
-    if (method == kKinectAlone) {
-      result = reconstruct_kinect_alone(session, humanoid);
-    } else {
-      ReconstructOptions options;
-      options.pipeline = parse_method(method);
-      result = reconstruct_session(session, models, options);
-    }
-    std::string label = method;
-    if (!task.variant.label.empty()) label = method == "paper" ? task.variant.label : task.variant.label + "+" + method;
-    out.evaluations.push_back(score_one(scenario, session, result, body, label));
-    if (method == methods.front() && !session_dir.empty()) {
-      // the session with the first method's poses, for inspection and for merged reports
-      Session written = session;
-      written.poses = result.poses;
-      const fs::path dir = session_dir / (task.variant.label.empty() ? scenario.name
-                                                                     : task.variant.label + "_" + scenario.name);
-      write_session(dir, written);
-      out.evaluations.back().session = dir;
-    }
-  }
-  return out;
-}
-
-// runs the tasks on `jobs` threads; progress on stderr, a line per finished task
-std::vector<TaskResult> run_tasks(const std::vector<Task>& tasks, const std::vector<std::string>& methods,
-                                  bool all_devices, const TrainedModels& models,
-                                  const fs::path& session_dir, int jobs) {
-  std::vector<TaskResult> results(tasks.size());
-  std::atomic<size_t> next{0};
-  std::atomic<int> done{0};
-  std::mutex print;
-  const auto start = std::chrono::steady_clock::now();
-  auto worker = [&]() {
-    for (size_t i = next++; i < tasks.size(); i = next++) {
-      try {
-        results[i] = run_task(tasks[i], methods, all_devices, models, session_dir);
-      } catch (const std::exception& e) {
-        results[i].error = e.what();
-      }
-      const int n = ++done;
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::lock_guard<std::mutex> lock(print);
-      std::fprintf(stderr, "[%d/%zu] %-40s %s  (%.0f s)\n", n, tasks.size(),
-                   (tasks[i].variant.label.empty() ? tasks[i].file.stem().string()
-                                                   : tasks[i].variant.label + " " + tasks[i].file.stem().string()).c_str(),
-                   results[i].error.empty() ? "done" : ("FAILED: " + results[i].error).c_str(), wall);
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int j = 0; j < std::max(1, jobs); ++j) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
-  return results;
 }
 
 // html table and svg plot of a sweep: summary metrics per variant
@@ -282,15 +166,23 @@ std::string sweep_section(const Sweep& sweep, const std::vector<ScenarioEvaluati
   return compare_table_html(rows) + plot_svg(series, plot);
 }
 
-// the options, positional suite and defaults; a return code when the command line is wrong
+// the options, positional suites and files, and defaults; a return code when the command line is
+// wrong
 std::optional<int> parse_settings(const std::vector<std::string>& args, Settings* out) {
   Settings& s = *out;
   std::vector<std::string> positional;
   if (const auto code = parse_cli(
           "evaluate", args,
-          {{{"--suite"}, "a directory", store_to(&s.suite)},
+          {{{"--suite"}, "a directory",
+            [&](const std::string& v) {
+              s.inputs.emplace_back(v);
+              return std::string();
+            }},
            {{"--method"}, "a method string", store_to(&s.method)},
            {{"--compare"}, "", set_flag(&s.compare)},
+           {{"--all-frames"}, "", set_flag(&s.all_frames)},
+           {{"--tables"}, "", set_flag(&s.tables)},
+           {{"--cache"}, "a directory", store_to(&s.cache)},
            {{"--sweep"}, "a sweep name", store_to(&s.sweep)},
            {{"--json"}, "a file", store_to(&s.json)},
            {{"--report"}, "a directory", store_to(&s.report)},
@@ -308,12 +200,14 @@ std::optional<int> parse_settings(const std::vector<std::string>& args, Settings
           print_usage, &positional)) {
     return *code;
   }
-  if (positional.size() > 1) return usage_error("evaluate", "one suite only, got '" + positional[1] + "' too");
-  if (!positional.empty()) {
-    if (!s.suite.empty()) return usage_error("evaluate", "one suite only, got '" + positional[0] + "' too");
-    s.suite = positional[0];
+  for (const std::string& p : positional) s.inputs.emplace_back(p);
+  if (s.tables) {
+    if (!s.inputs.empty()) return usage_error("evaluate", "--tables runs its own suites; give no suite or file");
+    if (!s.sweep.empty() || s.shards > 1) return usage_error("evaluate", "--tables takes neither --sweep nor --shard");
+  } else if (!s.cache.empty()) {
+    return usage_error("evaluate", "--cache is for the training sessions of --tables");
   }
-  if (s.suite.empty()) s.suite = data_dir() / "scenarios" / "eval";
+  if (s.inputs.empty() && !s.tables) s.inputs.push_back(data_dir() / "scenarios" / "eval");
   if (s.models.empty()) s.models = model_path("trained");
   if (s.json.empty()) s.json = s.out / "evaluation.json";
   if (s.report.empty()) s.report = s.out / "report";
@@ -347,20 +241,27 @@ void plan_tasks(const std::vector<fs::path>& files, const std::vector<Sweep>& sw
   }
 }
 
+// What a run produced: the first method's evaluations, every method's, each sweep's, and the
+// three accuracy tables' (--tables).
+struct Results {
+  std::vector<ScenarioEvaluation> base, compared, tables;
+  std::vector<std::vector<ScenarioEvaluation>> swept;
+};
+
 // The tables on stdout, evaluation.json and the HTML report.
-void write_results(const Settings& s, const std::vector<Sweep>& sweeps,
-                   const std::vector<ScenarioEvaluation>& base,
-                   const std::vector<ScenarioEvaluation>& compared,
-                   const std::vector<std::vector<ScenarioEvaluation>>& swept) {
-  std::printf("%s", metrics_table(base).c_str());
+void write_results(const Settings& s, const std::vector<Sweep>& sweeps, const Results& r) {
+  std::printf("%s", metrics_table(r.base).c_str());
   ReportOptions report;
-  if (s.compare) {
-    const auto rows = compare_rows(compared);
+  if (s.tables) {
+    std::printf("\nthe three accuracy tables (docs/metrics.md):\n%s", tables_table(r.tables).c_str());
+    report.extra_sections.push_back({"The three accuracy tables", tables_html(r.tables)});
+  } else if (s.compare) {
+    const auto rows = compare_rows(r.compared);
     std::printf("\nmethods side by side (best marked *):\n%s", compare_table(rows).c_str());
     report.extra_sections.push_back({"Methods side by side", compare_table_html(rows)});
     // the paper's Fig. 7: the camera alone against the camera with the boards, per scenario
     std::vector<ScenarioEvaluation> camera;
-    for (const auto& ev : compared) {
+    for (const auto& ev : r.compared) {
       if (ev.method == "kinect" || ev.method == kKinectAlone) camera.push_back(ev);
     }
     std::printf("\nKinect with boards (kinect) vs Kinect alone (kinect_alone), per scenario:\n%s",
@@ -368,77 +269,110 @@ void write_results(const Settings& s, const std::vector<Sweep>& sweeps,
     report.extra_sections.push_back({"Kinect alone vs Kinect with boards (Fig. 7)", metrics_table_html(camera)});
   }
   for (size_t w = 0; w < sweeps.size(); ++w) {
-    std::printf("\nsweep %s:\n%s", sweeps[w].name.c_str(), compare_table(compare_rows(swept[w])).c_str());
-    report.extra_sections.push_back({"Sweep: " + sweeps[w].name, sweep_section(sweeps[w], swept[w])});
+    std::printf("\nsweep %s:\n%s", sweeps[w].name.c_str(), compare_table(compare_rows(r.swept[w])).c_str());
+    report.extra_sections.push_back({"Sweep: " + sweeps[w].name, sweep_section(sweeps[w], r.swept[w])});
   }
-  std::vector<ScenarioEvaluation> all = s.compare ? compared : base;
-  for (const auto& sw : swept) all.insert(all.end(), sw.begin(), sw.end());
+  std::vector<ScenarioEvaluation> all = s.tables ? r.tables : s.compare ? r.compared : r.base;
+  for (const auto& sw : r.swept) all.insert(all.end(), sw.begin(), sw.end());
   write_evaluation_json(s.json, all);
   std::printf("\nscores: %s\n", s.json.string().c_str());
   if (s.write_html) {
-    const ReportResult written = write_report(s.report, base, report);
+    const ReportResult written = write_report(s.report, r.base, report);
     for (const auto& w : written.warnings) std::fprintf(stderr, "report: %s\n", w.c_str());
     std::printf("report: %s\n", written.index.string().c_str());
   }
+}
+
+// the files of the arguments, parsed, with unique names and their clips there; a return code
+// when they are not
+std::optional<int> checked_files(const Settings& s, std::vector<fs::path>* files) {
+  try {
+    *files = scenario_files(s.inputs);
+  } catch (const std::invalid_argument& e) {
+    return usage_error("evaluate", e.what());
+  }
+  // every scenario must parse, and every clip be there, before anything runs
+  std::vector<Scenario> scenarios;
+  std::map<std::string, fs::path> names;
+  for (const auto& f : *files) {
+    scenarios.push_back(load_scenario(f));
+    const auto [it, fresh] = names.emplace(scenarios.back().name, f);
+    if (!fresh) {
+      return usage_error("evaluate", f.string() + ": scenario name " + it->first + " is also the name in " +
+                                         it->second.string());
+    }
+  }
+  check_clips(scenarios);
+  return std::nullopt;
+}
+
+int failures_in(const Results& r) {
+  int n = 0;
+  for (const auto* list : {&r.compared, &r.tables}) {
+    for (const auto& ev : *list) n += ev.failure.empty() ? 0 : 1;
+  }
+  for (const auto& sw : r.swept) {
+    for (const auto& ev : sw) n += ev.failure.empty() ? 0 : 1;
+  }
+  return n;
 }
 
 int run_evaluate(const std::vector<std::string>& args) {
   Settings s;
   if (const auto code = parse_settings(args, &s)) return *code;
   if (s.method != kKinectAlone) parse_method(s.method);  // reject a bad method before any work
-
-  std::vector<fs::path> files = list_suite(s.suite);
-  if (files.empty()) return usage_error("evaluate", "no *.yaml scenarios in " + s.suite.string());
-  // every scenario must parse before anything runs
-  for (const auto& f : files) load_scenario(f);
-  const TrainedModels models = load_trained_models(s.models);
-
   const std::vector<Sweep> sweeps = chosen_sweeps(s.sweep);
   if (!s.sweep.empty() && sweeps.empty()) {
     return usage_error("evaluate", "unknown sweep '" + s.sweep + "' (noise, subjects, board_offset, all)");
   }
-  std::vector<Task> tasks;
-  std::vector<int> task_sweep;
-  plan_tasks(files, sweeps, s, &tasks, &task_sweep);
-  if (tasks.empty()) return usage_error("evaluate", "shard " + std::to_string(s.shard) + "/" +
-                                                        std::to_string(s.shards) + " holds no scenario");
-  std::vector<std::string> methods = {s.method};
+  RunSettings run;
   if (s.compare) {
-    methods = compare_methods();
-    if (s.method != "paper") methods.insert(methods.begin(), s.method);
+    run.methods = compare_methods();
+    if (s.method != "paper") run.methods.insert(run.methods.begin(), s.method);
+  } else {
+    run.methods = {s.method};
   }
-  std::fprintf(stderr, "evaluate: %zu scenario runs from %s, %zu method(s), %d job(s)\n", tasks.size(),
-               s.suite.string().c_str(), methods.size(), s.jobs);
+  run.all_devices = s.compare;
+  run.score_all_frames = s.all_frames;
+  run.jobs = s.jobs;
+  Results r;
   fs::create_directories(s.out);
-  const std::vector<TaskResult> results =
-      run_tasks(tasks, methods, s.compare, models, s.out / "sessions", s.jobs);
-
-  std::vector<ScenarioEvaluation> base, compared;
-  std::vector<std::vector<ScenarioEvaluation>> swept(sweeps.size());
-  int failures = 0;
-  for (size_t i = 0; i < results.size(); ++i) {
-    if (!results[i].error.empty()) {
-      ++failures;
-      continue;
+  if (s.tables) {
+    TablesSettings tables{run, s.models, s.out, s.cache};
+    r.tables = run_accuracy_tables(tables);
+    for (const auto& ev : r.tables) {
+      if (ev.method == run.methods.front()) r.base.push_back(ev);
     }
-    for (const auto& ev : results[i].evaluations) {
-      if (task_sweep[i] >= 0) {
-        swept[task_sweep[i]].push_back(ev);
-      } else if (ev.method == methods.front()) {
-        base.push_back(ev);
-        compared.push_back(ev);
-      } else {
-        compared.push_back(ev);
+    r.compared = r.tables;
+  } else {
+    std::vector<fs::path> files;
+    if (const auto code = checked_files(s, &files)) return *code;
+    const TrainedModels models = load_trained_models(s.models);
+    std::vector<Task> tasks;
+    std::vector<int> task_sweep;
+    plan_tasks(files, sweeps, s, &tasks, &task_sweep);
+    if (tasks.empty()) return usage_error("evaluate", "shard " + std::to_string(s.shard) + "/" +
+                                                          std::to_string(s.shards) + " holds no scenario");
+    std::fprintf(stderr, "evaluate: %zu scenario runs from %zu argument(s), %zu method(s), %d job(s)\n",
+                 tasks.size(), s.inputs.size(), run.methods.size(), s.jobs);
+    run.models = &models;
+    run.session_dir = s.out / "sessions";
+    const std::vector<std::vector<ScenarioEvaluation>> results = run_tasks(tasks, run);
+    r.swept.resize(sweeps.size());
+    for (size_t i = 0; i < results.size(); ++i) {
+      for (const auto& ev : results[i]) {
+        if (task_sweep[i] >= 0) {
+          r.swept[task_sweep[i]].push_back(ev);
+          continue;
+        }
+        if (ev.method == run.methods.front()) r.base.push_back(ev);
+        r.compared.push_back(ev);
       }
     }
   }
-  if (base.empty()) {
-    std::fprintf(stderr, "evaluate: every scenario failed\n");
-    return 1;
-  }
-  write_results(s, sweeps, base, compared, swept);
-  if (failures > 0) {
-    std::fprintf(stderr, "evaluate: %d scenario run(s) failed (see above)\n", failures);
+  write_results(s, sweeps, r);
+  if (const int failures = failures_in(r); failures > 0) {
+    std::fprintf(stderr, "evaluate: %d scenario run(s) failed (FAILED rows above)\n", failures);
     return 1;
   }
   return 0;

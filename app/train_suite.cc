@@ -1,0 +1,156 @@
+#include "app/train_suite.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+
+#include <unistd.h>
+
+#include "recon/contract/data_paths.h"
+#include "recon/learn/training.h"
+#include "sim/rig.h"
+#include "sim/scenario.h"
+
+namespace forcecap::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// none when the simulation fell or a foot slid (its truth is not a motion to learn from)
+std::optional<Session> usable(Session session, const Scenario& scenario, std::mutex& print) {
+  const PhysicsChecks& c = session.meta.physics;
+  if (!c.fell && !c.foot_slid) return session;
+  std::lock_guard<std::mutex> lock(print);
+  std::fprintf(stderr, "forcecap train: %s: skipped, the simulation failed (%s)\n", scenario.file.c_str(),
+               c.failure.c_str());
+  return std::nullopt;
+}
+
+// one scenario's session: from the cache when it holds this scenario and seed, else simulated
+std::optional<Session> session_of(const Scenario& scenario, const fs::path& cache, const std::string& head,
+                                  bool live_progress, std::mutex& print) {
+  const fs::path dir = cache.empty() ? fs::path() : cache / scenario.name;
+  if (!cache.empty() && fs::exists(dir / "session.json")) {
+    Session cached = read_session(dir);
+    if (cached.meta.scenario == scenario.name && cached.meta.seed == scenario.seed && !cached.imu.empty()) {
+      {
+        std::lock_guard<std::mutex> lock(print);
+        std::fprintf(stderr, "%s %-28s cached\n", head.c_str(), scenario.name.c_str());
+      }
+      return usable(std::move(cached), scenario, print);
+    }
+  }
+  const auto start = std::chrono::steady_clock::now();
+  SimulateOptions options;
+  // the running percentage on a terminal with one job only: a pipe, a log or several jobs get
+  // one line per scenario
+  if (live_progress) {
+    options.progress = [&](double done) {
+      std::fprintf(stderr, "\r%s %-28s %5.1f %%", head.c_str(), scenario.name.c_str(), 100 * done);
+      std::fflush(stderr);
+    };
+  }
+  Session session;
+  try {
+    session = simulate_scenario(scenario, options);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(scenario.file.string() + ": the simulation failed: " + e.what());
+  }
+  {
+    std::lock_guard<std::mutex> lock(print);
+    if (live_progress) std::fprintf(stderr, "\r");
+    std::fprintf(stderr, "%s %-28s simulated in %.0f s\n", head.c_str(), scenario.name.c_str(),
+                 seconds_since(start));
+  }
+  if (!cache.empty()) write_session(dir, session);
+  return usable(std::move(session), scenario, print);
+}
+
+}  // namespace
+
+std::vector<fs::path> default_training_suites() {
+  return {data_dir() / "scenarios" / "train", data_dir() / "scenarios" / "real" / "train"};
+}
+
+std::vector<Session> training_sessions(const std::vector<fs::path>& files, const fs::path& cache, int jobs,
+                                       const std::string& progress_label) {
+  std::vector<std::optional<Session>> found(files.size());
+  std::vector<std::string> errors(files.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex print;
+  const int threads_n = std::max(1, std::min<int>(jobs, static_cast<int>(files.size())));
+  const bool live = threads_n == 1 && isatty(fileno(stderr)) != 0;
+  auto worker = [&]() {
+    for (std::size_t i = next++; i < files.size(); i = next++) {
+      try {
+        // the scenario as written, observed by the Wiimote IMUs too (its own noise settings)
+        Scenario scenario = load_scenario(files[i]);
+        scenario.sensors.imu.enabled = true;
+        const std::string head = (progress_label.empty() ? "" : progress_label + " ") + "[" +
+                                 std::to_string(i + 1) + "/" + std::to_string(files.size()) + "]";
+        found[i] = session_of(scenario, cache, head, live, print);
+      } catch (const ScenarioError& e) {
+        errors[i] = e.file() + ":" + std::to_string(e.line()) + ": " + e.reason();
+      } catch (const SessionError& e) {
+        errors[i] = e.file() + ":" + std::to_string(e.line()) + ": " + e.reason();
+      } catch (const std::exception& e) {
+        errors[i] = e.what();
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int j = 0; j < threads_n; ++j) threads.emplace_back(worker);
+  for (auto& t : threads) t.join();
+  std::vector<Session> sessions;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    if (!errors[i].empty()) throw std::runtime_error(errors[i]);
+    if (found[i]) sessions.push_back(std::move(*found[i]));
+  }
+  return sessions;
+}
+
+void train_and_write(const std::vector<Session>& sessions, const fs::path& out_dir,
+                     const std::function<void(const std::string&)>& log) {
+  if (sessions.empty()) throw std::runtime_error("no usable training session");
+  const TrainingOptions options;
+  const TrainingSet set = build_training_set(sessions, options);
+  const TrainedSet trained = train_models(set, options, log);
+  write_trained_models(trained, out_dir);
+}
+
+std::string cross_validation_group(const fs::path& file) {
+  const std::string stem = file.stem().string();
+  const auto underscore = stem.find_last_of('_');
+  if (underscore == std::string::npos || underscore + 1 == stem.size()) return stem;
+  const bool take = std::all_of(stem.begin() + static_cast<long>(underscore) + 1, stem.end(),
+                                [](char c) { return c >= '0' && c <= '9'; });
+  return take ? stem.substr(0, underscore) : stem;
+}
+
+std::array<std::vector<fs::path>, 2> cross_validation_halves(const std::vector<std::vector<fs::path>>& suites) {
+  std::array<std::vector<fs::path>, 2> halves;
+  for (const auto& suite : suites) {
+    std::map<std::string, std::vector<fs::path>> groups;  // sorted by name
+    for (const fs::path& f : suite) groups[cross_validation_group(f)].push_back(f);
+    std::size_t g = 0;
+    for (auto& [name, files] : groups) {
+      std::sort(files.begin(), files.end());
+      auto& half = halves[g++ % 2];
+      half.insert(half.end(), files.begin(), files.end());
+    }
+  }
+  return halves;
+}
+
+}  // namespace forcecap::app

@@ -1,0 +1,76 @@
+// The cross-validation halves of `forcecap evaluate --tables`: disjoint, covering the training
+// suites, no action-and-style group in both, every action and style in each.
+#include "app/train_suite.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "recon/contract/data_paths.h"
+#include "sim/scenario.h"
+
+namespace forcecap::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(CrossValidation, GroupsDropTheTakeOnly) {
+  EXPECT_EQ(cross_validation_group("a/real_wave-left-hand_active_002.yaml"), "real_wave-left-hand_active");
+  EXPECT_EQ(cross_validation_group("train_squat_m182.yaml"), "train_squat_m182");
+  EXPECT_EQ(cross_validation_group("train_quiet_sway.yaml"), "train_quiet_sway");
+  EXPECT_EQ(cross_validation_group("x_.yaml"), "x_");
+}
+
+TEST(CrossValidation, HalvesAreDisjointCoverTrainAndSplitGroups) {
+  std::vector<std::vector<fs::path>> suites;
+  std::set<fs::path> all;
+  for (const fs::path& dir : default_training_suites()) {
+    suites.push_back(list_suite(dir));
+    ASSERT_FALSE(suites.back().empty()) << dir;
+    all.insert(suites.back().begin(), suites.back().end());
+  }
+  const auto halves = cross_validation_halves(suites);
+  const std::set<fs::path> a(halves[0].begin(), halves[0].end()), b(halves[1].begin(), halves[1].end());
+  EXPECT_EQ(a.size(), halves[0].size()) << "no file twice";
+  EXPECT_EQ(b.size(), halves[1].size());
+  for (const fs::path& f : a) EXPECT_EQ(b.count(f), 0u) << f << " in both halves";
+  std::set<fs::path> both = a;
+  both.insert(b.begin(), b.end());
+  EXPECT_EQ(both, all) << "the halves cover train";
+  // no group (one clip's action and style, all takes) in both halves
+  std::set<std::string> groups_a;
+  for (const fs::path& f : a) groups_a.insert(cross_validation_group(f));
+  for (const fs::path& f : b) EXPECT_EQ(groups_a.count(cross_validation_group(f)), 0u) << f;
+  // each suite halved: sizes within one group (3 takes) of each other, sim and real alike
+  for (const auto& suite : suites) {
+    const std::set<fs::path> in(suite.begin(), suite.end());
+    long na = 0, nb = 0;
+    for (const fs::path& f : a) na += in.count(f);
+    for (const fs::path& f : b) nb += in.count(f);
+    EXPECT_LE(std::abs(na - nb), 3) << suite.front().parent_path();
+    EXPECT_GT(na, 0);
+    EXPECT_GT(nb, 0);
+  }
+  // the real half: every action and every style of train in each half
+  for (const auto* half : {&a, &b}) {
+    std::set<std::string> actions, styles;
+    for (const fs::path& f : *half) {
+      const std::string g = cross_validation_group(f);
+      if (g.rfind("real_", 0) != 0) continue;
+      const auto cut = g.find_last_of('_');
+      actions.insert(g.substr(5, cut - 5));
+      styles.insert(g.substr(cut + 1));
+    }
+    EXPECT_EQ(actions.size(), 4u);
+    EXPECT_EQ(styles.size(), 5u);
+  }
+  // deterministic
+  EXPECT_EQ(cross_validation_halves(suites), halves);
+}
+
+}  // namespace
+}  // namespace forcecap::app
