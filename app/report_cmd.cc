@@ -1,4 +1,5 @@
 // forcecap report: merge the evaluation files of shards into one table and one HTML report.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -80,8 +81,14 @@ int run_report(const std::vector<std::string>& args) {
   attach_sessions(merged);
 
   std::printf("%s", metrics_table(merged).c_str());
+  const bool tables = std::any_of(merged.begin(), merged.end(), [](const auto& e) { return !e.table.empty(); });
+  if (tables) {
+    // the three accuracy tables of `forcecap evaluate --tables`, kept apart
+    std::printf("\n%s", tables_table(merged).c_str());
+    options.extra_sections.emplace_back("The three accuracy tables", tables_html(merged));
+  }
   const std::vector<CompareRow> rows = compare_rows(merged);
-  if (rows.size() > 1) {
+  if (rows.size() > 1 && !tables) {
     std::printf("\n%s", compare_table(rows).c_str());
     options.extra_sections.emplace_back("Methods compared", compare_table_html(rows));
   }
