@@ -2,6 +2,7 @@
 // work, and the real suites split by action and by style.
 #include "app/evaluate_run.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -109,6 +110,30 @@ TEST(CheckClips, AMissingMocapFolderNamesTheSetting) {
       EXPECT_NE(std::string(e.what()).find("FORCECAP_MOCAP_DIR"), std::string::npos) << e.what();
     }
   }
+}
+
+TEST(RunTask, ASimulationThatFailsIsAFailedRowPerMethod) {
+  const fs::path dir = scratch("run_task");
+  touch(dir / "broken.yaml",
+        "name: broken\nsubject: {height: 1.7, mass: 70, sex: male}\ncalibration: 2\nmotion:\n"
+        "  - {type: bvh, file: no_such_clip.bvh, map: no_such.map, duration: 2}\n");
+  const TrainedModels models;
+  RunSettings settings;
+  settings.methods = {"paper", "gauss_newton"};
+  settings.models = &models;
+  settings.table = "eval";
+  const auto results = run_tasks({{dir / "broken.yaml", Variant{}}}, settings);
+  ASSERT_EQ(results.size(), 1u);
+  ASSERT_EQ(results[0].size(), 2u) << "one row per method, none dropped";
+  for (const ScenarioEvaluation& e : results[0]) {
+    EXPECT_EQ(e.name, "broken");
+    EXPECT_EQ(e.table, "eval");
+    EXPECT_NE(e.failure.find("the simulation failed"), std::string::npos) << e.failure;
+    EXPECT_NE(e.failure.find("no_such"), std::string::npos) << e.failure;
+    EXPECT_TRUE(std::isnan(e.metrics.mpjpe_cm));
+  }
+  EXPECT_EQ(results[0][1].method, "gauss_newton");
+  EXPECT_EQ(summarize(results[0]).failed, 2);
 }
 
 // the action and style of a real scenario's clip, from its bvh segment
