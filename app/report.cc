@@ -344,6 +344,22 @@ std::string compare_table_html(const std::vector<CompareRow>& rows) {
 
 std::string tables_html(const std::vector<ScenarioEvaluation>& evaluations) {
   std::ostringstream h;
+  // one table with a row group per accuracy table: the three sets of numbers in the same columns
+  h << "<table class=\"compare\">\n<tr><th>table</th><th>method</th><th>scenarios</th><th>failed</th>";
+  for (const MetricColumn& c : metric_columns()) h << "<th>" << xml_escape(c.header) << "</th>";
+  h << "</tr>\n";
+  for (const std::string& table : table_names()) {
+    const std::vector<ScenarioEvaluation> in_table = of_table(evaluations, table);
+    for (const CompareRow& r : compare_rows(in_table)) {
+      h << "<tr><td class=\"name\">" << xml_escape(table_title(table)) << "</td><td class=\"name\">"
+        << xml_escape(r.method) << "</td><td>" << r.scenarios << "</td><td"
+        << (r.failed > 0 ? " class=\"over\">" : ">") << r.failed << "</td>";
+      for (const MetricColumn& c : metric_columns()) h << cell(r.metrics.*c.field);
+      h << "</tr>\n";
+    }
+  }
+  h << "</table>\n<p class=\"physics\">Means over the scored scenarios of each table; failed ones "
+       "counted, never averaged. Each table's methods, best marked:</p>\n";
   h << "<div class=\"tables\">\n";
   for (const std::string& table : table_names()) {
     const std::vector<ScenarioEvaluation> in_table = of_table(evaluations, table);

@@ -69,8 +69,9 @@ std::vector<std::size_t> worst_frames(const std::vector<double>& error, const st
 std::string metrics_table_html(const std::vector<ScenarioEvaluation>& evaluations);
 // HTML table of compare_table's rows; the best value per column gets class "best" and a '*'.
 std::string compare_table_html(const std::vector<CompareRow>& rows);
-// The three accuracy tables of `forcecap evaluate --tables` side by side: per table (table_names(),
-// those present) compare_table_html of its scenarios under that table's title.
+// The three accuracy tables of `forcecap evaluate --tables` side by side: one table with a row
+// group per accuracy table (table_names(), those present; a row per method), then per table
+// compare_table_html of its scenarios under that table's title.
 std::string tables_html(const std::vector<ScenarioEvaluation>& evaluations);
 
 // Standard base64 (RFC 4648, with padding).

@@ -1,6 +1,7 @@
 // The evaluation's honesty: only the frames after calibration are scored, a failed scenario is
 // counted and never averaged, and the three accuracy tables keep their tables apart.
 #include "app/evaluation.h"
+#include "app/report.h"
 
 #include <cmath>
 #include <string>
@@ -171,6 +172,11 @@ TEST(EvaluationTables, ThreeTablesKeepTheirScenariosApart) {
               1e-12);
   EXPECT_EQ(j["scenarios"][2]["table"].get<std::string>(), "real_heldout");
   EXPECT_EQ(evaluations_from_json(j, "x.json")[2].table, "real_heldout");
+  // the HTML: one row group per table (its title in the combined table and over its own table)
+  const std::string html = tables_html(e);
+  for (const std::string& table : table_names()) EXPECT_EQ(count(html, table_title(table)), 2u) << table;
+  EXPECT_EQ(count(html, "<td class=\"over\">1</td>"), 1u) << "real_heldout's one failure, flagged";
+  EXPECT_EQ(count(html, "<td class=\"over\">1/2</td>"), 1u) << "and in its own table";
   // without tables there is no "tables" key
   EXPECT_FALSE(evaluation_json({scored("x", "paper", 1.0)}).contains("tables"));
 }
