@@ -350,9 +350,15 @@ std::string tables_html(const std::vector<ScenarioEvaluation>& evaluations) {
   h << "</tr>\n";
   for (const std::string& table : table_names()) {
     const std::vector<ScenarioEvaluation> in_table = of_table(evaluations, table);
-    for (const CompareRow& r : compare_rows(in_table)) {
-      h << "<tr><td class=\"name\">" << xml_escape(table_title(table)) << "</td><td class=\"name\">"
-        << xml_escape(r.method) << "</td><td>" << r.scenarios << "</td><td"
+    const std::vector<CompareRow> rows = compare_rows(in_table);
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const CompareRow& r = rows[i];
+      h << "<tr>";
+      // the table's title once, over its whole row group
+      if (i == 0) {
+        h << "<td class=\"name\" rowspan=\"" << rows.size() << "\">" << xml_escape(table_title(table)) << "</td>";
+      }
+      h << "<td class=\"name\">" << xml_escape(r.method) << "</td><td>" << r.scenarios << "</td><td"
         << (r.failed > 0 ? " class=\"over\">" : ">") << r.failed << "</td>";
       for (const MetricColumn& c : metric_columns()) h << cell(r.metrics.*c.field);
       h << "</tr>\n";
