@@ -385,18 +385,40 @@ double metres_per_unit(BvhUnits units) {
       return 1.0;
     case BvhUnits::kCentimetres:
       return 0.01;
+    case BvhUnits::kMillimetres:
+      return 0.001;
     case BvhUnits::kInches:
       return 0.0254;
   }
   return 1.0;
 }
 
+const char* units_name(BvhUnits units) {
+  switch (units) {
+    case BvhUnits::kMetres:
+      return "m";
+    case BvhUnits::kCentimetres:
+      return "cm";
+    case BvhUnits::kMillimetres:
+      return "mm";
+    case BvhUnits::kInches:
+      return "in";
+  }
+  return "m";
+}
+
 BvhUnits detect_units(double rest_height, const std::string& file) {
   if (rest_height >= 0.5 && rest_height < 3.0) return BvhUnits::kMetres;
   if (rest_height >= 3.0 && rest_height < 100.0) return BvhUnits::kInches;
   if (rest_height >= 100.0 && rest_height <= 300.0) return BvhUnits::kCentimetres;
+  if (rest_height >= 500.0 && rest_height <= 3000.0) return BvhUnits::kMillimetres;
   throw BvhError(file, 0, "cannot tell the units of a skeleton " + std::to_string(rest_height) +
-                              " units tall; give 'units:' in the joint map");
+                              " units tall at its reference pose; give 'units:' in the joint "
+                              "map, or a 'reference:' pose in which the actor stands");
+}
+
+std::string BvhReference::describe() const {
+  return rest ? std::string("rest") : "frame " + std::to_string(frame);
 }
 
 const std::vector<std::string>& humanoid_joint_groups() {
@@ -432,7 +454,19 @@ JointMap parse_joint_map(const std::string& text, const std::string& file) {
     const auto fail = [&](const std::string& reason) { throw BvhError(file, n, reason); };
 
     // options "key: value", else "humanoid_joint bvh_joint"
-    if (!tokens.empty() && tokens[0].back() == ':') {
+    if (!tokens.empty() && tokens[0] == "reference:") {
+      long long frame = 0;
+      if (tokens.size() == 2 && tokens[1] == "rest") {
+        map.reference.rest = true;
+      } else if (tokens.size() == 3 && tokens[1] == "frame" && parse_int(tokens[2], &frame) &&
+                 frame >= 0 && frame <= std::numeric_limits<int>::max()) {
+        map.reference.rest = false;
+        map.reference.frame = static_cast<int>(frame);
+      } else {
+        fail("expected 'reference: frame N' (N >= 0) or 'reference: rest'");
+      }
+      map.reference.line = n;
+    } else if (!tokens.empty() && tokens[0].back() == ':') {
       if (tokens.size() != 2) fail("expected 'key: value'");
       const std::string_view key = tokens[0];
       const std::string_view value = tokens[1];
@@ -458,18 +492,22 @@ JointMap parse_joint_map(const std::string& text, const std::string& file) {
         if (it == kDirs.end()) fail("forward must be x, -x, y, -y, z or -z");
         map.forward = it->second;
         forward_line = n;
+        map.forward_line = n;
       } else if (key == "units:") {
         if (value == "m") {
           map.units = BvhUnits::kMetres;
         } else if (value == "cm") {
           map.units = BvhUnits::kCentimetres;
+        } else if (value == "mm") {
+          map.units = BvhUnits::kMillimetres;
         } else if (value == "in") {
           map.units = BvhUnits::kInches;
         } else if (value == "auto") {
           map.units.reset();
         } else {
-          fail("units must be m, cm, in or auto, found '" + show(value) + "'");
+          fail("units must be m, cm, mm, in or auto, found '" + show(value) + "'");
         }
+        map.units_line = n;
       } else {
         fail("unknown option '" + show(key) + "'");
       }

@@ -1,5 +1,6 @@
 // Retargeting a BVH clip to the humanoid: each mapped humanoid segment follows its BVH bone's
-// direction, hinge by hinge, from the achieved parent rotation (method: docs/bvh.md).
+// global direction, its twist about the bone from the BVH joint's global rotation relative to a
+// reference pose, hinge by hinge from the achieved parent rotation (method: docs/bvh.md).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -12,10 +13,14 @@
 
 #include "recon/body/mjcf.h"
 #include "sim/bvh.h"
+#include "sim/bvh_rig.h"
 
 namespace forcecap {
 
 namespace {
+
+using bvh_detail::kMinBoneM;
+constexpr double kPi = 3.14159265358979323846;
 
 struct ModelDeleter {
   void operator()(mjModel* m) const { mj_deleteModel(m); }
@@ -34,21 +39,142 @@ std::unique_ptr<mjModel, ModelDeleter> load_humanoid(const Humanoid& humanoid) {
 
 // one body of the humanoid and how it is driven
 struct RigBody {
-  int parent = -1;            // index in the rig (parents first), -1 for the pelvis
+  int parent = -1;            // index in the rig (parents first), -1 for the world
   bool root = false;
   std::vector<int> hinges;    // model joint ids, in the body's order
   std::vector<Eigen::Vector3d> axes;  // their world axes at qpos zero
-  Eigen::Vector3d rest_dir = Eigen::Vector3d::UnitZ();  // the segment direction at qpos zero
+  std::string group;          // the joint group, "" when welded
   int bvh = -1;               // the driving BVH joint, -1 when unmapped
-  Eigen::Matrix3d align = Eigen::Matrix3d::Identity();  // humanoid rest -> BVH rest
+  int bone_from = -1;         // the BVH bone whose direction the segment follows
+  int bone_to = -1;
+  int end_body = -1;          // the humanoid segment's far end: a child body or a site
+  int end_site = -1;
+  Eigen::Vector3d rest_dir = Eigen::Vector3d::UnitZ();  // the segment direction at qpos zero
+  bool virtual_end = false;   // the segment is rest_dir in the body frame, not to its end
+  // a limb whose child turns about one hinge (upper arm, thigh): that child, the sign of its
+  // hinge's bending, and for a leg the foot below it with the sign that relates the foot's
+  // direction to the hinge axis (see swivel())
+  int hinge_child = -1;
+  double hinge_sign = 1;
+  int foot = -1;
+  double foot_sign = 1;
+  // from the BVH joint's global rotation (file axes) to the body's world rotation, fixed at the
+  // reference pose: G_j(r)^T C^T F_bvh(r) F_hum^T
+  Eigen::Matrix3d offset = Eigen::Matrix3d::Identity();
+};
+
+// the humanoid at qpos zero and how each of its bodies is driven by the clip
+struct Rig {
+  std::unique_ptr<mjModel, ModelDeleter> model;
+  std::unique_ptr<mjData, DataDeleter> data;
+  std::vector<RigBody> bodies;          // in model order (parents first)
+  std::vector<int> soles;               // the heel and toe sites, or every site when none
+  int root_body = -1;
+
+  Eigen::Vector3d xpos(int b) const { return Eigen::Vector3d(data->xpos + 3 * b); }
+  Eigen::Matrix3d xmat(int b) const {
+    return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->xmat + 9 * b);
+  }
+  Eigen::Vector3d end_pos(const RigBody& r) const {
+    return r.end_body >= 0 ? xpos(r.end_body) : Eigen::Vector3d(data->site_xpos + 3 * r.end_site);
+  }
+  // the body of a joint group, -1 when the humanoid has none
+  int body_of(const std::string& group) const {
+    for (size_t b = 0; b < bodies.size(); ++b) {
+      if (bodies[b].group == group) return static_cast<int>(b);
+    }
+    return -1;
+  }
+  int bvh_of(const std::string& group) const {
+    const int b = body_of(group);
+    return b < 0 ? -1 : bodies[static_cast<size_t>(b)].bvh;
+  }
+};
+
+// the clip's reference pose and its frame conversion
+struct Reference {
+  std::vector<Eigen::Isometry3d> poses;  // global, file axes and units
+  Eigen::Matrix3d to_world = Eigen::Matrix3d::Identity();  // rows: forward, left, up
+  double metres_per_unit = 1;
+  Eigen::Vector3d at(int joint) const { return poses[static_cast<size_t>(joint)].translation(); }
 };
 
 Eigen::Matrix3d axis_rotation(const Eigen::Vector3d& axis, double angle) {
   return Eigen::AngleAxisd(angle, axis).toRotationMatrix();
 }
 
-// angles about the body's hinge axes (applied in order) that best reproduce local rotation l
-std::vector<double> decompose(const Eigen::Matrix3d& l, const RigBody& body) {
+double wrap(double a) {
+  while (a > kPi) a -= 2 * kPi;
+  while (a <= -kPi) a += 2 * kPi;
+  return a;
+}
+
+// how far angles leave the body's joint ranges, summed (rad)
+double limit_violation(const mjModel* m, const RigBody& body, const std::vector<double>& q) {
+  double v = 0;
+  for (size_t i = 0; i < q.size(); ++i) {
+    const int j = body.hinges[i];
+    if (!m->jnt_limited[j]) continue;
+    v += std::max(0.0, m->jnt_range[2 * j] - q[i]) + std::max(0.0, q[i] - m->jnt_range[2 * j + 1]);
+  }
+  return v;
+}
+
+// the angle in [lo, hi] that maximizes A cos(x) + B sin(x): the free optimum, else an end
+double best_in(double a_cos, double b_sin, double lo, double hi) {
+  const double x = std::atan2(b_sin, a_cos);
+  for (const double k : {0.0, 2 * kPi, -2 * kPi}) {
+    if (x + k >= lo && x + k <= hi) return x + k;
+  }
+  const auto f = [&](double t) { return a_cos * std::cos(t) + b_sin * std::sin(t); };
+  return f(lo) >= f(hi) ? lo : hi;
+}
+
+// A three-hinge rotation r (in the basis of the hinge axes: r = Rx(q0) Ry(q1) Rz(q2)) that the
+// joint ranges cannot reach exactly: the segment's direction matters more than its twist, so the
+// first two angles (which alone move a segment along the third axis) are chosen inside their
+// ranges to bring the segment closest to its direction, by coordinate ascent from each Euler
+// solution, then the third is the twist that best matches what remains.
+std::vector<double> direction_first(const Eigen::Matrix3d& r, const Eigen::Matrix3d& basis,
+                                    double sign, const RigBody& body, const mjModel* m,
+                                    const std::vector<std::vector<double>>& starts) {
+  const Eigen::Vector3d h = basis.transpose() * body.rest_dir;
+  const Eigen::Vector3d d = r * h;
+  const auto range = [&](int i, bool upper) {
+    const int j = body.hinges[static_cast<size_t>(i)];
+    if (!m->jnt_limited[j]) return upper ? kPi : -kPi;
+    return m->jnt_range[2 * j + (upper ? 1 : 0)];
+  };
+  std::vector<double> best;
+  double best_dot = -2;
+  for (const std::vector<double>& start : starts) {
+    double a = std::clamp(start[0], range(0, false), range(0, true));
+    double b = std::clamp(start[1], range(1, false), range(1, true));
+    for (int it = 0; it < 6; ++it) {
+      const Eigen::Vector3d u = Eigen::AngleAxisd(b, Eigen::Vector3d::UnitY()) * h;
+      a = best_in(d.y() * u.y() + d.z() * u.z(), d.z() * u.y() - d.y() * u.z(), range(0, false),
+                  range(0, true));
+      const Eigen::Vector3d e = Eigen::AngleAxisd(-a, Eigen::Vector3d::UnitX()) * d;
+      b = best_in(e.x() * h.x() + e.z() * h.z(), e.x() * h.z() - e.z() * h.x(), range(1, false),
+                  range(1, true));
+    }
+    const Eigen::Matrix3d swing = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()) *
+                                  Eigen::AngleAxisd(b, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    const double dot = d.dot(swing * h);
+    if (dot > best_dot + 1e-12) {
+      const Eigen::Matrix3d rest = swing.transpose() * r;
+      best = {a, b, sign * std::atan2(rest(1, 0) - rest(0, 1), rest(0, 0) + rest(1, 1))};
+      best_dot = dot;
+    }
+  }
+  return best;
+}
+
+// angles about the body's hinge axes (applied in order) that best reproduce local rotation l;
+// of the two Euler solutions of a three-hinge joint, the one that leaves the joint ranges least,
+// then the one nearer the previous sample's angles `prev` (qpos, may be null)
+std::vector<double> decompose(const Eigen::Matrix3d& l, const RigBody& body, const mjModel* m,
+                              const Eigen::VectorXd* prev) {
   const size_t n = body.hinges.size();
   std::vector<double> q(n, 0.0);
   if (n == 1) {
@@ -75,11 +201,26 @@ std::vector<double> decompose(const Eigen::Matrix3d& l, const RigBody& body) {
     sign = -1.0;
   }
   // l = Rx(q0) Ry(q1) Rz(q2) in the basis of the axes
-  const Eigen::Matrix3d m = basis.transpose() * l * basis;
-  q[1] = std::asin(std::clamp(m(0, 2), -1.0, 1.0));
-  q[0] = std::atan2(-m(1, 2), m(2, 2));
-  if (n == 3) q[2] = sign * std::atan2(-m(0, 1), m(0, 0));
-  return q;
+  const Eigen::Matrix3d r = basis.transpose() * l * basis;
+  q[1] = std::asin(std::clamp(r(0, 2), -1.0, 1.0));
+  q[0] = std::atan2(-r(1, 2), r(2, 2));
+  if (n == 2) return q;
+  const double c = std::atan2(-r(0, 1), r(0, 0));
+  q[2] = sign * c;
+  const std::vector<double> alt{wrap(q[0] + kPi), wrap(kPi - q[1]), sign * wrap(c + kPi)};
+  const double v = limit_violation(m, body, q);
+  const double v_alt = limit_violation(m, body, alt);
+  if (v > 1e-9 && v_alt > 1e-9) return direction_first(r, basis, sign, body, m, {q, alt});
+  if (v_alt < v - 1e-9) return alt;
+  if (v_alt > v + 1e-9 || prev == nullptr) return q;
+  double d = 0;
+  double d_alt = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double p = (*prev)[m->jnt_qposadr[body.hinges[i]]];
+    d += std::abs(wrap(q[i] - p));
+    d_alt += std::abs(wrap(alt[i] - p));
+  }
+  return d_alt < d ? alt : q;
 }
 
 bool is_descendant(const BvhClip& clip, int joint, int ancestor) {
@@ -111,125 +252,263 @@ int mapped_joint(const BvhClip& clip, const JointMap& map, const std::string& gr
   return j;
 }
 
-// file axes -> world axes: rows are forward, left = up x forward, up
-Eigen::Matrix3d file_to_world(const BvhClip& clip, const JointMap& map,
-                              const std::vector<Eigen::Isometry3d>& rest) {
-  const Eigen::Vector3d up = Eigen::Vector3d::Unit(map.up_axis);
-  Eigen::Vector3d forward = Eigen::Vector3d::UnitZ();
-  if (map.up_axis == 2) forward = -Eigen::Vector3d::UnitY();
-  if (map.forward) {
-    forward = *map.forward;
-  } else {
-    const int lhip = mapped_joint(clip, map, "lhip");
-    const int rhip = mapped_joint(clip, map, "rhip");
-    if (lhip >= 0 && rhip >= 0) {
-      Eigen::Vector3d left = rest[static_cast<size_t>(lhip)].translation() -
-                             rest[static_cast<size_t>(rhip)].translation();
-      left -= up * up.dot(left);
-      if (left.norm() > 1e-9) forward = left.cross(up).normalized();
-    }
-  }
-  Eigen::Matrix3d to_world;
-  to_world.row(0) = forward.transpose();
-  to_world.row(1) = up.cross(forward).transpose();
-  to_world.row(2) = up.transpose();
-  return to_world;
-}
-
-// the humanoid at qpos zero and how each of its bodies is driven by the clip
-struct Rig {
-  std::unique_ptr<mjModel, ModelDeleter> model;
-  std::unique_ptr<mjData, DataDeleter> data;
-  std::vector<RigBody> bodies;          // in model order (parents first)
-  std::vector<std::string> group_name;  // the joint group of each body, "" when welded
-  std::vector<int> soles;               // the heel and toe sites, or every site when none
-  int root_body = -1;
-
-  Eigen::Vector3d xpos(int b) const { return Eigen::Vector3d(data->xpos + 3 * b); }
-};
-
-// rig bodies in model order (parents first); welded bodies follow their parent
+// rig bodies in model order (parents first), their hinges and driving BVH joints
 void find_bodies(const BvhClip& clip, const JointMap& map, Rig& rig) {
   const mjModel* m = rig.model.get();
   const mjData* d = rig.data.get();
   rig.bodies.assign(static_cast<size_t>(m->nbody), RigBody{});
-  rig.group_name.assign(static_cast<size_t>(m->nbody), std::string());
   for (int b = 1; b < m->nbody; ++b) {
     RigBody& r = rig.bodies[static_cast<size_t>(b)];
-    std::string& group = rig.group_name[static_cast<size_t>(b)];
     r.parent = m->body_parentid[b];
     for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) {
       if (m->jnt_type[j] == mjJNT_FREE) {
         r.root = true;
-        group = "root";
+        r.group = "root";
+        rig.root_body = b;
       } else if (m->jnt_type[j] == mjJNT_HINGE) {
         r.hinges.push_back(j);
         r.axes.push_back(Eigen::Vector3d(d->xaxis + 3 * j).normalized());
-        group = group_of(mj_id2name(m, mjOBJ_JOINT, j));
+        r.group = group_of(mj_id2name(m, mjOBJ_JOINT, j));
       } else {
         throw std::invalid_argument("retarget_bvh: humanoid has a ball or slide joint");
       }
     }
     if (r.hinges.size() > 3) throw std::invalid_argument("retarget_bvh: more than 3 hinges");
-    if (!group.empty()) r.bvh = mapped_joint(clip, map, group);
+    if (!r.group.empty()) r.bvh = mapped_joint(clip, map, r.group);
   }
+  if (rig.root_body < 0) throw std::invalid_argument("retarget_bvh: humanoid has no free root");
 }
 
-// the humanoid segment's and the BVH bone's rest directions of mapped body b: a child body
-// driven by a descendant of its BVH joint fixes both, else the first child bone, matched to the
-// closest child body or site; false when the bone has no length
-bool rest_directions(const BvhClip& clip, const std::vector<Eigen::Isometry3d>& rest,
-                     const Eigen::Matrix3d& to_world, const Rig& rig, int b, Eigen::Vector3d* bone,
-                     Eigen::Vector3d* segment) {
-  const mjModel* m = rig.model.get();
-  const mjData* d = rig.data.get();
-  const RigBody& r = rig.bodies[static_cast<size_t>(b)];
-  const Eigen::Vector3d origin = rest[static_cast<size_t>(r.bvh)].translation();
-  *bone = Eigen::Vector3d::Zero();
-  *segment = Eigen::Vector3d::Zero();
-  for (int c = b + 1; c < m->nbody && bone->isZero(); ++c) {
-    const RigBody& child = rig.bodies[static_cast<size_t>(c)];
-    if (child.parent == b && child.bvh >= 0 && is_descendant(clip, child.bvh, r.bvh)) {
-      *bone = to_world * (rest[static_cast<size_t>(child.bvh)].translation() - origin);
-      *segment = rig.xpos(c) - rig.xpos(b);
+// the joint that ends `joint`'s bone: among its children, descending past bones shorter than
+// kMinBoneM, the one with the deepest subtree (a limb goes on, a twist or share bone ends), the
+// first of equals; -1 when none has length
+int bone_end(const BvhClip& clip, const Reference& ref, int joint) {
+  const size_t n = clip.joints.size();
+  std::vector<int> depth(n, 0);
+  for (size_t j = n; j-- > 0;) {
+    const int p = clip.joints[j].parent;
+    if (p >= 0) depth[static_cast<size_t>(p)] = std::max(depth[static_cast<size_t>(p)], depth[j] + 1);
+  }
+  int best = -1;
+  std::vector<char> below(n, 0);
+  below[static_cast<size_t>(joint)] = 1;
+  for (size_t j = static_cast<size_t>(joint) + 1; j < n; ++j) {
+    const int p = clip.joints[j].parent;
+    if (p < 0 || !below[static_cast<size_t>(p)]) continue;
+    const double len = (ref.at(static_cast<int>(j)) - ref.at(joint)).norm() * ref.metres_per_unit;
+    if (len < kMinBoneM) {
+      below[j] = 1;  // descend past a bone without length
+    } else if (best < 0 || depth[j] > depth[static_cast<size_t>(best)]) {
+      best = static_cast<int>(j);
     }
   }
-  if (!bone->isZero()) return true;
-  for (size_t j = 0; j < clip.joints.size() && bone->isZero(); ++j) {
-    if (clip.joints[j].parent == r.bvh) *bone = to_world * clip.joints[j].offset;
+  return best;
+}
+
+// the BVH bone of mapped body b and the humanoid segment it drives: to the BVH joint of a child
+// body when that is a descendant with length, else to bone_end(); a joint without a bone of its
+// own follows the bone from its nearest ancestor with length
+void choose_bone(const BvhClip& clip, const JointMap& map, const Reference& ref, Rig& rig, int b) {
+  const mjModel* m = rig.model.get();
+  RigBody& r = rig.bodies[static_cast<size_t>(b)];
+  const auto long_enough = [&](int from, int to) {
+    return (ref.at(to) - ref.at(from)).norm() * ref.metres_per_unit >= kMinBoneM;
+  };
+  for (int c = b + 1; c < m->nbody && r.bone_to < 0; ++c) {
+    const RigBody& child = rig.bodies[static_cast<size_t>(c)];
+    if (child.parent == b && child.bvh >= 0 && is_descendant(clip, child.bvh, r.bvh) &&
+        long_enough(r.bvh, child.bvh)) {
+      r.bone_from = r.bvh;
+      r.bone_to = child.bvh;
+      r.end_body = c;
+    }
   }
-  if (bone->norm() < 1e-12) return false;
+  if (r.bone_to >= 0) return;
+  r.bone_from = r.bvh;
+  r.bone_to = bone_end(clip, ref, r.bvh);
+  if (r.bone_to < 0) {
+    r.bone_to = r.bvh;
+    for (r.bone_from = clip.joints[static_cast<size_t>(r.bvh)].parent;
+         r.bone_from >= 0 && !long_enough(r.bone_from, r.bvh);
+         r.bone_from = clip.joints[static_cast<size_t>(r.bone_from)].parent) {
+    }
+    if (r.bone_from < 0) {
+      const JointMapEntry* e = map.find(r.group);
+      throw BvhError(map.file, e != nullptr ? e->line : 0,
+                     "'" + clip.joints[static_cast<size_t>(r.bvh)].name + "' has no bone of "
+                     "length above or below it to align '" + r.group + "' with");
+    }
+  }
+  // the segment's far end: the child body or site closest in direction to the bone
+  const Eigen::Vector3d bone = (ref.to_world * (ref.at(r.bone_to) - ref.at(r.bone_from))).normalized();
   double best = -2.0;
-  const auto consider = [&](const Eigen::Vector3d& v) {
+  const auto consider = [&](const Eigen::Vector3d& v, int body, int site) {
     if (v.norm() < 0.02) return;
-    const double c = v.normalized().dot(bone->normalized());
+    const double c = v.normalized().dot(bone);
     if (c > best) {
       best = c;
-      *segment = v;
+      r.end_body = body;
+      r.end_site = site;
     }
   };
   for (int c = b + 1; c < m->nbody; ++c) {
-    if (m->body_parentid[c] == b) consider(rig.xpos(c) - rig.xpos(b));
+    if (m->body_parentid[c] == b) consider(rig.xpos(c) - rig.xpos(b), c, -1);
   }
   for (int s = 0; s < m->nsite; ++s) {
-    if (m->site_bodyid[s] == b) consider(Eigen::Vector3d(d->site_xpos + 3 * s) - rig.xpos(b));
+    if (m->site_bodyid[s] != b) continue;
+    consider(Eigen::Vector3d(rig.data->site_xpos + 3 * s) - rig.xpos(b), -1, s);
   }
-  if (segment->isZero()) *segment = *bone;
-  return true;
+  if (r.end_body < 0 && r.end_site < 0) {
+    throw std::invalid_argument("retarget_bvh: humanoid body without a segment end");
+  }
 }
 
-// per mapped body: the rotation that takes the humanoid segment's rest direction to the bone's
-void align_bodies(const BvhClip& clip, const std::vector<Eigen::Isometry3d>& rest,
-                  const Eigen::Matrix3d& to_world, Rig& rig) {
+// the frame whose first axis is p and whose second is s made orthogonal to p
+Eigen::Matrix3d frame(const Eigen::Vector3d& p, const Eigen::Vector3d& s) {
+  Eigen::Matrix3d f;
+  f.col(0) = p.normalized();
+  f.col(1) = (s - f.col(0) * f.col(0).dot(s)).normalized();
+  f.col(2) = f.col(0).cross(f.col(1));
+  return f;
+}
+
+// the second axis of a bone's frame: forward (world x), else up, else left, the first at least
+// 30 deg from both the humanoid's and the BVH's bone direction, else the one farthest from them
+Eigen::Vector3d secondary(const Eigen::Vector3d& h, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d candidates[3] = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ(),
+                                         Eigen::Vector3d::UnitY()};
+  Eigen::Vector3d best = candidates[0];
+  double best_cos = 2.0;
+  for (const Eigen::Vector3d& s : candidates) {
+    const double c = std::max(std::abs(h.dot(s)), std::abs(p.dot(s)));
+    if (c < std::cos(30.0 * kPi / 180.0)) return s;
+    if (c < best_cos) {
+      best_cos = c;
+      best = s;
+    }
+  }
+  return best;
+}
+
+// per mapped body: the constant from its BVH joint's global rotation to its world rotation, which
+// puts the segment on the bone and matches the frames (bone, forward) at the reference pose; the
+// pelvis matches (bone up the spine, left hip minus right hip). A foot (two hinges, its segment
+// ending at a sole site) follows its bone with a segment direction pitched to the bone's pitch at
+// the reference pose: the BVH's ankle-to-toe-joint bone and the humanoid's ankle-to-sole-toe
+// segment are different lines, and matching them would tilt a flat foot; so the reference pose's
+// foot pitch is the humanoid's zero (flat, as the actor stands).
+void align_bodies(const Reference& ref, Rig& rig) {
+  const int lthigh = rig.body_of("lhip");
+  const int rthigh = rig.body_of("rhip");
+  const int lhip = rig.bvh_of("lhip");
+  const int rhip = rig.bvh_of("rhip");
+  std::vector<Eigen::Matrix3d> at_ref(rig.bodies.size(), Eigen::Matrix3d::Identity());
   for (int b = 1; b < rig.model->nbody; ++b) {
     RigBody& r = rig.bodies[static_cast<size_t>(b)];
-    if (r.bvh < 0 || r.root) continue;
-    Eigen::Vector3d bone, segment;
-    if (!rest_directions(clip, rest, to_world, rig, b, &bone, &segment)) continue;
-    if (bone.norm() < 1e-12 || segment.norm() < 1e-12) continue;
-    r.rest_dir = segment.normalized();
-    r.align = Eigen::Quaterniond::FromTwoVectors(r.rest_dir, bone.normalized()).toRotationMatrix();
+    if (r.bvh < 0) {
+      at_ref[static_cast<size_t>(b)] = at_ref[static_cast<size_t>(r.parent)];
+      continue;
+    }
+    const Eigen::Matrix3d g = ref.poses[static_cast<size_t>(r.bvh)].linear();
+    const Eigen::Vector3d p = (ref.to_world * (ref.at(r.bone_to) - ref.at(r.bone_from))).normalized();
+    const bool foot = r.end_site >= 0 && r.hinges.size() == 2 && r.parent > 0 &&
+                      rig.bodies[static_cast<size_t>(r.parent)].bvh >= 0;
+    r.rest_dir = (rig.end_pos(r) - rig.xpos(b)).normalized();
+    if (foot) {
+      // the humanoid's foot direction pitched about the ankle's pitch axis to the BVH foot
+      // bone's pitch in the shank's frame at the reference pose
+      const Eigen::Vector3d local = at_ref[static_cast<size_t>(r.parent)].transpose() * p;
+      const auto pitch = [](const Eigen::Vector3d& v) {
+        return std::atan2(-v.z(), std::hypot(v.x(), v.y()));
+      };
+      r.rest_dir = axis_rotation(r.axes[1], pitch(local) - pitch(r.rest_dir)) * r.rest_dir;
+      r.virtual_end = true;
+    }
+    Eigen::Vector3d s_hum = secondary(r.rest_dir, p);
+    Eigen::Vector3d s_bvh = s_hum;
+    if (r.root && lthigh > 0 && rthigh > 0 && lhip >= 0 && rhip >= 0) {
+      s_hum = rig.xpos(lthigh) - rig.xpos(rthigh);
+      s_bvh = ref.to_world * (ref.at(lhip) - ref.at(rhip));
+      if (std::abs(s_bvh.normalized().dot(p)) > 0.95) s_bvh = s_hum;  // degenerate: hips along
+    }
+    const Eigen::Matrix3d a = frame(p, s_bvh) * frame(r.rest_dir, s_hum).transpose();
+    r.offset = g.transpose() * ref.to_world.transpose() * a;
+    at_ref[static_cast<size_t>(b)] = a;
   }
+}
+
+// per three-hinge limb body whose mapped child has one hinge (upper arm over elbow, thigh over
+// knee): the child, the sign that makes the hinge bend, and the mapped grandchild that points
+// away from the limb (the foot; the hand is welded to the forearm)
+void find_swivels(Rig& rig) {
+  const mjModel* m = rig.model.get();
+  for (int b = 1; b < m->nbody; ++b) {
+    RigBody& r = rig.bodies[static_cast<size_t>(b)];
+    if (r.bvh < 0 || r.hinges.size() != 3) continue;
+    for (int c = b + 1; c < m->nbody && r.hinge_child < 0; ++c) {
+      const RigBody& child = rig.bodies[static_cast<size_t>(c)];
+      if (child.parent != b || child.bvh < 0 || child.hinges.size() != 1) continue;
+      const int j = child.hinges[0];
+      r.hinge_child = c;
+      r.hinge_sign = m->jnt_range[2 * j + 1] > -m->jnt_range[2 * j] ? 1.0 : -1.0;
+      for (int f = c + 1; f < m->nbody && r.foot < 0; ++f) {
+        const RigBody& foot = rig.bodies[static_cast<size_t>(f)];
+        if (foot.parent != c || foot.bvh < 0) continue;
+        const Eigen::Vector3d across = foot.rest_dir - r.rest_dir * r.rest_dir.dot(foot.rest_dir);
+        if (across.norm() < 0.5) continue;
+        r.foot = f;
+        r.foot_sign = child.axes[0].dot(across.cross(r.rest_dir)) >= 0 ? 1.0 : -1.0;
+      }
+    }
+  }
+}
+
+// A limb's twist about its bone where the humanoid cannot take the BVH's: an elbow or knee bends
+// about one hinge, so the upper arm or thigh turns about its (exact) bone until that hinge's axis
+// is normal to the plane of the limb's and the child's bones, fully past 25 deg of bend and not
+// at all under 5 deg (the hinge plane is not defined by a straight limb; an arm keeps its
+// joint's twist there). A leg also has its foot: the ankle has no yaw, so the foot's heading comes
+// from the hip, and the thigh turns so that the knee and ankle-pitch axis is normal to the foot's
+// direction across the thigh; when the knee's plane and the foot disagree (a tibia turned in the
+// knee, which the humanoid lacks), the turn splits the difference so both miss by one angle.
+Eigen::Matrix3d swivel(const Rig& rig, int b, const Eigen::Matrix3d& target,
+                       const std::vector<Eigen::Vector3d>& bone) {
+  const RigBody& r = rig.bodies[static_cast<size_t>(b)];
+  const RigBody& child = rig.bodies[static_cast<size_t>(r.hinge_child)];
+  const Eigen::Vector3d d = bone[static_cast<size_t>(b)];
+  const Eigen::Vector3d axis = target * child.axes[0];
+  const auto angle_to = [&](const Eigen::Vector3d& want) {
+    return std::atan2(d.dot(axis.cross(want)), axis.dot(want));
+  };
+  const Eigen::Vector3d c = bone[static_cast<size_t>(r.hinge_child)];
+  const double bend = std::acos(std::clamp(d.dot(c), -1.0, 1.0)) * 180.0 / kPi;
+  const double x = std::clamp((bend - 5.0) / 20.0, 0.0, 1.0);
+  const double w = x * x * (3 - 2 * x);
+  const Eigen::Vector3d normal = d.cross(c);
+  Eigen::Vector3d knee_axis =
+      normal.norm() > 1e-9 ? Eigen::Vector3d(r.hinge_sign * normal.normalized()) : axis;
+  // never more than a quarter turn: a bend against the hinge's range (a knee hyperextended) keeps
+  // its plane and is held at the limit, instead of turning the limb half round
+  if (knee_axis.dot(axis) < 0) knee_axis = -knee_axis;
+  const double knee = angle_to(knee_axis);
+  double phi = w * knee;
+  if (r.foot > 0) {
+    const Eigen::Vector3d f = bone[static_cast<size_t>(r.foot)];
+    const Eigen::Vector3d across = f - d * d.dot(f);
+    if (across.norm() > 0.3) {
+      // knee and ankle pitch turn about parallel axes, so the foot lies in the knee's plane too;
+      // its normal's sign is the foot's forward at a straight knee, else the bent knee's
+      Eigen::Vector3d foot_axis = r.foot_sign * across.cross(d).normalized();
+      if (w > 0 && foot_axis.dot(knee_axis) < 0) foot_axis = -foot_axis;
+      // the turn that leaves the shank and the foot equally far from their bones: a turn off the
+      // knee's plane tilts the shank by sin(bend) per radian, one off the foot's direction turns
+      // the foot by |across|
+      const double foot = angle_to(foot_axis);
+      const double a = normal.norm();
+      phi = foot + a / (a + across.norm()) * wrap(knee - foot);
+    }
+  }
+  return axis_rotation(d, phi) * target;
 }
 
 // sole sites: the heel and toe sites, or every site when the body has none
@@ -247,67 +526,106 @@ std::vector<int> sole_sites(const mjModel* m) {
   return soles;
 }
 
-// the humanoid, its bodies' drivers and alignments, its soles and its root body
-Rig make_rig(const BvhClip& clip, const JointMap& map, const Humanoid& humanoid,
-             const std::vector<Eigen::Isometry3d>& rest, const Eigen::Matrix3d& to_world) {
-  Rig rig;
-  rig.model = load_humanoid(humanoid);
-  rig.data.reset(mj_makeData(rig.model.get()));
-  mj_kinematics(rig.model.get(), rig.data.get());
-  find_bodies(clip, map, rig);
-  align_bodies(clip, rest, to_world, rig);
-  rig.soles = sole_sites(rig.model.get());
-  return rig;
-}
-
-// root translation scale: humanoid hip height over BVH hip height, both above the soles
-double root_scale(const BvhClip& clip, const JointMap& map, const std::vector<Eigen::Isometry3d>& rest,
-                  Rig& rig) {
-  const mjModel* m = rig.model.get();
-  const mjData* d = rig.data.get();
-  double sole = std::numeric_limits<double>::infinity();
-  for (const int s : rig.soles) sole = std::min(sole, d->site_xpos[3 * s + 2]);
-  double lowest = std::numeric_limits<double>::infinity();
-  for (const Eigen::Isometry3d& p : rest) lowest = std::min(lowest, p.translation()[map.up_axis]);
-  int hip_body = -1;
-  for (int b = 1; b < m->nbody; ++b) {
-    if (rig.group_name[static_cast<size_t>(b)] == "lhip") hip_body = b;
+// the subject's anterior at the reference pose in file axes, and where it came from: the map's
+// `forward:`, else (left hip - right hip) x up, else +z for y up and -y for z up
+Eigen::Vector3d find_forward(const JointMap& map, const Reference& ref, int lhip, int rhip,
+                             std::string* source) {
+  const Eigen::Vector3d up = Eigen::Vector3d::Unit(map.up_axis);
+  if (map.forward) {
+    *source = "map";
+    return *map.forward;
   }
-  rig.root_body = [&] {
-    for (int b = 1; b < m->nbody; ++b) {
-      if (rig.bodies[static_cast<size_t>(b)].root) return b;
+  if (lhip >= 0 && rhip >= 0) {
+    Eigen::Vector3d left = ref.at(lhip) - ref.at(rhip);
+    left -= up * up.dot(left);
+    if (left.norm() * ref.metres_per_unit > 0.02) {
+      *source = "hips";
+      return left.cross(up).normalized();
     }
-    throw std::invalid_argument("retarget_bvh: humanoid has no free root joint");
-  }();
-  const RigBody& root = rig.bodies[static_cast<size_t>(rig.root_body)];
-  const bool use_hip = hip_body > 0 && rig.bodies[static_cast<size_t>(hip_body)].bvh >= 0;
-  const int scale_joint = use_hip ? rig.bodies[static_cast<size_t>(hip_body)].bvh : root.bvh;
-  const int scale_body = use_hip ? hip_body : rig.root_body;
-  const double bvh_leg = rest[static_cast<size_t>(scale_joint)].translation()[map.up_axis] - lowest;
-  const double humanoid_leg = rig.xpos(scale_body).z() - (std::isfinite(sole) ? sole : 0.0);
-  if (!(bvh_leg > 1e-9)) {
-    throw BvhError(clip.file, clip.joints[static_cast<size_t>(scale_joint)].line,
-                   "the hip joint is not above the lowest point of the rest pose");
   }
-  return humanoid_leg / bvh_leg;
+  *source = "default";
+  return map.up_axis == 2 ? Eigen::Vector3d(-Eigen::Vector3d::UnitY())
+                          : Eigen::Vector3d(Eigen::Vector3d::UnitZ());
 }
 
-// BVH joints on the chains of the mapped ones: only these are rotated per frame
+// file axes -> world axes: rows are forward, left = up x forward, up
+Eigen::Matrix3d file_to_world(int up_axis, const Eigen::Vector3d& forward) {
+  const Eigen::Vector3d up = Eigen::Vector3d::Unit(up_axis);
+  Eigen::Matrix3d to_world;
+  to_world.row(0) = forward.transpose();
+  to_world.row(1) = up.cross(forward).transpose();
+  to_world.row(2) = up.transpose();
+  return to_world;
+}
+
+// mean of forward . (toe - ankle) over the mapped ankles whose bone ends below them, in [-1, 1];
+// 0 when there is none
+double toe_forward(const Reference& ref, const Rig& rig) {
+  double sum = 0;
+  int n = 0;
+  for (const char* g : {"lankle", "rankle"}) {
+    const int b = rig.body_of(g);
+    if (b < 0) continue;
+    const RigBody& r = rig.bodies[static_cast<size_t>(b)];
+    if (r.bvh < 0 || r.bone_from != r.bvh) continue;
+    sum += (ref.to_world * (ref.at(r.bone_to) - ref.at(r.bone_from))).normalized().x();
+    ++n;
+  }
+  return n > 0 ? sum / n : 0.0;
+}
+
+// root translation scale, humanoid metres per file unit: the humanoid's thigh plus shank over the
+// BVH's, which no pose changes; without mapped legs, the root's height above the soles over the
+// root joint's above the reference pose's lowest point
+double root_scale(const BvhClip& clip, const JointMap& map, const Reference& ref, const Rig& rig) {
+  const int hip = rig.body_of("lhip");
+  const int knee = rig.body_of("lknee");
+  const int ankle = rig.body_of("lankle");
+  if (hip > 0 && knee > 0 && ankle > 0 && rig.bvh_of("lhip") >= 0 && rig.bvh_of("lknee") >= 0 &&
+      rig.bvh_of("lankle") >= 0) {
+    const double humanoid = (rig.xpos(knee) - rig.xpos(hip)).norm() +
+                            (rig.xpos(ankle) - rig.xpos(knee)).norm();
+    const double bvh = (ref.at(rig.bvh_of("lknee")) - ref.at(rig.bvh_of("lhip"))).norm() +
+                       (ref.at(rig.bvh_of("lankle")) - ref.at(rig.bvh_of("lknee"))).norm();
+    if (bvh > 1e-12) return humanoid / bvh;
+  }
+  double sole = std::numeric_limits<double>::infinity();
+  for (const int s : rig.soles) sole = std::min(sole, rig.data->site_xpos[3 * s + 2]);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Eigen::Isometry3d& p : ref.poses) {
+    lowest = std::min(lowest, p.translation()[map.up_axis]);
+  }
+  const int root = rig.bodies[static_cast<size_t>(rig.root_body)].bvh;
+  const double bvh = ref.at(root)[map.up_axis] - lowest;
+  if (!(bvh > 1e-9)) {
+    throw BvhError(clip.file, clip.joints[static_cast<size_t>(root)].line,
+                   "the root joint is not above the lowest point of the reference pose");
+  }
+  return (rig.xpos(rig.root_body).z() - (std::isfinite(sole) ? sole : 0.0)) / bvh;
+}
+
+// BVH joints on the chains of the mapped joints and their bones: only these are posed per sample
 std::vector<char> needed_joints(const BvhClip& clip, const Rig& rig) {
   std::vector<char> needed(clip.joints.size(), 0);
-  for (int b = 1; b < rig.model->nbody; ++b) {
-    for (int j = rig.bodies[static_cast<size_t>(b)].bvh; j >= 0;
-         j = clip.joints[static_cast<size_t>(j)].parent) {
-      needed[static_cast<size_t>(j)] = 1;
+  for (const RigBody& r : rig.bodies) {
+    for (const int start : {r.bvh, r.bone_from, r.bone_to}) {
+      for (int j = start; j >= 0; j = clip.joints[static_cast<size_t>(j)].parent) {
+        needed[static_cast<size_t>(j)] = 1;
+      }
     }
   }
   return needed;
 }
 
-// The clip's needed chains at a fractional frame position: global rotation and position of each
-// joint, file axes and units.
+// the clip's needed chains at a fractional frame position: global rotation and position of each
+// joint, file axes and units (local rotations slerped, translations interpolated linearly)
+struct Sample {
+  std::vector<Eigen::Matrix3d> global;
+  std::vector<Eigen::Vector3d> position;
+};
+
 void interpolate_chains(const BvhClip& clip, const std::vector<char>& needed, double pos,
-                        std::vector<Eigen::Matrix3d>* global, std::vector<Eigen::Vector3d>* position) {
+                        Sample* out) {
   const int nf = clip.num_frames();
   const int f0 = std::min(static_cast<int>(std::floor(pos)), nf - 1);
   const int f1 = std::min(f0 + 1, nf - 1);
@@ -320,41 +638,56 @@ void interpolate_chains(const BvhClip& clip, const std::vector<char>& needed, do
         (1 - s) * clip.local_translation(f0, jj) + s * clip.local_translation(f1, jj);
     const int p = clip.joints[j].parent;
     if (p < 0) {
-      (*global)[j] = q.toRotationMatrix();
-      (*position)[j] = t;
+      out->global[j] = q.toRotationMatrix();
+      out->position[j] = t;
     } else {
       const size_t pp = static_cast<size_t>(p);
-      (*global)[j] = (*global)[pp] * q;
-      (*position)[j] = (*position)[pp] + (*global)[pp] * t;
+      out->global[j] = out->global[pp] * q;
+      out->position[j] = out->position[pp] + out->global[pp] * t;
     }
   }
 }
 
-// Each body's hinge angles into qpos from its rotation, in tree order, from the achieved parent
-// rotation (world is a scratch of one rotation per body); `turn` is the heading correction.
-void body_angles(const Rig& rig, const std::vector<Eigen::Matrix3d>& bvh_global,
-                 const Eigen::Matrix3d& to_world, const Eigen::Matrix3d& turn,
-                 std::vector<Eigen::Matrix3d>* world, Eigen::VectorXd* qpos) {
+// Each body's hinge angles into qpos, in tree order, from the achieved parent rotation (world is
+// a scratch of one rotation per body). A mapped body's target: its BVH joint's global rotation
+// times the body's offset, then swung so that the segment lies exactly on the bone. `tc` takes
+// file axes to the world (the heading turn times the frame conversion); `prev` is the previous
+// sample's qpos or null; bone (one per body) receives each mapped body's bone direction. With
+// `clamp` false the joint limits are ignored (the check's measure of the method alone).
+void body_angles(const Rig& rig, const Sample& sample, const Eigen::Matrix3d& tc,
+                 const Eigen::VectorXd* prev, bool clamp, std::vector<Eigen::Matrix3d>* world,
+                 Eigen::VectorXd* qpos, std::vector<Eigen::Vector3d>* bone) {
   const mjModel* m = rig.model.get();
   for (int b = 1; b < m->nbody; ++b) {
     const RigBody& r = rig.bodies[static_cast<size_t>(b)];
+    if (r.bvh < 0) continue;
+    (*bone)[static_cast<size_t>(b)] = (tc * (sample.position[static_cast<size_t>(r.bone_to)] -
+                                             sample.position[static_cast<size_t>(r.bone_from)]))
+                                          .normalized();
+  }
+  for (int b = 1; b < m->nbody; ++b) {
+    const RigBody& r = rig.bodies[static_cast<size_t>(b)];
     const Eigen::Matrix3d parent = (*world)[static_cast<size_t>(r.parent)];
-    if (r.bvh < 0 && !r.root) {
+    if (r.bvh < 0) {
       (*world)[static_cast<size_t>(b)] = parent;
       continue;
     }
-    const Eigen::Matrix3d target = turn * to_world * bvh_global[static_cast<size_t>(r.bvh)] *
-                                   to_world.transpose() * r.align;
+    Eigen::Matrix3d target = tc * sample.global[static_cast<size_t>(r.bvh)] * r.offset;
+    const Eigen::Vector3d& d = (*bone)[static_cast<size_t>(b)];
+    target = Eigen::Quaterniond::FromTwoVectors(target * r.rest_dir, d).toRotationMatrix() * target;
+    if (r.hinge_child > 0) target = swivel(rig, b, target, *bone);
     if (r.root) {
       (*world)[static_cast<size_t>(b)] = target;
       continue;
     }
-    const std::vector<double> angles = decompose(parent.transpose() * target, r);
+    const std::vector<double> angles = decompose(parent.transpose() * target, r, m, prev);
     Eigen::Matrix3d achieved = parent;
     for (size_t i = 0; i < r.hinges.size(); ++i) {
       const int j = r.hinges[i];
       double a = angles[i];
-      if (m->jnt_limited[j]) a = std::clamp(a, m->jnt_range[2 * j], m->jnt_range[2 * j + 1]);
+      if (clamp && m->jnt_limited[j]) {
+        a = std::clamp(a, m->jnt_range[2 * j], m->jnt_range[2 * j + 1]);
+      }
       (*qpos)[m->jnt_qposadr[j]] = a;
       achieved = achieved * axis_rotation(r.axes[i], a);
     }
@@ -362,77 +695,172 @@ void body_angles(const Rig& rig, const std::vector<Eigen::Matrix3d>& bvh_global,
   }
 }
 
-// feet: the lowest sole point of the whole motion at z = 0
-void ground_soles(Rig& rig, std::vector<Eigen::VectorXd>* out) {
+// The retargeting check and the floor: per mapped body, the worst angle between its segment
+// (MuJoCo kinematics) and its bone over all samples, of the output and of the same retargeting
+// without joint limits (`free`), worst first; then the whole motion shifted so that its lowest
+// sole point is at z = 0.
+std::vector<SegmentCheck> check_and_ground(const BvhClip& clip, Rig& rig, double dt_out,
+                                           const std::vector<std::vector<Eigen::Vector3d>>& bones,
+                                           const std::vector<Eigen::VectorXd>& free,
+                                           std::vector<Eigen::VectorXd>* out) {
   const mjModel* m = rig.model.get();
   mjData* d = rig.data.get();
+  std::vector<SegmentCheck> checks(static_cast<size_t>(m->nbody));
+  for (int b = 1; b < m->nbody; ++b) {
+    const RigBody& r = rig.bodies[static_cast<size_t>(b)];
+    if (r.bvh >= 0) checks[static_cast<size_t>(b)] = {r.group, clip.joints[static_cast<size_t>(r.bvh)].name};
+  }
   double min_z = std::numeric_limits<double>::infinity();
-  for (const Eigen::VectorXd& q : *out) {
-    std::copy(q.data(), q.data() + m->nq, d->qpos);
-    mj_kinematics(m, d);
-    for (const int s : rig.soles) min_z = std::min(min_z, d->site_xpos[3 * s + 2]);
+  for (size_t k = 0; k < out->size(); ++k) {
+    for (const bool limited : {true, false}) {
+      const Eigen::VectorXd& q = limited ? (*out)[k] : free[k];
+      std::copy(q.data(), q.data() + m->nq, d->qpos);
+      mj_kinematics(m, d);
+      if (limited) {
+        for (const int s : rig.soles) min_z = std::min(min_z, d->site_xpos[3 * s + 2]);
+      }
+      for (int b = 1; b < m->nbody; ++b) {
+        const RigBody& r = rig.bodies[static_cast<size_t>(b)];
+        if (r.bvh < 0) continue;
+        const Eigen::Vector3d seg = r.virtual_end ? rig.xmat(b) * r.rest_dir
+                                                  : (rig.end_pos(r) - rig.xpos(b)).normalized();
+        const double c = std::clamp(seg.dot(bones[k][static_cast<size_t>(b)]), -1.0, 1.0);
+        const double deg = std::acos(c) * 180.0 / kPi;
+        SegmentCheck& check = checks[static_cast<size_t>(b)];
+        double& worst = limited ? check.worst_deg : check.free_deg;
+        if (deg > worst) {
+          worst = deg;
+          (limited ? check.time_s : check.free_time_s) = static_cast<double>(k) * dt_out;
+        }
+      }
+    }
   }
   if (std::isfinite(min_z)) {
     const int adr = m->jnt_qposadr[m->body_jntadr[rig.root_body]];
     for (Eigen::VectorXd& q : *out) q[adr + 2] -= min_z;
   }
+  checks.erase(std::remove_if(checks.begin(), checks.end(),
+                              [](const SegmentCheck& c) { return c.group.empty(); }),
+               checks.end());
+  std::stable_sort(checks.begin(), checks.end(), [](const SegmentCheck& a, const SegmentCheck& b) {
+    return a.worst_deg > b.worst_deg;
+  });
+  return checks;
+}
+
+// the humanoid, its bodies' drivers, bones and alignments at the reference pose; fills the size,
+// forward and scale parts of info
+Rig make_rig(const BvhClip& clip, const JointMap& map, const Humanoid& humanoid, Reference* ref,
+             RetargetInfo* info) {
+  Rig rig;
+  rig.model = load_humanoid(humanoid);
+  rig.data.reset(mj_makeData(rig.model.get()));
+  mj_kinematics(rig.model.get(), rig.data.get());
+  find_bodies(clip, map, rig);
+  rig.soles = sole_sites(rig.model.get());
+  ref->poses = clip.global_poses(map.reference.rest ? -1 : map.reference.frame);
+  const int lhip = rig.bvh_of("lhip");
+  const int rhip = rig.bvh_of("rhip");
+  const bvh_detail::ReferenceSize size = bvh_detail::reference_size(clip, map, ref->poses, lhip, rhip);
+  ref->metres_per_unit = size.metres_per_unit;
+  info->forward = find_forward(map, *ref, lhip, rhip, &info->forward_source);
+  ref->to_world = file_to_world(map.up_axis, info->forward);
+  for (int b = 1; b < rig.model->nbody; ++b) {
+    if (rig.bodies[static_cast<size_t>(b)].bvh >= 0) choose_bone(clip, map, *ref, rig, b);
+  }
+  align_bodies(*ref, rig);
+  find_swivels(rig);
+  bvh_detail::check_toes_forward(map, toe_forward(*ref, rig), info->forward_source);
+  info->reference = map.reference.describe();
+  info->units = size.units;
+  info->units_detected = size.detected;
+  info->actor_height_m = size.height_m;
+  info->actor_hip_height_m = size.hip_height_m;
+  info->scale = root_scale(clip, map, *ref, rig);
+  info->body_ratio = info->scale / size.metres_per_unit;
+  bvh_detail::check_body_ratio(clip, map, info->body_ratio);
+  return rig;
 }
 
 }  // namespace
 
 std::vector<Eigen::VectorXd> retarget_bvh(const BvhClip& clip, const JointMap& map,
-                                          const Humanoid& humanoid, double dt_out) {
+                                          const Humanoid& humanoid, double dt_out,
+                                          RetargetInfo* info_out, double check_deg) {
   if (!(dt_out > 0) || !std::isfinite(dt_out)) {
     throw std::invalid_argument("retarget_bvh: dt_out must be positive");
   }
-  if (clip.num_frames() == 0) throw BvhError(clip.file, 0, "the clip has no frames");
-  const double duration = clip.frame_time * (clip.num_frames() - 1);
+  const int nf = clip.num_frames();
+  if (nf == 0) throw BvhError(clip.file, 0, "the clip has no frames");
+  const double duration = clip.frame_time * (nf - 1);
   if (duration / dt_out > 1e7) throw std::invalid_argument("retarget_bvh: too many output frames");
-  if (!map.units) detect_units(clip.rest_height(map.up_axis), clip.file);
-
-  const std::vector<Eigen::Isometry3d> rest = clip.global_poses(-1);
-  const Eigen::Matrix3d to_world = file_to_world(clip, map, rest);
-  Rig rig = make_rig(clip, map, humanoid, rest, to_world);
-  const double scale = root_scale(clip, map, rest, rig);
+  if (!map.reference.rest && map.reference.frame >= nf) {
+    throw BvhError(map.file, map.reference.line,
+                   "reference frame " + std::to_string(map.reference.frame) + " is outside " +
+                       clip.file + ", whose frames are 0 to " + std::to_string(nf - 1));
+  }
+  RetargetInfo info;
+  Reference ref;
+  Rig rig = make_rig(clip, map, humanoid, &ref, &info);
   const std::vector<char> needed = needed_joints(clip, rig);
   const mjModel* m = rig.model.get();
-  const RigBody& root = rig.bodies[static_cast<size_t>(rig.root_body)];
+  const int root_joint = rig.bodies[static_cast<size_t>(rig.root_body)].bvh;
   const int root_adr = m->jnt_qposadr[m->body_jntadr[rig.root_body]];
+  const int lhip = rig.bvh_of("lhip");
+  const int rhip = rig.bvh_of("rhip");
+  const auto root_position = [&](const Sample& s) {
+    if (lhip < 0 || rhip < 0) return s.position[static_cast<size_t>(root_joint)];
+    return Eigen::Vector3d(0.5 * (s.position[static_cast<size_t>(lhip)] +
+                                  s.position[static_cast<size_t>(rhip)]));
+  };
 
   const size_t nj = clip.joints.size();
-  const int nf = clip.num_frames();
   const int n_out = static_cast<int>(std::floor(duration / dt_out + 1e-9)) + 1;
   std::vector<Eigen::VectorXd> out;
+  std::vector<Eigen::VectorXd> free;  // the same without joint limits, for the check
   out.reserve(static_cast<size_t>(n_out));
-  std::vector<Eigen::Matrix3d> bvh_global(nj);
-  std::vector<Eigen::Vector3d> bvh_position(nj);
+  free.reserve(static_cast<size_t>(n_out));
+  std::vector<std::vector<Eigen::Vector3d>> bones(
+      static_cast<size_t>(n_out), std::vector<Eigen::Vector3d>(static_cast<size_t>(m->nbody)));
+  Sample sample{std::vector<Eigen::Matrix3d>(nj), std::vector<Eigen::Vector3d>(nj)};
   std::vector<Eigen::Matrix3d> world(static_cast<size_t>(m->nbody), Eigen::Matrix3d::Identity());
-  Eigen::Matrix3d turn = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d tc = ref.to_world;
   Eigen::Vector3d start = Eigen::Vector3d::Zero();
   for (int k = 0; k < n_out; ++k) {
     const double pos = std::min(k * dt_out / clip.frame_time, static_cast<double>(nf - 1));
-    interpolate_chains(clip, needed, pos, &bvh_global, &bvh_position);
-    const Eigen::Vector3d root_file = bvh_position[static_cast<size_t>(root.bvh)];
-    // heading: the root's initial forward turned to +x, its initial position to x = y = 0
+    interpolate_chains(clip, needed, pos, &sample);
     if (k == 0) {
-      const Eigen::Vector3d heading = to_world * bvh_global[static_cast<size_t>(root.bvh)] *
-                                      to_world.transpose() * Eigen::Vector3d::UnitX();
+      // heading: the reference pose's forward, carried by the root joint to the first frame,
+      // turned to +x; the first root position to x = y = 0
+      const Eigen::Matrix3d g0 = sample.global[static_cast<size_t>(root_joint)];
+      const Eigen::Matrix3d gr = ref.poses[static_cast<size_t>(root_joint)].linear();
+      const Eigen::Vector3d heading =
+          ref.to_world * g0 * gr.transpose() * ref.to_world.transpose() * Eigen::Vector3d::UnitX();
       const double yaw = std::hypot(heading.x(), heading.y()) > 1e-9
                              ? std::atan2(heading.y(), heading.x())
                              : 0.0;
-      turn = axis_rotation(Eigen::Vector3d::UnitZ(), -yaw);
-      start = turn * to_world * root_file * scale;
+      tc = axis_rotation(Eigen::Vector3d::UnitZ(), -yaw) * ref.to_world;
+      start = tc * root_position(sample) * info.scale;
     }
+    Eigen::VectorXd qfree = Eigen::VectorXd::Zero(m->nq);
+    body_angles(rig, sample, tc, free.empty() ? nullptr : &free.back(), false, &world, &qfree,
+                &bones[static_cast<size_t>(k)]);
+    const Eigen::Quaterniond free_q(world[static_cast<size_t>(rig.root_body)]);
+    qfree[root_adr + 3] = free_q.w();
+    qfree.segment<3>(root_adr + 4) = free_q.vec();
+    free.push_back(std::move(qfree));
     Eigen::VectorXd qpos = Eigen::VectorXd::Zero(m->nq);
-    body_angles(rig, bvh_global, to_world, turn, &world, &qpos);
-    const Eigen::Vector3d root_pos = turn * to_world * root_file * scale - start;
+    body_angles(rig, sample, tc, out.empty() ? nullptr : &out.back(), true, &world, &qpos,
+                &bones[static_cast<size_t>(k)]);
     const Eigen::Quaterniond root_q(world[static_cast<size_t>(rig.root_body)]);
-    qpos.segment<3>(root_adr) = root_pos;
+    qpos.segment<3>(root_adr) = tc * root_position(sample) * info.scale - start;
     qpos[root_adr + 3] = root_q.w();
     qpos.segment<3>(root_adr + 4) = root_q.vec();
     out.push_back(std::move(qpos));
   }
-  ground_soles(rig, &out);
+  info.segments = check_and_ground(clip, rig, dt_out, bones, free, &out);
+  if (info_out != nullptr) *info_out = info;
+  bvh_detail::enforce_check(clip, map, info.segments, check_deg);
   return out;
 }
 

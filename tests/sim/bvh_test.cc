@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <random>
 #include <sstream>
@@ -283,16 +284,33 @@ double max_direction_error(const BvhClip& clip, const JointMap& map, const Human
   const Eigen::Matrix3d c = rot(Eigen::Vector3d::UnitZ(), -heading_deg) *
                             file_to_world(map.up_axis);
   double worst = 0;
+  // a foot's BVH bone ends at the toe joint, its humanoid segment at the sole's toe: the segment
+  // must turn as the BVH foot joint turns from the rest pose (flat in both)
+  std::map<std::string, Eigen::Vector3d> rest_foot;
+  {
+    Eigen::VectorXd zero = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(qpos[0].size()));
+    zero[3] = 1;
+    kin.set(zero);
+    for (const char* side : {"l", "r"}) {
+      rest_foot[std::string(side) + "foot"] =
+          (kin.site((std::string(side) + "toe").c_str()) - kin.body((std::string(side) + "foot").c_str()))
+              .normalized();
+    }
+  }
   for (int f = 0; f < clip.num_frames(); ++f) {
     kin.set(qpos[static_cast<size_t>(f)]);
     const std::vector<Eigen::Isometry3d> g = clip.global_poses(f);
     for (const SegmentPair& s : segment_pairs(map, clip)) {
       const Eigen::Vector3d a = s.to_site ? kin.site(s.to) : kin.body(s.to);
       const Eigen::Vector3d h = (a - kin.body(s.from)).normalized();
-      const Eigen::Vector3d b =
+      const size_t jf = static_cast<size_t>(clip.find_joint(s.bvh_from));
+      Eigen::Vector3d b =
           (c * (g[static_cast<size_t>(clip.find_joint(s.bvh_to))].translation() -
-                g[static_cast<size_t>(clip.find_joint(s.bvh_from))].translation()))
+                g[jf].translation()))
               .normalized();
+      if (rest_foot.count(s.from) > 0) {
+        b = c * g[jf].linear() * file_to_world(map.up_axis).transpose() * rest_foot[s.from];
+      }
       const double err = std::acos(std::clamp(h.dot(b), -1.0, 1.0)) / kDeg;
       EXPECT_LT(err, 1e-3) << "frame " << f << " segment " << s.from << "->" << s.to;
       worst = std::max(worst, err);
@@ -450,7 +468,11 @@ TEST_F(BvhTest, ClampsToLimitsAndLeavesUnmappedJointsAtZero) {
   std::string text = read_text(kSource / "models/bvh/cmu31.map");
   text.replace(text.find("neck       Neck"), 15, "");
   const JointMap map = parse_joint_map(text, "no_neck.map");
-  const std::vector<Eigen::VectorXd> q = retarget_bvh(clip, map, humanoid_, 0.01);
+  // the check would refuse the clamped knee (40 deg off its bone); turned off, it reports it
+  EXPECT_THROW(retarget_bvh(clip, map, humanoid_, 0.01), BvhError);
+  RetargetInfo info;
+  const std::vector<Eigen::VectorXd> q =
+      retarget_bvh(clip, map, humanoid_, 0.01, &info, std::numeric_limits<double>::infinity());
   ASSERT_EQ(q.size(), 1u);
   Kinematics kin(humanoid_);
   const auto limit = [&](const std::string& name, bool upper) {
@@ -460,9 +482,22 @@ TEST_F(BvhTest, ClampsToLimitsAndLeavesUnmappedJointsAtZero) {
     ADD_FAILURE() << name;
     return 0.0;
   };
+  // the shank is off its bone by the hyperextension beyond the knee's limit
+  const auto knee = std::find_if(info.segments.begin(), info.segments.end(),
+                                 [](const SegmentCheck& c) { return c.group == "lknee"; });
+  ASSERT_NE(knee, info.segments.end());
+  EXPECT_NEAR(knee->worst_deg, 40.0 + limit("lknee", false) / kDeg, 1e-6);
+  EXPECT_EQ(knee->bvh, "LeftLeg");
   // the limits as compiled from the MJCF's 12 written digits
   EXPECT_NEAR(q[0][kin.qpos("lknee")], limit("lknee", false), 1e-10);
-  EXPECT_NEAR(q[0][kin.qpos("relbow")], limit("relbow", true), 1e-10);
+  // an elbow bent backwards: the upper arm turns toward a forward bend until its twist range
+  // stops it, and the check reports the forearm off its bone
+  EXPECT_GE(q[0][kin.qpos("relbow")], limit("relbow", false));
+  EXPECT_LE(q[0][kin.qpos("relbow")], limit("relbow", true));
+  const auto elbow = std::find_if(info.segments.begin(), info.segments.end(),
+                                  [](const SegmentCheck& c) { return c.group == "relbow"; });
+  ASSERT_NE(elbow, info.segments.end());
+  EXPECT_GT(elbow->worst_deg, 15.0);
   for (const char* j : {"neck_x", "neck_y", "neck_z"}) EXPECT_EQ(q[0][kin.qpos(j)], 0.0) << j;
 }
 
@@ -716,6 +751,24 @@ TEST(JointMapParse, OptionsEntriesAndErrors) {
   EXPECT_EQ(error_line("lknee A\nrknee A\n"), 2);
   EXPECT_EQ(error_line("lknee A B\n"), 1);
   EXPECT_EQ(error_line("up: y\nforward: -y\n"), 2);
+
+  // the reference pose: a frame of the clip (default frame 0) or the file's rest pose
+  EXPECT_FALSE(m.reference.rest);
+  EXPECT_EQ(m.reference.frame, 0);
+  EXPECT_EQ(m.reference.line, 0);
+  const JointMap r = parse_joint_map("units: mm\nreference: frame 12  # standing\n", "r.map");
+  EXPECT_EQ(r.reference.frame, 12);
+  EXPECT_EQ(r.reference.line, 2);
+  EXPECT_EQ(r.reference.describe(), "frame 12");
+  EXPECT_EQ(*r.units, BvhUnits::kMillimetres);
+  EXPECT_TRUE(parse_joint_map("reference: rest\n", "r.map").reference.rest);
+  EXPECT_EQ(error_line("root Hips\nreference: frame -1\n"), 2);
+  EXPECT_EQ(error_line("reference: frame\n"), 1);
+  EXPECT_EQ(error_line("reference: frame 2.5\n"), 1);
+  EXPECT_EQ(error_line("reference: first\n"), 1);
+  EXPECT_EQ(error_line("reference: rest 3\n"), 1);
+  EXPECT_EQ(detect_units(1700.0, "x"), BvhUnits::kMillimetres);
+  EXPECT_THROW(detect_units(400.0, "x"), BvhError);
 }
 
 TEST_F(BvhTest, JointMapNamingAMissingJointFailsAtItsLine) {

@@ -1,0 +1,95 @@
+// The shipped real clips (mocap_dir()/bandai2, Bandai Namco Research Motion Dataset 2): every raw
+// file imports with models/bvh/bandai2.map alone and passes the retargeting check, facing forward
+// with the pelvis level at the reference pose. The folder missing is a failure that names
+// FORCECAP_MOCAP_DIR, never a skip.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "recon/body/humanoid.h"
+#include "recon/contract/data_paths.h"
+#include "sim/bvh.h"
+
+namespace forcecap {
+namespace {
+
+const std::filesystem::path kSource = FORCECAP_SOURCE_DATA_DIR;
+
+std::vector<std::filesystem::path> bandai2_clips() {
+  std::filesystem::path dir;
+  try {
+    dir = require_mocap_dir() / "bandai2";
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << e.what();
+    return {};
+  }
+  std::vector<std::filesystem::path> clips;
+  if (std::filesystem::is_directory(dir)) {
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+      if (entry.path().extension() == ".bvh") clips.push_back(entry.path());
+    }
+  }
+  std::sort(clips.begin(), clips.end());
+  EXPECT_EQ(clips.size(), 126u) << "expected the 126 Bandai Namco dataset-2 clips in " << dir
+                                << " (set FORCECAP_MOCAP_DIR to the folder holding bandai2/)";
+  return clips;
+}
+
+TEST(BvhClips, EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck) {
+  const JointMap map = load_joint_map(kSource / "models/bvh/bandai2.map");
+  const Humanoid humanoid = make_humanoid(Subject{1.70, 65.0, Sex::kMale});
+  std::map<std::string, SegmentCheck> worst;  // per group over all clips, with joint limits
+  std::map<std::string, SegmentCheck> free;   // and without
+  double lowest_height = 10;
+  double highest_height = 0;
+  int clips = 0;
+  for (const std::filesystem::path& file : bandai2_clips()) {
+    SCOPED_TRACE(file.filename().string());
+    RetargetInfo info;
+    try {
+      const BvhClip clip = load_bvh(file);
+      const std::vector<Eigen::VectorXd> q = retarget_bvh(clip, map, humanoid, 0.01, &info);
+      ASSERT_FALSE(q.empty());
+      // the first sample faces +x with the pelvis not rolled: its left axis within 15 deg of
+      // the world's y (it may pitch: some styles stand crouched)
+      const Eigen::Quaterniond r(q[0][3], q[0][4], q[0][5], q[0][6]);
+      EXPECT_GT((r * Eigen::Vector3d::UnitY()).y(), std::cos(15 * M_PI / 180)) << info.describe();
+    } catch (const BvhError& e) {
+      ADD_FAILURE() << e.what();
+      continue;
+    }
+    EXPECT_EQ(info.forward_source, "hips");
+    EXPECT_EQ(info.units, BvhUnits::kCentimetres);
+    lowest_height = std::min(lowest_height, info.actor_height_m);
+    highest_height = std::max(highest_height, info.actor_height_m);
+    for (const SegmentCheck& s : info.segments) {
+      if (s.worst_deg >= worst[s.group].worst_deg) {
+        worst[s.group] = s;
+        worst[s.group].bvh = file.filename().string();
+      }
+      if (s.free_deg >= free[s.group].free_deg) {
+        free[s.group] = s;
+        free[s.group].bvh = file.filename().string();
+      }
+    }
+    ++clips;
+  }
+  std::printf("bandai2: %d clips, actor joint extent %.3f..%.3f m; worst segment angle per group "
+              "with joint limits (threshold %.0f deg) and without (threshold %.0f deg):\n", clips,
+              lowest_height, highest_height, kRetargetLimitDeg, kRetargetCheckDeg);
+  for (const auto& [group, s] : worst) {
+    const SegmentCheck& f = free[group];
+    std::printf("  %-10s %6.2f deg at %6.2f s in %-45s %6.2f deg at %6.2f s in %s\n",
+                group.c_str(), s.worst_deg, s.time_s, s.bvh.c_str(), f.free_deg, f.free_time_s,
+                f.bvh.c_str());
+  }
+}
+
+}  // namespace
+}  // namespace forcecap
