@@ -57,15 +57,20 @@ std::string RetargetInfo::describe() const {
 namespace bvh_detail {
 
 ReferenceSize reference_size(const BvhClip& clip, const JointMap& map,
-                             const std::vector<Eigen::Isometry3d>& ref, int lhip, int rhip) {
+                             const std::vector<Eigen::Isometry3d>& ref, int root, int lhip,
+                             int rhip) {
   const int up = map.up_axis;
   double lo = std::numeric_limits<double>::infinity();
   double hi = -lo;
-  for (const Eigen::Isometry3d& p : ref) {
-    lo = std::min(lo, p.translation()[up]);
-    hi = std::max(hi, p.translation()[up]);
+  std::vector<char> body(ref.size(), 0);  // the root joint and its descendants
+  for (size_t j = static_cast<size_t>(std::max(root, 0)); j < ref.size(); ++j) {
+    const int p = clip.joints[j].parent;
+    body[j] = static_cast<int>(j) == root || (p >= 0 && body[static_cast<size_t>(p)]);
+    if (!body[j]) continue;
+    lo = std::min(lo, ref[j].translation()[up]);
+    hi = std::max(hi, ref[j].translation()[up]);
   }
-  const double height = ref.empty() ? 0.0 : hi - lo;
+  const double height = hi >= lo ? hi - lo : 0.0;
   ReferenceSize size;
   if (map.units) {
     size.units = *map.units;

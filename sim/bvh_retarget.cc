@@ -615,7 +615,8 @@ Rig make_rig(const BvhClip& clip, const JointMap& map, const Humanoid& humanoid,
   ref->poses = clip.global_poses(map.reference.rest ? -1 : map.reference.frame);
   const int lhip = rig.bvh_of("lhip");
   const int rhip = rig.bvh_of("rhip");
-  const bvh_detail::ReferenceSize size = bvh_detail::reference_size(clip, map, ref->poses, lhip, rhip);
+  const bvh_detail::ReferenceSize size = bvh_detail::reference_size(
+      clip, map, ref->poses, rig.bodies[static_cast<size_t>(rig.root_body)].bvh, lhip, rhip);
   ref->metres_per_unit = size.metres_per_unit;
   info->forward = find_forward(map, *ref, lhip, rhip, &info->forward_source);
   ref->to_world = file_to_world(map.up_axis, info->forward);

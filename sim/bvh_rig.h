@@ -70,11 +70,14 @@ struct ReferenceSize {
   double hip_height_m = 0;      // the hip joints' midpoint above the lowest point
 };
 
-// Units and size of the reference pose `ref` (global poses, file units); `lhip`/`rhip` are BVH
-// joint indices or -1. Throws BvhError when the size is not a standing person's (height outside
-// 1.0..2.3 m or hip height outside 0.4..1.3 m), naming the units and the reference pose.
+// Units and size of the reference pose `ref` (global poses, file units), over the root group's
+// joint and its descendants (an extra root above the hips, often at the floor's origin, is not
+// the actor); `root`, `lhip`, `rhip` are BVH joint indices or -1. Throws BvhError when the size
+// is not a standing person's (height outside 1.0..2.3 m or hip height outside 0.4..1.3 m),
+// naming the units and the reference pose.
 ReferenceSize reference_size(const BvhClip& clip, const JointMap& map,
-                             const std::vector<Eigen::Isometry3d>& ref, int lhip, int rhip);
+                             const std::vector<Eigen::Isometry3d>& ref, int root, int lhip,
+                             int rhip);
 
 // Throws BvhError when the humanoid's leg is not 0.5..2 times the actor's (both in metres).
 void check_body_ratio(const BvhClip& clip, const JointMap& map, double ratio);

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -88,6 +90,27 @@ TEST(BvhClips, EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck) {
     std::printf("  %-10s %6.2f deg at %6.2f s in %-45s %6.2f deg at %6.2f s in %s\n",
                 group.c_str(), s.worst_deg, s.time_s, s.bvh.c_str(), f.free_deg, f.free_time_s,
                 f.bvh.c_str());
+  }
+}
+
+TEST(BvhClips, TheirZeroPoseIsRefusedAsAReferencePose) {
+  // every bone along its joint's own x: with all rotations zero the skeleton lies flat
+  const std::vector<std::filesystem::path> clips = bandai2_clips();
+  ASSERT_FALSE(clips.empty());
+  std::ifstream in(kSource / "models/bvh/bandai2.map");
+  std::ostringstream text;
+  text << in.rdbuf();
+  std::string map_text = text.str();
+  map_text.replace(map_text.find("reference: frame 0"), 18, "reference: rest");
+  const JointMap map = parse_joint_map(map_text, "rest.map");
+  try {
+    retarget_bvh(load_bvh(clips.front()), map, make_humanoid(Subject{1.70, 65.0, Sex::kMale}),
+                 0.01);
+    ADD_FAILURE() << "no error";
+  } catch (const BvhError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a person's standing height"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("reference pose rest"), std::string::npos) << e.what();
   }
 }
 
