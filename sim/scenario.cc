@@ -14,7 +14,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "recon/contract/data_paths.h"
 #include "recon/contract/samples.h"
+#include "sim/bvh.h"
 #include "sim/sensor_models.h"
 
 namespace forcecap {
@@ -354,7 +356,49 @@ void read_devices(const Reader& r, const YAML::Node& node, SensorConfig* sensors
   }
 }
 
-MotionSegment read_segment(const Reader& r, const YAML::Node& node, std::size_t index) {
+// A bvh segment's duration against its clip's length: the whole clip when no duration is given
+// (the clip must then be readable), a note when the duration cuts the clip or holds its last
+// frame. A clip that cannot be read while a duration is given is left to make_reference, which
+// names the reason.
+void fit_bvh_duration(const Reader& r, const YAML::Node& node, const std::filesystem::path& file,
+                      MotionSegment* segment, std::vector<std::string>* notes) {
+  const std::string clip_word = segment->text.at("file");
+  double length = -1;
+  std::string why;
+  try {
+    const BvhClip clip = load_bvh(resolve_clip_path(file.parent_path(), clip_word));
+    length = clip.frame_time * std::max(0, clip.num_frames() - 1);
+  } catch (const std::exception& e) {
+    why = e.what();
+  }
+  const std::string what = "bvh segment (clip " + clip_word + ")";
+  if (!node["duration"]) {
+    if (length < 0) r.fail(node, what + ": no duration is given and the clip cannot be read to play it whole: " + why);
+    const double shortest = find_primitive("bvh")->min_duration;
+    if (length < shortest || length > kMaxSegmentS) {
+      std::ostringstream reason;
+      reason << what << ": the clip is " << length << " s long; a bvh segment lasts " << shortest << " to "
+             << kMaxSegmentS << " s (give a duration)";
+      r.fail(node, reason.str());
+    }
+    segment->duration = length;
+    return;
+  }
+  constexpr double kSameS = 0.005;  // half a reference frame
+  if (length < 0 || std::abs(segment->duration - length) <= kSameS) return;
+  std::ostringstream os;
+  os << file.string() << ":" << segment->line << ": " << what << ": ";
+  if (segment->duration < length) {
+    os << "the duration " << segment->duration << " s cuts the " << length << " s clip (the rest is not played)";
+  } else {
+    os << "the duration " << segment->duration << " s is longer than the " << length
+       << " s clip (its last frame is held for " << segment->duration - length << " s)";
+  }
+  notes->push_back(os.str());
+}
+
+MotionSegment read_segment(const Reader& r, const YAML::Node& node, std::size_t index,
+                           const std::filesystem::path& file, std::vector<std::string>* notes) {
   const std::string what = "motion[" + std::to_string(index) + "]";
   if (!node.IsMap()) r.fail(node, what + ": expected a mapping such as {type: squat, duration: 6}");
   MotionSegment segment;
@@ -374,13 +418,18 @@ MotionSegment read_segment(const Reader& r, const YAML::Node& node, std::size_t 
   std::vector<std::string> allowed = {"type", "duration"};
   for (const PrimitiveParam& p : spec->params) allowed.push_back(p.name);
   for (const PrimitiveWord& w : spec->words) allowed.push_back(w.name);
-  r.check_map(node, what + " (" + segment.type + ")", allowed, {"type", "duration"});
+  // a bvh segment without a duration plays its whole clip
+  const bool bvh = segment.type == "bvh";
+  r.check_map(node, what + " (" + segment.type + ")", allowed,
+              bvh ? std::vector<std::string>{"type"} : std::vector<std::string>{"type", "duration"});
 
   const std::string where = what + " (" + segment.type + ").";
-  segment.duration = r.positive(node["duration"], where + "duration (s)", kMaxSegmentS);
-  if (segment.duration < spec->min_duration)
-    r.fail(node["duration"], where + "duration must be at least " +
-                                 std::to_string(spec->min_duration) + " s for " + segment.type);
+  if (node["duration"]) {
+    segment.duration = r.positive(node["duration"], where + "duration (s)", kMaxSegmentS);
+    if (segment.duration < spec->min_duration)
+      r.fail(node["duration"], where + "duration must be at least " +
+                                   std::to_string(spec->min_duration) + " s for " + segment.type);
+  }
   for (const PrimitiveParam& p : spec->params)
     if (const YAML::Node v = node[p.name])
       segment.params[p.name] = r.number_in(v, where + p.name, p.min, p.max);
@@ -402,6 +451,7 @@ MotionSegment read_segment(const Reader& r, const YAML::Node& node, std::size_t 
     if (value.empty()) r.fail(v, where + w.name + ": must not be empty");
     segment.text[w.name] = value;
   }
+  if (bvh) fit_bvh_duration(r, node, file, &segment, notes);
   return segment;
 }
 
@@ -440,7 +490,7 @@ Scenario read_document(const Reader& r, const YAML::Node& root, const std::files
     r.fail(motion, "motion: expected a non-empty list of segments");
   double total = 0;
   for (std::size_t i = 0; i < motion.size(); ++i) {
-    s.motion.push_back(read_segment(r, motion[i], i));
+    s.motion.push_back(read_segment(r, motion[i], i, file, &s.notes));
     total += s.motion.back().duration;
   }
   if (total > kMaxMotionS) r.fail(motion, "motion: longer than 3600 s in total");

@@ -27,7 +27,7 @@ class ScenarioError : public FileError {
 struct MotionSegment {
   std::string type;                      // quiet_stand, squat, lean, weight_shift, arm_swing,
                                          // torso_twist, reach, one_leg_stand, step_off, freeform, bvh
-  double duration = 0;                   // s
+  double duration = 0;                   // s (a bvh segment without one: its clip's length)
   std::map<std::string, double> params;  // numeric parameters, e.g. depth, rate, amplitude
   std::map<std::string, std::string> text;  // string parameters, e.g. side, direction, file, map
   int line = 0;                          // where it was declared, for errors
@@ -83,6 +83,9 @@ struct Scenario {
   double timestep = 0.002;               // MuJoCo timestep, s (at most 0.002)
   double friction = 1.1;                 // sliding friction of soles, plates and floor (ContactParams)
   std::map<std::string, double> thresholds;  // regression thresholds (metric name -> max value)
+  // What a reader of the file should know that is not an error, one line each as "FILE:LINE:
+  // TEXT" (a bvh segment whose duration cuts its clip or holds its last frame), for app/ to print.
+  std::vector<std::string> notes;
   double duration() const;               // calibration + all motion segments
 };
 

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "sim/bvh.h"
+
 namespace forcecap {
 namespace {
 
@@ -330,6 +332,64 @@ TEST(Scenario, EveryScenarioFileLoads) {
   EXPECT_GE(heights.size(), 3u);
   EXPECT_GE(imu, 2);
   EXPECT_GE(kinect, 2);
+}
+
+
+// ---- bvh segments and their clip's length
+
+// a bvh segment on the shipped clip arms_sway.bvh (121 frames at 1/30 s: 4 s), with `extra` keys
+Scenario bvh_scenario(const std::string& extra) {
+  const std::filesystem::path root(FORCECAP_SOURCE_DATA_DIR);
+  const std::string text = "name: b\nsubject: {height: 1.75, mass: 70, sex: male}\ncalibration: 2\nmotion:\n"
+                           "  - {type: quiet_stand, duration: 1}\n"
+                           "  - {type: bvh, file: " + (root / "scenarios/clips/arms_sway.bvh").string() +
+                           ", map: " + (root / "models/bvh/cmu31.map").string() + extra + "}\n";
+  return parse_scenario(text, "b.yaml");
+}
+
+double arms_sway_length() {
+  const BvhClip clip = load_bvh(std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "scenarios/clips/arms_sway.bvh");
+  return clip.frame_time * (clip.num_frames() - 1);
+}
+
+TEST(Scenario, BvhSegmentWithoutDurationPlaysTheWholeClip) {
+  const Scenario s = bvh_scenario("");
+  ASSERT_EQ(s.motion.size(), 2u);
+  EXPECT_NEAR(arms_sway_length(), 4.0, 1e-5);
+  EXPECT_DOUBLE_EQ(s.motion[1].duration, arms_sway_length());
+  EXPECT_DOUBLE_EQ(s.duration(), 2 + 1 + arms_sway_length());
+  EXPECT_TRUE(s.notes.empty());
+  // the clip's own length given as the duration says nothing either
+  EXPECT_TRUE(bvh_scenario(", duration: 4").notes.empty());
+}
+
+TEST(Scenario, BvhDurationThatCutsOrOutlastsTheClipSaysSo) {
+  const Scenario cut = bvh_scenario(", duration: 2.5");
+  EXPECT_DOUBLE_EQ(cut.motion[1].duration, 2.5);
+  ASSERT_EQ(cut.notes.size(), 1u);
+  EXPECT_EQ(cut.notes[0].rfind("b.yaml:6: ", 0), 0u) << cut.notes[0];
+  EXPECT_NE(cut.notes[0].find("arms_sway.bvh"), std::string::npos) << cut.notes[0];
+  EXPECT_NE(cut.notes[0].find("the duration 2.5 s cuts the 4 s clip"), std::string::npos) << cut.notes[0];
+
+  const Scenario held = bvh_scenario(", duration: 7");
+  EXPECT_DOUBLE_EQ(held.motion[1].duration, 7);
+  ASSERT_EQ(held.notes.size(), 1u);
+  EXPECT_NE(held.notes[0].find("longer than the 4 s clip (its last frame is held for 3 s)"), std::string::npos)
+      << held.notes[0];
+}
+
+TEST(Scenario, BvhSegmentWithoutDurationNeedsItsClip) {
+  try {
+    parse_scenario(std::string(kHead) + "motion:\n  - {type: bvh, file: no_such.bvh, map: m.map}\n", "bad.yaml");
+    ADD_FAILURE() << "a bvh segment with neither a duration nor a readable clip was accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.line(), 4) << e.what();
+    EXPECT_NE(e.reason().find("no duration is given and the clip cannot be read"), std::string::npos) << e.what();
+    EXPECT_NE(e.reason().find("no_such.bvh"), std::string::npos) << e.what();
+  }
+  // with a duration the parse leaves the missing clip to make_reference, which names it
+  EXPECT_NO_THROW(parse_scenario(std::string(kHead) + "motion:\n  - {type: bvh, duration: 2, file: no_such.bvh, "
+                                 "map: m.map}\n", "bad.yaml"));
 }
 
 }  // namespace
