@@ -1,12 +1,12 @@
 // Reference motions: a T-pose for calibration, then the scenario's motion primitives in order,
-// blended smoothly. Each primitive asks for a Pose (upper-body angles, pelvis tilt and height, a
-// COM target and two foot targets); a leg IK pins the feet and the pelvis is shifted until the
-// whole-body COM sits on the target.
+// blended smoothly. Each primitive asks for a Pose (upper-body angles, pelvis orientation and
+// height, a COM target and two foot targets with their headings); the PoseSolver
+// (sim/reference_solver.cc) pins the feet and shifts the pelvis until the whole-body COM sits on
+// the target. BVH clips become tracks of Poses in sim/reference_bvh.cc.
 #include "sim/reference.h"
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <memory>
 #include <random>
 #include <sstream>
@@ -15,11 +15,8 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 
-#include "recon/contract/board_geometry.h"
-#include "recon/contract/data_paths.h"
-#include "recon/body/kinematics.h"
 #include "recon/contract/samples.h"
-#include "sim/bvh.h"
+#include "sim/reference_pose.h"
 
 namespace forcecap {
 
@@ -39,11 +36,17 @@ Eigen::VectorXd ReferenceMotion::at(double t) const {
 
 namespace {
 
-constexpr double kDt = 0.01;
+using reference::blend;
+using reference::BvhTrack;
+using reference::kDt;
+using reference::kFootTolerance;
+using reference::Pose;
+using reference::PoseSolver;
+using reference::Stage;
+
 constexpr double kBlendS = 0.5;        // between segments
 constexpr double kFromTPoseS = 1.0;    // from the calibration T-pose to the first segment
 constexpr double kDeg = M_PI / 180.0;
-constexpr double kFootTolerance = 1e-3;  // m: a stance foot further off its target is an error
 // step_off timing, s: weight shift onto the stance foot, pause, step, weight shared
 constexpr double kShiftS = 1.3;
 constexpr double kStepStartS = 1.85;
@@ -62,89 +65,6 @@ double smoothstep(double u) {
 
 // progress of a phase that starts at t0 and lasts len
 double phase(double u, double t0, double len) { return smoothstep((u - t0) / len); }
-
-// What a primitive asks for at one instant.
-struct Pose {
-  Eigen::VectorXd hinges;                 // hinge angles; the leg entries are solved, not taken
-  Eigen::Vector3d pelvis_rpy = Eigen::Vector3d::Zero();  // roll (x), pitch (y), yaw (z), rad
-  double pelvis_drop = 0;                 // m below the straight-legged standing height
-  Eigen::Vector2d com = Eigen::Vector2d::Zero();
-  std::array<Eigen::Vector3d, 2> foot;    // sole centre targets, world
-  std::array<double, 2> bearing{1.0, 1.0};  // 1 while the foot carries load
-};
-
-Pose blend(const Pose& a, const Pose& b, double w) {
-  Pose p;
-  p.hinges = (1 - w) * a.hinges + w * b.hinges;
-  p.pelvis_rpy = (1 - w) * a.pelvis_rpy + w * b.pelvis_rpy;
-  p.pelvis_drop = (1 - w) * a.pelvis_drop + w * b.pelvis_drop;
-  p.com = (1 - w) * a.com + w * b.com;
-  for (int i = 0; i < 2; ++i) {
-    p.foot[i] = (1 - w) * a.foot[i] + w * b.foot[i];
-    p.bearing[i] = (1 - w) * a.bearing[i] + w * b.bearing[i];
-  }
-  return p;
-}
-
-// Constants of the body and the rig that every primitive reads.
-class Stage {
- public:
-  Stage(const Scenario& scenario, const Humanoid& humanoid) : scenario_(scenario), humanoid_(humanoid) {
-    for (std::size_t i = 0; i < humanoid.joints.size(); ++i) hinge_[humanoid.joints[i].name] = static_cast<int>(i);
-    for (int b = 0; b < 2; ++b) {
-      const BoardPose& pose = scenario.boards[static_cast<std::size_t>(b)];
-      board_foot_[b] = Eigen::Vector3d(pose.x, pose.y, kBoardSurfaceHeight);
-    }
-    // a little knee bend; the solver lowers the pelvis further when a foot is far from its hip
-    base_drop_ = 0.02;
-
-    neutral_.hinges = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(humanoid.joints.size()));
-    add(neutral_, "lshoulder_x", 0.12);
-    add(neutral_, "rshoulder_x", -0.12);
-    add(neutral_, "lelbow", -0.2);
-    add(neutral_, "relbow", -0.2);
-    neutral_.pelvis_drop = base_drop_;
-    neutral_.foot = board_foot_;
-    neutral_.com = 0.5 * (board_foot_[0].head<2>() + board_foot_[1].head<2>());
-
-    tpose_ = neutral_;
-    tpose_.hinges.setZero();
-    add(tpose_, "lshoulder_x", M_PI / 2);
-    add(tpose_, "rshoulder_x", -M_PI / 2);
-  }
-
-  void add(Pose& p, const std::string& joint, double value) const {
-    p.hinges(hinge_.at(joint)) += value;
-  }
-  const Scenario& scenario() const { return scenario_; }
-  const Humanoid& humanoid() const { return humanoid_; }
-  const Pose& neutral() const { return neutral_; }
-  const Pose& tpose() const { return tpose_; }
-  const Eigen::Vector3d& board_foot(int i) const { return board_foot_[i]; }
-
-  // where a foot stepping off its board lands on the floor
-  Eigen::Vector3d floor_foot(int i, bool out) const {
-    const BoardPose& pose = scenario_.boards[static_cast<std::size_t>(i)];
-    const Eigen::Matrix3d r = board_rotation(pose);
-    const Eigen::Vector2d dir = out ? Eigen::Vector2d(0, i == 0 ? 1 : -1) : Eigen::Vector2d(-1, 0);
-    // half extent of the plate along dir, then clearance and half the foot
-    const Eigen::Vector2d bx = r.block<2, 1>(0, 0), by = r.block<2, 1>(0, 1);
-    const double plate = 0.5 * kBoardPlateSizeX * std::abs(bx.dot(dir)) +
-                         0.5 * kBoardPlateSizeY * std::abs(by.dot(dir));
-    const double foot = out ? 0.5 * humanoid_.foot_width : 0.5 * humanoid_.foot_length;
-    const Eigen::Vector2d xy = board_foot_[i].head<2>() + (plate + 0.01 + foot) * dir;
-    return {xy.x(), xy.y(), 0.0};
-  }
-
- private:
-  const Scenario& scenario_;
-  const Humanoid& humanoid_;
-  std::map<std::string, int> hinge_;
-  std::array<Eigen::Vector3d, 2> board_foot_;
-  double base_drop_ = 0;
-  Pose neutral_;
-  Pose tpose_;
-};
 
 // whole cycles of a periodic primitive: the frequency that fits them into the duration
 double fitted_rate(const MotionSegment& seg, double rate) {
@@ -399,107 +319,6 @@ std::vector<MotionSegment> expand_freeform(const MotionSegment& seg, std::uint64
   return out;
 }
 
-// A retargeted BVH clip as poses at the reference rate: the clip's upper body and pelvis tilt, its
-// stance feet pinned to the boards, its swing feet moved relative to where they left the ground
-// and lifted by the board height, the COM over the feet that stay down.
-using Track = std::vector<Pose>;
-
-std::shared_ptr<const Track> bvh_track(const Stage& st, const MotionSegment& seg) {
-  const Scenario& scenario = st.scenario();
-  const std::filesystem::path dir = scenario.file.parent_path();
-  std::vector<Eigen::VectorXd> frames;
-  try {
-    const BvhClip clip = load_bvh(resolve_clip_path(dir, segment_word(seg, "file")));
-    const JointMap map = load_joint_map(resolve_clip_path(dir, segment_word(seg, "map")));
-    frames = retarget_bvh(clip, map, st.humanoid(), kDt);
-  } catch (const std::exception& e) {
-    throw ScenarioError(scenario.file.string(), seg.line, std::string("bvh segment: ") + e.what());
-  }
-  if (frames.empty()) throw ScenarioError(scenario.file.string(), seg.line, "bvh segment: the clip has no frames");
-
-  // sole positions in the clip, their lowest heights and which frames are stance
-  const BodyModel model(st.humanoid());
-  BodyData data(model);
-  const int sites[2] = {model.site("lfoot"), model.site("rfoot")};
-  const std::size_t n = frames.size();
-  std::array<std::vector<Eigen::Vector3d>, 2> sole;
-  std::array<double, 2> lowest{1e9, 1e9};
-  for (const Eigen::VectorXd& q : frames) {
-    set_state(model, data, q);
-    for (int f = 0; f < 2; ++f) {
-      sole[f].push_back(site_position(model, data, sites[f]));
-      lowest[f] = std::min(lowest[f], sole[f].back().z());
-    }
-  }
-  std::array<std::vector<bool>, 2> stance;
-  for (int f = 0; f < 2; ++f)
-    for (std::size_t k = 0; k < n; ++k) stance[f].push_back(sole[f][k].z() - lowest[f] < 0.02);
-
-  // a swing foot moves by its displacement since it last stood (or before it first stands)
-  const auto anchor = [&](int f, std::size_t k) {
-    for (std::size_t j = k + 1; j-- > 0;)
-      if (stance[f][j]) return sole[f][j];
-    for (std::size_t j = k; j < n; ++j)
-      if (stance[f][j]) return sole[f][j];
-    return sole[f][0];
-  };
-  // the COM target leaves a foot 0.6 s before it lifts, then is smoothed over 0.5 s twice
-  constexpr std::size_t kLead = 60, kHalf = 25;
-  std::vector<Eigen::Vector2d> com(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    bool down[2];
-    for (int f = 0; f < 2; ++f) {
-      down[f] = true;
-      for (std::size_t j = k; j < std::min(n, k + kLead); ++j) down[f] = down[f] && stance[f][j];
-    }
-    if (down[0] == down[1]) {
-      com[k] = st.neutral().com;
-    } else {
-      com[k] = st.board_foot(down[0] ? 0 : 1).head<2>();
-    }
-  }
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<Eigen::Vector2d> smooth(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-      for (std::size_t j = k >= kHalf ? k - kHalf : 0; j <= std::min(n - 1, k + kHalf); ++j) sum += com[j];
-      const std::size_t count = std::min(n - 1, k + kHalf) - (k >= kHalf ? k - kHalf : 0) + 1;
-      smooth[k] = sum / static_cast<double>(count);
-    }
-    com = smooth;
-  }
-
-  auto track = std::make_shared<Track>();
-  const Eigen::Index hinges = static_cast<Eigen::Index>(st.humanoid().joints.size());
-  for (std::size_t k = 0; k < n; ++k) {
-    const Eigen::VectorXd& q = frames[k];
-    Pose p = st.neutral();
-    p.hinges = q.segment(7, hinges);
-    const double w = q(3), x = q(4), y = q(5), z = q(6);
-    p.pelvis_rpy = Eigen::Vector3d(std::atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
-                                   std::asin(std::clamp(2 * (w * y - z * x), -1.0, 1.0)),
-                                   std::atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)));
-    p.pelvis_drop = 0.02 + st.humanoid().standing_root_height - q(2);
-    p.com = com[k];
-    for (int f = 0; f < 2; ++f) {
-      p.bearing[f] = stance[f][k] ? 1.0 : 0.0;
-      if (stance[f][k]) continue;
-      Eigen::Vector2d moved = (sole[f][k] - anchor(f, k)).head<2>();
-      if (moved.norm() > 0.25) moved *= 0.25 / moved.norm();
-      p.foot[f] = st.board_foot(f) + Eigen::Vector3d(moved.x(), moved.y(), sole[f][k].z() - lowest[f]);
-    }
-    track->push_back(std::move(p));
-  }
-  return track;
-}
-
-Pose track_pose(const Track& track, double u) {
-  const double x = std::clamp(u / kDt, 0.0, static_cast<double>(track.size() - 1));
-  const std::size_t i = static_cast<std::size_t>(std::floor(x));
-  if (i + 1 >= track.size()) return track.back();
-  return blend(track[i], track[i + 1], x - static_cast<double>(i));
-}
-
 Pose evaluate(const Stage& st, const MotionSegment& seg, double u) {
   if (seg.type == "quiet_stand") return quiet_stand(st, seg, u);
   if (seg.type == "squat") return squat(st, seg, u);
@@ -547,173 +366,31 @@ void check_segment(const Scenario& scenario, const MotionSegment& seg) {
     if (w.default_value.empty() && !seg.text.count(w.name)) fail("missing parameter '" + w.name + "'");
 }
 
-// The pose solver: leg IK for both feet inside a loop that moves the pelvis under the COM target.
-class Solver {
- public:
-  explicit Solver(const Humanoid& humanoid)
-      : humanoid_(humanoid), model_(humanoid), data_(model_), jacp_(3, model_.nv()), jacr_(3, model_.nv()) {
-    const char* sides[2] = {"l", "r"};
-    const char* leg[6] = {"hip_x", "hip_y", "hip_z", "knee", "ankle_x", "ankle_y"};
-    for (int f = 0; f < 2; ++f) {
-      foot_site_[f] = model_.site((std::string(sides[f]) + "foot").c_str());
-      for (int j = 0; j < 6; ++j) {
-        const std::string name = std::string(sides[f]) + leg[j];
-        leg_qpos_[f][j] = model_.qpos_index(name);
-        leg_dof_[f][j] = model_.dof_index(name);
-        const auto it = std::find_if(humanoid.joints.begin(), humanoid.joints.end(),
-                                     [&](const HumanoidJoint& h) { return h.name == name; });
-        lower_[f][j] = it->lower;
-        upper_[f][j] = it->upper;
-      }
-    }
-    for (const HumanoidJoint& j : humanoid.joints) hinge_qpos_.push_back(model_.qpos_index(j.name));
-
-    // leg geometry at qpos zero: hip offsets in the pelvis frame, sole centre to ankle, leg length
-    Eigen::VectorXd zero = Eigen::VectorXd::Zero(model_.nq());
-    zero(2) = humanoid.standing_root_height;
-    zero(3) = 1;
-    set_state(model_, data_, zero);
-    for (int f = 0; f < 2; ++f) {
-      const std::string s = sides[f];
-      const Eigen::Vector3d hip = site_position(model_, data_, model_.site(("kin_" + s + "hip").c_str()));
-      const Eigen::Vector3d ankle = site_position(model_, data_, model_.site(("kin_" + s + "foot").c_str()));
-      hip_offset_[f] = hip - zero.head<3>();
-      sole_to_ankle_[f] = ankle - site_position(model_, data_, foot_site_[f]);
-      leg_length_ = (hip - ankle).norm();
-    }
-  }
-
-  // A standing start: knees slightly bent, feet flat.
-  Eigen::VectorXd initial() const {
-    Eigen::VectorXd q = Eigen::VectorXd::Zero(model_.nq());
-    q(2) = humanoid_.standing_root_height;
-    q(3) = 1;
-    for (int f = 0; f < 2; ++f) {
-      q(leg_qpos_[f][1]) = -0.15;
-      q(leg_qpos_[f][3]) = 0.3;
-      q(leg_qpos_[f][5]) = -0.15;
-    }
-    return q;
-  }
-
-  // Solves the pose in place, warm-started from q. Returns the largest foot position error.
-  double solve(const Pose& pose, Eigen::VectorXd& q) {
-    const Eigen::Quaterniond rot = Eigen::AngleAxisd(pose.pelvis_rpy.z(), Eigen::Vector3d::UnitZ()) *
-                                   Eigen::AngleAxisd(pose.pelvis_rpy.y(), Eigen::Vector3d::UnitY()) *
-                                   Eigen::AngleAxisd(pose.pelvis_rpy.x(), Eigen::Vector3d::UnitX());
-    q(3) = rot.w(), q(4) = rot.x(), q(5) = rot.y(), q(6) = rot.z();
-    for (std::size_t i = 0; i < hinge_qpos_.size(); ++i) {
-      if (is_leg(hinge_qpos_[i])) continue;
-      const HumanoidJoint& j = humanoid_.joints[i];
-      q(hinge_qpos_[i]) = std::clamp(pose.hinges(static_cast<Eigen::Index>(i)), j.lower, j.upper);
-    }
-    const double wanted_z = humanoid_.standing_root_height + kBoardSurfaceHeight - pose.pelvis_drop;
-    double error = 0;
-    for (int outer = 0; outer < 60; ++outer) {
-      q(2) = reachable_root_height(pose, rot, q.head<2>(), wanted_z);
-      error = std::max(solve_leg(0, pose.foot[0], q), solve_leg(1, pose.foot[1], q));
-      set_state(model_, data_, q);
-      const Eigen::Vector2d miss = pose.com - com(model_, data_).head<2>();
-      if (miss.norm() < 1e-5) break;
-      q.head<2>() += 1.15 * miss;
-    }
-    return error;
-  }
-
-  // The leg joints sitting at a limit, for error messages.
-  std::string limited_joints(const Eigen::VectorXd& q) const {
-    std::string out;
-    for (int f = 0; f < 2; ++f)
-      for (int j = 0; j < 6; ++j) {
-        const double v = q(leg_qpos_[f][j]);
-        if (v <= lower_[f][j] + 1e-9 || v >= upper_[f][j] - 1e-9)
-          out += (out.empty() ? "" : ", ") + humanoid_.joints[static_cast<std::size_t>(leg_qpos_[f][j] - 7)].name;
-      }
-    return out.empty() ? "none" : out;
-  }
-
- private:
-  bool is_leg(int qpos_index) const {
-    for (int f = 0; f < 2; ++f)
-      for (int j = 0; j < 6; ++j)
-        if (leg_qpos_[f][j] == qpos_index) return true;
-    return false;
-  }
-
-  // damped Gauss-Newton on the six leg DOFs: sole centre on target, foot flat and facing +x
-  double solve_leg(int f, const Eigen::Vector3d& target, Eigen::VectorXd& q) {
-    double position_error = 0;
-    for (int it = 0; it < 50; ++it) {
-      set_state(model_, data_, q);
-      const Eigen::Vector3d ep = target - site_position(model_, data_, foot_site_[f]);
-      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> r(data_.d->site_xmat + 9 * foot_site_[f]);
-      const Eigen::Vector3d er = 0.5 * (r.col(0).cross(Eigen::Vector3d::UnitX()) +
-                                        r.col(1).cross(Eigen::Vector3d::UnitY()) +
-                                        r.col(2).cross(Eigen::Vector3d::UnitZ()));
-      position_error = ep.norm();
-      if (position_error < 1e-8 && er.norm() < 1e-7) break;
-      site_jacobian(model_, data_, foot_site_[f], jacp_, &jacr_);
-      Eigen::Matrix<double, 6, 6> j;
-      for (int c = 0; c < 6; ++c) {
-        j.block<3, 1>(0, c) = jacp_.col(leg_dof_[f][c]);
-        j.block<3, 1>(3, c) = jacr_.col(leg_dof_[f][c]);
-      }
-      Eigen::Matrix<double, 6, 1> e;
-      e << ep, er;
-      const Eigen::Matrix<double, 6, 6> h = j.transpose() * j + 1e-9 * Eigen::Matrix<double, 6, 6>::Identity();
-      Eigen::Matrix<double, 6, 1> dq = h.ldlt().solve(j.transpose() * e);
-      if (dq.norm() > 0.3) dq *= 0.3 / dq.norm();
-      for (int c = 0; c < 6; ++c)
-        q(leg_qpos_[f][c]) = std::clamp(q(leg_qpos_[f][c]) + dq(c), lower_[f][c], upper_[f][c]);
-    }
-    return position_error;
-  }
-
-  // the wanted root height, lowered smoothly where a hip would be too far from its ankle target
-  // (the leg then keeps a knee bend of about 20 degrees)
-  double reachable_root_height(const Pose& pose, const Eigen::Quaterniond& rot, const Eigen::Vector2d& root_xy,
-                               double wanted_z) const {
-    double z = wanted_z;
-    const double reach = 0.985 * leg_length_;
-    for (int f = 0; f < 2; ++f) {
-      const Eigen::Vector3d hip_rel = rot * hip_offset_[f];
-      const Eigen::Vector3d ankle = pose.foot[f] + sole_to_ankle_[f];
-      const double h = (root_xy + hip_rel.head<2>() - ankle.head<2>()).norm();
-      const double cap = ankle.z() + std::sqrt(std::max(0.0, reach * reach - h * h)) - hip_rel.z();
-      z = smooth_min(z, cap);
-    }
-    return z;
-  }
-
-  // min with a rounded corner (log-sum-exp, 1/300 m wide) so the pelvis height stays smooth
-  static double smooth_min(double a, double b) {
-    constexpr double k = 300.0;
-    return std::min(a, b) - std::log1p(std::exp(-k * std::abs(a - b))) / k;
-  }
-
-  const Humanoid& humanoid_;
-  BodyModel model_;
-  BodyData data_;
-  Jacobian3 jacp_, jacr_;
-  int foot_site_[2] = {-1, -1};
-  int leg_qpos_[2][6] = {};
-  int leg_dof_[2][6] = {};
-  double lower_[2][6] = {}, upper_[2][6] = {};
-  std::vector<int> hinge_qpos_;
-  std::array<Eigen::Vector3d, 2> hip_offset_;
-  std::array<Eigen::Vector3d, 2> sole_to_ankle_;
-  double leg_length_ = 0;
+// one segment of the flat timeline; freeform expands into its pieces
+struct Leaf {
+  MotionSegment segment;
+  double start = 0;
+  std::shared_ptr<const BvhTrack> track;  // bvh segments only
 };
+
+// the error for a pose the solver cannot reach: when, in the clip if a clip plays, and what
+[[noreturn]] void unreachable(const Scenario& scenario, const Leaf* active, double t, PoseSolver& solver,
+                              const Pose& pose, const Eigen::VectorXd& q) {
+  std::ostringstream os;
+  os << "at t = " << t << " s";
+  if (active != nullptr && active->track) {
+    const double u = std::clamp(t - active->start, 0.0, active->track->clip_s);
+    os << " (clip time " << u << " s of " << active->track->clip << ")";
+  } else if (active != nullptr) {
+    os << " (" << t - active->start << " s into the " << active->segment.type << " segment)";
+  }
+  os << ": " << solver.explain(pose, q);
+  throw ScenarioError(scenario.file.string(), active ? active->segment.line : 0, os.str());
+}
 
 }  // namespace
 
 ReferenceMotion make_reference(const Scenario& scenario, const Humanoid& humanoid) {
-  // the flat list of segments with their start times; freeform expands into its pieces
-  struct Leaf {
-    MotionSegment segment;
-    double start = 0;
-    std::shared_ptr<const Track> track;  // bvh segments only
-  };
   std::vector<Leaf> leaves;
   double start = scenario.calibration_s;
   for (std::size_t i = 0; i < scenario.motion.size(); ++i) {
@@ -734,8 +411,8 @@ ReferenceMotion make_reference(const Scenario& scenario, const Humanoid& humanoi
 
   const Stage stage(scenario, humanoid);
   for (Leaf& leaf : leaves)
-    if (leaf.segment.type == "bvh") leaf.track = bvh_track(stage, leaf.segment);
-  Solver solver(humanoid);
+    if (leaf.segment.type == "bvh") leaf.track = reference::bvh_track(stage, leaf.segment);
+  PoseSolver solver(humanoid);
   ReferenceMotion ref;
   ref.dt = kDt;
   const auto frames = static_cast<std::size_t>(std::llround(scenario.duration() / kDt)) + 1;
@@ -753,18 +430,12 @@ ReferenceMotion make_reference(const Scenario& scenario, const Humanoid& humanoi
       const double w = smoothstep((t - from) / window);
       if (w <= 0) break;
       const double u = t - leaves[i].start;
-      const Pose next = leaves[i].track ? track_pose(*leaves[i].track, u) : evaluate(stage, leaves[i].segment, u);
+      const Pose next = leaves[i].track ? reference::track_pose(*leaves[i].track, u)
+                                        : evaluate(stage, leaves[i].segment, u);
       pose = w >= 1 ? next : blend(pose, next, w);
       active = &leaves[i];
     }
-    const double error = solver.solve(pose, q);
-    if (error > kFootTolerance) {
-      std::ostringstream os;
-      os << "the feet cannot reach their targets at t = " << t << " s (off by " << error * 1000
-         << " mm; leg joints at a limit: " << solver.limited_joints(q)
-         << "): the motion is too large for this subject";
-      throw ScenarioError(scenario.file.string(), active ? active->segment.line : 0, os.str());
-    }
+    if (solver.solve(pose, q) > kFootTolerance) unreachable(scenario, active, t, solver, pose, q);
     ref.qpos.push_back(q);
     ref.support.push_back({pose.bearing[0] > 0.5, pose.bearing[1] > 0.5});
   }

@@ -27,7 +27,10 @@
 //   neck_x -40..40, neck_y -50..60 (+ flexion), neck_z -70..70
 //   lshoulder_x -30..170 (+ abduction), lshoulder_y -170..60 (- flexion), lshoulder_z -70..90
 //   (+ external rotation); lelbow -150..5 (- flexion)
-//   lhip_x -30..45 (+ abduction), lhip_y -120..30 (- flexion), lhip_z -40..45 (+ external)
+//   lhip_x -30..45 (+ abduction), lhip_y -120..30 (- flexion), lhip_z -45..50 (+ external; the
+//   hip rotation also stands in for the knee's axial rotation and the subtalar joint, which the
+//   model lacks: a pelvis turned 40 degrees over planted feet while bending 30 forward needs
+//   -44/+48, docs/rig.md)
 //   lknee -5..150 (+ flexion); lankle_x -35..20 (+ eversion), lankle_y -30..50 (+ plantarflexion)
 // Maximum torques, N m, for a 70 kg 1.75 m subject, scaled by mass * height (hip about 2.9 N m per
 // kg, knee about 2.6): lumbar 150/200/100 (x/y/z), thoracic 120/150/80, neck 30/40/20, shoulder
@@ -338,7 +341,7 @@ void add_leg(Builder& b, const Segments& seg, const Dimensions& d, double side) 
   const std::string s = side > 0 ? "l" : "r";
   b.open_body(s + "thigh", V(0, side * hip_half_width, 0));
   b.hinges(s + "hip", s + "thigh", {{"_x", 'x', -30, 45, 150}, {"_y", 'y', -120, 30, 200},
-                                    {"_z", 'z', -40, 45, 80}}, side, 0.02, 1.0);
+                                    {"_z", 'z', -45, 50, 80}}, side, 0.02, 1.0);
   hanging_segment(b, seg, s + "thigh", "thigh", l_thigh, 0.035 * h);
   b.site("kin_" + s + "hip", V(0, 0, 0));
 

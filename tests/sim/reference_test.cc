@@ -3,11 +3,18 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
 #include "recon/body/kinematics.h"
+#include "recon/contract/board_geometry.h"
 #include "recon/contract/samples.h"
+#include "sim/bvh.h"
+#include "sim/reference_pose.h"
 
 namespace forcecap {
 namespace {
@@ -299,6 +306,378 @@ TEST(Reference, EverySuiteScenarioBuilds) {
         ADD_FAILURE() << e.what();
       }
     }
+  }
+}
+
+
+// ---- the pose solver: a turned and tilted pelvis, turned feet, and what it says when it cannot
+
+using reference::Pose;
+using reference::PoseSolver;
+using reference::Stage;
+
+constexpr double kDeg = M_PI / 180.0;
+
+// heading of a site's x axis about +z, and how far its z axis is from vertical
+double site_yaw(const BodyData& data, int site) {
+  return std::atan2(data.d->site_xmat[9 * site + 3], data.d->site_xmat[9 * site]);
+}
+double site_tilt(const BodyData& data, int site) {
+  return std::acos(std::min(1.0, data.d->site_xmat[9 * site + 8]));
+}
+
+Eigen::Quaterniond rpy(double roll, double pitch, double yaw) {
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
+}
+
+struct SolverFixture {
+  explicit SolverFixture(const Scenario& s)
+      : scenario(s), humanoid(make_humanoid(s.subject)), stage(scenario, humanoid), solver(humanoid),
+        model(humanoid), data(model) {}
+  Scenario scenario;
+  Humanoid humanoid;
+  Stage stage;
+  PoseSolver solver;
+  BodyModel model;
+  BodyData data;
+};
+
+TEST(PoseSolver, PelvisTurned40AndTiltedOverPlantedFeetIsReached) {
+  SolverFixture f(scenario("  - {type: quiet_stand, duration: 2}\n"));
+  const int feet[2] = {f.model.site("lfoot"), f.model.site("rfoot")};
+  // (yaw, roll, pitch), degrees: the pelvis turned +-40 and bent 30 forward (the trunk with it) or
+  // tipped 20 back, or turned and tilted 20 to the side of the turn, or tilted 30 to either side
+  // unturned (the spine keeping the trunk upright against a tilt); the feet flat facing +x.
+  // Turned 40 and tilted 30 to the side is out of reach (ExplainsAHipAngleOutOfReach).
+  const std::vector<Eigen::Vector3d> poses = {{40, 0, 30}, {-40, 0, 30}, {40, 0, -20}, {-40, 0, -20},
+                                              {40, 20, 0}, {-40, -20, 0}, {0, 30, 0},   {0, -30, 0}};
+  for (const Eigen::Vector3d& asked : poses) {
+    {
+      const double yaw = asked(0);
+      const Eigen::Vector2d tilt(asked(1), asked(2));
+      Pose p = f.stage.neutral();
+      p.pelvis_rpy = Eigen::Vector3d(tilt.x(), tilt.y(), yaw) * kDeg;
+      f.stage.add(p, "lumbar_x", -0.55 * tilt.x() * kDeg);
+      f.stage.add(p, "thoracic_x", -0.45 * tilt.x() * kDeg);
+      Eigen::VectorXd q = f.solver.initial();
+      const double error = f.solver.solve(p, q);
+      const std::string what = "yaw " + std::to_string(yaw) + ", roll " + std::to_string(tilt.x()) + ", pitch " +
+                               std::to_string(tilt.y()) + ": ";
+      EXPECT_LT(error, reference::kFootTolerance) << what << f.solver.explain(p, q);
+      set_state(f.model, f.data, q);
+      // the pelvis body's world orientation (MuJoCo's, not the qpos we wrote) is the one asked for
+      const mjtNum* xq = f.data.d->xquat + 4 * f.model.root_body();
+      const Eigen::Quaterniond got(xq[0], xq[1], xq[2], xq[3]);
+      EXPECT_LT(got.angularDistance(rpy(p.pelvis_rpy.x(), p.pelvis_rpy.y(), p.pelvis_rpy.z())), 1e-9) << what;
+      for (int b = 0; b < 2; ++b) {
+        const Eigen::Vector3d board = f.stage.board_foot(b);
+        EXPECT_LT((site_position(f.model, f.data, feet[b]) - board).norm(), reference::kFootTolerance) << what;
+        EXPECT_LT(std::abs(site_yaw(f.data, feet[b])), 1e-3) << what;
+        EXPECT_LT(site_tilt(f.data, feet[b]), 1e-3) << what;
+      }
+      // and the COM is over the point asked
+      EXPECT_LT((com(f.model, f.data).head<2>() - p.com).norm(), 1e-4) << what;
+    }
+  }
+}
+
+TEST(PoseSolver, FeetTurnToTheirHeadings) {
+  SolverFixture f(scenario("  - {type: quiet_stand, duration: 2}\n"));
+  Pose p = f.stage.neutral();
+  p.foot_yaw = {25 * kDeg, -30 * kDeg};
+  p.pelvis_rpy.z() = -5 * kDeg;
+  Eigen::VectorXd q = f.solver.initial();
+  EXPECT_LT(f.solver.solve(p, q), reference::kFootTolerance) << f.solver.explain(p, q);
+  set_state(f.model, f.data, q);
+  const int feet[2] = {f.model.site("lfoot"), f.model.site("rfoot")};
+  for (int b = 0; b < 2; ++b) {
+    EXPECT_LT((site_position(f.model, f.data, feet[b]) - f.stage.board_foot(b)).norm(), reference::kFootTolerance);
+    EXPECT_NEAR(site_yaw(f.data, feet[b]), p.foot_yaw[static_cast<std::size_t>(b)], 1e-4);
+    EXPECT_LT(site_tilt(f.data, feet[b]), 1e-3);
+  }
+}
+
+// the sole's corners, turned to heading a about its centre on the board centre, in the board frame
+std::array<Eigen::Vector2d, 4> sole_in_board(const Humanoid& h, const BoardPose& board, double a) {
+  const Eigen::Matrix3d r = board_rotation(board);
+  const Eigen::Vector2d along(std::cos(a), std::sin(a)), across(-std::sin(a), std::cos(a));
+  std::array<Eigen::Vector2d, 4> out;
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector2d w = (i & 1 ? 0.5 : -0.5) * h.foot_length * along + (i & 2 ? 0.5 : -0.5) * h.foot_width * across;
+    out[static_cast<std::size_t>(i)] = r.topLeftCorner<2, 2>().transpose() * w;
+  }
+  return out;
+}
+
+TEST(PoseSolver, FootHeadingIsBoundedByThePlate) {
+  // boards turned long side left-right and a tall subject: a foot turned far enough runs out of plate
+  Scenario s = parse_scenario(
+      "name: t\nsubject: {height: 1.9, mass: 85, sex: male}\n"
+      "boards:\n  left: {x: 0, y: 0.3, yaw: 0}\n  right: {x: 0, y: -0.3, yaw: 0}\n"
+      "motion:\n  - {type: quiet_stand, duration: 2}\n", "t.yaml");
+  SolverFixture f(s);
+  const double half[2] = {0.5 * kBoardPlateSizeX, 0.5 * kBoardPlateSizeY};
+  const auto worst_margin = [&](int b, double a) {  // smallest distance inside the plate edges
+    double m = 1e9;
+    for (const Eigen::Vector2d& c : sole_in_board(f.humanoid, f.scenario.boards[static_cast<std::size_t>(b)], a))
+      m = std::min({m, half[0] - std::abs(c.x()), half[1] - std::abs(c.y())});
+    return m;
+  };
+  for (int b = 0; b < 2; ++b) {
+    const std::array<double, 2>& range = f.stage.foot_yaw_range(b);
+    std::printf("board %d: foot heading %.1f .. %.1f deg, margin facing +x %.4f m\n", b, range[0] / kDeg,
+                range[1] / kDeg, worst_margin(b, 0));
+    ASSERT_GT(worst_margin(b, 0), 0.01) << "the test needs a foot that fits facing +x";
+    ASSERT_GT(range[1], 5 * kDeg);
+    ASSERT_LT(range[1], 80 * kDeg) << "the plate does not bound this foot: the test needs a tighter fit";
+    EXPECT_NEAR(range[0], -range[1], 1e-12);  // the plate is symmetric
+    for (const double a : range) {
+      EXPECT_GE(worst_margin(b, a), 0.01 - 1e-9);
+      EXPECT_LT(worst_margin(b, a + (a > 0 ? 1 : -1) * kDeg), 0.01);
+    }
+    // the clamp is the identity well inside, ends on the bounds and never leaves the range
+    EXPECT_EQ(f.stage.bound_foot_yaw(b, 0.0), 0.0);
+    EXPECT_EQ(f.stage.bound_foot_yaw(b, 0.5 * range[1]), 0.5 * range[1]);
+    EXPECT_EQ(f.stage.bound_foot_yaw(b, 3.0), range[1]);
+    EXPECT_EQ(f.stage.bound_foot_yaw(b, -3.0), range[0]);
+    double last = -10;
+    for (double a = -2.0; a <= 2.0; a += 0.001) {
+      const double y = f.stage.bound_foot_yaw(b, a);
+      EXPECT_GE(y, range[0]);
+      EXPECT_LE(y, range[1]);
+      EXPECT_GE(y, last);  // monotone
+      last = y;
+    }
+  }
+}
+
+TEST(PoseSolver, ExplainsAPelvisYawOutOfReach) {
+  SolverFixture f(scenario("  - {type: quiet_stand, duration: 2}\n"));
+  Pose p = f.stage.neutral();
+  p.pelvis_rpy.z() = 80 * kDeg;
+  Eigen::VectorXd q = f.solver.initial();
+  ASSERT_GT(f.solver.solve(p, q), reference::kFootTolerance);
+  const std::string why = f.solver.explain(p, q);
+  EXPECT_NE(why.find("the pelvis yaw is out of reach (80.0 deg"), std::string::npos) << why;
+  EXPECT_NE(why.find("lhip_z would need"), std::string::npos) << why;
+  EXPECT_NE(why.find("its limit is -45.0 deg"), std::string::npos) << why;
+}
+
+TEST(PoseSolver, ExplainsAHipAngleOutOfReach) {
+  SolverFixture f(scenario("  - {type: quiet_stand, duration: 2}\n"));
+  Pose p = f.stage.neutral();
+  // the pelvis turned 40 degrees and tilted 30 to the side over both feet, the spine keeping the
+  // trunk upright: the high side's hip would adduct past its 30 degrees
+  p.pelvis_rpy = Eigen::Vector3d(30, 0, 40) * kDeg;
+  f.stage.add(p, "lumbar_x", -0.55 * 30 * kDeg);
+  f.stage.add(p, "thoracic_x", -0.45 * 30 * kDeg);
+  Eigen::VectorXd q = f.solver.initial();
+  ASSERT_GT(f.solver.solve(p, q), reference::kFootTolerance);
+  const std::string why = f.solver.explain(p, q);
+  std::printf("%s\n", why.c_str());
+  EXPECT_EQ(why.rfind("the left foot misses its target by ", 0), 0u) << why;
+  EXPECT_NE(why.find("a leg joint angle is out of reach: lhip_x would need -3"), std::string::npos) << why;
+  EXPECT_NE(why.find("its limit is -30.0 deg"), std::string::npos) << why;
+  EXPECT_EQ(why.find("pelvis yaw"), std::string::npos) << why;
+}
+
+TEST(PoseSolver, ExplainsAFootOutOfReach) {
+  SolverFixture f(scenario("  - {type: quiet_stand, duration: 2}\n"));
+  Pose p = f.stage.neutral();
+  p.foot[0] += Eigen::Vector3d(0, 1.2, 0.3);  // a swing foot asked 1.2 m out to the side
+  p.bearing[0] = 0;
+  p.com = f.stage.board_foot(1).head<2>();
+  Eigen::VectorXd q = f.solver.initial();
+  ASSERT_GT(f.solver.solve(p, q), reference::kFootTolerance);
+  const std::string why = f.solver.explain(p, q);
+  EXPECT_NE(why.find("the left foot misses its target"), std::string::npos) << why;
+  EXPECT_NE(why.find("out of the foot's reach"), std::string::npos) << why;
+  // the leg length, hip to ankle, is the thigh and shank lengths of the model
+  double thigh_and_shank = 0;
+  for (const Segment& seg : f.humanoid.segments)
+    if (seg.body == "lthigh" || seg.body == "lshank") thigh_and_shank += seg.length;
+  char leg[64];
+  std::snprintf(leg, sizeof leg, "the leg is %.3f m long", thigh_and_shank);
+  EXPECT_NE(why.find(leg), std::string::npos) << why;
+  // the far foot is named first, and what it asks is more than the leg
+  const std::size_t asked = why.find("its ankle is asked to be ");
+  ASSERT_NE(asked, std::string::npos) << why;
+  EXPECT_GT(std::stod(why.substr(asked + 25)), thigh_and_shank) << why;
+  EXPECT_EQ(why.rfind("the left foot", 0), 0u) << why;
+}
+
+// ---- BVH clips written here on the skeleton of scenarios/clips/arms_sway.bvh (cmu31 joints, Y up,
+// metres, rest pose standing): the pelvis turns and tilts over planted feet, the feet turn
+
+// the hierarchy of arms_sway.bvh, and its channel layout (a parse with one frame of zeros)
+struct Skeleton {
+  Skeleton() {
+    std::ifstream in(std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "scenarios/clips/arms_sway.bvh");
+    std::stringstream text;
+    text << in.rdbuf();
+    header = text.str().substr(0, text.str().find("MOTION"));
+    int channels = 0;
+    for (std::size_t at = header.find("CHANNELS"); at != std::string::npos; at = header.find("CHANNELS", at + 1))
+      channels += std::stoi(header.substr(at + 8));
+    std::string zeros;
+    for (int i = 0; i < channels; ++i) zeros += "0 ";
+    layout = parse_bvh(header + "MOTION\nFrames: 1\nFrame Time: 0.0333333\n" + zeros + "\n", "layout");
+  }
+  std::string header;
+  BvhClip layout;
+};
+
+// One frame's channels: the root's position and world rotation, and a local rotation per joint.
+struct ClipFrame {
+  Eigen::Vector3d root_position{0, 0.95, 0};
+  Eigen::Quaterniond root = Eigen::Quaterniond::Identity();  // in the file's axes (Y up)
+  std::map<std::string, Eigen::Quaterniond> local;
+};
+
+// Writes a 30 fps clip of `seconds` whose frame at time t is frame(t), next to a scenario playing
+// it whole with the cmu31 map; returns the scenario.
+Scenario clip_scenario(const std::string& name, double seconds, const std::function<ClipFrame(double)>& frame) {
+  static const Skeleton skeleton;
+  const BvhClip& layout = skeleton.layout;
+  const double dt = 1.0 / 30;
+  const int n = static_cast<int>(std::lround(seconds / dt)) + 1;
+  std::ostringstream out;
+  out << skeleton.header << "MOTION\nFrames: " << n << "\nFrame Time: " << dt << "\n";
+  out.precision(8);
+  for (int k = 0; k < n; ++k) {
+    const ClipFrame c = frame(k * dt);
+    Eigen::VectorXd row = Eigen::VectorXd::Zero(layout.num_channels());
+    for (std::size_t j = 0; j < layout.joints.size(); ++j) {
+      const BvhJoint& joint = layout.joints[j];
+      if (joint.channels.empty()) continue;
+      Eigen::Quaterniond r = Eigen::Quaterniond::Identity();
+      if (j == 0) {
+        r = c.root;
+      } else if (auto it = c.local.find(joint.name); it != c.local.end()) {
+        r = it->second;
+      }
+      // every joint of this skeleton rotates Z, X, Y as written: R = Rz Rx Ry
+      const Eigen::Vector3d zxy = r.toRotationMatrix().eulerAngles(2, 0, 1) / kDeg;
+      for (std::size_t i = 0; i < joint.channels.size(); ++i) {
+        double v = 0;
+        switch (joint.channels[i]) {
+          case BvhChannel::kXposition: v = c.root_position.x(); break;
+          case BvhChannel::kYposition: v = c.root_position.y(); break;
+          case BvhChannel::kZposition: v = c.root_position.z(); break;
+          case BvhChannel::kZrotation: v = zxy(0); break;
+          case BvhChannel::kXrotation: v = zxy(1); break;
+          case BvhChannel::kYrotation: v = zxy(2); break;
+        }
+        row(joint.first_channel + static_cast<int>(i)) = v;
+      }
+    }
+    for (Eigen::Index i = 0; i < row.size(); ++i) out << (i ? " " : "") << row(i);
+    out << "\n";
+  }
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "reference_test";
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path clip = dir / (name + ".bvh");
+  std::ofstream(clip) << out.str();
+  const std::string text = std::string(kHead) + "motion:\n  - {type: bvh, file: " + clip.string() + ", map: " +
+                           (std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "models/bvh/cmu31.map").string() + "}\n";
+  return parse_scenario(text, dir / (name + ".yaml"));
+}
+
+// smooth 0 -> 1 over [0, 1] s, then held
+double ramp(double t) {
+  const double u = std::clamp(t, 0.0, 1.0);
+  return u * u * (3 - 2 * u);
+}
+
+// the root turned by yaw (about the file's up axis) after a forward bend or side tilt, the thighs
+// turned back so that the legs (and so the feet) keep their world orientation
+ClipFrame pelvis_over_planted_feet(double yaw_deg, double bend_deg, double tilt_deg, double t) {
+  ClipFrame c;
+  const double w = ramp(t);
+  // file axes: y up, and this skeleton faces +z with its left hip at +x
+  c.root = Eigen::AngleAxisd(w * yaw_deg * kDeg, Eigen::Vector3d::UnitY()) *
+           Eigen::AngleAxisd(w * bend_deg * kDeg, Eigen::Vector3d::UnitX()) *
+           Eigen::AngleAxisd(-w * tilt_deg * kDeg, Eigen::Vector3d::UnitZ());
+  c.local["LeftUpLeg"] = c.root.inverse();
+  c.local["RightUpLeg"] = c.root.inverse();
+  return c;
+}
+
+// pelvis yaw (rad) of a reference frame
+double pelvis_yaw(const Eigen::VectorXd& q) {
+  const Eigen::Quaterniond r(q(3), q(4), q(5), q(6));
+  const Eigen::Vector3d x = r * Eigen::Vector3d::UnitX();
+  return std::atan2(x.y(), x.x());
+}
+
+TEST(ReferenceBvh, PelvisTurnsAndBendsOverPlantedFeet) {
+  const Scenario s = clip_scenario("turn_bend", 2.0, [](double t) { return pelvis_over_planted_feet(40, 30, 0, t); });
+  EXPECT_NEAR(s.duration(), s.calibration_s + 2.0, 1e-5);  // no duration: the whole clip
+  Fixture f(s);
+  const int feet[2] = {f.model.site("lfoot"), f.model.site("rfoot")};
+  double worst = 0, worst_heading = 0;
+  for (std::size_t k = 0; k < f.ref.qpos.size(); ++k) {
+    set_state(f.model, f.data, f.ref.qpos[k]);
+    for (int b = 0; b < 2; ++b) {
+      const BoardPose& board = s.boards[static_cast<std::size_t>(b)];
+      worst = std::max(worst, (site_position(f.model, f.data, feet[b]) -
+                               Eigen::Vector3d(board.x, board.y, kBoardSurfaceHeight)).norm());
+      worst_heading = std::max(worst_heading, std::abs(site_yaw(f.data, feet[b])));
+    }
+  }
+  // the last frame: pelvis turned 40 degrees and bent 30 forward (its x axis 30 degrees below level)
+  const Eigen::VectorXd& q = f.ref.qpos.back();
+  const Eigen::Vector3d x = Eigen::Quaterniond(q(3), q(4), q(5), q(6)) * Eigen::Vector3d::UnitX();
+  std::printf("pelvis yaw %.2f deg, bend %.2f deg; feet within %.3f mm, heading %.3f deg\n",
+              pelvis_yaw(q) / kDeg, -std::asin(x.z()) / kDeg, worst * 1000, worst_heading / kDeg);
+  EXPECT_NEAR(std::abs(pelvis_yaw(q)), 40 * kDeg, 1 * kDeg);
+  EXPECT_NEAR(-std::asin(x.z()), 30 * kDeg, 1 * kDeg);
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_LT(worst_heading, 1 * kDeg);
+}
+
+TEST(ReferenceBvh, FeetTurnOnTheBoardsWithTheClip) {
+  // the whole body pivots 30 degrees, feet included
+  const Scenario s = clip_scenario("pivot", 2.0, [](double t) {
+    ClipFrame c;
+    c.root = Eigen::AngleAxisd(ramp(t) * 30 * kDeg, Eigen::Vector3d::UnitY());
+    return c;
+  });
+  Fixture f(s);
+  const int feet[2] = {f.model.site("lfoot"), f.model.site("rfoot")};
+  set_state(f.model, f.data, f.ref.qpos.back());
+  const double turn = pelvis_yaw(f.ref.qpos.back());
+  EXPECT_NEAR(std::abs(turn), 30 * kDeg, 1 * kDeg);
+  for (int b = 0; b < 2; ++b) {
+    const BoardPose& board = s.boards[static_cast<std::size_t>(b)];
+    EXPECT_LT((site_position(f.model, f.data, feet[b]) - Eigen::Vector3d(board.x, board.y, kBoardSurfaceHeight)).norm(),
+              1e-3);
+    // the feet turn with the body: the same heading as the pelvis
+    EXPECT_NEAR(site_yaw(f.data, feet[b]), turn, 1 * kDeg) << b;
+    EXPECT_LT(site_tilt(f.data, feet[b]), 1e-3);
+  }
+}
+
+TEST(ReferenceBvh, APelvisYawOutOfReachNamesTheClipTime) {
+  const Scenario s = clip_scenario("overturn", 2.0, [](double t) { return pelvis_over_planted_feet(90, 0, 0, t); });
+  try {
+    make_reference(s, make_humanoid(s.subject));
+    ADD_FAILURE() << "a 90 degree pelvis turn over planted feet was accepted";
+  } catch (const ScenarioError& e) {
+    const std::string why = e.reason();
+    std::printf("%s\n", e.what());
+    EXPECT_EQ(e.line(), 6);
+    // it fails on the way to 90 degrees, inside the 2 s clip
+    const std::size_t at = why.find("(clip time ");
+    ASSERT_NE(at, std::string::npos) << why;
+    const double clip_time = std::stod(why.substr(at + 11));
+    EXPECT_GT(clip_time, 0.2) << why;
+    EXPECT_LT(clip_time, 1.0) << why;
+    EXPECT_NE(why.find("overturn.bvh"), std::string::npos) << why;
+    EXPECT_NE(why.find("the pelvis yaw is out of reach"), std::string::npos) << why;
+    EXPECT_NE(why.find("hip_z would need"), std::string::npos) << why;
+    EXPECT_EQ(why.find("too large for this subject"), std::string::npos) << why;
   }
 }
 

@@ -1,0 +1,138 @@
+// A bvh motion segment as a track of Poses (sim/reference_pose.h): the clip's upper body and pelvis
+// orientation, its stance feet pinned to the boards at the clip's foot headings, its swing feet
+// moved relative to where they left the ground and lifted by the board height, the COM over the
+// feet that stay down.
+#include "sim/reference_pose.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "recon/contract/data_paths.h"
+#include "sim/bvh.h"
+
+namespace forcecap {
+namespace reference {
+namespace {
+
+double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+// the heading of a site's x axis about +z, or nan when the axis is within 17 degrees of vertical
+double site_heading(const BodyData& data, int site) {
+  const double* r = data.d->site_xmat + 9 * site;  // row-major: r[0] = R00, r[3] = R10
+  if (std::hypot(r[0], r[3]) < 0.3) return std::nan("");
+  return std::atan2(r[3], r[0]);
+}
+
+}  // namespace
+
+std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& seg) {
+  const Scenario& scenario = st.scenario();
+  const std::filesystem::path dir = scenario.file.parent_path();
+  std::vector<Eigen::VectorXd> frames;
+  auto track = std::make_shared<BvhTrack>();
+  track->clip = segment_word(seg, "file");
+  try {
+    const BvhClip clip = load_bvh(resolve_clip_path(dir, segment_word(seg, "file")));
+    const JointMap map = load_joint_map(resolve_clip_path(dir, segment_word(seg, "map")));
+    frames = retarget_bvh(clip, map, st.humanoid(), kDt);
+    track->clip_s = clip.frame_time * std::max(0, clip.num_frames() - 1);
+  } catch (const std::exception& e) {
+    throw ScenarioError(scenario.file.string(), seg.line, std::string("bvh segment: ") + e.what());
+  }
+  if (frames.empty()) throw ScenarioError(scenario.file.string(), seg.line, "bvh segment: the clip has no frames");
+
+  // sole positions and headings in the clip, their lowest heights and which frames are stance
+  const BodyModel model(st.humanoid());
+  BodyData data(model);
+  const int sites[2] = {model.site("lfoot"), model.site("rfoot")};
+  const std::size_t n = frames.size();
+  std::array<std::vector<Eigen::Vector3d>, 2> sole;
+  std::array<std::vector<double>, 2> heading;
+  std::array<double, 2> lowest{1e9, 1e9};
+  for (const Eigen::VectorXd& q : frames) {
+    set_state(model, data, q);
+    for (std::size_t f = 0; f < 2; ++f) {
+      sole[f].push_back(site_position(model, data, sites[f]));
+      lowest[f] = std::min(lowest[f], sole[f].back().z());
+      // unwrapped, relative to the first frame, held while the foot points up or down
+      const double h = site_heading(data, sites[f]);
+      if (heading[f].empty()) {
+        heading[f].push_back(std::isnan(h) ? 0.0 : h);
+      } else {
+        heading[f].push_back(std::isnan(h) ? heading[f].back() : heading[f].back() + wrap(h - heading[f].back()));
+      }
+    }
+  }
+  std::array<std::vector<bool>, 2> stance;
+  for (std::size_t f = 0; f < 2; ++f)
+    for (std::size_t k = 0; k < n; ++k) stance[f].push_back(sole[f][k].z() - lowest[f] < 0.02);
+
+  // a swing foot moves by its displacement since it last stood (or before it first stands)
+  const auto anchor = [&](std::size_t f, std::size_t k) {
+    for (std::size_t j = k + 1; j-- > 0;)
+      if (stance[f][j]) return sole[f][j];
+    for (std::size_t j = k; j < n; ++j)
+      if (stance[f][j]) return sole[f][j];
+    return sole[f][0];
+  };
+  // the COM target leaves a foot 0.6 s before it lifts, then is smoothed over 0.5 s twice
+  constexpr std::size_t kLead = 60, kHalf = 25;
+  std::vector<Eigen::Vector2d> com(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    bool down[2];
+    for (std::size_t f = 0; f < 2; ++f) {
+      down[f] = true;
+      for (std::size_t j = k; j < std::min(n, k + kLead); ++j) down[f] = down[f] && stance[f][j];
+    }
+    if (down[0] == down[1]) {
+      com[k] = st.neutral().com;
+    } else {
+      com[k] = st.board_foot(down[0] ? 0 : 1).head<2>();
+    }
+  }
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<Eigen::Vector2d> smooth(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+      for (std::size_t j = k >= kHalf ? k - kHalf : 0; j <= std::min(n - 1, k + kHalf); ++j) sum += com[j];
+      const std::size_t count = std::min(n - 1, k + kHalf) - (k >= kHalf ? k - kHalf : 0) + 1;
+      smooth[k] = sum / static_cast<double>(count);
+    }
+    com = smooth;
+  }
+
+  const Eigen::Index hinges = static_cast<Eigen::Index>(st.humanoid().joints.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::VectorXd& q = frames[k];
+    Pose p = st.neutral();
+    p.hinges = q.segment(7, hinges);
+    const double w = q(3), x = q(4), y = q(5), z = q(6);
+    p.pelvis_rpy = Eigen::Vector3d(std::atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+                                   std::asin(std::clamp(2 * (w * y - z * x), -1.0, 1.0)),
+                                   std::atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)));
+    p.pelvis_drop = 0.02 + st.humanoid().standing_root_height - q(2);
+    p.com = com[k];
+    for (std::size_t f = 0; f < 2; ++f) {
+      const int fi = static_cast<int>(f);
+      p.foot_yaw[f] = st.bound_foot_yaw(fi, heading[f][k] - heading[f][0]);
+      p.bearing[f] = stance[f][k] ? 1.0 : 0.0;
+      if (stance[f][k]) continue;
+      Eigen::Vector2d moved = (sole[f][k] - anchor(f, k)).head<2>();
+      if (moved.norm() > 0.25) moved *= 0.25 / moved.norm();
+      p.foot[f] = st.board_foot(fi) + Eigen::Vector3d(moved.x(), moved.y(), sole[f][k].z() - lowest[f]);
+    }
+    track->poses.push_back(std::move(p));
+  }
+  return track;
+}
+
+Pose track_pose(const BvhTrack& track, double u) {
+  const std::vector<Pose>& poses = track.poses;
+  const double x = std::clamp(u / kDt, 0.0, static_cast<double>(poses.size() - 1));
+  const std::size_t i = static_cast<std::size_t>(std::floor(x));
+  if (i + 1 >= poses.size()) return poses.back();
+  return blend(poses[i], poses[i + 1], x - static_cast<double>(i));
+}
+
+}  // namespace reference
+}  // namespace forcecap
