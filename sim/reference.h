@@ -23,7 +23,9 @@ struct ReferenceMotion {
 // Builds the reference of a scenario: calibration T-pose, then every motion segment in order, feet
 // kept on the boards and the COM kept over the support (method: docs/rig.md, "Reference motions").
 // Throws ScenarioError naming the segment's line for a bad segment, an unreadable BVH clip or joint
-// map, or a pose whose feet cannot reach their targets within 1 mm.
+// map, or a pose whose feet cannot reach their targets within 1 mm; that message gives the time (and
+// the clip time in a bvh segment) and what is out of reach: the foot's reach, the pelvis yaw against
+// the foot's heading, or a leg joint, each with the value needed against the limit.
 ReferenceMotion make_reference(const Scenario& scenario, const Humanoid& humanoid);
 
 }  // namespace forcecap
