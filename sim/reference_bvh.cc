@@ -41,19 +41,17 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
   }
   if (frames.empty()) throw ScenarioError(scenario.file.string(), seg.line, "bvh segment: the clip has no frames");
 
-  // sole positions and headings in the clip, their lowest heights and which frames are stance
+  // sole positions and headings in the clip, and which frames are stance
   const BodyModel model(st.humanoid());
   BodyData data(model);
   const int sites[2] = {model.site("lfoot"), model.site("rfoot")};
   const std::size_t n = frames.size();
   std::array<std::vector<Eigen::Vector3d>, 2> sole;
   std::array<std::vector<double>, 2> heading;
-  std::array<double, 2> lowest{1e9, 1e9};
   for (const Eigen::VectorXd& q : frames) {
     set_state(model, data, q);
     for (std::size_t f = 0; f < 2; ++f) {
       sole[f].push_back(site_position(model, data, sites[f]));
-      lowest[f] = std::min(lowest[f], sole[f].back().z());
       // unwrapped, relative to the first frame, held while the foot points up or down
       const double h = site_heading(data, sites[f]);
       if (heading[f].empty()) {
@@ -63,9 +61,13 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
       }
     }
   }
+  // a foot stands while its sole is within 2 cm of the frame's lower sole: the subject stays on the
+  // boards, so a body that rises on its toes or drifts up in the clip keeps both feet down (against
+  // each foot's lowest height over the clip, a wave that rose 2 cm left no foot down and fell)
   std::array<std::vector<bool>, 2> stance;
   for (std::size_t f = 0; f < 2; ++f)
-    for (std::size_t k = 0; k < n; ++k) stance[f].push_back(sole[f][k].z() - lowest[f] < 0.02);
+    for (std::size_t k = 0; k < n; ++k)
+      stance[f].push_back(sole[f][k].z() - std::min(sole[0][k].z(), sole[1][k].z()) < 0.02);
 
   // a swing foot moves by its displacement since it last stood (or before it first stands)
   const auto anchor = [&](std::size_t f, std::size_t k) {
@@ -119,7 +121,8 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
       if (stance[f][k]) continue;
       Eigen::Vector2d moved = (sole[f][k] - anchor(f, k)).head<2>();
       if (moved.norm() > 0.25) moved *= 0.25 / moved.norm();
-      p.foot[f] = st.board_foot(fi) + Eigen::Vector3d(moved.x(), moved.y(), sole[f][k].z() - lowest[f]);
+      // lifted by its height above the standing foot
+      p.foot[f] = st.board_foot(fi) + Eigen::Vector3d(moved.x(), moved.y(), sole[f][k].z() - sole[1 - f][k].z());
     }
     track->poses.push_back(std::move(p));
   }
