@@ -659,6 +659,28 @@ TEST(ReferenceBvh, FeetTurnOnTheBoardsWithTheClip) {
   }
 }
 
+TEST(ReferenceBvh, ABodyThatRisesInTheClipKeepsBothFeetDown) {
+  // the whole body rises 4 cm (as on the toes): no foot lifts from the other, so both stand
+  const Scenario s = clip_scenario("rise", 2.0, [](double t) {
+    ClipFrame c;
+    c.root_position.y() += 0.04 * ramp(t);
+    return c;
+  });
+  Fixture f(s);
+  const int feet[2] = {f.model.site("lfoot"), f.model.site("rfoot")};
+  double worst = 0;
+  for (std::size_t k = 0; k < f.ref.qpos.size(); ++k) {
+    ASSERT_TRUE(f.ref.support[k][0] && f.ref.support[k][1]) << "t = " << static_cast<double>(k) * 0.01;
+    set_state(f.model, f.data, f.ref.qpos[k]);
+    for (int b = 0; b < 2; ++b) {
+      const BoardPose& board = s.boards[static_cast<std::size_t>(b)];
+      worst = std::max(worst, (site_position(f.model, f.data, feet[b]) -
+                               Eigen::Vector3d(board.x, board.y, kBoardSurfaceHeight)).norm());
+    }
+  }
+  EXPECT_LT(worst, 1e-3);
+}
+
 TEST(ReferenceBvh, APelvisYawOutOfReachNamesTheClipTime) {
   const Scenario s = clip_scenario("overturn", 2.0, [](double t) { return pelvis_over_planted_feet(90, 0, 0, t); });
   try {
