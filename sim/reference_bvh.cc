@@ -16,6 +16,8 @@ namespace {
 
 double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
+constexpr double kStanceGap = 0.02;  // m: a foot this much above the other one has left its board
+
 // the heading of a site's x axis about +z, or nan when the axis is within 17 degrees of vertical
 double site_heading(const BodyData& data, int site) {
   const double* r = data.d->site_xmat + 9 * site;  // row-major: r[0] = R00, r[3] = R10
@@ -45,13 +47,16 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
   const BodyModel model(st.humanoid());
   BodyData data(model);
   const int sites[2] = {model.site("lfoot"), model.site("rfoot")};
+  const int heels[2] = {model.site("lheel"), model.site("rheel")}, toes[2] = {model.site("ltoe"), model.site("rtoe")};
   const std::size_t n = frames.size();
   std::array<std::vector<Eigen::Vector3d>, 2> sole;
+  std::array<std::vector<double>, 2> low;  // the lower of heel and toe
   std::array<std::vector<double>, 2> heading;
   for (const Eigen::VectorXd& q : frames) {
     set_state(model, data, q);
     for (std::size_t f = 0; f < 2; ++f) {
       sole[f].push_back(site_position(model, data, sites[f]));
+      low[f].push_back(std::min(site_position(model, data, heels[f]).z(), site_position(model, data, toes[f]).z()));
       // unwrapped, relative to the first frame, held while the foot points up or down
       const double h = site_heading(data, sites[f]);
       if (heading[f].empty()) {
@@ -61,13 +66,13 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
       }
     }
   }
-  // a foot stands while its sole is within 2 cm of the frame's lower sole: the subject stays on the
-  // boards, so a body that rises on its toes or drifts up in the clip keeps both feet down (against
-  // each foot's lowest height over the clip, a wave that rose 2 cm left no foot down and fell)
+  // a foot stands while its heel or toe is within kStanceGap of the other foot's: the subject
+  // stays on the boards, so a body that rises or drifts up in the clip keeps both feet down (against
+  // each foot's lowest height over the clip, a wave that rose 2 cm left no foot down and fell), and
+  // a raised heel is a foot on its toes, still standing
   std::array<std::vector<bool>, 2> stance;
   for (std::size_t f = 0; f < 2; ++f)
-    for (std::size_t k = 0; k < n; ++k)
-      stance[f].push_back(sole[f][k].z() - std::min(sole[0][k].z(), sole[1][k].z()) < 0.02);
+    for (std::size_t k = 0; k < n; ++k) stance[f].push_back(low[f][k] - low[1 - f][k] < kStanceGap);
 
   // a swing foot moves by its displacement since it last stood (or before it first stands)
   const auto anchor = [&](std::size_t f, std::size_t k) {
@@ -121,8 +126,11 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
       if (stance[f][k]) continue;
       Eigen::Vector2d moved = (sole[f][k] - anchor(f, k)).head<2>();
       if (moved.norm() > 0.25) moved *= 0.25 / moved.norm();
-      // lifted by its height above the standing foot
-      p.foot[f] = st.board_foot(fi) + Eigen::Vector3d(moved.x(), moved.y(), sole[f][k].z() - sole[1 - f][k].z());
+      // lifted by its height above the standing foot, eased in from zero at the stance gap so the
+      // target does not jump at lift-off and touch-down
+      const double h = low[f][k] - low[1 - f][k];
+      const double u = std::clamp((h - kStanceGap) / kStanceGap, 0.0, 1.0);
+      p.foot[f] = st.board_foot(fi) + Eigen::Vector3d(moved.x(), moved.y(), h * u * u * (3 - 2 * u));
     }
     track->poses.push_back(std::move(p));
   }
