@@ -161,8 +161,8 @@ struct TaskResult {
 };
 
 ScenarioEvaluation score_one(const Scenario& scenario, const Session& session,
-                             const ReconstructResult& result, const BodyModel& body,
-                             const std::string& method) {
+                             const ReconstructResult& result, const BodyModel& truth_body,
+                             const BodyModel& body, const std::string& method) {
   ScenarioEvaluation ev;
   ev.name = scenario.name;
   ev.method = method;
@@ -173,7 +173,7 @@ ScenarioEvaluation score_one(const Scenario& scenario, const Session& session,
   ev.subject = session.meta.subject;
   ev.thresholds = scenario.thresholds;
   ev.boards = session.meta.boards;
-  ev.metrics = score_poses(body, session.truth, result.poses);
+  ev.metrics = score_poses(truth_body, body, session.truth, result.poses);
   ev.frames = ev.metrics.frames;
   ev.us_per_frame_p50 = percentile(result.step_us, 50);
   ev.us_per_frame_p99 = percentile(result.step_us, 99);
@@ -199,6 +199,9 @@ TaskResult run_task(const Task& task, const std::vector<std::string>& methods, b
   if (task.variant.modify_session) task.variant.modify_session(session, nominal);
   const Humanoid humanoid = make_humanoid(session.meta.subject);
   const BodyModel body(humanoid);
+  // the truth's joints are the simulated person's own (docs/rig.md, "Body variation")
+  const Humanoid truth_humanoid = simulated_humanoid(scenario);
+  const BodyModel truth_body(truth_humanoid);
   for (const auto& method : methods) {
     // "kinect_alone" is the camera-only baseline of the paper's Fig. 7: no boards at all
     ReconstructResult result;
@@ -211,7 +214,7 @@ TaskResult run_task(const Task& task, const std::vector<std::string>& methods, b
     }
     std::string label = method;
     if (!task.variant.label.empty()) label = method == "paper" ? task.variant.label : task.variant.label + "+" + method;
-    out.evaluations.push_back(score_one(scenario, session, result, body, label));
+    out.evaluations.push_back(score_one(scenario, session, result, truth_body, body, label));
     if (method == methods.front() && !session_dir.empty()) {
       // the session with the first method's poses, for inspection and for merged reports
       Session written = session;

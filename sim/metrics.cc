@@ -12,7 +12,7 @@ namespace forcecap {
 
 namespace {
 
-constexpr int kEndSites = 4;  // lhand_move, rhand_move, lfoot, rfoot
+constexpr int kEndSites = 4;  // kin_lhand, kin_rhand (palm centres), lfoot, rfoot
 
 // hinges that share a body form one anatomical joint; its local rotation composes them in order
 struct JointGroup {
@@ -48,6 +48,35 @@ struct FramePoints {
   std::array<Eigen::Vector3d, kEndSites> ends;
 };
 
+// where the scored points of one body are, for a qpos
+class BodyPoints {
+ public:
+  explicit BodyPoints(const BodyModel& body) : body_(body), data_(body) {
+    for (int j = 0; j < kNumSkeletonJoints; ++j) {
+      joint_sites_[j] = body.site((std::string("kin_") + skeleton_joint_names()[j]).c_str());
+    }
+    // the hands are the palm centres (where a Move sphere is assumed, not where one was held)
+    end_sites_ = {body.site("kin_lhand"), body.site("kin_rhand"), body.site("lfoot"), body.site("rfoot")};
+  }
+  FramePoints operator()(const Eigen::VectorXd& qpos) {
+    if (qpos.size() != body_.nq()) {
+      throw std::invalid_argument("score_poses: qpos has " + std::to_string(qpos.size()) +
+                                  " values, the body has " + std::to_string(body_.nq()));
+    }
+    set_state(body_, data_, qpos);
+    FramePoints fp;
+    for (int j = 0; j < kNumSkeletonJoints; ++j) fp.joints[j] = site_position(body_, data_, joint_sites_[j]);
+    for (int e = 0; e < kEndSites; ++e) fp.ends[e] = site_position(body_, data_, end_sites_[e]);
+    return fp;
+  }
+
+ private:
+  const BodyModel& body_;
+  BodyData data_;
+  std::array<int, kNumSkeletonJoints> joint_sites_{};
+  std::array<int, kEndSites> end_sites_{};
+};
+
 }  // namespace
 
 double rotation_angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
@@ -57,26 +86,19 @@ double rotation_angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b
 
 Metrics score_poses(const BodyModel& body, const std::vector<TruthRecord>& truth,
                     const std::vector<PoseRecord>& poses, double max_dt_s) {
+  return score_poses(body, body, truth, poses, max_dt_s);
+}
+
+Metrics score_poses(const BodyModel& truth_body, const BodyModel& pose_body,
+                    const std::vector<TruthRecord>& truth, const std::vector<PoseRecord>& poses,
+                    double max_dt_s) {
   if (truth.empty() || poses.empty()) throw std::invalid_argument("score_poses: no truth or no poses");
-  BodyData data(body);
-  const auto groups = joint_groups(body);
-  std::array<int, kNumSkeletonJoints> joint_sites{};
-  for (int j = 0; j < kNumSkeletonJoints; ++j) {
-    joint_sites[j] = body.site((std::string("kin_") + skeleton_joint_names()[j]).c_str());
+  if (truth_body.nq() != pose_body.nq()) {
+    throw std::invalid_argument("score_poses: the truth body and the pose body differ in their joints");
   }
-  const std::array<int, kEndSites> end_sites = {body.site("lhand_move"), body.site("rhand_move"),
-                                                body.site("lfoot"), body.site("rfoot")};
-  auto points = [&](const Eigen::VectorXd& qpos) {
-    if (qpos.size() != body.nq()) {
-      throw std::invalid_argument("score_poses: qpos has " + std::to_string(qpos.size()) +
-                                  " values, the body has " + std::to_string(body.nq()));
-    }
-    set_state(body, data, qpos);
-    FramePoints fp;
-    for (int j = 0; j < kNumSkeletonJoints; ++j) fp.joints[j] = site_position(body, data, joint_sites[j]);
-    for (int e = 0; e < kEndSites; ++e) fp.ends[e] = site_position(body, data, end_sites[e]);
-    return fp;
-  };
+  const auto groups = joint_groups(pose_body);
+  BodyPoints truth_points(truth_body);
+  BodyPoints pose_points(pose_body);
 
   Metrics m;
   double sum_h = 0, sum_v = 0, sum_p = 0, sum_l = 0, sum_joint = 0, sum_angle = 0, sum_hand = 0,
@@ -101,8 +123,8 @@ Metrics score_poses(const BodyModel& body, const std::vector<TruthRecord>& truth
     sum_p += (tr.p - pose.p).squaredNorm();
     sum_l += (tr.l - pose.l).squaredNorm();
 
-    const FramePoints truth_pts = points(tr.qpos);
-    const FramePoints pose_pts = points(pose.qpos);
+    const FramePoints truth_pts = truth_points(tr.qpos);
+    const FramePoints pose_pts = pose_points(pose.qpos);
     for (int j = 0; j < kNumSkeletonJoints; ++j) sum_joint += (truth_pts.joints[j] - pose_pts.joints[j]).norm();
     sum_hand += (truth_pts.ends[0] - pose_pts.ends[0]).norm() + (truth_pts.ends[1] - pose_pts.ends[1]).norm();
     sum_foot += (truth_pts.ends[2] - pose_pts.ends[2]).norm() + (truth_pts.ends[3] - pose_pts.ends[3]).norm();

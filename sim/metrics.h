@@ -31,6 +31,13 @@ struct Metrics {
 Metrics score_poses(const BodyModel& body, const std::vector<TruthRecord>& truth,
                     const std::vector<PoseRecord>& poses, double max_dt_s = 0.005);
 
+// The same with the truth's joint, hand and foot positions taken on truth_body (the simulated
+// person's own body, sim/rig.h simulated_humanoid) and the reconstruction's on pose_body (the body
+// it assumed). The two bodies must have the same joints (the same qpos columns).
+Metrics score_poses(const BodyModel& truth_body, const BodyModel& pose_body,
+                    const std::vector<TruthRecord>& truth, const std::vector<PoseRecord>& poses,
+                    double max_dt_s = 0.005);
+
 // Each metric under the name a scenario's `thresholds:` gives it (com_rmse_cm_horizontal, mpjpe_cm,
 // ...; docs/metrics.md), frames left out.
 std::map<std::string, double> metric_map(const Metrics& m);

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "recon/body/humanoid.h"
+#include "sim/body_variation.h"
 #include "sim/board_statics.h"
 #include "sim/controller.h"
 #include "sim/reference.h"
@@ -28,6 +29,8 @@ constexpr double kSlideLimitM = 0.02;       // a loaded foot may not move furthe
 constexpr double kFallHeightFraction = 0.6; // pelvis below this fraction of its standing height
 constexpr double kFallTiltRad = M_PI / 4;   // trunk tilt beyond this is a fall
 constexpr double kSettleS = 0.3;            // settling on the boards before t = 0
+constexpr int kLeftHandJoint = 7;           // lhand and rhand in skeleton_joint_names()
+constexpr int kRightHandJoint = 8;
 
 Eigen::Map<const Eigen::Vector3d> vec3(const mjtNum* p) { return Eigen::Map<const Eigen::Vector3d>(p); }
 
@@ -125,13 +128,18 @@ void settle(const mjModel* m, mjData* d, TrackingController& controller) {
   mj_forward(m, d);
 }
 
-// the ideal device signals of the current step
+// the ideal device signals of the current step; the Move spheres sit move_offset (hand frame) off
+// the palm centre
 void observe_devices(const mjData* d, const RigIds& ids, const std::array<BoardReading, kNumBoards>& reading,
-                     double t, IdealSensorFrame* frame) {
+                     const std::array<Eigen::Vector3d, 2>& move_offset, double t, IdealSensorFrame* frame) {
   frame->t = t;
   for (int b = 0; b < kNumBoards; ++b) frame->corner_load[b] = reading[b].corners;
   for (int s = 0; s < 2; ++s) {
     frame->move_pos[s] = vec3(d->site_xpos + 3 * ids.move_site[s]);
+    if (!move_offset[s].isZero(0)) {
+      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> rot(d->site_xmat + 9 * ids.move_site[s]);
+      frame->move_pos[s] += rot * move_offset[s];
+    }
     frame->imu_accel[s] = vec3(d->sensordata + ids.accel_adr[s]);
     frame->imu_gyro[s] = vec3(d->sensordata + ids.gyro_adr[s]);
   }
@@ -182,15 +190,24 @@ bool fell(const mjData* d, int pelvis, double standing_pelvis, double t, Physics
 
 }  // namespace
 
+Humanoid simulated_humanoid(const Scenario& scenario) {
+  const BodyVariation variation = draw_body_variation(scenario.variation, scenario.seed, scenario.boards);
+  return varied_humanoid(scenario.subject, scenario.variation, variation);
+}
+
 Session simulate_scenario(const Scenario& scenario, const SimulateOptions& options) {
   if (!(options.truth_rate_hz > 0)) throw std::invalid_argument("truth rate must be > 0");
-  const Humanoid humanoid = make_humanoid(scenario.subject);
-  ReferenceMotion reference = make_reference(scenario, humanoid);
-  const ModelPtr model = compile_mjcf(scene_mjcf(humanoid, scenario));
+  // the person and the room as they are: their own body, the boards where they really stand
+  const BodyVariation variation = draw_body_variation(scenario.variation, scenario.seed, scenario.boards);
+  const Humanoid humanoid = varied_humanoid(scenario.subject, scenario.variation, variation);
+  Scenario physical = scenario;
+  physical.boards = variation.boards;
+  ReferenceMotion reference = make_reference(physical, humanoid);
+  const ModelPtr model = compile_mjcf(scene_mjcf(humanoid, physical));
   const mjModel* m = model.get();
   seat_reference(m, &reference);
   TrackingController controller(m, humanoid, reference);
-  const BoardStaticsModel statics = make_board_statics(m, scenario.boards);
+  const BoardStaticsModel statics = make_board_statics(m, physical.boards);
   SensorRig sensors(scenario.sensors, scenario.camera, scenario.seed);
   const RigIds ids = find_ids(m);
   const int pelvis = ids.pelvis;
@@ -200,7 +217,7 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
   const Eigen::Vector3d gravity(0, 0, -kGravity);
 
   Session session;
-  session.meta = session_meta(scenario, humanoid);
+  session.meta = session_meta(scenario, humanoid);  // the nominal boards: what was calibrated
   DataPtr data(mj_makeData(m));
   mjData* d = data.get();
   settle(m, d, controller);
@@ -251,7 +268,7 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
     prev_l = l;
     prev_wrench = tree_contact_wrench(m, d, pelvis, com);
     read_boards(statics, m, d, &reading);
-    observe_devices(d, ids, reading, t, &frame);
+    observe_devices(d, ids, reading, variation.move_offset, t, &frame);
     sensors.observe(frame, &session);
 
     // ground truth
@@ -262,8 +279,8 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
       r.com = com;
       r.p = p;
       r.l = l;
-      r.lhand = frame.move_pos[0];
-      r.rhand = frame.move_pos[1];
+      r.lhand = frame.skeleton[kLeftHandJoint];  // the palm centres, not the spheres
+      r.rhand = frame.skeleton[kRightHandJoint];
       r.lfoot = vec3(d->site_xpos + 3 * ids.foot_site[0]);
       r.rfoot = vec3(d->site_xpos + 3 * ids.foot_site[1]);
       r.lgrf = reading[0].force;

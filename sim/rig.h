@@ -19,6 +19,13 @@ struct SimulateOptions {
 // Euler residuals, fall, foot slide; docs/rig.md "Physics checks"). A fall stops the run early;
 // meta.physics.failure then says what happened and when. Throws ScenarioError for a bad motion
 // segment and std::invalid_argument for an impossible rig (e.g. overlapping boards).
+// The scenario's subject and rig differ from what the session says (scenario.variation, drawn from
+// the seed; docs/rig.md "Body variation"): the physics runs the varied body on the boards' true
+// poses, truth.csv is that body's truth, and meta carries the nominal subject and boards.
 Session simulate_scenario(const Scenario& scenario, const SimulateOptions& options = {});
+
+// The body simulate_scenario simulates for this scenario: the truth side's body, for scoring joint
+// positions against the person's own joints.
+Humanoid simulated_humanoid(const Scenario& scenario);
 
 }  // namespace forcecap

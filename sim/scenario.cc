@@ -8,6 +8,7 @@
 #include <fstream>
 #include <functional>
 #include <set>
+#include <tuple>
 #include <stdexcept>
 #include <sstream>
 #include <utility>
@@ -354,6 +355,35 @@ void read_devices(const Reader& r, const YAML::Node& node, SensorConfig* sensors
   }
 }
 
+// `variation: off` / `on`, or a mapping of sizes (docs/rig.md, "Body variation")
+void read_variation(const Reader& r, const YAML::Node& key, const YAML::Node& node,
+                    BodyVariationConfig* v) {
+  if (node.IsNull()) r.fail(key, "variation: expected off, on or a mapping of sizes, got nothing");
+  if (node.IsScalar()) {
+    bool on = false;
+    if (!YAML::convert<bool>::decode(node, on))
+      r.fail(node, "variation: expected off, on or a mapping of sizes, got '" + node.Scalar() + "'");
+    v->enabled = on;
+    return;
+  }
+  r.check_map(node, "variation",
+              {"segment_length", "mass", "com", "foot_length", "hand_offset", "board_position", "board_yaw"},
+              {});
+  v->enabled = true;
+  const std::vector<std::tuple<const char*, const char*, double, double*>> sizes = {
+      {"segment_length", "fraction", 0.15, &v->segment_length},
+      {"mass", "fraction", 0.4, &v->mass},
+      {"com", "fraction of the segment length", 0.1, &v->com},
+      {"foot_length", "fraction", 0.15, &v->foot_length},
+      {"hand_offset", "m", 0.05, &v->hand_offset},
+      {"board_position", "m", 0.03, &v->board_position},
+      {"board_yaw", "deg", 5.0, &v->board_yaw_deg}};
+  for (const auto& [key, unit, hi, out] : sizes) {
+    if (const YAML::Node n = node[key])
+      *out = r.number_in(n, std::string("variation.") + key + " (" + unit + ")", 0.0, hi);
+  }
+}
+
 MotionSegment read_segment(const Reader& r, const YAML::Node& node, std::size_t index) {
   const std::string what = "motion[" + std::to_string(index) + "]";
   if (!node.IsMap()) r.fail(node, what + ": expected a mapping such as {type: squat, duration: 6}");
@@ -409,7 +439,7 @@ Scenario read_document(const Reader& r, const YAML::Node& root, const std::files
   if (!root.IsMap()) r.fail(root, "a scenario must be a mapping of keys (name, subject, motion, ...)");
   r.check_map(root, "the scenario",
               {"name", "seed", "subject", "boards", "camera", "calibration", "timestep", "friction", "devices",
-               "motion", "thresholds"},
+               "motion", "thresholds", "variation"},
               {"name", "subject", "motion"});
   Scenario s;
   s.file = file;
@@ -433,6 +463,9 @@ Scenario read_document(const Reader& r, const YAML::Node& root, const std::files
                                    " is outside [0.00001, 0.002]");
   }
   if (root["devices"]) read_devices(r, root["devices"], &s.sensors);
+  for (auto it = root.begin(); it != root.end(); ++it) {
+    if (it->first.Scalar() == "variation") read_variation(r, it->first, it->second, &s.variation);
+  }
 
   // motion: a non-empty list of segments
   const YAML::Node motion = root["motion"];

@@ -13,6 +13,7 @@
 #include "recon/contract/file_error.h"
 #include "recon/body/humanoid.h"
 #include "recon/contract/session.h"
+#include "sim/body_variation.h"
 #include "sim/sensor_config.h"
 
 namespace forcecap {
@@ -83,6 +84,7 @@ struct Scenario {
   double timestep = 0.002;               // MuJoCo timestep, s (at most 0.002)
   double friction = 1.1;                 // sliding friction of soles, plates and floor (ContactParams)
   std::map<std::string, double> thresholds;  // regression thresholds (metric name -> max value)
+  BodyVariationConfig variation;         // the simulated person against the nominal body (on)
   double duration() const;               // calibration + all motion segments
 };
 

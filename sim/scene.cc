@@ -30,27 +30,6 @@ std::array<Eigen::Vector2d, 4> plate_outline(const BoardPose& pose) {
   return out;
 }
 
-// separating-axis test of two convex quadrilaterals (touching edges do not count as overlap)
-bool plates_overlap(const BoardPose& a, const BoardPose& b) {
-  const auto pa = plate_outline(a), pb = plate_outline(b);
-  for (const auto* poly : {&pa, &pb}) {
-    for (int i = 0; i < 4; ++i) {
-      const Eigen::Vector2d edge = (*poly)[(i + 1) % 4] - (*poly)[i];
-      const Eigen::Vector2d axis(-edge.y(), edge.x());
-      double amin = INFINITY, amax = -INFINITY, bmin = INFINITY, bmax = -INFINITY;
-      for (int k = 0; k < 4; ++k) {
-        amin = std::min(amin, axis.dot(pa[k]));
-        amax = std::max(amax, axis.dot(pa[k]));
-        bmin = std::min(bmin, axis.dot(pb[k]));
-        bmax = std::max(bmax, axis.dot(pb[k]));
-      }
-      const double tol = 1e-9 * axis.norm();
-      if (amax <= bmin + tol || bmax <= amin + tol) return false;
-    }
-  }
-  return true;
-}
-
 std::string contact_attributes(const ContactParams& c) {
   std::ostringstream s;
   s.precision(17);
@@ -80,9 +59,30 @@ std::string place_root(const std::string& body_xml, const Eigen::Vector3d& pos) 
 
 }  // namespace
 
+// separating-axis test of two convex quadrilaterals (touching edges do not count as overlap)
+bool board_plates_overlap(const BoardPose& a, const BoardPose& b) {
+  const auto pa = plate_outline(a), pb = plate_outline(b);
+  for (const auto* poly : {&pa, &pb}) {
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector2d edge = (*poly)[(i + 1) % 4] - (*poly)[i];
+      const Eigen::Vector2d axis(-edge.y(), edge.x());
+      double amin = INFINITY, amax = -INFINITY, bmin = INFINITY, bmax = -INFINITY;
+      for (int k = 0; k < 4; ++k) {
+        amin = std::min(amin, axis.dot(pa[k]));
+        amax = std::max(amax, axis.dot(pa[k]));
+        bmin = std::min(bmin, axis.dot(pb[k]));
+        bmax = std::max(bmax, axis.dot(pb[k]));
+      }
+      const double tol = 1e-9 * axis.norm();
+      if (amax <= bmin + tol || bmax <= amin + tol) return false;
+    }
+  }
+  return true;
+}
+
 std::string boards_mjcf(const std::array<BoardPose, kNumBoards>& boards,
                         const ContactParams& contact) {
-  if (plates_overlap(boards[0], boards[1])) {
+  if (board_plates_overlap(boards[0], boards[1])) {
     throw std::invalid_argument(
         "the two board plates overlap: place their centres at least one plate apart");
   }

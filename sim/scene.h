@@ -30,6 +30,9 @@ struct ContactParams {
   double solimp_width = 0.001;    // m
 };
 
+// Whether two board plates overlap (a separating-axis test; touching edges do not count).
+bool board_plates_overlap(const BoardPose& a, const BoardPose& b);
+
 // MJCF <body> elements of the two boards: world-fixed bodies lboard/rboard (no joint) whose plate
 // geoms have their top surface at z = kBoardSurfaceHeight and their centre at the board pose.
 // Throws std::invalid_argument when the two plates overlap.

@@ -9,6 +9,14 @@
 // 0.38 of foot length, ankle at 0.25 of the foot length in front of the heel. All joint centres lie
 // in the frontal plane x = 0 at qpos zero.
 //
+// A varied body (make_humanoid with a HumanoidVariation, the simulator's person): each segment
+// type's length, mass share and COM fraction are changed first (length and mass by factors, the COM
+// by a shift), the hip and shoulder spacings by factors; then every length (segments, spacings,
+// shoulder drop, ankle height, which scales with the foot) is multiplied by one factor so the
+// standing height is still the subject's height, and the masses are normalized over the varied
+// shares so they still sum to the subject's mass. Factors of 1 and shifts of 0 give the nominal
+// numbers, but make_humanoid(subject) skips the stature factor so it stays bit-identical.
+//
 // Body frames (all aligned with the world at qpos zero) and segment end points:
 //   pelvis   origin at MIDH (mid hip joint centres); lower trunk MIDH..OMPH upward
 //   abdomen  origin at OMPH; middle trunk OMPH..XYPH upward
@@ -241,21 +249,72 @@ struct Builder {
   }
 };
 
-// segment mass, length, radii and COM fraction of one subject from the de Leva table
+// segment mass, length, radii and COM fraction of one subject from the de Leva table, changed by
+// a variation when there is one (factors of 1 and shifts of 0 leave every value bit-identical)
 struct Segments {
   const Table& table;
   double pct_sum;  // mass normalization over the 16 segments
   double h;        // subject height, m
   double mass_kg;
-  double mass(const char* s) const { return table.at(s).mass_pct / pct_sum * mass_kg; }
-  double length(const char* s) const { return table.at(s).length_frac * h; }
+  const HumanoidVariation* var = nullptr;  // null: de Leva's averages
+  double scale = 1;                        // the stature rescale of a varied body
+
+  const SegmentVariation& v(const char* s) const {
+    static const SegmentVariation kNone;
+    if (var == nullptr) return kNone;
+    for (int i = 0; i < kNumSegmentTypes; ++i) {
+      if (std::string(kSegmentNames[i]) == s) return var->segment[i];
+    }
+    throw std::logic_error(std::string("unknown segment type ") + s);
+  }
+  double mass(const char* s) const { return table.at(s).mass_pct * v(s).mass / pct_sum * mass_kg; }
+  double length(const char* s) const { return table.at(s).length_frac * h * v(s).length * scale; }
   Eigen::Vector3d radii(const char* s, bool foot) const {
     const TableRow& r = table.at(s);
     return foot ? Eigen::Vector3d(r.r_longitudinal, r.r_transverse, r.r_sagittal)
                 : Eigen::Vector3d(r.r_sagittal, r.r_transverse, r.r_longitudinal);
   }
-  double com_frac(const char* s) const { return table.at(s).com_frac; }
+  double com_frac(const char* s) const { return table.at(s).com_frac + v(s).com_shift; }
+  double hip_width() const { return (var ? var->hip_width : 1.0) * scale; }
+  double shoulder_width() const { return (var ? var->shoulder_width : 1.0) * scale; }
 };
+
+// the segments of the standing chain, sole (ankle height) excluded
+constexpr std::array<const char*, 6> kVerticalChain = {"head", "upper_trunk", "middle_trunk",
+                                                        "lower_trunk", "thigh", "shank"};
+
+// the factor that brings a varied body's stature back to the subject's height: the varied chain
+// plus the ankle height, which scales with the foot
+double stature_scale(const Segments& seg) {
+  double nominal = 0, varied = 0;
+  for (const char* s : kVerticalChain) {
+    nominal += seg.table.at(s).length_frac * seg.h;
+    varied += seg.table.at(s).length_frac * seg.h * seg.v(s).length;
+  }
+  const double ankle = seg.h - nominal;
+  return seg.h / (varied + ankle * seg.v("foot").length);
+}
+
+void check_variation(const HumanoidVariation& var, const Table& table) {
+  auto factor = [](double f, const std::string& what) {
+    if (!(f >= 0.5 && f <= 1.5)) {
+      throw std::invalid_argument("body variation: " + what + " factor " + num(f) +
+                                  " is outside 0.5..1.5");
+    }
+  };
+  for (int i = 0; i < kNumSegmentTypes; ++i) {
+    const std::string name = kSegmentNames[i];
+    factor(var.segment[i].length, name + " length");
+    factor(var.segment[i].mass, name + " mass");
+    const double com = table.at(name).com_frac + var.segment[i].com_shift;
+    if (!(com >= 0.05 && com <= 0.95)) {
+      throw std::invalid_argument("body variation: " + name + " COM shift " +
+                                  num(var.segment[i].com_shift) + " leaves the COM outside its segment");
+    }
+  }
+  factor(var.hip_width, "hip width");
+  factor(var.shoulder_width, "shoulder width");
+}
 
 // the lengths and widths the skeleton is built from, m
 struct Dimensions {
@@ -277,9 +336,9 @@ Dimensions dimensions(const Segments& seg) {
   if (!(d.ankle_height > 0.02 * h)) {
     throw std::runtime_error("de Leva table leaves no room for the foot below the ankle");
   }
-  d.hip_half_width = 0.05 * h;
-  d.shoulder_half_width = 0.10 * h;
-  d.shoulder_drop = 0.025 * h;
+  d.hip_half_width = 0.05 * h * seg.hip_width();
+  d.shoulder_half_width = 0.10 * h * seg.shoulder_width();
+  d.shoulder_drop = 0.025 * h * seg.scale;
   d.foot_width = 0.38 * d.l_foot;
   d.heel_back = 0.25 * d.l_foot;
   return d;
@@ -367,7 +426,11 @@ void add_leg(Builder& b, const Segments& seg, const Dimensions& d, double side) 
 
 }  // namespace
 
-Humanoid make_humanoid(const Subject& subject) {
+const std::array<const char*, kNumSegmentTypes>& segment_type_names() { return kSegmentNames; }
+
+namespace {
+
+Humanoid build_humanoid(const Subject& subject, const HumanoidVariation* var) {
   if (!(subject.height >= 1.2 && subject.height <= 2.2)) {
     throw std::invalid_argument("subject height " + num(subject.height) +
                                 " m is outside 1.2..2.2 m");
@@ -379,12 +442,13 @@ Humanoid make_humanoid(const Subject& subject) {
   const double h = subject.height;
 
   // mass normalization over the 16 segments (bilateral segments count twice)
-  double pct_sum = 0;
+  if (var != nullptr) check_variation(*var, table);
+  Segments seg{table, 0.0, h, subject.mass, var, 1.0};
   for (const auto& [name, row] : table) {
     const bool bilateral = name != "head" && name.find("trunk") == std::string::npos;
-    pct_sum += (bilateral ? 2.0 : 1.0) * row.mass_pct;
+    seg.pct_sum += (bilateral ? 2.0 : 1.0) * row.mass_pct * seg.v(name.c_str()).mass;
   }
-  const Segments seg{table, pct_sum, h, subject.mass};
+  if (var != nullptr) seg.scale = stature_scale(seg);
   auto mass = [&](const char* s) { return seg.mass(s); };
   auto radii = [&](const char* s, bool foot) { return seg.radii(s, foot); };
   auto com_frac = [&](const char* s) { return seg.com_frac(s); };
@@ -456,6 +520,14 @@ Humanoid make_humanoid(const Subject& subject) {
   b.close_body();  // pelvis
   out.body_xml = b.xml.str();
   return out;
+}
+
+}  // namespace
+
+Humanoid make_humanoid(const Subject& subject) { return build_humanoid(subject, nullptr); }
+
+Humanoid make_humanoid(const Subject& subject, const HumanoidVariation& variation) {
+  return build_humanoid(subject, &variation);
 }
 
 std::string standalone_mjcf(const Humanoid& humanoid) {

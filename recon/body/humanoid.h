@@ -32,6 +32,7 @@
 // It carries explicit <inertial> elements (geoms add no mass) and no default classes.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -79,6 +80,32 @@ struct Humanoid {
 // Builds the humanoid. Throws std::invalid_argument for a height outside 1.2..2.2 m or a mass
 // outside 30..150 kg.
 Humanoid make_humanoid(const Subject& subject);
+
+// The ten de Leva segment types, in the order of HumanoidVariation::segment: head, upper_trunk,
+// middle_trunk, lower_trunk, upper_arm, forearm, hand, thigh, shank, foot.
+inline constexpr int kNumSegmentTypes = 10;
+const std::array<const char*, kNumSegmentTypes>& segment_type_names();
+
+// How one person departs from de Leva's averages (the simulator's subject; sim/body_variation.h
+// draws it, docs/rig.md "Body variation"). A bilateral segment type varies the same on both sides.
+struct SegmentVariation {
+  double length = 1;     // factor on the de Leva length, before the stature rescale
+  double mass = 1;       // factor on the de Leva mass share, before the total mass is restored
+  double com_shift = 0;  // added to the COM position, as a fraction of the segment length
+};
+struct HumanoidVariation {
+  std::array<SegmentVariation, kNumSegmentTypes> segment{};
+  double hip_width = 1;       // factor on the hip joint centres' spacing (0.10 H)
+  double shoulder_width = 1;  // factor on the shoulder joint centres' spacing (0.20 H)
+};
+
+// A varied humanoid: segment lengths, masses and COM positions changed by the variation, then every
+// length (segments and widths) scaled by one factor so that the standing height (sole to vertex)
+// is still subject.height, and the segment masses scaled so that they sum to subject.mass. Joint
+// limits, torques, radii of gyration and site rules are those of make_humanoid. Throws
+// std::invalid_argument as make_humanoid does, and for a factor outside 0.5..1.5 or a COM shift
+// that leaves the COM outside its segment.
+Humanoid make_humanoid(const Subject& subject, const HumanoidVariation& variation);
 
 // A complete MJCF model of the body alone (no floor, no actuators), for kinematics.
 std::string standalone_mjcf(const Humanoid& humanoid);

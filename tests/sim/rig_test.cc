@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "recon/contract/board_geometry.h"
+#include "sim/body_variation.h"
 #include "sim/controller.h"
 #include "sim/reference.h"
 #include "sim/scene.h"
@@ -336,6 +337,116 @@ TEST(Rig, SlipperyBoardsLetALoadedFootSlide) {
   const Session sound = simulate_scenario(scenario);
   EXPECT_FALSE(sound.meta.physics.foot_slid) << sound.meta.physics.failure;
   EXPECT_FALSE(sound.meta.physics.fell) << sound.meta.physics.failure;
+}
+
+}  // namespace
+}  // namespace forcecap
+
+namespace forcecap {
+namespace {
+
+// a still T-pose on boards placed off their calibrated pose, with a varied body and the Move
+// spheres held off the palms; no board or Move noise, no latency
+Scenario varied_quiet_stand() {
+  Scenario s = quiet_stand();
+  s.name = "test_varied_stand";
+  s.motion[0].duration = 1.0;
+  s.variation.enabled = true;
+  s.variation.board_position = 0.03;
+  s.variation.board_yaw_deg = 1.0;
+  s.sensors.move.noise_m = 0;
+  s.sensors.move.latency_s = 0;
+  return s;
+}
+
+// the load-weighted COP of both boards over [t0, t1], through the given board poses
+Eigen::Vector2d mean_cop(const Session& session, const std::array<BoardPose, kNumBoards>& poses, double t0,
+                         double t1) {
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  double weight = 0;
+  std::array<const BoardSample*, kNumBoards> latest{};
+  for (const BoardSample& s : session.boards) {
+    latest[s.board] = &s;
+    if (s.t < t0 || s.t > t1 || latest[0] == nullptr || latest[1] == nullptr) continue;
+    for (int b = 0; b < kNumBoards; ++b) {
+      Eigen::Vector2d cop;
+      if (!board_cop(latest[b]->load, &cop)) continue;
+      const double fz = total_load(latest[b]->load);
+      sum += fz * board_to_world(poses[b], Eigen::Vector3d(cop.x(), cop.y(), 0)).head<2>();
+      weight += fz;
+    }
+  }
+  return sum / weight;
+}
+
+TEST(RigVariation, PhysicsUsesThePerturbedBoardsWhileTheSessionSaysTheNominalOnes) {
+  const Scenario scenario = varied_quiet_stand();
+  const BodyVariation v = draw_body_variation(scenario.variation, scenario.seed, scenario.boards);
+  const Session session = simulate_scenario(scenario);
+  expect_sound(session);
+  for (int b = 0; b < kNumBoards; ++b) {
+    EXPECT_EQ(session.meta.boards[b].x, scenario.boards[b].x);
+    EXPECT_EQ(session.meta.boards[b].y, scenario.boards[b].y);
+    EXPECT_EQ(session.meta.boards[b].yaw, scenario.boards[b].yaw);
+  }
+  const double shift = (Eigen::Vector2d(v.boards[0].x, v.boards[0].y) - Eigen::Vector2d(scenario.boards[0].x, scenario.boards[0].y)).norm();
+  ASSERT_GT(shift, 0.005) << "this seed's draw is too small to test with";
+
+  // standing still in the T-pose, the COP is the COM: through the true poses, not the nominal ones
+  Eigen::Vector2d com = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (const TruthRecord& r : session.truth) {
+    if (r.t >= 0.2 && r.t <= 0.9) com += r.com.head<2>(), ++n;
+  }
+  com /= n;
+  const Eigen::Vector2d cop_true = mean_cop(session, v.boards, 0.2, 0.9);
+  const Eigen::Vector2d cop_nominal = mean_cop(session, session.meta.boards, 0.2, 0.9);
+  std::printf("COP - COM: true boards %.2f mm, nominal boards %.2f mm (left board moved %.1f mm)\n",
+              1000 * (cop_true - com).norm(), 1000 * (cop_nominal - com).norm(), 1000 * shift);
+  EXPECT_LT((cop_true - com).norm(), 0.002);
+  EXPECT_GT((cop_nominal - com).norm(), 0.003);
+
+  // the stance soles stand on the true board centres
+  const TruthRecord& r = session.truth[session.truth.size() / 2];
+  const std::array<Eigen::Vector3d, 2> feet = {r.lfoot, r.rfoot};
+  for (int b = 0; b < kNumBoards; ++b) {
+    const Eigen::Vector2d centre(v.boards[b].x, v.boards[b].y);
+    EXPECT_LT((feet[b].head<2>() - centre).norm(), 0.005) << "board " << b;
+  }
+}
+
+TEST(RigVariation, TheMoveSpheresSitOffThePalmsByTheDrawnOffset) {
+  const Scenario scenario = varied_quiet_stand();
+  const BodyVariation v = draw_body_variation(scenario.variation, scenario.seed, scenario.boards);
+  SimulateOptions options;
+  options.truth_rate_hz = 1000;  // one truth row per step
+  const Session session = simulate_scenario(scenario, options);
+  ASSERT_GT(v.move_offset[0].norm(), 0.003);
+  ASSERT_FALSE(session.hands.empty());
+  double worst = 0;
+  std::size_t ti = 0;
+  for (const HandSample& h : session.hands) {
+    if (h.t > 0.9) break;  // the still T-pose of the calibration (the arms then come down)
+    while (ti + 1 < session.truth.size() &&
+           std::abs(session.truth[ti + 1].t - h.t) <= std::abs(session.truth[ti].t - h.t)) ++ti;
+    const TruthRecord& r = session.truth[ti];  // within half a step of the sample; the body is still
+    // the truth hands are the palm centres; the spheres are off them by the offset in the hand frame
+    worst = std::max(worst, std::abs((h.left - r.lhand).norm() - v.move_offset[0].norm()));
+    worst = std::max(worst, std::abs((h.right - r.rhand).norm() - v.move_offset[1].norm()));
+  }
+  std::printf("sphere offsets %.1f and %.1f mm; worst |sphere - palm| error %.4f mm\n",
+              1000 * v.move_offset[0].norm(), 1000 * v.move_offset[1].norm(), 1000 * worst);
+  EXPECT_LT(worst, 5e-5);
+}
+
+TEST(RigVariation, OffSimulatesTheNominalBodyOnTheNominalBoards) {
+  Scenario scenario = quiet_stand();
+  scenario.variation.enabled = false;
+  EXPECT_EQ(simulated_humanoid(scenario).body_xml, make_humanoid(scenario.subject).body_xml);
+  scenario.variation.enabled = true;
+  EXPECT_NE(simulated_humanoid(scenario).body_xml, make_humanoid(scenario.subject).body_xml);
+  // on: the truth body is the one drawn from the seed, every time
+  EXPECT_EQ(simulated_humanoid(scenario).body_xml, simulated_humanoid(scenario).body_xml);
 }
 
 }  // namespace

@@ -194,6 +194,62 @@ TEST(Scenario, MalformedInputNamesLineAndReason) {
   }
 }
 
+TEST(Scenario, VariationIsOnByDefaultAndParses) {
+  const std::string minimal = kHead + kMotion;
+  const Scenario defaults = parse_scenario(minimal, "m.yaml");
+  // ON_BY_DEFAULT
+  EXPECT_EQ(defaults.variation.enabled, Scenario{}.variation.enabled);
+  EXPECT_DOUBLE_EQ(defaults.variation.segment_length, 0.05);
+  EXPECT_DOUBLE_EQ(defaults.variation.mass, 0.15);
+  EXPECT_DOUBLE_EQ(defaults.variation.board_position, 0.01);
+  EXPECT_DOUBLE_EQ(defaults.variation.board_yaw_deg, 2.0);
+
+  EXPECT_FALSE(parse_scenario(kHead + "variation: off\n" + kMotion, "m.yaml").variation.enabled);
+  EXPECT_FALSE(parse_scenario(kHead + "variation: false\n" + kMotion, "m.yaml").variation.enabled);
+  EXPECT_TRUE(parse_scenario(kHead + "variation: on\n" + kMotion, "m.yaml").variation.enabled);
+
+  const Scenario sized = parse_scenario(
+      kHead + "variation: {segment_length: 0.03, mass: 0.1, com: 0.02, foot_length: 0.04,\n"
+              "            hand_offset: 0.01, board_position: 0.005, board_yaw: 1}\n" + kMotion,
+      "m.yaml");
+  const BodyVariationConfig& v = sized.variation;
+  EXPECT_TRUE(v.enabled);
+  EXPECT_DOUBLE_EQ(v.segment_length, 0.03);
+  EXPECT_DOUBLE_EQ(v.mass, 0.1);
+  EXPECT_DOUBLE_EQ(v.com, 0.02);
+  EXPECT_DOUBLE_EQ(v.foot_length, 0.04);
+  EXPECT_DOUBLE_EQ(v.hand_offset, 0.01);
+  EXPECT_DOUBLE_EQ(v.board_position, 0.005);
+  EXPECT_DOUBLE_EQ(v.board_yaw_deg, 1.0);
+  // a size left out keeps its default
+  const Scenario partial = parse_scenario(kHead + "variation: {mass: 0}\n" + kMotion, "m.yaml");
+  EXPECT_DOUBLE_EQ(partial.variation.mass, 0.0);
+  EXPECT_DOUBLE_EQ(partial.variation.segment_length, 0.05);
+}
+
+TEST(Scenario, BadVariationNamesLineAndReason) {
+  const std::vector<Malformed> cases = {
+      {"not a switch", kHead + "variation: maybe\n" + kMotion, 3, "variation: expected off, on"},
+      {"empty", kHead + "variation:\n" + kMotion, 3, "got nothing"},
+      {"unknown size", kHead + "variation:\n  height: 0.01\n" + kMotion, 4, "unknown key 'height'"},
+      {"negative", kHead + "variation:\n  mass: -0.1\n" + kMotion, 4, "variation.mass"},
+      {"too large", kHead + "variation: {segment_length: 0.5}\n" + kMotion, 3,
+       "variation.segment_length (fraction): 0.5 is outside [0, 0.15]"},
+      {"yaw too large", kHead + "\nvariation:\n  board_yaw: 10\n" + kMotion, 5, "variation.board_yaw (deg)"},
+      {"not a number", kHead + "variation: {com: wide}\n" + kMotion, 3, "variation.com"},
+  };
+  for (const Malformed& c : cases) {
+    try {
+      parse_scenario(c.text, "bad.yaml");
+      ADD_FAILURE() << c.what << ": accepted";
+    } catch (const ScenarioError& e) {
+      EXPECT_EQ(e.line(), c.line) << c.what << ": " << e.what();
+      EXPECT_NE(e.reason().find(c.reason), std::string::npos) << c.what << ": " << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.yaml:" + std::to_string(c.line)), std::string::npos);
+    }
+  }
+}
+
 TEST(Scenario, SensorModelFieldsAndFrictionParse) {
   const Scenario s = parse_scenario(
       kHead + "friction: 0.6\n"
