@@ -20,7 +20,7 @@ namespace forcecap {
 // deviation a draw may take; draws are normal with a standard deviation of half the size,
 // truncated at the size (two standard deviations) by redrawing.
 struct BodyVariationConfig {
-  bool enabled = false;
+  bool enabled = true;  // on in every suite unless a scenario says `variation: off`
   double segment_length = 0.05;  // relative, every segment but the foot, and the hip and shoulder widths
   double mass = 0.15;            // relative, every segment's mass share (the total is kept)
   double com = 0.03;             // COM position along the segment, fraction of its length

@@ -34,8 +34,9 @@ TEST(PipelineRegressionTest, CiSuiteWithinThresholds) {
     ASSERT_FALSE(session.meta.physics.fell) << session.meta.physics.failure;
     const ReconstructResult r = reconstruct_session(session, models, options);
     const BodyModel body(make_humanoid(session.meta.subject));
+    const BodyModel truth_body(simulated_humanoid(scenario));  // the varied person's own joints
     const std::map<std::string, double> scores =
-        metric_map(score_poses(body, session.truth, r.poses));
+        metric_map(score_poses(truth_body, body, session.truth, r.poses));
     std::printf("%s:", scenario.name.c_str());
     for (const auto& [name, value] : scores) std::printf(" %s %.3f", name.c_str(), value);
     std::printf(" p50 %.0f us p99 %.0f us\n", percentile(r.step_us, 50), percentile(r.step_us, 99));

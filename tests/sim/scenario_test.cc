@@ -197,7 +197,7 @@ TEST(Scenario, MalformedInputNamesLineAndReason) {
 TEST(Scenario, VariationIsOnByDefaultAndParses) {
   const std::string minimal = kHead + kMotion;
   const Scenario defaults = parse_scenario(minimal, "m.yaml");
-  // ON_BY_DEFAULT
+  EXPECT_TRUE(defaults.variation.enabled);
   EXPECT_EQ(defaults.variation.enabled, Scenario{}.variation.enabled);
   EXPECT_DOUBLE_EQ(defaults.variation.segment_length, 0.05);
   EXPECT_DOUBLE_EQ(defaults.variation.mass, 0.15);
