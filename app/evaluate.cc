@@ -296,6 +296,7 @@ std::optional<int> checked_files(const Settings& s, std::vector<fs::path>* files
   std::map<std::string, fs::path> names;
   for (const auto& f : *files) {
     scenarios.push_back(load_scenario(f));
+    for (const std::string& note : scenarios.back().notes) std::fprintf(stderr, "note: %s\n", note.c_str());
     const auto [it, fresh] = names.emplace(scenarios.back().name, f);
     if (!fresh) {
       return usage_error("evaluate", f.string() + ": scenario name " + it->first + " is also the name in " +

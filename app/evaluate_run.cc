@@ -28,8 +28,9 @@ std::string label_of(const Variant& v, const std::string& method) {
 }
 
 ScenarioEvaluation score_one(const Scenario& scenario, const Session& session,
-                             const ReconstructResult& result, const BodyModel& body,
-                             const std::string& method, const RunSettings& settings) {
+                             const ReconstructResult& result, const BodyModel& truth_body,
+                             const BodyModel& body, const std::string& method,
+                             const RunSettings& settings) {
   ScenarioEvaluation ev;
   ev.name = scenario.name;
   ev.method = method;
@@ -44,7 +45,7 @@ ScenarioEvaluation score_one(const Scenario& scenario, const Session& session,
   // the rig's clock starts with the calibration T-pose; the motion begins at calibration_s
   ev.scored_from_s =
       settings.score_all_frames ? -std::numeric_limits<double>::infinity() : scenario.calibration_s;
-  ev.metrics = score_from(body, session.truth, result.poses, ev.scored_from_s);
+  ev.metrics = score_from(truth_body, body, session.truth, result.poses, ev.scored_from_s);
   ev.frames = ev.metrics.frames;
   ev.us_per_frame_p50 = percentile(result.step_us, 50);
   ev.us_per_frame_p99 = percentile(result.step_us, 99);
@@ -106,6 +107,9 @@ std::vector<ScenarioEvaluation> run_task(const Task& task, const RunSettings& se
   if (task.variant.modify_session) task.variant.modify_session(session, nominal);
   const Humanoid humanoid = make_humanoid(session.meta.subject);
   const BodyModel body(humanoid);
+  // the truth's joints are the simulated person's own (docs/rig.md, "Body variation")
+  const Humanoid truth_humanoid = simulated_humanoid(scenario);
+  const BodyModel truth_body(truth_humanoid);
   std::vector<ScenarioEvaluation> out;
   for (const auto& method : settings.methods) {
     const std::string label = label_of(task.variant, method);
@@ -119,7 +123,7 @@ std::vector<ScenarioEvaluation> run_task(const Task& task, const RunSettings& se
         options.pipeline = parse_method(method);
         result = reconstruct_session(session, *settings.models, options);
       }
-      out.push_back(score_one(scenario, session, result, body, label, settings));
+      out.push_back(score_one(scenario, session, result, truth_body, body, label, settings));
       if (method == settings.methods.front() && !settings.session_dir.empty()) {
         // the session with the first method's poses, for inspection and for merged reports
         Session written = session;

@@ -311,6 +311,12 @@ ScenarioEvaluation failed_evaluation(const std::string& name, const std::string&
 
 Metrics score_from(const BodyModel& body, const std::vector<TruthRecord>& truth,
                    const std::vector<PoseRecord>& poses, double from_s) {
+  return score_from(body, body, truth, poses, from_s);
+}
+
+Metrics score_from(const BodyModel& truth_body, const BodyModel& pose_body,
+                   const std::vector<TruthRecord>& truth, const std::vector<PoseRecord>& poses,
+                   double from_s) {
   std::vector<PoseRecord> scored;
   scored.reserve(poses.size());
   for (const PoseRecord& p : poses) {
@@ -320,7 +326,7 @@ Metrics score_from(const BodyModel& body, const std::vector<TruthRecord>& truth,
     throw std::invalid_argument("score_from: no pose at or after t = " + std::to_string(from_s) +
                                 " s (the last is at " + std::to_string(poses.back().t) + " s)");
   }
-  return score_poses(body, truth, scored);
+  return score_poses(truth_body, pose_body, truth, scored);
 }
 
 std::string mean_label(const EvaluationSummary& s) {

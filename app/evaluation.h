@@ -63,6 +63,11 @@ ScenarioEvaluation failed_evaluation(const std::string& name, const std::string&
 // std::invalid_argument as score_poses does (also when no pose lies at or after from_s).
 Metrics score_from(const BodyModel& body, const std::vector<TruthRecord>& truth,
                    const std::vector<PoseRecord>& poses, double from_s);
+// The same with the truth's joints on the simulated person's own body and the poses' on the model
+// body (docs/rig.md, "Body variation").
+Metrics score_from(const BodyModel& truth_body, const BodyModel& pose_body,
+                   const std::vector<TruthRecord>& truth, const std::vector<PoseRecord>& poses,
+                   double from_s);
 
 // One metric column: its JSON key (dotted for nested objects), table header, and where it lives.
 struct MetricColumn {

@@ -43,6 +43,7 @@ bool run_one(const fs::path& file, const fs::path& out, bool in_suite, int index
   Scenario scenario;
   try {
     scenario = load_scenario(file);
+    for (const std::string& note : scenario.notes) std::fprintf(stderr, "note: %s\n", note.c_str());
   } catch (const ScenarioError& e) {
     std::fprintf(stderr, "%s:%d: %s\n", e.file().c_str(), e.line(), e.reason().c_str());
     return false;

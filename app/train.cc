@@ -67,6 +67,7 @@ std::vector<fs::path> training_files(const std::vector<fs::path>& suites, bool d
     for (const fs::path& f : found) {
       files.push_back(f);
       scenarios.push_back(load_scenario(f));
+      for (const std::string& note : scenarios.back().notes) std::fprintf(stderr, "note: %s\n", note.c_str());
     }
   }
   try {

@@ -13,6 +13,7 @@
 #include "recon/contract/file_error.h"
 #include "recon/body/humanoid.h"
 #include "recon/contract/session.h"
+#include "sim/body_variation.h"
 #include "sim/sensor_config.h"
 
 namespace forcecap {
@@ -86,6 +87,7 @@ struct Scenario {
   // What a reader of the file should know that is not an error, one line each as "FILE:LINE:
   // TEXT" (a bvh segment whose duration cuts its clip or holds its last frame), for app/ to print.
   std::vector<std::string> notes;
+  BodyVariationConfig variation;         // the simulated person against the nominal body (on)
   double duration() const;               // calibration + all motion segments
 };
 
