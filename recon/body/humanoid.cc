@@ -39,7 +39,12 @@
 //   hip rotation also stands in for the knee's axial rotation and the subtalar joint, which the
 //   model lacks: a pelvis turned 40 degrees over planted feet while bending 30 forward needs
 //   -44/+48, docs/rig.md)
-//   lknee -5..150 (+ flexion); lankle_x -35..20 (+ eversion), lankle_y -30..50 (+ plantarflexion)
+//   lknee -5..150 (+ flexion); lankle_x -40..20 (+ eversion), lankle_y -40..50 (+ plantarflexion).
+//   The ankle's dorsiflexion and inversion are the weight-bearing ranges, not the passive clinical
+//   ones (20 and 35 degrees): a loaded ankle in a squat or lunge reaches about 40 degrees of
+//   dorsiflexion (the weight-bearing lunge test of Bennell et al., 1998), and the foot's inversion
+//   includes the midfoot, which the model lacks. A body 5 % off de Leva's proportions needs them in
+//   the squats and the sideways step (docs/rig.md, "Body variation").
 // Maximum torques, N m, for a 70 kg 1.75 m subject, scaled by mass * height (hip about 2.9 N m per
 // kg, knee about 2.6): lumbar 150/200/100 (x/y/z), thoracic 120/150/80, neck 30/40/20, shoulder
 // 80/90/50, elbow 70, hip 150/200/80, knee 180, ankle 60/150.
@@ -410,7 +415,7 @@ void add_leg(Builder& b, const Segments& seg, const Dimensions& d, double side) 
   b.site("kin_" + s + "knee", V(0, 0, 0));
 
   b.open_body(s + "foot", V(0, 0, -l_shank));
-  b.hinges(s + "ankle", s + "foot", {{"_x", 'x', -35, 20, 60}, {"_y", 'y', -30, 50, 150}}, side,
+  b.hinges(s + "ankle", s + "foot", {{"_x", 'x', -40, 20, 60}, {"_y", 'y', -40, 50, 150}}, side,
            0.02, 1.0);
   b.inertial(s + "foot", seg.mass("foot"), l_foot,
              V(l_foot * seg.com_frac("foot") - heel_back, 0, -0.5 * ankle_height), seg.radii("foot", true));

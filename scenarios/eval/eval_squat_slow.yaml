@@ -1,10 +1,6 @@
 # slow squats, average male
 name: eval_squat_slow
 seed: 1
-# variation off: on the nominal body this reference already runs an ankle at its limit (the
-# reference does not adapt the pose to the body), and every leg-proportion draw tried (sizes
-# 0.03 to 0.05) puts the foot > 1 mm off its target (docs/rig.md, "Body variation")
-variation: off
 subject: {height: 1.75, mass: 70, sex: male}
 boards:
   left: {x: 0.0, y: 0.17, yaw: 90}

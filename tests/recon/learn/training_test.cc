@@ -27,9 +27,6 @@ Session short_session(std::uint64_t seed = 5) {
   squat.duration = 3.0;
   scenario.motion.push_back(squat);
   scenario.seed = seed;
-  // the default squat runs an ankle at its limit on the nominal body; a varied body's reference is
-  // refused (docs/rig.md, "Body variation"); these tests are about training, not the body
-  scenario.variation.enabled = false;
   scenario.sensors.imu.enabled = true;
   return simulate_scenario(scenario);
 }
