@@ -1,8 +1,9 @@
-// Closed-loop regression of the whole reconstruction: every scenario of scenarios/ci is simulated,
-// reconstructed by the paper's method with the shipped models (models/trained), scored against the
-// rig's truth, and each score checked against the scenario's `thresholds:` (measured values plus
-// the margin stated in the file), and each accuracy score, over the frames after the calibration,
-// against the trivial reconstruction: the better of the calibration T-pose and the standing pose
+// Closed-loop regression of the whole reconstruction: every scenario of scenarios/ci is simulated
+// (body variation on), reconstructed by the paper's method with the shipped models
+// (models/trained), scored over the frames after the calibration against the rig's truth (the
+// varied person's joints), and each score checked against the scenario's `thresholds:` (measured
+// values plus the margin stated in the file, only ever lowered: scenarios/ci/thresholds.ledger),
+// and each accuracy score against the trivial reconstruction: the better of the calibration T-pose and the standing pose
 // with the arms hanging held still, the COM held where the calibration put it, zero momenta.
 #include <algorithm>
 #include <cstdio>
@@ -50,16 +51,17 @@ std::vector<PoseRecord> held(const std::vector<PoseRecord>& poses, const PoseRec
 // metric -> the trivial reconstruction's score: per metric the better of the held T-pose (the
 // first reconstructed frame, the calibration) and the standing pose (every hinge at zero: arms
 // hanging) at the same root
-std::map<std::string, double> trivial_scores(const BodyModel& body, const Session& session,
+std::map<std::string, double> trivial_scores(const BodyModel& truth_body, const BodyModel& body,
+                                             const Session& session,
                                              const std::vector<PoseRecord>& scored,
                                              const PoseRecord& first) {
   Eigen::VectorXd standing = first.qpos;
   for (std::size_t i = 0; i < session.meta.qpos_names.size(); ++i)
     if (session.meta.qpos_names[i].rfind("root_", 0) != 0) standing(static_cast<Eigen::Index>(i)) = 0;
   std::map<std::string, double> best =
-      metric_map(score_poses(body, session.truth, held(scored, first, first.qpos)));
+      metric_map(score_poses(truth_body, body, session.truth, held(scored, first, first.qpos)));
   const std::map<std::string, double> s =
-      metric_map(score_poses(body, session.truth, held(scored, first, standing)));
+      metric_map(score_poses(truth_body, body, session.truth, held(scored, first, standing)));
   for (auto& [name, value] : best) value = std::min(value, s.at(name));
   return best;
 }
@@ -122,20 +124,18 @@ TEST(PipelineRegressionTest, CiSuiteWithinThresholds) {
     const ReconstructResult r = reconstruct_session(session, models, options);
     const BodyModel body(make_humanoid(session.meta.subject));
     const BodyModel truth_body(simulated_humanoid(scenario));  // the varied person's own joints
-    const std::map<std::string, double> scores =
-        metric_map(score_poses(truth_body, body, session.truth, r.poses));
-    std::printf("%s:", scenario.name.c_str());
-    for (const auto& [name, value] : scores) std::printf(" %s %.3f", name.c_str(), value);
-    std::printf(" p50 %.0f us p99 %.0f us\n", percentile(r.step_us, 50), percentile(r.step_us, 99));
-    // after the calibration: the reconstruction against the trivial one on the same frames
+    // scored after the calibration, as forcecap evaluate scores (the T-pose flatters short clips)
     const std::vector<PoseRecord> scored = after(r.poses, scenario.calibration_s);
     ASSERT_FALSE(scored.empty());
-    const std::map<std::string, double> late = metric_map(score_poses(body, session.truth, scored));
-    const std::map<std::string, double> trivial = trivial_scores(body, session, scored, r.poses.front());
+    const std::map<std::string, double> scores =
+        metric_map(score_poses(truth_body, body, session.truth, scored));
+    const std::map<std::string, double>& late = scores;
+    const std::map<std::string, double> trivial =
+        trivial_scores(truth_body, body, session, scored, r.poses.front());
     std::printf("%s after calibration, reconstruction / trivial:", scenario.name.c_str());
     for (const auto& [name, value] : late)
       std::printf(" %s %.3f / %.3f", name.c_str(), value, trivial.at(name));
-    std::printf("\n");
+    std::printf(" p50 %.0f us p99 %.0f us\n", percentile(r.step_us, 50), percentile(r.step_us, 99));
     for (const TrivialBound& b : kTrivialBounds) {
       const double value = late.at(b.metric), bound = b.share * trivial.at(b.metric);
       if (known_loss(scenario.name, b.metric)) {
