@@ -72,6 +72,10 @@ bool run_one(const fs::path& file, const fs::path& out, bool in_suite, int index
     last_shown = wall;
     show(done, wall, "");
   };
+  options.note = [&](const std::string& note) {
+    if (terminal) std::fprintf(stderr, "\r\033[K");
+    std::fprintf(stderr, "note: %s\n", note.c_str());
+  };
   Session session;
   try {
     session = simulate_scenario(scenario, options);

@@ -415,6 +415,8 @@ ReferenceMotion make_reference(const Scenario& scenario, const Humanoid& humanoi
   PoseSolver solver(humanoid);
   ReferenceMotion ref;
   ref.dt = kDt;
+  for (const Leaf& leaf : leaves)
+    if (leaf.track) ref.notes.push_back(leaf.track->note);
   const auto frames = static_cast<std::size_t>(std::llround(scenario.duration() / kDt)) + 1;
   ref.qpos.reserve(frames);
   ref.support.reserve(frames);

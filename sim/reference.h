@@ -15,6 +15,10 @@ struct ReferenceMotion {
   std::vector<Eigen::VectorXd> qpos;     // full humanoid qpos (root + hinges) per frame
   // Per frame and foot (0 left, 1 right): true while the foot is meant to bear load.
   std::vector<std::array<bool, 2>> support;
+  // What a reader should know that is not an error, one line each: per bvh segment, what the
+  // retargeting chose (forward axis and how it was found, reference pose, units, scale) and its
+  // check's worst segments (docs/bvh.md).
+  std::vector<std::string> notes;
   double duration() const { return dt * static_cast<double>(qpos.empty() ? 0 : qpos.size() - 1); }
   // Linear interpolation between frames (quaternion part normalized).
   Eigen::VectorXd at(double t) const;

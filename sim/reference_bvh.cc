@@ -36,8 +36,11 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
   try {
     const BvhClip clip = load_bvh(resolve_clip_path(dir, segment_word(seg, "file")));
     const JointMap map = load_joint_map(resolve_clip_path(dir, segment_word(seg, "map")));
-    frames = retarget_bvh(clip, map, st.humanoid(), kDt);
+    RetargetInfo info;
+    frames = retarget_bvh(clip, map, st.humanoid(), kDt, &info);
     track->clip_s = clip.frame_time * std::max(0, clip.num_frames() - 1);
+    track->note = scenario.file.string() + ":" + std::to_string(seg.line) + ": bvh clip " + track->clip +
+                  ": " + info.describe();
   } catch (const std::exception& e) {
     throw ScenarioError(scenario.file.string(), seg.line, std::string("bvh segment: ") + e.what());
   }

@@ -115,6 +115,7 @@ struct BvhTrack {
   std::vector<Pose> poses;
   std::string clip;        // the clip's path as the scenario names it, for messages
   double clip_s = 0;       // clip duration, s
+  std::string note;        // "FILE:LINE: bvh clip C: " + what the retargeting chose and measured
 };
 
 // Loads, retargets and stages the clip of a bvh segment. Throws ScenarioError naming the

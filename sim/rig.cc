@@ -203,6 +203,8 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
   Scenario physical = scenario;
   physical.boards = variation.boards;
   ReferenceMotion reference = make_reference(physical, humanoid);
+  if (options.note)
+    for (const std::string& n : reference.notes) options.note(n);
   const ModelPtr model = compile_mjcf(scene_mjcf(humanoid, physical));
   const mjModel* m = model.get();
   seat_reference(m, &reference);

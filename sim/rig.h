@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <string>
 
 #include "recon/contract/session.h"
 #include "sim/scenario.h"
@@ -12,6 +13,8 @@ namespace forcecap {
 struct SimulateOptions {
   double truth_rate_hz = 100;                           // truth.csv rows per second
   std::function<void(double done_fraction)> progress;   // called about every 1 % (may be empty)
+  // called once per note of the reference motion (ReferenceMotion::notes; may be empty)
+  std::function<void(const std::string& note)> note;
 };
 
 // Runs one scenario for scenario.duration() and returns the session: sensor streams from

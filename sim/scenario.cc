@@ -388,6 +388,7 @@ void fit_bvh_duration(const Reader& r, const YAML::Node& node, const std::filesy
   constexpr double kSameS = 0.005;  // half a reference frame
   if (length < 0 || std::abs(segment->duration - length) <= kSameS) return;
   std::ostringstream os;
+  os.precision(4);  // 7.4 s, not 7.39999 s (the frame time is rounded in the file)
   os << file.string() << ":" << segment->line << ": " << what << ": ";
   if (segment->duration < length) {
     os << "the duration " << segment->duration << " s cuts the " << length << " s clip (the rest is not played)";

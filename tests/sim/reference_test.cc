@@ -282,6 +282,11 @@ TEST(Reference, BvhClipDrivesTheUpperBodyWithTheFeetOnTheBoards) {
   EXPECT_GT(lo, 0.2);
   EXPECT_GT(hi - lo, 0.3);
   EXPECT_LT(worst, 1e-3);
+  // one note for the one bvh segment: where it is, and the forward axis the retargeting chose
+  ASSERT_EQ(f.ref.notes.size(), 1u);
+  EXPECT_NE(f.ref.notes[0].find("train_bvh_arms.yaml:"), std::string::npos) << f.ref.notes[0];
+  EXPECT_NE(f.ref.notes[0].find("forward"), std::string::npos) << f.ref.notes[0];
+  EXPECT_NE(f.ref.notes[0].find("reference rest"), std::string::npos) << f.ref.notes[0];
 }
 
 TEST(Reference, MissingBvhFileNamesTheSegmentLine) {
