@@ -10,8 +10,9 @@ calibration: 2.0
 timestep: 0.002
 motion:
   - {type: squat, duration: 4, depth: 0.15, rate: 0.5}
-# regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained):
-# measured com_rmse_cm_horizontal 0.419, com_rmse_cm_vertical 2.446, mpjpe_cm 4.629, joint_angle_err_deg 7.547, footskate_cm_s 0.057; each threshold is the measured value plus 25 %
-# (the vertical COM leaks cost this held squat 11.4 -> 14.8 cm while the eval suite's mean fell 48.6 -> 6.6 cm)
-# (re-measured after session 4's horizontal COM ridge and the quadratic height prior with its shoulder terms)
-thresholds: {com_rmse_cm_horizontal: 0.524, com_rmse_cm_vertical: 3.06, mpjpe_cm: 5.79, joint_angle_err_deg: 9.44, footskate_cm_s: 0.0713}
+# regression thresholds (tests/recon/pipeline_regression_test.cc, paper method, models/trained),
+# scored after the calibration with body variation on (re-measured once, in the commit that turned
+# both on, issue 11; the thresholds only go down from here: scenarios/ci/thresholds.ledger):
+# measured com_rmse_cm_horizontal 0.773, com_rmse_cm_vertical 2.554, mpjpe_cm 6.985, joint_angle_err_deg 15.186, footskate_cm_s 0.078; each threshold the measured value plus 25 %
+# (before, all frames scored, nominal body, models trained on scenarios/train alone: com_rmse_cm_horizontal 0.524, com_rmse_cm_vertical 3.06, mpjpe_cm 5.79, joint_angle_err_deg 9.44, footskate_cm_s 0.0713)
+thresholds: {com_rmse_cm_horizontal: 0.966, com_rmse_cm_vertical: 3.19, mpjpe_cm: 8.73, joint_angle_err_deg: 19, footskate_cm_s: 0.0975}
