@@ -27,13 +27,20 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-// none when the simulation fell or a foot slid (its truth is not a motion to learn from)
+// none when the rig failed as forcecap evaluate counts it: a fall, a foot slid, or a Newton
+// residual of 1 % of body weight or more (its truth is not a motion to learn from)
 std::optional<Session> usable(Session session, const Scenario& scenario, std::mutex& print) {
   const PhysicsChecks& c = session.meta.physics;
-  if (!c.fell && !c.foot_slid) return session;
+  const bool newton = !(c.newton_residual_pct_bw < 1.0);
+  if (!c.fell && !c.foot_slid && !newton) return session;
   std::lock_guard<std::mutex> lock(print);
-  std::fprintf(stderr, "forcecap train: %s: skipped, the simulation failed (%s)\n", scenario.file.c_str(),
-               c.failure.c_str());
+  if (newton && !c.fell && !c.foot_slid) {
+    std::fprintf(stderr, "forcecap train: %s: skipped, the rig's Newton residual is %.2f %% of body weight (limit 1 %%)\n",
+                 scenario.file.c_str(), c.newton_residual_pct_bw);
+  } else {
+    std::fprintf(stderr, "forcecap train: %s: skipped, the simulation failed (%s)\n", scenario.file.c_str(),
+                 c.failure.c_str());
+  }
   return std::nullopt;
 }
 

@@ -514,10 +514,11 @@ TEST_F(BvhConventions, CheckFailureNamesTheJointsAndTheTime) {
 }
 
 TEST_F(BvhConventions, CheckFailureNamesAJointHeldAtItsLimit) {
-  // frame 20 of 40 (t = 0.667 s) lifts the left toes 70 deg (the ankle stops at 30): the
-  // retargeting follows it without limits, the ankle's limit holds the foot 40 deg off its bone
+  // frame 20 of 40 (t = 0.667 s) lifts the left toes 85 deg (the ankle stops at 40 degrees of
+  // dorsiflexion): the retargeting follows it without limits, the ankle's limit holds the foot
+  // 45 deg off its bone, over the 30-degree check
   auto poses = known_motion(names_of(bandai_map_), 40, 0, 41);
-  poses[20].rotation["Foot_L"] = rot(V::UnitY(), -70);
+  poses[20].rotation["Foot_L"] = rot(V::UnitY(), -85);
   const BvhClip clip = parse_bvh(
       write_bvh(bandai_skeleton(), poses, along(0), true, 0.01, 1.0 / 30, 42), "ankle.bvh");
   const std::string error = retarget_error(clip, bandai_map_, humanoid_);
