@@ -1,3 +1,4 @@
+#include "sim/body_variation.h"
 #include "sim/reference.h"
 
 #include <algorithm>
@@ -300,12 +301,17 @@ TEST(Reference, MissingBvhFileNamesTheSegmentLine) {
   }
 }
 
+// Every scenario of every suite, the real clips too, builds its reference for the body and boards
+// the rig simulates (the varied person, sim/rig.cc).
 TEST(Reference, EverySuiteScenarioBuilds) {
-  for (const char* suite : {"ci", "eval", "train"}) {
+  for (const char* suite : {"ci", "eval", "train", "real/train", "real/heldout", "real/partial"}) {
     for (const auto& file : list_suite(std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "scenarios" / suite)) {
       const Scenario s = load_scenario(file);
       try {
-        const ReferenceMotion r = make_reference(s, make_humanoid(s.subject));
+        const BodyVariation v = draw_body_variation(s.variation, s.seed, s.boards);
+        Scenario physical = s;
+        physical.boards = v.boards;
+        const ReferenceMotion r = make_reference(physical, varied_humanoid(s.subject, s.variation, v));
         EXPECT_NEAR(r.duration(), s.duration(), 0.006) << file;
       } catch (const ScenarioError& e) {
         ADD_FAILURE() << e.what();
