@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
@@ -440,6 +441,7 @@ JointMap parse_joint_map(const std::string& text, const std::string& file) {
   map.file = file;
   int up_line = 0;
   int forward_line = 0;
+  std::map<std::string, int> option_lines;  // option key -> the line that gave it
   std::vector<std::string_view> tokens;
   size_t start = 0;
   int n = 1;
@@ -453,7 +455,11 @@ JointMap parse_joint_map(const std::string& text, const std::string& file) {
     split_line(line, &tokens);
     const auto fail = [&](const std::string& reason) { throw BvhError(file, n, reason); };
 
-    // options "key: value", else "humanoid_joint bvh_joint"
+    // options "key: value" (each at most once), else "humanoid_joint bvh_joint"
+    if (!tokens.empty() && tokens[0].back() == ':') {
+      const auto [it, fresh] = option_lines.emplace(std::string(tokens[0]), n);
+      if (!fresh) fail("'" + it->first + "' given twice (first at line " + std::to_string(it->second) + ")");
+    }
     if (!tokens.empty() && tokens[0] == "reference:") {
       long long frame = 0;
       if (tokens.size() == 2 && tokens[1] == "rest") {

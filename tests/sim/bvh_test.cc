@@ -747,6 +747,9 @@ TEST(JointMapParse, OptionsEntriesAndErrors) {
   EXPECT_EQ(error_line("# c\nforward: q\n"), 2);
   EXPECT_EQ(error_line("units: ft\n"), 1);
   EXPECT_EQ(error_line("scale: 2\n"), 1);
+  // an option given twice fails at the second line (the first names itself in the message)
+  EXPECT_EQ(error_line("reference: frame 0\nroot Hips\nreference: rest\n"), 3);
+  EXPECT_EQ(error_line("up: y\nup: z\n"), 2);
   EXPECT_EQ(error_line("lknee A\nlknee B\n"), 2);
   EXPECT_EQ(error_line("lknee A\nrknee A\n"), 2);
   EXPECT_EQ(error_line("lknee A B\n"), 1);
