@@ -91,6 +91,19 @@ TEST(BvhClips, EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck) {
                 group.c_str(), s.worst_deg, s.time_s, s.bvh.c_str(), f.free_deg, f.free_time_s,
                 f.bvh.c_str());
   }
+  // Segment directions against the clips' own forward kinematics, over every frame of every clip:
+  // the segments below a joint of three hinges (pelvis, spine, neck, upper arms, thighs) follow
+  // their bones within 2 degrees (measured 1.14, the thorax). A knee or an elbow is one hinge: a
+  // real knee's shank leaves the thigh's hinge plane by a few degrees (and the foot's heading
+  // splits the difference, docs/bvh.md), and the foot segment ends at the sole where the clip's
+  // foot bone ends at the toe joint; those hold within 10 (measured 8.75, the right knee).
+  ASSERT_EQ(worst.size(), 14u);
+  for (const auto& [group, s] : worst) {
+    const bool hinge_or_foot = group.find("knee") != std::string::npos ||
+                               group.find("elbow") != std::string::npos ||
+                               group.find("ankle") != std::string::npos;
+    EXPECT_LT(s.worst_deg, hinge_or_foot ? 10.0 : 2.0) << group << " in " << s.bvh;
+  }
 }
 
 TEST(BvhClips, TheirZeroPoseIsRefusedAsAReferencePose) {
