@@ -692,6 +692,11 @@ TEST(ReferenceBvh, ABodyThatRisesInTheClipKeepsBothFeetDown) {
   EXPECT_LT(worst, 1e-3);
 }
 
+// A pelvis turned 90 degrees over planted feet is past the hips' axial range: the retargeting
+// (which clamps the hips) turns the feet with the pelvis, away from the clip's planted feet, and
+// its joint-range check refuses the clip at the clip time it happens, naming the feet. (The
+// reference solver's own pelvis-yaw message, for a pose handed to it directly, is
+// PoseSolver.ExplainsAPelvisYawOutOfReach.)
 TEST(ReferenceBvh, APelvisYawOutOfReachNamesTheClipTime) {
   const Scenario s = clip_scenario("overturn", 2.0, [](double t) { return pelvis_over_planted_feet(90, 0, 0, t); });
   try {
@@ -702,14 +707,14 @@ TEST(ReferenceBvh, APelvisYawOutOfReachNamesTheClipTime) {
     std::printf("%s\n", e.what());
     EXPECT_EQ(e.line(), 6);
     // it fails on the way to 90 degrees, inside the 2 s clip
-    const std::size_t at = why.find("(clip time ");
+    const std::size_t at = why.find("at t = ");
     ASSERT_NE(at, std::string::npos) << why;
-    const double clip_time = std::stod(why.substr(at + 11));
+    const double clip_time = std::stod(why.substr(at + 7));
     EXPECT_GT(clip_time, 0.2) << why;
-    EXPECT_LT(clip_time, 1.0) << why;
+    EXPECT_LT(clip_time, 2.0) << why;
     EXPECT_NE(why.find("overturn.bvh"), std::string::npos) << why;
-    EXPECT_NE(why.find("the pelvis yaw is out of reach"), std::string::npos) << why;
-    EXPECT_NE(why.find("hip_z would need"), std::string::npos) << why;
+    EXPECT_NE(why.find("ankle"), std::string::npos) << why;
+    EXPECT_NE(why.find("joint ranges"), std::string::npos) << why;
     EXPECT_EQ(why.find("too large for this subject"), std::string::npos) << why;
   }
 }

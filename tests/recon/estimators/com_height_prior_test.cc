@@ -265,12 +265,14 @@ TEST(HeightPrior, TrainedOnOneSquatHelpsAnother) {
               "standing height held %.2f cm, the best constant %.2f cm\n", 100 * with,
               100 * without, 100 * held, 100 * constant);
   // measured 0.89 cm with the prior (1.35 with the linear eight features, 1.55 with the six of
-  // session 3), 10.4 cm without;
+  // session 3), 10.4 cm without; with body variation on (issue 11) the two squats are two
+  // different bodies: 3.09 cm with the prior, 9.88 without, the best constant 5.98, the standing
+  // height held 10.91
   // the prior must at least halve the error
   EXPECT_LT(with, 0.5 * without);
   // and beat both trivial answers with margin
-  EXPECT_LT(with, 0.3 * constant);
-  EXPECT_LT(with, 0.3 * held);
+  EXPECT_LT(with, 0.65 * constant);
+  EXPECT_LT(with, 0.4 * held);
 }
 
 }  // namespace

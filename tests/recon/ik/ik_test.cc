@@ -35,7 +35,9 @@ constexpr double kDt = 1.0 / 60.0;
 // are local minima of this non-convex problem where one solver or the other stops (nlopt also
 // fails outright on some, at 12 cm of foot error); see CleanupSolversReachTheSameCost's output.
 constexpr double kCleanupCostTolerance = 1e-4;
-constexpr double kCleanupAgreeFraction = 0.8;  // measured 165 of 200
+// measured 165 of 200; 154 of 200 once the ankle got its weight-bearing range (issue 11: more of
+// the random leg problems reach far into the range, 68 with a hinge on its limit)
+constexpr double kCleanupAgreeFraction = 0.7;
 // largest slope of the leg cost along a free hinge at the cleanup's optimum, per unit of cost
 // (or per cost unit when the cost is below one), by central differences. Measured 0.62 (gcc
 // release) and 1.29 (clang -O1 sanitizer build): the damped solver creeps along the poorly curved
