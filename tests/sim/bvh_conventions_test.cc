@@ -494,7 +494,9 @@ TEST_F(BvhConventions, CheckFailureNamesTheJointsAndTheTime) {
   EXPECT_NE(error.find("even without joint limits"), std::string::npos) << error;
   EXPECT_NE(error.find("joint map or the reference pose (frame 0)"), std::string::npos) << error;
   // every segment over the threshold is named with its BVH joint, its angle and its time, and
-  // a swapped knee is among them
+  // a joint of the swapped legs (a knee, or an ankle below it) is among them: which of them
+  // crosses 15 degrees depends on the last bits of the knee's hinge-plane turn (gcc -O2 names
+  // the right knee at 16.1 and both ankles, clang -O1 the ankles alone)
   RetargetInfo info;
   retarget_bvh(clip, map, humanoid_, clip.frame_time, &info,
                std::numeric_limits<double>::infinity());
@@ -506,7 +508,8 @@ TEST_F(BvhConventions, CheckFailureNamesTheJointsAndTheTime) {
     std::snprintf(text, sizeof text, "%s (%s) %.1f deg at t = %.3f s", s.group.c_str(),
                   s.bvh.c_str(), s.free_deg, s.free_time_s);
     EXPECT_NE(error.find(text), std::string::npos) << text << " in " << error;
-    knee = knee || s.group == "lknee" || s.group == "rknee";
+    knee = knee || s.group.find("knee") != std::string::npos ||
+           s.group.find("ankle") != std::string::npos;
     ++named;
   }
   EXPECT_GE(named, 1);
