@@ -16,6 +16,7 @@
 
 #include "recon/contract/data_paths.h"
 #include "sim/scenario.h"
+#include "tests/scoped_env.h"
 
 namespace forcecap::app {
 namespace {
@@ -33,26 +34,6 @@ void touch(const fs::path& file, const std::string& text = "name: x\n") {
   fs::create_directories(file.parent_path());
   std::ofstream(file) << text;
 }
-
-// sets an environment variable for one scope
-class ScopedEnv {
- public:
-  ScopedEnv(const char* name, const std::string& value) : name_(name) {
-    if (const char* old = std::getenv(name)) old_ = old;
-    setenv(name, value.c_str(), 1);
-  }
-  ~ScopedEnv() {
-    if (old_) {
-      setenv(name_, old_->c_str(), 1);
-    } else {
-      unsetenv(name_);
-    }
-  }
-
- private:
-  const char* name_;
-  std::optional<std::string> old_;
-};
 
 TEST(ScenarioFiles, FoldersAndFilesInArgumentOrder) {
   const fs::path dir = scratch("files");

@@ -8,34 +8,12 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/scoped_env.h"
+
 namespace forcecap {
 namespace {
 
 namespace fs = std::filesystem;
-
-// sets (or, with nullopt, removes) an environment variable for one scope
-class ScopedEnv {
- public:
-  ScopedEnv(const char* name, const std::optional<std::string>& value) : name_(name) {
-    if (const char* old = std::getenv(name)) old_ = old;
-    if (value) {
-      setenv(name, value->c_str(), 1);
-    } else {
-      unsetenv(name);
-    }
-  }
-  ~ScopedEnv() {
-    if (old_) {
-      setenv(name_, old_->c_str(), 1);
-    } else {
-      unsetenv(name_);
-    }
-  }
-
- private:
-  const char* name_;
-  std::optional<std::string> old_;
-};
 
 fs::path scratch(const std::string& name) {
   const fs::path dir = fs::path(FORCECAP_TEST_TMP) / "data_paths" / name;
