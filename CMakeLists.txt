@@ -55,9 +55,9 @@ endfunction()
 forcecap_library(forcecap_recon recon)
 target_link_libraries(forcecap_recon PUBLIC Eigen3::Eigen mujoco::mujoco nlohmann_json::nlohmann_json
   PRIVATE NLopt::nlopt)
-target_compile_definitions(forcecap_recon PRIVATE
-  FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}"
-  FORCECAP_INSTALL_DATA_DIR="${FORCECAP_INSTALL_DATA_DIR}")
+# only data_paths.cc names the data folders: the other objects do not depend on the checkout's path
+set_source_files_properties(recon/contract/data_paths.cc PROPERTIES COMPILE_DEFINITIONS
+  "FORCECAP_SOURCE_DATA_DIR=\"${FORCECAP_SOURCE_DATA_DIR}\";FORCECAP_INSTALL_DATA_DIR=\"${FORCECAP_INSTALL_DATA_DIR}\"")
 
 forcecap_library(forcecap_sim sim)
 target_link_libraries(forcecap_sim PUBLIC forcecap_recon PRIVATE yaml-cpp)
@@ -73,7 +73,6 @@ add_library(forcecap_app OBJECT ${app_srcs})
 target_compile_options(forcecap_app PRIVATE ${FORCECAP_WARNINGS})
 target_link_libraries(forcecap_app PUBLIC forcecap_sim ${OSMESA_LIBRARY} opencv_core opencv_imgproc
   opencv_imgcodecs Threads::Threads)
-target_compile_definitions(forcecap_app PRIVATE FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}")
 add_executable(forcecap app/main.cc)
 target_compile_options(forcecap PRIVATE ${FORCECAP_WARNINGS})
 target_link_libraries(forcecap PRIVATE forcecap_app)
