@@ -1,8 +1,12 @@
-// Speed of the simulated rig: the default subject squatting on two boards with every device on.
-// Counters: realtime_factor (simulated seconds per wall second) and realtime_factor_cpu (per
-// second of this thread's CPU time, which is what one free core would give).
+// Speed of the simulated rig, one thread: the default subject squatting on two boards with every
+// device on (at 1 and 2 ms steps), and scenarios/train/train_freeform_b.yaml (20 s of varied motion
+// on a varied body, every device on, as the figure of issue 12 was measured). Counters:
+// realtime_factor (simulated seconds per wall second) and realtime_factor_cpu (per second of this
+// thread's CPU time, which is what one free core would give). Each run is whole: humanoid,
+// reference motion, scene, physics, controller, sensors and truth.
 #include <chrono>
 #include <ctime>
+#include <filesystem>
 
 #include <benchmark/benchmark.h>
 
@@ -37,9 +41,17 @@ Scenario squat_scenario(double timestep) {
   return s;
 }
 
-// one whole run per iteration: humanoid, reference, scene, physics, controller, sensors, truth
-void BM_SimulateSquat(benchmark::State& state) {
-  const Scenario scenario = squat_scenario(static_cast<double>(state.range(0)) * 1e-3);
+Scenario freeform_scenario() {
+  Scenario s = load_scenario(std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "scenarios" / "train" /
+                             "train_freeform_b.yaml");
+  s.sensors.move.enabled = true;
+  s.sensors.imu.enabled = true;
+  s.sensors.kinect.enabled = true;
+  return s;
+}
+
+// one whole run of the scenario per iteration
+void time_runs(benchmark::State& state, const Scenario& scenario) {
   double simulated = 0, wall = 0, cpu = 0;
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
@@ -53,8 +65,16 @@ void BM_SimulateSquat(benchmark::State& state) {
   }
   state.counters["realtime_factor"] = simulated / wall;
   state.counters["realtime_factor_cpu"] = simulated / cpu;
+  state.counters["simulated_s"] = scenario.duration();
+}
+
+void BM_SimulateSquat(benchmark::State& state) {
+  time_runs(state, squat_scenario(static_cast<double>(state.range(0)) * 1e-3));
 }
 BENCHMARK(BM_SimulateSquat)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+void BM_SimulateFreeform(benchmark::State& state) { time_runs(state, freeform_scenario()); }
+BENCHMARK(BM_SimulateFreeform)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 }  // namespace forcecap

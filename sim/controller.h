@@ -43,7 +43,8 @@ class TrackingController {
                      const ControllerConfig& config = {});
 
   // Writes d->ctrl for the state in d at time d->time. d must hold the position and velocity
-  // stages of that state (mj_step1 or mj_forward).
+  // stages of that state (mj_step1 or mj_forward). Leaves d->subtree_linvel and
+  // d->subtree_angmom computed for that state (mj_subtreeVel), which the rig reads.
   void step(const mjModel* m, mjData* d);
 
   // Reference qpos and qvel at time t (vectors of size nq and nv).

@@ -89,7 +89,11 @@ class PoseSolver {
  private:
   bool is_leg(int qpos_index) const;
   // damped Gauss-Newton on the six leg DOFs; limits off for the diagnosis of explain()
-  double solve_leg(int f, const Eigen::Vector3d& target, double yaw, Eigen::VectorXd& q, bool limited = true);
+  // *at_q (when given) says on entry that data_ already holds the kinematics of q, and on return
+  // whether it still does (the solve stopped converged without moving q), so that the caller and
+  // the other leg's solve skip recomputing a state that is already there.
+  double solve_leg(int f, const Eigen::Vector3d& target, double yaw, Eigen::VectorXd& q, bool limited = true,
+                   bool* at_q = nullptr);
   double reachable_root_height(const Pose& pose, const Eigen::Quaterniond& rot, const Eigen::Vector2d& root_xy,
                                double wanted_z) const;
   Eigen::Vector3d ankle_target(const Pose& pose, int f) const;

@@ -173,11 +173,14 @@ double PoseSolver::solve(const Pose& pose, Eigen::VectorXd& q) {
   for (int outer = 0; outer < 60; ++outer) {
     q(2) = reachable_root_height(pose, rot, q.head<2>(), wanted_z);
     // right leg first: the legs do not share joints, but this order keeps the references of the
-    // primitives bit-identical to those before foot headings (measured on every suite scenario)
+    // primitives bit-identical to those before foot headings (measured on every suite scenario);
+    // a leg that stops converged leaves the kinematics of q in data_ for the next leg and the COM
+    bool at_q = false;
     for (int f = 1; f >= 0; --f)
       foot_error_[static_cast<std::size_t>(f)] = solve_leg(f, pose.foot[static_cast<std::size_t>(f)],
-                                                           pose.foot_yaw[static_cast<std::size_t>(f)], q);
-    set_state(model_, data_, q);
+                                                           pose.foot_yaw[static_cast<std::size_t>(f)], q,
+                                                           true, &at_q);
+    if (!at_q) set_state(model_, data_, q);
     const Eigen::Vector2d miss = pose.com - com(model_, data_).head<2>();
     if (miss.norm() < 1e-5) break;
     q.head<2>() += 1.15 * miss;
@@ -241,17 +244,24 @@ bool PoseSolver::is_leg(int qpos_index) const {
 }
 
 // damped Gauss-Newton on the six leg DOFs: sole centre on target, foot flat at heading yaw
-double PoseSolver::solve_leg(int f, const Eigen::Vector3d& target, double yaw, Eigen::VectorXd& q, bool limited) {
+double PoseSolver::solve_leg(int f, const Eigen::Vector3d& target, double yaw, Eigen::VectorXd& q, bool limited,
+                             bool* at_q) {
   const Eigen::Matrix3d want = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   double position_error = 0;
+  bool current = at_q != nullptr && *at_q;
+  if (at_q != nullptr) *at_q = false;
   for (int it = 0; it < (limited ? 50 : 200); ++it) {
-    set_state(model_, data_, q);
+    if (!current) set_state(model_, data_, q);
+    current = false;
     const Eigen::Vector3d ep = target - site_position(model_, data_, foot_site_[f]);
     const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> r(data_.d->site_xmat + 9 * foot_site_[f]);
     const Eigen::Vector3d er = 0.5 * (r.col(0).cross(want.col(0)) + r.col(1).cross(want.col(1)) +
                                       r.col(2).cross(want.col(2)));
     position_error = ep.norm();
-    if (position_error < 1e-8 && er.norm() < 1e-7) break;
+    if (position_error < 1e-8 && er.norm() < 1e-7) {
+      if (at_q != nullptr) *at_q = true;
+      break;
+    }
     site_jacobian(model_, data_, foot_site_[f], jacp_, &jacr_);
     Eigen::Matrix<double, 6, 6> j;
     for (int c = 0; c < 6; ++c) {

@@ -242,9 +242,14 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
   PhysicsChecks& checks = session.meta.physics;
 
   for (long long k = 0; k <= steps; ++k) {
-    // positions and velocities of state k
+    // positions and velocities of state k, then the muscles for it (the controller computes the
+    // subtree velocities read below; without a next step they are computed here)
     mj_step1(m, d);
-    mj_subtreeVel(m, d);
+    if (k < steps) {
+      controller.step(m, d);
+    } else {
+      mj_subtreeVel(m, d);
+    }
     const double t = d->time;
     const Eigen::Vector3d com = vec3(d->subtree_com + 3 * pelvis);
     const Eigen::Vector3d p = mass * vec3(d->subtree_linvel + 3 * pelvis);
@@ -260,8 +265,7 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
     }
     if (k == steps) break;
 
-    // muscles, then forces and integration to state k + 1
-    controller.step(m, d);
+    // forces and integration to state k + 1
     std::copy(d->qpos, d->qpos + m->nq, qpos_now.data());
     mj_step2(m, d);
 
