@@ -115,7 +115,7 @@ std::string scene_mjcf(const Humanoid& humanoid, const Scenario& scenario) {
     << "  <compiler angle=\"radian\"/>\n"
     << "  <option timestep=\"" << scenario.timestep
     << "\" gravity=\"0 0 -9.81\" integrator=\"Euler\" solver=\"Newton\" iterations=\"50\""
-       " tolerance=\"1e-8\" noslip_iterations=\"5\"/>\n"
+       " tolerance=\"1e-8\" noslip_iterations=\"0\"/>\n"
     << "  <size nconmax=\"200\" njmax=\"600\"/>\n"
     // every geom (feet included) gets the rig's contact parameters unless it says otherwise
     << "  <default>\n    <geom " << contact_attributes(contact) << "/>\n  </default>\n"
