@@ -152,6 +152,55 @@ double SkeletonFit::fit(const SkeletonFitModel& model, const SkeletonSample& sam
   return std::sqrt(sum / weight_sum);
 }
 
+KinectAlone::KinectAlone(const SkeletonFitModel& model, double rate_hz)
+    : rate_hz_(rate_hz),
+      fit_(model),
+      data_(model.body()),
+      lfoot_(model.body().site("lfoot")),
+      rfoot_(model.body().site("rfoot")),
+      standing_(fit_.qpos()),
+      previous_(fit_.qpos()),
+      qvel_(Eigen::VectorXd::Zero(model.body().nv())) {
+  if (!(rate_hz > 0) || !std::isfinite(rate_hz)) {
+    throw std::invalid_argument("KinectAlone: rate_hz must be positive, got " +
+                                std::to_string(rate_hz));
+  }
+  out_.qpos = standing_;
+}
+
+void KinectAlone::reset(const SkeletonFitModel& model) {
+  fit_.reset(model, standing_);
+  previous_ = standing_;
+  qvel_.setZero();
+  first_ = true;
+}
+
+const PoseRecord& KinectAlone::step(const SkeletonFitModel& model, double t,
+                                    const SkeletonSample& sample) {
+  const BodyModel& body = model.body();
+  fit_.fit(model, sample);
+  const Eigen::VectorXd& q = fit_.qpos();
+  if (!first_) {
+    qpos_difference(body, q, previous_, qvel_);
+    qvel_ *= rate_hz_;
+  }
+  first_ = false;
+  set_state(body, data_, q, qvel_);
+  out_.t = t;
+  out_.qpos = q;
+  out_.com = com(body, data_);
+  out_.p = linear_momentum(body, data_);
+  out_.l = angular_momentum(body, data_);
+  out_.lfoot = site_position(body, data_, lfoot_);
+  out_.rfoot = site_position(body, data_, rfoot_);
+  const int lhand = static_cast<int>(SkeletonJoint::kLHand);
+  const int rhand = static_cast<int>(SkeletonJoint::kRHand);
+  const bool hands_lost = !(sample.confidence[lhand] > 0) && !(sample.confidence[rhand] > 0);
+  out_.flags = hands_lost ? kPoseNoHands : kPoseOk;
+  previous_ = q;
+  return out_;
+}
+
 ReconstructResult reconstruct_kinect_alone(const Session& session, const Humanoid& humanoid,
                                            double rate_hz) {
   if (!(rate_hz > 0) || !std::isfinite(rate_hz)) {
@@ -164,13 +213,7 @@ ReconstructResult reconstruct_kinect_alone(const Session& session, const Humanoi
   }
   const BodyModel model(humanoid);
   const SkeletonFitModel fit_model(model);
-  SkeletonFit fitter(fit_model);
-  BodyData data(model);
-  const int lfoot = model.site("lfoot");
-  const int rfoot = model.site("rfoot");
-  const int lhand = static_cast<int>(SkeletonJoint::kLHand);
-  const int rhand = static_cast<int>(SkeletonJoint::kRHand);
-
+  KinectAlone stream(fit_model, rate_hz);
   const std::vector<SkeletonSample>& samples = session.skeleton;
   const double t0 = samples.front().t;
   const double t1 = samples.back().t;
@@ -181,38 +224,17 @@ ReconstructResult reconstruct_kinect_alone(const Session& session, const Humanoi
   ReconstructResult result;
   result.poses.reserve(static_cast<std::size_t>(frames));
   result.step_us.reserve(static_cast<std::size_t>(frames));
-  Eigen::VectorXd previous = fitter.qpos();
-  Eigen::VectorXd qvel = Eigen::VectorXd::Zero(model.nv());
   std::size_t next = 0;
   for (long k = 0; k < frames; ++k) {
     const double t = t0 + static_cast<double>(k) * dt;
     const auto start = std::chrono::steady_clock::now();
     // latest sample at or before the frame time
     while (next + 1 < samples.size() && samples[next + 1].t <= t + 1e-9) ++next;
-    const SkeletonSample& sample = samples[next];
-    fitter.fit(fit_model, sample);
-    const Eigen::VectorXd& q = fitter.qpos();
-    if (k > 0) {
-      qpos_difference(model, q, previous, qvel);
-      qvel *= rate_hz;
-    }
-    set_state(model, data, q, qvel);
-
-    PoseRecord pose;
-    pose.t = t;
-    pose.qpos = q;
-    pose.com = com(model, data);
-    pose.p = linear_momentum(model, data);
-    pose.l = angular_momentum(model, data);
-    pose.lfoot = site_position(model, data, lfoot);
-    pose.rfoot = site_position(model, data, rfoot);
-    const bool hands_lost = !(sample.confidence[lhand] > 0) && !(sample.confidence[rhand] > 0);
-    pose.flags = hands_lost ? kPoseNoHands : kPoseOk;
-    previous = q;
+    const PoseRecord& pose = stream.step(fit_model, t, samples[next]);
     const auto end = std::chrono::steady_clock::now();
     result.step_us.push_back(
         static_cast<float>(std::chrono::duration<double, std::micro>(end - start).count()));
-    result.poses.push_back(std::move(pose));
+    result.poses.push_back(pose);
   }
   return result;
 }

@@ -91,12 +91,38 @@ class SkeletonFit {
   Jacobian3 jacp_;
 };
 
+// The camera-only baseline as a stream, one frame per step: the skeleton fit of the frame's latest
+// sample, warm-started from the previous frame, and the frame's pose record (COM, momenta from the
+// finite difference of qpos over the frame, the feet at sites lfoot and rfoot, no contacts,
+// kPoseNoHands when the sample tracks neither hand). Sized at construction for one
+// SkeletonFitModel; step allocates nothing on the heap.
+class KinectAlone {
+ public:
+  // Starts from upright standing. Throws std::invalid_argument for a rate that is not positive.
+  KinectAlone(const SkeletonFitModel& model, double rate_hz);
+
+  // Back to upright standing; the next step runs the fit's initial iterations.
+  void reset(const SkeletonFitModel& model);
+  // The pose at frame time t from `sample` (the latest skeleton sample at or before t).
+  const PoseRecord& step(const SkeletonFitModel& model, double t, const SkeletonSample& sample);
+  const PoseRecord& pose() const { return out_; }
+
+ private:
+  double rate_hz_;
+  SkeletonFit fit_;
+  BodyData data_;
+  int lfoot_;
+  int rfoot_;
+  bool first_ = true;
+  Eigen::VectorXd standing_;
+  Eigen::VectorXd previous_;
+  Eigen::VectorXd qvel_;
+  PoseRecord out_;
+};
+
 // Reconstructs a session from its skeleton stream alone: frames at rate_hz from the first to the
 // last skeleton sample, each fitted to the latest sample at or before the frame time and
-// warm-started from the previous frame (the first from upright standing). Poses carry qpos, the
-// COM, the momenta (from the finite difference of qpos over the frame), the feet (sites lfoot,
-// rfoot) and no contacts; a frame whose sample tracks neither hand (both hand confidences 0) is
-// flagged kPoseNoHands. step_us holds each frame's wall time. Throws ReconstructError when the
+// warm-started from the previous frame (the first from upright standing): KinectAlone's poses. step_us holds each frame's wall time. Throws ReconstructError when the
 // session has no skeleton samples and std::invalid_argument for a rate that is not positive.
 ReconstructResult reconstruct_kinect_alone(const Session& session, const Humanoid& humanoid,
                                            double rate_hz = 100);

@@ -4,9 +4,11 @@
 // documented.
 #include "recon/arms/kinect_alone.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -51,6 +53,14 @@ class KinectAloneTest : public ::testing::Test {
     set(q, "lelbow", -0.9);
     set(q, "relbow", -0.5);
     return q;
+  }
+
+  // largest distance between the kin_ sites of pose q and the sample's joints
+  double max_joint_error_of(const VectorXd& q, const SkeletonSample& s) const {
+    const SkeletonSample at = sample_of(q);
+    double worst = 0;
+    for (int j = 0; j < kNumSkeletonJoints; ++j) worst = std::max(worst, (at.pos[j] - s.pos[j]).norm());
+    return worst;
   }
 
   void set(VectorXd& q, const char* joint, double value) const {
@@ -229,6 +239,48 @@ TEST_F(KinectAloneTest, FitAllocatesNothing) {
   fit.fit(fit_model_, a);
   const long after = testing::allocation_count();
   EXPECT_EQ(after - before, 0);
+}
+
+// the streaming form allocates nothing per frame after the first: 300 frames of a moving pose,
+// some samples with both hands lost (flagged) and one with a non-finite joint; the stream follows
+// the moving arm
+TEST_F(KinectAloneTest, StreamStepAllocatesNothing) {
+  KinectAlone stream(fit_model_, 100.0);
+  constexpr int kFrames = 300;
+  std::vector<SkeletonSample> samples;
+  std::vector<double> shoulder;
+  for (int k = 0; k < kFrames; ++k) {
+    VectorXd q = known_pose();
+    shoulder.push_back(-1.4 + 0.6 * std::sin(0.05 * k));
+    set(q, "lshoulder_y", shoulder.back());
+    samples.push_back(sample_of(q, 0.01 * k));
+    if (k % 25 == 7) {
+      samples.back().confidence[static_cast<int>(SkeletonJoint::kLHand)] = 0;
+      samples.back().confidence[static_cast<int>(SkeletonJoint::kRHand)] = 0;
+    }
+    if (k == 101) samples.back().pos[0].x() = std::nan("");
+  }
+  stream.step(fit_model_, 0.0, samples[0]);
+  const long before = testing::allocation_count();
+  int flagged = 0;
+  double worst_shoulder = 0;
+  const int shoulder_index = model_.qpos_index("lshoulder_y");
+  for (int k = 1; k < kFrames; ++k) {
+    const PoseRecord& pose = stream.step(fit_model_, 0.01 * k, samples[k]);
+    flagged += (pose.flags & kPoseNoHands) != 0;
+    worst_shoulder = std::max(worst_shoulder, std::abs(pose.qpos(shoulder_index) - shoulder[k]));
+  }
+  const long after = testing::allocation_count();
+  std::printf("stream: worst shoulder error %.2e rad over %d frames\n", worst_shoulder, kFrames);
+  EXPECT_EQ(after - before, 0);
+  EXPECT_EQ(flagged, 12);  // k = 7, 32, ..., 282
+  // the arm swings 1.2 rad (0.03 rad per frame at most) from perfect samples: the warm-started fit
+  // follows to 1.75e-6 rad (measured); a fit that lagged one frame would be 0.03 off
+  EXPECT_LT(worst_shoulder, 1e-4);
+  // and reset starts again from standing, with the initial iterations
+  stream.reset(fit_model_);
+  const PoseRecord& again = stream.step(fit_model_, 0.0, samples[0]);
+  EXPECT_LT(max_joint_error_of(again.qpos, samples[0]), 0.01);
 }
 
 }  // namespace
