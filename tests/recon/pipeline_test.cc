@@ -1,6 +1,7 @@
 // Tests of the streaming pipeline on a short simulated session (3 s T-pose, 3 s weight shift):
-// no heap allocation per frame, clear errors and flags for bad input, single-board mode, and
-// Eq. 3 angular momentum against the rig's truth.
+// no heap allocation per frame (and with every hand source, on a session with every device), clear
+// errors and flags for bad input, single-board mode, and Eq. 3 angular momentum against the rig's
+// truth.
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <Eigen/Core>
 
@@ -270,6 +271,60 @@ TEST(PipelineTest, StepAllocatesNothing) {
     EXPECT_TRUE(pipeline.pose().qpos.allFinite()) << method;
     EXPECT_EQ(pipeline.timing_count(),
               std::min<int>(kPipelineTimingFrames, static_cast<int>(replay.frames.size())));
+  }
+}
+
+// the hand sources other than Move allocate nothing per frame either: the Wiimote by the shipped
+// arm nets and by the gyro-gravity baseline, the Kinect skeleton, and the Move hands with both
+// other devices streaming alongside; on a session with every device on, replayed twice
+TEST(PipelineTest, StepAllocatesNothingWithEveryHandSource) {
+  const Fixture& f = fixture();
+  Scenario scenario;
+  scenario.name = "pipeline_test_every_device";
+  scenario.calibration_s = 3.0;
+  MotionSegment shift;
+  shift.type = "weight_shift";
+  shift.duration = 3.0;
+  shift.params["amplitude"] = 0.3;
+  shift.params["rate"] = 0.4;
+  scenario.motion.push_back(shift);
+  scenario.seed = 13;
+  scenario.sensors.imu.enabled = true;
+  scenario.sensors.kinect.enabled = true;
+  const Session session = simulate_scenario(scenario);
+  ASSERT_FALSE(session.hands.empty());
+  ASSERT_FALSE(session.imu.empty());
+  ASSERT_FALSE(session.skeleton.empty());
+  const Calibration calibration = calibrate_session(session, ReconstructOptions{});
+  const WiimoteArmNets arm_nets = load_wiimote_arm_nets(
+      std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "models/trained/arm_nets.json");
+  for (const char* method : {"wiimote", "wiimote_gyro", "wiimote+gauss_newton", "kinect",
+                             "kinect+no_cleanup", "paper", "no_angmom", "nets_com+no_height_prior"}) {
+    const PipelineOptions options = parse_method(method);
+    const std::optional<WiimoteArmNets> nets =
+        method_needs_arm_nets(options) ? std::optional<WiimoteArmNets>(arm_nets) : std::nullopt;
+    const PipelineModel model(session.meta.subject, calibration, f.models.com_nets,
+                              f.models.pose_space, nets, options, f.models.height_prior,
+                              f.models.com_ridge);
+    Pipeline pipeline(model);
+    const Replay replay = make_replay(session, 2, model.dt());
+    ASSERT_GT(replay.frames.size(), 1100u);
+    for (int k = 0; k < 10; ++k) pipeline.step(replay.frames[static_cast<std::size_t>(k)]);
+    const long before = testing::allocation_count();
+    const long new_before = testing::new_count();
+    Eigen::internal::set_is_malloc_allowed(false);
+    long flagged_no_hands = 0;
+    for (std::size_t k = 10; k < replay.frames.size(); ++k) {
+      flagged_no_hands += (pipeline.step(replay.frames[k]).flags & kPoseNoHands) != 0;
+    }
+    Eigen::internal::set_is_malloc_allowed(true);
+    const long heap = testing::allocation_count() - before;
+    const long news = testing::new_count() - new_before;
+    EXPECT_EQ(heap, 0) << method;
+    EXPECT_EQ(news, 0) << method;
+    EXPECT_TRUE(pipeline.pose().qpos.allFinite()) << method;
+    // the hand source was there: most frames had hands (a source that saw nothing would flag all)
+    EXPECT_LT(flagged_no_hands, static_cast<long>(replay.frames.size()) / 2) << method;
   }
 }
 
