@@ -2,14 +2,16 @@
 # Configures and builds one configuration: scripts/build.sh [release|sanitize]
 #   release   gcc, optimized: the command, the tests and the benchmarks (build/)
 #   sanitize  clang with AddressSanitizer + UndefinedBehaviorSanitizer: the tests and the
-#             libFuzzer targets (build-san/)
+#             libFuzzer targets (build-san/); line tables only as debug information: the
+#             sanitizers' stack traces keep function, file and line (inlined frames too), the
+#             compile takes about a third less CPU and the objects a quarter of the space of -g
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kind=${1:-release}
 case "$kind" in
   release) dir=build; flags=(-DCMAKE_BUILD_TYPE=Release) ;;
   sanitize) dir=build-san; flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++
-            -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DFORCECAP_SANITIZE=ON -DFORCECAP_FUZZ=ON
+            -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DFORCECAP_SANITIZE=ON -DFORCECAP_FUZZ=ON
             -DFORCECAP_BUILD_BENCH=OFF) ;;
   *) echo "build.sh: unknown configuration '$kind' (release, sanitize)" >&2; exit 2 ;;
 esac

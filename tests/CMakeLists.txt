@@ -26,6 +26,33 @@ foreach(area recon sim hw app)
 endforeach()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
+# Unit tests that simulate or replay long sessions through several methods: each takes over a
+# minute under AddressSanitizer on the CI machine (214, 119, 72, 71 and 65 s in the fresh-clone run
+# of 20 December 2026, docs/benchmarks.md "CI time"), against 7 s at most in the release build. They
+# keep the label unit and add asan_slow; the release stage runs them, the sanitizer stage of
+# scripts/test.sh leaves them out (-LE asan_slow). The properties are set after the discovered
+# tests are read (a TEST_INCLUDE_FILES entry after every gtest_discover_tests one). ctest ignores
+# a name that no longer exists, so scripts.asan_slow_names checks that every one was found.
+set(asan_slow_tests
+  PipelineTest.MovedModelGivesTheSamePoses
+  PipelineTest.StepAllocatesNothing
+  PipelineTest.StepAllocatesNothingWithEveryHandSource
+  Reference.EverySuiteScenarioBuilds
+  ComHorizontalNet.TracksAnUnseenSwayInClosedLoop
+  Arms.WiimoteNetClosedLoopOnUnseenMotionAndBaseline)
+set(asan_slow_file ${CMAKE_CURRENT_BINARY_DIR}/asan_slow_labels.cmake)
+set(asan_slow_text "")
+foreach(name ${asan_slow_tests})
+  string(APPEND asan_slow_text "set_tests_properties(${name} PROPERTIES LABELS \"unit;asan_slow\")\n")
+endforeach()
+file(WRITE ${asan_slow_file} "${asan_slow_text}")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${asan_slow_file})
+list(LENGTH asan_slow_tests asan_slow_count)
+add_test(NAME scripts.asan_slow_names COMMAND ${CMAKE_CTEST_COMMAND} -N -L asan_slow
+  WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(scripts.asan_slow_names PROPERTIES LABELS scripts
+  PASS_REGULAR_EXPRESSION "Total Tests: ${asan_slow_count}\n")
+
 # scripts/check_house.py on fixture trees: fails naming a long function and a long file, passes a clean tree
 add_test(NAME scripts.check_house COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_house_test.sh)
 set_tests_properties(scripts.check_house PROPERTIES LABELS scripts)
