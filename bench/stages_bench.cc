@@ -5,8 +5,8 @@
 // In the manner of MuJoCo's step benchmarks, a streaming stage is warmed up on the T-pose frames,
 // its state is snapshotted, and every iteration times one batch of the motion frames after the
 // snapshot was restored (outside the timing). items_per_second is frames per CPU second and
-// us_per_frame its inverse in microseconds. The IK solvers themselves are timed in
-// bench/ik_bench.cc; here only the objective they call, and the whole pipeline per method.
+// us_per_frame its inverse in microseconds. The IK objective, the IK solvers and the whole
+// pipeline per method are timed together in bench/speed_bench.cc.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -26,15 +26,12 @@
 #include "recon/learn/cascor.h"
 #include "recon/contract/data_paths.h"
 #include "recon/momenta/com_horizontal_net.h"
-#include "recon/estimators/com_height_prior.h"
 #include "recon/estimators/com_horizontal_ridge.h"
 #include "recon/estimators/com_horizontal_physics.h"
 #include "recon/momenta/com_vertical.h"
 #include "recon/momenta/feet.h"
 #include "recon/body/humanoid.h"
-#include "recon/ik/ik_objective.h"
 #include "recon/body/kinematics.h"
-#include "recon/pipeline.h"
 #include "recon/ik/pose_space.h"
 #include "recon/momenta/resample.h"
 #include "recon/contract/session.h"
@@ -133,7 +130,6 @@ struct Recording {
 
   void stage_inputs() {
     // per-frame stage inputs from the boards, truth where a stage takes an upstream estimate
-    BodyData data(body);
     Eigen::VectorXd v(body.nv());
     const auto truth_at = [&](double t) {
       const long j = std::lround(t / kDt);
@@ -162,19 +158,6 @@ struct Recording {
       com_acc.push_back((session.truth[j + 1].p - session.truth[j - 1].p) / (2 * kDt * mass));
       qpos_difference(body, r.qpos, session.truth[j - 1].qpos, v);
       qvel.push_back(v / kDt);
-
-      // the IK objective's targets, read from the true body
-      set_state(body, data, r.qpos);
-      IkTargets t;
-      t.dt = kDt;
-      t.com = r.com;
-      t.linear_momentum = r.p;
-      t.angular_momentum = r.l;
-      for (int site = 0; site < kIkSiteCount; ++site) {
-        t.sites[site] = site_position(body, data, body.site(kIkSiteNames[site]));
-      }
-      t.foot_loaded = {r.lcontact, r.rcontact};
-      ik_targets.push_back(t);
     }
   }
 
@@ -260,7 +243,6 @@ struct Recording {
   std::vector<std::size_t> truth;       // truth record of each frame
   std::vector<Eigen::Vector3d> com_acc;
   std::vector<Eigen::VectorXd> qvel;
-  std::vector<IkTargets> ik_targets;
   ComHorizontalNets com_nets;
   std::vector<std::array<double, kComNetInputs>> net_rows;
   PoseSpace space;
@@ -650,67 +632,6 @@ void BM_ArmsGyroGravity(benchmark::State& state) { run_arms(state, WiimoteMethod
 void BM_ArmsNet(benchmark::State& state) { run_arms(state, WiimoteMethod::kNet); }
 BENCHMARK(BM_ArmsGyroGravity);
 BENCHMARK(BM_ArmsNet);
-
-// the IK's unit of work (bench/ik_bench.cc times the solvers): one frame set and one evaluation
-// at the true pose, with and without the Jacobian
-void run_ik_objective(benchmark::State& state, bool jacobian) {
-  const Recording& rec = recording();
-  IkObjective objective(rec.body, rec.space, IkWeights{});
-  double cost = 0;
-  run_batches(
-      state, rec, [] {},
-      [&](std::size_t k) {
-        objective.set_frame(rec.ik_targets[k], rec.qpos(k - 1));
-        cost = jacobian ? objective.evaluate_with_jacobian(rec.qpos(k))
-                        : objective.evaluate(rec.qpos(k));
-        benchmark::DoNotOptimize(cost);
-      });
-  state.counters["residuals"] = objective.residual_size();
-}
-
-void BM_IkObjectiveEvaluate(benchmark::State& state) { run_ik_objective(state, false); }
-void BM_IkObjectiveJacobian(benchmark::State& state) { run_ik_objective(state, true); }
-BENCHMARK(BM_IkObjectiveEvaluate);
-BENCHMARK(BM_IkObjectiveJacobian);
-
-// the whole pipeline (recon/pipeline.h) per method over every frame of the session, the T-pose
-// included; a Pipeline keeps references into itself and cannot be copied, so each batch starts
-// from reset()
-void BM_Pipeline(benchmark::State& state, const std::string& method) {
-  const Recording& rec = recording();
-  const PipelineOptions options = parse_method(method);
-  std::optional<WiimoteArmNets> arm_nets;
-  if (method_needs_arm_nets(options)) arm_nets = rec.arm_nets;
-  // the shipped COM height prior (it takes the Move hands of any session) and horizontal COM ridge
-  const PipelineModel model(rec.scenario.subject, rec.cal, rec.com_nets, rec.space, arm_nets,
-                            options, load_height_prior(model_path("trained/com_height_prior.json")),
-                            load_com_ridge(model_path("trained/com_ridge.json")));
-  Pipeline pipeline(model);
-  std::vector<FrameInput> inputs(rec.frames.size());
-  for (std::size_t k = 0; k < rec.frames.size(); ++k) {
-    FrameInput& in = inputs[k];
-    in.t = rec.frames[k].t;
-    frame_slice(rec.boards, rec.boards_end, k, &in.boards, &in.board_count);
-    frame_slice(rec.hands, rec.hands_end, k, &in.hands, &in.hand_count);
-    frame_slice(rec.imu, rec.imu_end, k, &in.imu, &in.imu_count);
-    frame_slice(rec.skeleton, rec.skeleton_end, k, &in.skeleton, &in.skeleton_count);
-  }
-  for (auto _ : state) {
-    state.PauseTiming();
-    pipeline.reset();
-    state.ResumeTiming();
-    for (const FrameInput& in : inputs) benchmark::DoNotOptimize(pipeline.step(in).qpos.data());
-  }
-  report_frames(state, static_cast<double>(inputs.size()));
-}
-BENCHMARK_CAPTURE(BM_Pipeline, paper, std::string("paper"))->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Pipeline, no_cleanup, std::string("no_cleanup"))
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Pipeline, gauss_newton, std::string("gauss_newton+no_cleanup"))
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Pipeline, nets_com, std::string("nets_com"))->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Pipeline, physics_com, std::string("physics_com+no_cleanup"))
-    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace forcecap
