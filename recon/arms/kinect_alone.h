@@ -122,8 +122,9 @@ class KinectAlone {
 
 // Reconstructs a session from its skeleton stream alone: frames at rate_hz from the first to the
 // last skeleton sample, each fitted to the latest sample at or before the frame time and
-// warm-started from the previous frame (the first from upright standing): KinectAlone's poses. step_us holds each frame's wall time. Throws ReconstructError when the
-// session has no skeleton samples and std::invalid_argument for a rate that is not positive.
+// warm-started from the previous frame (the first from upright standing): KinectAlone's poses.
+// step_us holds each frame's wall time. Throws ReconstructError when the session has no skeleton
+// samples and std::invalid_argument for a rate that is not positive.
 ReconstructResult reconstruct_kinect_alone(const Session& session, const Humanoid& humanoid,
                                            double rate_hz = 100);
 

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -281,6 +282,7 @@ TEST_F(KinectAloneTest, StreamStepAllocatesNothing) {
   stream.reset(fit_model_);
   const PoseRecord& again = stream.step(fit_model_, 0.0, samples[0]);
   EXPECT_LT(max_joint_error_of(again.qpos, samples[0]), 0.01);
+  EXPECT_THROW(KinectAlone(fit_model_, 0.0), std::invalid_argument);
 }
 
 }  // namespace
