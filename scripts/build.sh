@@ -4,7 +4,8 @@
 #   sanitize  clang with AddressSanitizer + UndefinedBehaviorSanitizer: the tests and the
 #             libFuzzer targets (build-san/); line tables only as debug information: the
 #             sanitizers' stack traces keep function, file and line (inlined frames too), the
-#             compile takes about a third less CPU and the objects a quarter of the space of -g
+#             compile takes a fifth to a third less CPU and the objects a quarter of the space
+#             of -g (docs/benchmarks.md, "CI time")
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kind=${1:-release}
