@@ -20,8 +20,8 @@ struct MethodWord {
   void (*apply)(PipelineOptions*);
 };
 
-const std::array<MethodWord, 15>& method_words() {
-  static const std::array<MethodWord, 15> words = {{
+const std::array<MethodWord, 16>& method_words() {
+  static const std::array<MethodWord, 16> words = {{
       {"paper",
        "ridge horizontal COM, height prior, Fibonacci IK, Move hands, angular momentum, footskate "
        "cleanup",
@@ -58,6 +58,8 @@ const std::array<MethodWord, 15>& method_words() {
        [](PipelineOptions* o) { o->hands = PipelineOptions::Hands::kNone; }},
       {"no_height_prior", "vertical COM without the learned height prior from the Move hands",
        [](PipelineOptions* o) { o->height_prior = false; }},
+      {"no_height_bounds", "vertical COM without forcecap's kinematic bounds on the height",
+       [](PipelineOptions* o) { o->height_bounds = false; }},
       {"tpose_rest", "vertical COM leak toward the T-pose height instead of the arms' standing height",
        [](PipelineOptions* o) { o->arm_rest_height = false; }},
   }};
@@ -118,10 +120,13 @@ PipelineOptions checked_options(const PipelineOptions& options, const ComHorizon
   }
   if (!(o.fusion_net_weight >= 0 && o.fusion_net_weight <= 1) || !(o.velocity_tau_s > 0) ||
       !(o.vertical.board_gap_s > 0) || !(o.height_prior_leak_s > 0) ||
-      !(o.height_prior_velocity_leak_s > 0) || !(o.height_prior_max_age_s > 0)) {
+      !(o.height_prior_velocity_leak_s > 0) || !(o.height_prior_max_age_s > 0) ||
+      !(o.height_upper_margin_m >= 0) || !(o.height_lower_margin_m >= 0) ||
+      !std::isfinite(o.height_upper_margin_m) || !std::isfinite(o.height_lower_margin_m)) {
     throw std::invalid_argument(
         "PipelineOptions: fusion_net_weight in [0, 1], velocity_tau_s, vertical.board_gap_s, "
-        "height_prior_leak_s, height_prior_velocity_leak_s and height_prior_max_age_s > 0");
+        "height_prior_leak_s, height_prior_velocity_leak_s and height_prior_max_age_s > 0; "
+        "height_upper_margin_m and height_lower_margin_m finite and >= 0");
   }
   return o;
 }
@@ -179,6 +184,9 @@ HeightTargetOptions height_target_options(const PipelineOptions& o) {
   h.arm_rest_height = o.arm_rest_height;
   h.leak_s = o.vertical.height_leak_s;
   h.velocity_leak_s = o.vertical.velocity_leak_s;
+  h.bounds = o.height_bounds;
+  h.upper_margin_m = o.height_upper_margin_m;
+  h.lower_margin_m = o.height_lower_margin_m;
   return h;
 }
 
@@ -412,6 +420,7 @@ void Pipeline::step_vertical(const TaredFrame& tared) {
       model_.body(), height_target_, prior_hands ? &hand_.left : nullptr,
       prior_hands ? &hand_.right : nullptr, ik_.pose());
   ComVerticalModel::set_rest_height(vertical_, target.height_m, target.height_leak_s, target.velocity_leak_s);
+  ComVerticalModel::set_height_bounds(vertical_, target.lower_m, target.upper_m);
   model_.vertical().step_boards(vertical_, tared.fz, frame_.age, first_frame_);
 }
 

@@ -77,6 +77,12 @@ struct PipelineOptions {
   double height_prior_leak_s = 0.1;
   double height_prior_velocity_leak_s = 3.0;
   double height_prior_max_age_s = 0.1;
+  // forcecap's kinematic bounds on the vertical COM (HeightTargetOptions: bounds, upper_margin_m,
+  // lower_margin_m): no higher than the standing height with the IK's arms, no lower than the Move
+  // hands' reach allows.
+  bool height_bounds = true;
+  double height_upper_margin_m = 0.005;
+  double height_lower_margin_m = 0.01;
   // The nets are re-anchored to the ZMP filter when the two differ by more than this, m, or the
   // nets' output is not finite.
   double nets_max_gap_m = 0.10;

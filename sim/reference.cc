@@ -94,8 +94,19 @@ Pose squat(const Stage& st, const MotionSegment& seg, double u) {
   p.pelvis_rpy.y() += 0.6 * drop;
   st.add(p, "lumbar_y", 1.6 * drop);
   st.add(p, "thoracic_y", 0.8 * drop);
-  st.add(p, "lshoulder_y", -4.0 * drop);
-  st.add(p, "rshoulder_y", -4.0 * drop);
+  if (segment_word(seg, "arms") == "up") {
+    // the arms rise overhead, elbows straight, as the hips sink
+    const double depth = segment_param(seg, "depth");
+    const double b = depth > 0 ? drop / depth : 0.0;
+    for (const auto& [s, sign] : {std::pair{"l", 1.0}, std::pair{"r", -1.0}}) {
+      st.add(p, std::string(s) + "shoulder_y", -2.5 * b);
+      st.add(p, std::string(s) + "shoulder_x", sign * 0.15 * b);
+      st.add(p, std::string(s) + "elbow", 0.2 * b);
+    }
+  } else {
+    st.add(p, "lshoulder_y", -4.0 * drop);
+    st.add(p, "rshoulder_y", -4.0 * drop);
+  }
   p.com.x() -= 0.12 * drop;
   return p;
 }

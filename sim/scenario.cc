@@ -31,7 +31,8 @@ double Scenario::duration() const {
 const std::vector<PrimitiveSpec>& motion_primitives() {
   static const std::vector<PrimitiveSpec> kPrimitives = {
       {"quiet_stand", 1.0, {{"sway_cm", 0.5, 0.0, 2.0}}, {}},
-      {"squat", 2.0, {{"depth", 0.2, 0.02, 0.35}, {"rate", 0.4, 0.05, 1.0}}, {}},
+      {"squat", 2.0, {{"depth", 0.2, 0.02, 0.35}, {"rate", 0.4, 0.05, 1.0}},
+       {{"arms", "forward", {"forward", "up"}, false}}},
       {"lean", 2.0,
        {{"amplitude", 10.0, 0.0, 25.0}, {"rate", 0.25, 0.05, 1.0}, {"com_shift", 0.03, 0.0, 0.05}},
        {{"direction", "forward", {"forward", "back", "left", "right"}, true}}},

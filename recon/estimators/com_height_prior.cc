@@ -204,19 +204,49 @@ HeightTargetModel::HeightTargetModel(const BodyModel& body, const Eigen::VectorX
   BodyData data(body);
   set_state(body, data, initial_pose);
   tpose_com_z_ = com(body, data).z();
+  const std::array<const char*, 2> shoulder = {"kin_lshoulder", "kin_rshoulder"};
+  const std::array<const char*, 2> sphere = {"lhand_move", "rhand_move"};
+  double shoulder_z = 0;
+  for (std::size_t h = 0; h < 2; ++h) {
+    const Eigen::Vector3d s = site_position(body, data, body.site(shoulder[h]));
+    reach_[h] = (site_position(body, data, body.site(sphere[h])) - s).norm();
+    shoulder_z += 0.5 * s.z();
+  }
+  shoulder_over_com_ = shoulder_z - tpose_com_z_;
 }
 
 HeightTarget HeightTargetModel::step(const BodyModel& body, HeightTargetData& data,
                                      const Eigen::Vector3d* left_hand, const Eigen::Vector3d* right_hand,
                                      const Eigen::VectorXd& last_pose) const {
   const HeightTargetOptions& o = options_;
-  if (o.use_prior && prior_ && left_hand != nullptr && right_hand != nullptr) {
-    const HeightFeatures f =
-        height_prior_features(*left_hand, *right_hand, feet_[0], feet_[1], subject_height_m_);
-    return {prior_->predict(f, subject_height_m_), o.prior_leak_s, o.prior_velocity_leak_s};
+  const bool hands = left_hand != nullptr && right_hand != nullptr;
+  const bool use_prior = o.use_prior && prior_ && hands;
+  // the standing height with the IK's arms: the target without the prior, and the upper bound
+  const bool need_arms = o.bounds || (!use_prior && o.arm_rest_height);
+  const double arms = need_arms ? arms_standing_height(body, data, last_pose) : standing_height_m_;
+  HeightTarget t;
+  if (use_prior) {
+    const HeightFeatures f = height_prior_features(*left_hand, *right_hand, feet_[0], feet_[1], subject_height_m_);
+    t = {prior_->predict(f, subject_height_m_), o.prior_leak_s, o.prior_velocity_leak_s};
+  } else {
+    t = {o.arm_rest_height ? arms : standing_height_m_, o.leak_s, o.velocity_leak_s};
   }
-  if (o.arm_rest_height) return {arms_standing_height(body, data, last_pose), o.leak_s, o.velocity_leak_s};
-  return {standing_height_m_, o.leak_s, o.velocity_leak_s};
+  if (o.bounds) {
+    t.upper_m = arms + o.upper_margin_m;
+    if (hands) t.lower_m = std::min(reach_lower_bound(*left_hand, *right_hand, arms) - o.lower_margin_m, t.upper_m);
+    t.height_m = std::clamp(t.height_m, t.lower_m, t.upper_m);
+  }
+  return t;
+}
+
+double HeightTargetModel::reach_lower_bound(const Eigen::Vector3d& left, const Eigen::Vector3d& right,
+                                            double rest_m) const {
+  // each shoulder is at least as high as its hand minus the straight arm; the COM drops at most as
+  // far as the shoulders below their standing height (a squat or a bow lowers the trunk more than
+  // the legs), so it stands at least rest_m minus the shoulders' drop
+  const double shoulder_min = std::max(left.z() - reach_[0], right.z() - reach_[1]);
+  const double shoulder_standing = standing_height_m_ + shoulder_over_com_;
+  return rest_m - (shoulder_standing - shoulder_min);
 }
 
 double HeightTargetModel::arms_standing_height(const BodyModel& body, HeightTargetData& data,

@@ -14,6 +14,7 @@
 
 #include <array>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -90,11 +91,14 @@ void save_height_prior(const HeightPrior& prior, const std::filesystem::path& fi
 // session 3; 2: the linear eight of session 4's first version), which the error says to retrain.
 HeightPrior load_height_prior(const std::filesystem::path& file);
 
-// Where the vertical COM's height leak pulls, and the leaks' time constants, s.
+// Where the vertical COM's height leak pulls, the leaks' time constants, s, and the bounds the
+// body's kinematics puts on the COM height this frame, m (infinite: none).
 struct HeightTarget {
   double height_m = 0;
   double height_leak_s = 0;
   double velocity_leak_s = 0;
+  double lower_m = -std::numeric_limits<double>::infinity();
+  double upper_m = std::numeric_limits<double>::infinity();
 };
 
 // The height-target stage's options (PipelineOptions' values).
@@ -105,6 +109,12 @@ struct HeightTargetOptions {
   bool arm_rest_height = true;         // false: the T-pose's standing height
   double leak_s = 2.0;                 // the leaks otherwise (the vertical filter's own)
   double velocity_leak_s = 1.0;
+  // forcecap's kinematic bounds (docs/algorithms.md, "Vertical COM", item 8): the COM no higher
+  // than the standing height with the IK's arms plus upper_margin_m, and, from fresh Move hands,
+  // no lower than the arm's reach allows minus lower_margin_m.
+  bool bounds = true;
+  double upper_margin_m = 0.005;
+  double lower_margin_m = 0.01;
 };
 
 // The height-target stage's state: the standing pose with the IK's arms and its kinematics.
@@ -131,8 +141,8 @@ class HeightTargetModel {
                     const std::array<Eigen::Vector2d, 2>& feet);
 
   // The target of one frame. hands: both Move hands when fresh (null otherwise); last_pose: the
-  // IK's last pose (size nq), whose arms set the standing height when that is the target (only
-  // then is data touched). No heap allocation.
+  // IK's last pose (size nq), whose arms set the standing height (the fallback target and the
+  // upper bound; data is touched when either is used). No heap allocation.
   HeightTarget step(const BodyModel& body, HeightTargetData& data, const Eigen::Vector3d* left_hand,
                     const Eigen::Vector3d* right_hand, const Eigen::VectorXd& last_pose) const;
 
@@ -149,6 +159,9 @@ class HeightTargetModel {
   // the standing COM height with last_pose's arms, m
   double arms_standing_height(const BodyModel& body, HeightTargetData& data,
                               const Eigen::VectorXd& last_pose) const;
+  // the lowest COM height from which both hands are within the arms' reach, m, for a body whose
+  // standing COM height with its arms is rest_m
+  double reach_lower_bound(const Eigen::Vector3d& left, const Eigen::Vector3d& right, double rest_m) const;
 
   HeightTargetOptions options_;
   std::optional<HeightPrior> prior_;  // none trained
@@ -157,6 +170,10 @@ class HeightTargetModel {
   std::array<Eigen::Vector2d, 2> feet_{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
   std::array<int, 2 * kArmJoints> arm_qpos_{};  // the arm joints' qpos indices, left arm first
   double tpose_com_z_ = 0;
+  // the shoulder's height over the T-pose's COM, and each arm's reach from the shoulder to the
+  // Move sphere, straight (T-pose), m
+  double shoulder_over_com_ = 0;
+  std::array<double, 2> reach_{};
 };
 
 }  // namespace forcecap

@@ -1,6 +1,8 @@
 #include "recon/momenta/com_vertical.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -40,6 +42,8 @@ void ComVerticalModel::reset(ComVerticalData& d, double c0) const {
   d.state.cov(1, 1) = params_.zero_velocity_sd_mps * params_.zero_velocity_sd_mps;
   d.history_next = 0;
   d.history_count = 0;
+  d.lower = -std::numeric_limits<double>::infinity();
+  d.upper = std::numeric_limits<double>::infinity();
   d.fz_before_gap = 0;
   d.gap_frames = 0;
   d.was_silent = false;
@@ -159,6 +163,15 @@ void ComVerticalModel::step(ComVerticalData& d, double fz_total, int gap_frames)
     p(1, 1) *= 1 - k;
     p(0, 1) *= 1 - k;
     p(1, 0) = p(0, 1);
+  }
+
+  // the body's kinematic bounds: the height stops at a bound, with no speed beyond it
+  if (x(0) > d.upper) {
+    x(0) = d.upper;
+    x(1) = std::min(x(1), 0.0);
+  } else if (x(0) < d.lower) {
+    x(0) = d.lower;
+    x(1) = std::max(x(1), 0.0);
   }
 
   st.c = x(0);

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 
 #include <Eigen/Core>
 
@@ -95,6 +96,9 @@ struct ComVerticalData {
   std::array<ComVerticalState, kComVerticalHistory> history{};
   int history_next = 0;
   int history_count = 0;
+  // bounds on the height, m (set_height_bounds; infinite: none)
+  double lower = -std::numeric_limits<double>::infinity();
+  double upper = std::numeric_limits<double>::infinity();
   double fz_before_gap = 0;  // total load of the last frame with no board in a reporting gap, N
   int gap_frames = 0;        // frames of the current reporting gap
   bool was_silent = false;   // a board was in a reporting gap at the previous frame
@@ -118,6 +122,14 @@ class ComVerticalModel {
     d.rest = c;
     d.height_leak_s = height_leak_s;
     d.velocity_leak_s = velocity_leak_s;
+  }
+
+  // Bounds on the height from the next step on, m (forcecap's addition: the body's kinematics,
+  // recon/estimators/com_height_prior.h): a step that ends outside them stops there, and the
+  // velocity that pushed it out is zeroed. Infinite: no bound (reset sets both so).
+  static void set_height_bounds(ComVerticalData& d, double lower_m, double upper_m) {
+    d.lower = lower_m;
+    d.upper = upper_m;
   }
 
   // One frame: fz_total is the sum of the vertical loads of both boards, N (tare removed);
@@ -162,6 +174,9 @@ class ComVertical {
   void reset(double c0) { model_.reset(data_, c0); }
   void set_rest_height(double c, double height_leak_s, double velocity_leak_s) {
     ComVerticalModel::set_rest_height(data_, c, height_leak_s, velocity_leak_s);
+  }
+  void set_height_bounds(double lower_m, double upper_m) {
+    ComVerticalModel::set_height_bounds(data_, lower_m, upper_m);
   }
   double rest_height() const { return data_.rest; }
   void step(double fz_total, int gap_frames = 0) { model_.step(data_, fz_total, gap_frames); }

@@ -275,5 +275,66 @@ TEST(HeightPrior, TrainedOnOneSquatHelpsAnother) {
   EXPECT_LT(with, 0.4 * held);
 }
 
+// The T-pose standing on feet at (0, +-0.1), as the pipeline's initial pose.
+Eigen::VectorXd tpose(const BodyModel& body) {
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(body.nq());
+  const int root = body.qpos_index("root");
+  q(root + 2) = body.humanoid().standing_root_height;
+  q(root + 3) = 1.0;
+  q(body.qpos_index("lshoulder_x")) = M_PI / 2;
+  q(body.qpos_index("rshoulder_x")) = -M_PI / 2;
+  return q;
+}
+
+TEST(HeightTarget, KinematicBoundsHoldForAStandingBodyWithItsArmsOverhead) {
+  const BodyModel body(make_humanoid(Subject{}));
+  const Eigen::VectorXd q0 = tpose(body);
+  BodyData data(body);
+  set_state(body, data, q0);
+  const double tpose_com = com(body, data).z();
+  const double standing = tpose_com - 0.02;  // the pipeline's soft-knee stance offset
+  // a prior that always says 0.9 H: far above any standing COM
+  HeightPrior high;
+  high.weight[0] = 0.9;
+  high.feature_min.fill(-1e9);
+  high.feature_max.fill(1e9);
+  high.rows = kHeightPriorFeatures;
+  const std::array<Eigen::Vector2d, 2> feet = {Eigen::Vector2d(0, 0.1), Eigen::Vector2d(0, -0.1)};
+  HeightTargetOptions options;
+  const HeightTargetModel model(body, q0, options, high, standing, body.humanoid().subject.height, feet);
+  HeightTargetOptions off = options;
+  off.bounds = false;
+  const HeightTargetModel unbounded(body, q0, off, high, standing, body.humanoid().subject.height, feet);
+
+  // the same body standing (2 cm lower, the stance offset) with both arms raised to 170 degrees,
+  // elbows straight: its COM and its Move spheres by forward kinematics
+  Eigen::VectorXd up = q0;
+  up(body.qpos_index("root") + 2) -= 0.02;
+  up(body.qpos_index("lshoulder_x")) = 170 * M_PI / 180;
+  up(body.qpos_index("rshoulder_x")) = -170 * M_PI / 180;
+  set_state(body, data, up);
+  const double up_com = com(body, data).z();
+  const Eigen::Vector3d lhand = site_position(body, data, body.site("lhand_move"));
+  const Eigen::Vector3d rhand = site_position(body, data, body.site("rhand_move"));
+  const double reach = (lhand - site_position(body, data, body.site("kin_lshoulder"))).norm();
+  HeightTargetData scratch(body, q0);
+  const HeightTarget t = model.step(body, scratch, &lhand, &rhand, up);
+  // the prior's 0.9 H stops at the standing height with those arms plus the margin
+  EXPECT_NEAR(unbounded.step(body, scratch, &lhand, &rhand, up).height_m, 0.9 * body.humanoid().subject.height, 1e-12);
+  EXPECT_NEAR(t.upper_m, up_com + options.upper_margin_m, 1e-9);
+  EXPECT_DOUBLE_EQ(t.height_m, t.upper_m);
+  EXPECT_GT(up_com - standing, 0.02);  // raised arms lift the standing COM
+  // the hands are within reach of an upright body only: the lower bound lies under the true COM by
+  // the margin and what the 10 degrees off vertical cost the shoulder, reach (1 - cos 10 deg)
+  const double slack = reach * (1 - std::cos(10 * M_PI / 180));
+  EXPECT_LT(t.lower_m, up_com);
+  EXPECT_NEAR(t.lower_m, up_com - options.lower_margin_m - slack, 1e-6);
+  // without hands there is no lower bound; the standing height with the arms is the target
+  const HeightTarget blind = model.step(body, scratch, nullptr, nullptr, up);
+  EXPECT_TRUE(std::isinf(blind.lower_m));
+  EXPECT_NEAR(blind.height_m, up_com, 1e-9);
+  EXPECT_FALSE(std::isfinite(unbounded.step(body, scratch, nullptr, nullptr, up).upper_m));
+}
+
 }  // namespace
 }  // namespace forcecap

@@ -123,6 +123,30 @@ TEST(ComVertical, FreeFallIsExactWithoutDecay) {
   EXPECT_FALSE(f.state().decaying);
 }
 
+TEST(ComVertical, HeightBoundsStopTheIntegralWithoutSpeedBeyondThem) {
+  // free fall from c0 toward a floor 0.1 m below: exact until the bound, then held with v = 0
+  ComVertical fall(pure(), kMass, kC0);
+  fall.set_height_bounds(kC0 - 0.1, kC0 + 1.0);
+  for (int k = 0; k < 10; ++k) fall.step(0.0);
+  EXPECT_NEAR(fall.state().c, kC0 - 0.5 * kG * 0.1 * 0.1, 1e-12);  // 4.9 cm: still inside
+  for (int k = 0; k < 20; ++k) fall.step(0.0);
+  EXPECT_DOUBLE_EQ(fall.state().c, kC0 - 0.1);
+  EXPECT_DOUBLE_EQ(fall.state().v, 0.0);
+  // a push upward (1.5 times the weight) against a ceiling 2 cm up: held there, and it leaves the
+  // ceiling at once when the push turns into a pull
+  ComVertical push(pure(), kMass, kC0);
+  push.set_height_bounds(kC0 - 1.0, kC0 + 0.02);
+  for (int k = 0; k < 50; ++k) push.step(1.5 * kMass * kG);
+  EXPECT_DOUBLE_EQ(push.state().c, kC0 + 0.02);
+  EXPECT_DOUBLE_EQ(push.state().v, 0.0);
+  push.step(0.5 * kMass * kG);
+  EXPECT_NEAR(push.state().c, kC0 + 0.02 - 0.5 * 0.5 * kG * 0.01 * 0.01, 1e-12);
+  // reset clears the bounds
+  push.reset(kC0);
+  for (int k = 0; k < 30; ++k) push.step(0.0);
+  EXPECT_NEAR(push.state().c, kC0 - 0.5 * kG * 0.3 * 0.3, 1e-12);
+}
+
 TEST(ComVertical, LeaksBoundTheDriftOfABiasAtTheirSteadyState) {
   // with the decay off, a constant bias b reaches v = b tau_v and c - c0 = b tau_v tau_h (the
   // steady state of the two first-order leaks); without leaks it grows as b t^2 / 2
