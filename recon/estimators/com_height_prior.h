@@ -9,7 +9,8 @@
 // training so that an unseen hand pose cannot extrapolate a quadratic term far off.
 //
 // It is a prior, not a measurement (its held-out error: docs/algorithms.md), so the filter blends
-// it in through the slow height leak only.
+// it in through the slow height leak only, and HeightTargetModel holds it, and the filter, inside
+// the bounds the body's kinematics gives (hands it has not seen, both overhead, put it 15 cm high).
 #pragma once
 
 #include <array>
@@ -126,9 +127,9 @@ struct HeightTargetData {
 };
 
 // The choice of the height leak's target, frame by frame (docs/algorithms.md, "Vertical COM",
-// items 5 and 6): the prior's height from fresh Move hands when there is a prior, else the
+// items 5, 6 and 8): the prior's height from fresh Move hands when there is a prior, else the
 // standing height with the body's current arms (arm_rest_height), else the T-pose's standing
-// height. Keeps no reference to the body (step takes it), so it moves with its owner.
+// height; then, with bounds, the target clamped between the lower and upper bounds it returns. Keeps no reference to the body (step takes it), so it moves with its owner.
 class HeightTargetModel {
  public:
   // body and initial_pose: the T-pose whose COM height the arms' standing height is relative to

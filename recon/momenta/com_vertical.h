@@ -3,7 +3,8 @@
 // measurements are the calibrated initial height and a zero-velocity pseudo-measurement applied
 // while the acceleration stays near zero for longer than a hold time, which removes the drift of
 // the double integral; the update moves the velocity alone. Slow leaks of the velocity to zero and
-// of the height to a rest height bound what the rule misses. When part of the weight rests off
+// of the height to a rest height bound what the rule misses; optional hard bounds on the height
+// (set_height_bounds) come from the body's kinematics. When part of the weight rests off
 // the boards (a foot on the floor), Eq. 2 no longer holds: the filter rewinds to the frame before
 // the low load began and holds the height until the load is back. Through a board's reporting gap
 // the pipeline's step (step_boards) takes the total before the gap and corrects the gap's frames
