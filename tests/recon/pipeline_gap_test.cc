@@ -101,7 +101,8 @@ TEST(PipelineGap, ReportingGapDuringAWeightShiftLeavesTheHeight) {
   gap.boards = kept;
   ASSERT_GT(removed, 5u);
 
-  const PipelineOptions rule = parse_method("physics_com+no_cleanup");
+  // the kinematic height bounds off: they would cap what the held load does to the height
+  const PipelineOptions rule = parse_method("physics_com+no_cleanup+no_height_bounds");
   PipelineOptions held = rule;
   held.vertical.board_gap_s = 10.0;  // never a gap: the held board load enters Eq. 2
   const std::vector<double> full = heights(f.session, rule);

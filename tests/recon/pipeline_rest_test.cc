@@ -74,9 +74,10 @@ HeightError height_error(const char* method) {
 }
 
 TEST(PipelineRestHeight, ArmsStandingHeightRemovesTheLoweredArmsBias) {
-  // without the height prior, which would replace the rest height while the Move hands are tracked
-  const HeightError arms = height_error("physics_com+no_cleanup+no_height_prior");
-  const HeightError tpose = height_error("physics_com+no_cleanup+no_height_prior+tpose_rest");
+  // without the height prior, which would replace the rest height while the Move hands are tracked,
+  // and without the kinematic height bounds, whose upper bound is the arms' standing height too
+  const HeightError arms = height_error("physics_com+no_cleanup+no_height_prior+no_height_bounds");
+  const HeightError tpose = height_error("physics_com+no_cleanup+no_height_prior+no_height_bounds+tpose_rest");
   // the simulated subject's COM drops by the lowered arms after the calibration
   EXPECT_GT(arms.truth_drop, 0.02);
   std::printf("drop %.4f arms %.4f %.4f tpose %.4f %.4f; T-pose height held %.4f, best constant %.4f\n",
