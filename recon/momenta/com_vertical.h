@@ -3,7 +3,8 @@
 // measurements are the calibrated initial height and a zero-velocity pseudo-measurement applied
 // while the acceleration stays near zero for longer than a hold time, which removes the drift of
 // the double integral; the update moves the velocity alone. Slow leaks of the velocity to zero and
-// of the height to a rest height bound what the rule misses. When part of the weight rests off
+// of the height to a rest height bound what the rule misses; optional hard bounds on the height
+// (set_height_bounds) come from the body's kinematics. When part of the weight rests off
 // the boards (a foot on the floor), Eq. 2 no longer holds: the filter rewinds to the frame before
 // the low load began and holds the height until the load is back. Through a board's reporting gap
 // the pipeline's step (step_boards) takes the total before the gap and corrects the gap's frames
@@ -16,6 +17,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 
 #include <Eigen/Core>
 
@@ -95,6 +97,9 @@ struct ComVerticalData {
   std::array<ComVerticalState, kComVerticalHistory> history{};
   int history_next = 0;
   int history_count = 0;
+  // bounds on the height, m (set_height_bounds; infinite: none)
+  double lower = -std::numeric_limits<double>::infinity();
+  double upper = std::numeric_limits<double>::infinity();
   double fz_before_gap = 0;  // total load of the last frame with no board in a reporting gap, N
   int gap_frames = 0;        // frames of the current reporting gap
   bool was_silent = false;   // a board was in a reporting gap at the previous frame
@@ -118,6 +123,14 @@ class ComVerticalModel {
     d.rest = c;
     d.height_leak_s = height_leak_s;
     d.velocity_leak_s = velocity_leak_s;
+  }
+
+  // Bounds on the height from the next step on, m (forcecap's addition: the body's kinematics,
+  // recon/estimators/com_height_prior.h): a step that ends outside them stops there, and the
+  // velocity that pushed it out is zeroed. Infinite: no bound (reset sets both so).
+  static void set_height_bounds(ComVerticalData& d, double lower_m, double upper_m) {
+    d.lower = lower_m;
+    d.upper = upper_m;
   }
 
   // One frame: fz_total is the sum of the vertical loads of both boards, N (tare removed);
@@ -162,6 +175,9 @@ class ComVertical {
   void reset(double c0) { model_.reset(data_, c0); }
   void set_rest_height(double c, double height_leak_s, double velocity_leak_s) {
     ComVerticalModel::set_rest_height(data_, c, height_leak_s, velocity_leak_s);
+  }
+  void set_height_bounds(double lower_m, double upper_m) {
+    ComVerticalModel::set_height_bounds(data_, lower_m, upper_m);
   }
   double rest_height() const { return data_.rest; }
   void step(double fz_total, int gap_frames = 0) { model_.step(data_, fz_total, gap_frames); }
