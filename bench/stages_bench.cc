@@ -428,13 +428,12 @@ void BM_ComHorizontalEstimator(benchmark::State& state) {
   const Recording& rec = recording();
   ComHorizontalEstimator warm(rec.com_nets, rec.cal.weight_n);
   warm.reset(rec.session.truth.front().com.head<2>(), rec.loads.front());
-  const auto com_z = [&](std::size_t k) { return rec.session.truth[rec.truth[k]].com.z(); };
-  for (std::size_t k = 0; k < rec.motion_begin; ++k) warm.step(rec.loads[k], com_z(k));
+  for (std::size_t k = 0; k < rec.motion_begin; ++k) warm.step(rec.loads[k]);
   const ComHorizontalEstimator snapshot = warm;
   std::optional<ComHorizontalEstimator> live;
   run_batches(
       state, rec, [&] { live.emplace(snapshot); },
-      [&](std::size_t k) { benchmark::DoNotOptimize(live->step(rec.loads[k], com_z(k))); });
+      [&](std::size_t k) { benchmark::DoNotOptimize(live->step(rec.loads[k])); });
   state.counters["hidden_units"] = rec.com_nets.net[0].n_hidden() + rec.com_nets.net[1].n_hidden();
 }
 BENCHMARK(BM_ComHorizontalEstimator);

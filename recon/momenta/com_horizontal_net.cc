@@ -18,9 +18,10 @@ void check_sequence(const ComSequence& seq, std::size_t index) {
   if (seq.loads.size() < 4) throw std::invalid_argument(where + "fewer than 4 frames");
 }
 
-// one input row at frame t: loads / weight at t-1 and t, history c_a(t-2..t), c_z(t)
+// one input row at frame t: loads / weight at t-1 and t, history c_a(t-2..t), and the other
+// horizontal axis c_b(t) (the paper's c_z: its frame is Y-up)
 void fill_input(const FrameLoads& prev, const FrameLoads& cur, double inv_weight, double c2,
-                double c1, double c0, double cz, double* row) {
+                double c1, double c0, double c_other, double* row) {
   for (int i = 0; i < kComNetLoads; ++i) {
     row[i] = prev[static_cast<std::size_t>(i)] * inv_weight;
     row[kComNetLoads + i] = cur[static_cast<std::size_t>(i)] * inv_weight;
@@ -28,7 +29,7 @@ void fill_input(const FrameLoads& prev, const FrameLoads& cur, double inv_weight
   row[2 * kComNetLoads + 0] = c2;
   row[2 * kComNetLoads + 1] = c1;
   row[2 * kComNetLoads + 2] = c0;
-  row[2 * kComNetLoads + 3] = cz;
+  row[2 * kComNetLoads + 3] = c_other;
 }
 
 Eigen::MatrixXd to_matrix(const std::vector<double>& v, Eigen::Index cols) {
@@ -48,7 +49,7 @@ std::vector<Eigen::Vector3d> rollout(const ComHorizontalNets& nets, const ComSeq
     if ((est.com() - seq.com[t].head<2>()).cwiseAbs().maxCoeff() > max_drift)
       est.reset(seq.com[t].head<2>(), seq.loads[t]);
     held[t] << est.com(), seq.com[t].z();
-    est.step(seq.loads[t], seq.com[t].z());
+    est.step(seq.loads[t]);
   }
   return held;
 }
@@ -64,7 +65,7 @@ void append_com_rows(const ComSequence& seq, int axis, const std::vector<Eigen::
   std::array<double, kComNetInputs> row{};
   for (std::size_t t = 2; t + 1 < seq.com.size(); ++t) {
     fill_input(seq.loads[t - 1], seq.loads[t], inv_weight, history[t - 2](axis),
-               history[t - 1](axis), history[t](axis), seq.com[t].z(), row.data());
+               history[t - 1](axis), history[t](axis), history[t](1 - axis), row.data());
     inputs->insert(inputs->end(), row.begin(), row.end());
     targets->push_back(seq.com[t + 1](axis) - history[t](axis));
   }
@@ -169,13 +170,14 @@ void ComHorizontalNetModel::reset(ComHorizontalNetData& d, const Eigen::Vector2d
   for (int a = 0; a < 2; ++a) d.c[a].fill(com_xy(a));
 }
 
-Eigen::Vector2d ComHorizontalNetModel::step(ComHorizontalNetData& d, const FrameLoads& loads,
-                                            double com_z) const {
+Eigen::Vector2d ComHorizontalNetModel::step(ComHorizontalNetData& d, const FrameLoads& loads) const {
+  // each net's last input is the other axis's current estimate, taken before either shifts
+  const Eigen::Vector2d current = d.com();
   Eigen::Vector2d next;
   for (int a = 0; a < 2; ++a) {
     // predict the increment over the current estimate
     std::array<double, 3>& c = d.c[static_cast<std::size_t>(a)];
-    fill_input(d.prev_loads, loads, inv_weight_, c[0], c[1], c[2], com_z, d.input.data());
+    fill_input(d.prev_loads, loads, inv_weight_, c[0], c[1], c[2], current(1 - a), d.input.data());
     double delta = 0;
     cascor_predict(nets_.net[static_cast<std::size_t>(a)], d.input.data(), &delta, d.scratch.data());
     next(a) = c[2] + delta;
@@ -193,7 +195,7 @@ Eigen::Vector2d ComHorizontalNetModel::step_anchored(ComHorizontalNetData& d, co
                                                      bool first_frame) const {
   if (first_frame) reset(d, zmp_xy, loads);
   Eigen::Vector3d c;
-  c << step(d, loads, com_z), com_z;
+  c << step(d, loads), com_z;
   if (!c.allFinite() || (c.head<2>() - zmp_xy).norm() > max_gap_m_) {
     reset(d, zmp_xy, loads);
     ++d.reanchored;

@@ -1,7 +1,9 @@
 // Horizontal COM from the boards' corner loads by cascade-correlation nets (paper section 4.2):
-//   X = {F(t-1), F(t), c_a(t-2), c_a(t-1), c_a(t), c_z(t)}  ->  c_a(t+1),  a = x or y,
-// F being the 8 corner loads divided by body weight. Details and the training schedule:
-// docs/learning.md.
+//   X = {F(t-1), F(t), c_a(t-2), c_a(t-1), c_a(t), c_b(t)}  ->  c_a(t+1),  (a, b) = (x, y) or (y, x),
+// F being the 8 corner loads divided by body weight. The paper writes the last term c_z: its frame
+// is Y-up, so its z is the other horizontal axis ("the last two terms indicate the current
+// horizontal position of the COM"), not forcecap's (Z-up) height. Details and the training
+// schedule: docs/learning.md.
 //
 // Corner loads enter in the sensors' own order (left board TR BR TL BL, then right board TR BR TL
 // BL), not re-expressed in the world: the nets learn the rig's board layout, which is fixed for a
@@ -53,8 +55,9 @@ struct ComTrainOptions {
 };
 
 // Appends the rows of one sequence for axis a (0 = x, 1 = y), with the COM history from `history`
-// (the truth for teacher forcing, or fed-back predictions). Rows are frames t = 2 .. n - 2;
-// the target is truth c_a(t+1) minus history c_a(t). history must hold n entries.
+// (the truth for teacher forcing, or fed-back predictions): c_a(t-2..t) and the other axis's
+// c_b(t), both from history. Rows are frames t = 2 .. n - 2; the target is truth c_a(t+1) minus
+// history c_a(t). history must hold n entries.
 void append_com_rows(const ComSequence& seq, int axis, const std::vector<Eigen::Vector3d>& history,
                      std::vector<double>* inputs, std::vector<double>* targets);
 
@@ -101,15 +104,17 @@ class ComHorizontalNetModel {
   // (allocates only the first time).
   void reset(ComHorizontalNetData& d, const Eigen::Vector2d& com_xy, const FrameLoads& loads) const;
 
-  // Takes frame t's loads and c_z(t), returns the estimate of c_xy(t+1) and shifts the history so
-  // that it becomes the current COM of the next frame. Allocates nothing.
-  Eigen::Vector2d step(ComHorizontalNetData& d, const FrameLoads& loads, double com_z) const;
+  // Takes frame t's loads, returns the estimate of c_xy(t+1) and shifts the history so that it
+  // becomes the current COM of the next frame. The x net's last input is the current c_y(t), the
+  // y net's the current c_x(t), both the estimator's own. Allocates nothing.
+  Eigen::Vector2d step(ComHorizontalNetData& d, const FrameLoads& loads) const;
 
   // The pipeline's step: step(), then, when (estimate, com_z) is not finite or the estimate lies
   // farther than max_gap_m from the ZMP filter's zmp_xy, the nets are re-anchored there (reset)
   // and zmp_xy is returned: a net that runs away on loads unlike its training data (a board
-  // lost, a jump) recovers instead of taking the pose with it. On the first frame the history
-  // starts at zmp_xy.
+  // lost, a jump) recovers instead of taking the pose with it. An infinite max_gap_m leaves only
+  // the finite check (the paper's nets, paper_published). On the first frame the history starts
+  // at zmp_xy. com_z, the vertical COM, only joins the finite check: the nets do not take it.
   Eigen::Vector2d step_anchored(ComHorizontalNetData& d, const FrameLoads& loads, double com_z,
                                 const Eigen::Vector2d& zmp_xy, bool first_frame) const;
 
@@ -128,7 +133,7 @@ class ComHorizontalEstimator {
     model_.reset(data_, Eigen::Vector2d::Zero(), FrameLoads{});
   }
   void reset(const Eigen::Vector2d& com_xy, const FrameLoads& loads) { model_.reset(data_, com_xy, loads); }
-  Eigen::Vector2d step(const FrameLoads& loads, double com_z) { return model_.step(data_, loads, com_z); }
+  Eigen::Vector2d step(const FrameLoads& loads) { return model_.step(data_, loads); }
   Eigen::Vector2d com() const { return data_.com(); }
 
  private:

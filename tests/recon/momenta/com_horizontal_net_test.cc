@@ -125,7 +125,7 @@ Eigen::Vector2d closed_loop_rmse(const ComHorizontalNets& nets, const Sway& sway
   Eigen::Vector2d sq = Eigen::Vector2d::Zero();
   const std::size_t n = sway.seq.com.size();
   for (std::size_t t = 0; t + 1 < n; ++t) {
-    const Eigen::Vector2d next = est.step(sway.seq.loads[t], sway.seq.com[t].z());
+    const Eigen::Vector2d next = est.step(sway.seq.loads[t]);
     sq += (next - sway.seq.com[t + 1].head<2>()).cwiseAbs2();
   }
   return (sq / static_cast<double>(n - 1)).cwiseSqrt();
@@ -133,26 +133,67 @@ Eigen::Vector2d closed_loop_rmse(const ComHorizontalNets& nets, const Sway& sway
 
 TEST(ComHorizontalNet, TrainingRowsFollowThePaperInputVector) {
   const Sway s = make_sway(5, 1.0);
-  Eigen::MatrixXd in, out;
-  build_com_training({s.seq}, 1, &in, &out);
+  Eigen::MatrixXd in_x, out_x, in_y, out_y;
+  build_com_training({s.seq}, 0, &in_x, &out_x);
+  build_com_training({s.seq}, 1, &in_y, &out_y);
   const std::size_t n = s.seq.com.size();
-  ASSERT_EQ(in.rows(), static_cast<Eigen::Index>(n - 3));
-  ASSERT_EQ(in.cols(), kComNetInputs);
+  ASSERT_EQ(in_y.rows(), static_cast<Eigen::Index>(n - 3));
+  ASSERT_EQ(in_y.cols(), kComNetInputs);
   // row r is frame t = r + 2
   const int r = 40;
   const std::size_t t = r + 2;
   const double w = s.seq.body_weight_n;
-  EXPECT_DOUBLE_EQ(in(r, 0), s.seq.loads[t - 1][0] / w);
-  EXPECT_DOUBLE_EQ(in(r, 15), s.seq.loads[t][7] / w);
-  EXPECT_DOUBLE_EQ(in(r, 16), s.seq.com[t - 2].y());
-  EXPECT_DOUBLE_EQ(in(r, 17), s.seq.com[t - 1].y());
-  EXPECT_DOUBLE_EQ(in(r, 18), s.seq.com[t].y());
-  EXPECT_DOUBLE_EQ(in(r, 19), s.seq.com[t].z());
-  EXPECT_DOUBLE_EQ(out(r, 0), s.seq.com[t + 1].y() - s.seq.com[t].y());
+  EXPECT_DOUBLE_EQ(in_y(r, 0), s.seq.loads[t - 1][0] / w);
+  EXPECT_DOUBLE_EQ(in_y(r, 15), s.seq.loads[t][7] / w);
+  EXPECT_DOUBLE_EQ(in_y(r, 16), s.seq.com[t - 2].y());
+  EXPECT_DOUBLE_EQ(in_y(r, 17), s.seq.com[t - 1].y());
+  EXPECT_DOUBLE_EQ(in_y(r, 18), s.seq.com[t].y());
+  EXPECT_DOUBLE_EQ(out_y(r, 0), s.seq.com[t + 1].y() - s.seq.com[t].y());
+  // the last term is the other horizontal axis (the paper's Y-up c_z), read a second way: the
+  // current-COM slot of the other axis's row of the same frame
+  EXPECT_DOUBLE_EQ(in_y(r, 19), s.seq.com[t].x());
+  EXPECT_DOUBLE_EQ(in_x(r, 19), s.seq.com[t].y());
+  EXPECT_DOUBLE_EQ(in_y(r, 19), in_x(r, 18));
+  EXPECT_DOUBLE_EQ(in_x(r, 19), in_y(r, 18));
+  // never the height: the sway stands about a metre up, its horizontal COM within centimetres
+  EXPECT_GT(s.seq.com[t].z() - std::abs(in_y(r, 19)), 0.5);
   // the loads of a frame sum to the body's vertical force (up to the corner noise)
   double sum = 0;
-  for (int i = 0; i < kComNetLoads; ++i) sum += in(r, kComNetLoads + i);
+  for (int i = 0; i < kComNetLoads; ++i) sum += in_y(r, kComNetLoads + i);
   EXPECT_NEAR(sum, 1.0, 0.01);
+
+  // with a fed-back history both COM terms come from the history, not the truth
+  std::vector<Eigen::Vector3d> held = s.seq.com;
+  for (Eigen::Vector3d& c : held) c += Eigen::Vector3d(0.03, -0.02, 0.0);
+  std::vector<double> rows, targets;
+  append_com_rows(s.seq, 0, held, &rows, &targets);
+  const double* row = rows.data() + static_cast<std::size_t>(r) * kComNetInputs;
+  EXPECT_DOUBLE_EQ(row[18], s.seq.com[t].x() + 0.03);
+  EXPECT_DOUBLE_EQ(row[19], s.seq.com[t].y() - 0.02);
+  EXPECT_DOUBLE_EQ(targets[static_cast<std::size_t>(r)], s.seq.com[t + 1].x() - (s.seq.com[t].x() + 0.03));
+}
+
+TEST(ComHorizontalNet, StreamingStepFeedsEachNetTheOtherAxis) {
+  // linear nets (no hidden unit) fitted to "increment = the last input": the step must then move
+  // x by the current y and y by the current x, both taken before either is updated
+  Eigen::MatrixXd x(400, kComNetInputs);
+  for (int r = 0; r < x.rows(); ++r)
+    for (int c = 0; c < kComNetInputs; ++c) x(r, c) = std::sin(0.37 * r * (c + 1) + 0.11 * c);
+  const Eigen::MatrixXd y = x.col(kComNetInputs - 1);
+  CascorOptions co;
+  co.max_hidden = 0;
+  ComHorizontalNets nets;
+  nets.net[0] = nets.net[1] = train_cascor(x, y, co);
+  ComHorizontalEstimator est(nets, kMass * kG);
+  FrameLoads loads{};
+  loads.fill(kMass * kG / kComNetLoads);
+  est.reset(Eigen::Vector2d(0.10, 0.30), loads);
+  const Eigen::Vector2d next = est.step(loads);
+  EXPECT_NEAR(next.x(), 0.10 + 0.30, 1e-6);
+  EXPECT_NEAR(next.y(), 0.30 + 0.10, 1e-6);
+  // the history has shifted: the second step adds the new other axis
+  const Eigen::Vector2d after = est.step(loads);
+  EXPECT_NEAR(after.x(), 0.40 + 0.40, 1e-6);
 }
 
 TEST(ComHorizontalNet, TracksAnUnseenSwayInClosedLoop) {
@@ -180,7 +221,8 @@ TEST(ComHorizontalNet, TracksAnUnseenSwayInClosedLoop) {
               100 * forced_rmse.x(), 100 * forced_rmse.y(), forced.net[0].n_hidden(),
               forced.net[1].n_hidden(), 100 * fed_rmse.x(), 100 * fed_rmse.y(),
               fed.net[0].n_hidden(), fed.net[1].n_hidden());
-  // measured 0.55 / 0.49 cm with one feedback pass (a second pass and 8 units gave 0.53 / 0.51)
+  // measured 0.53 / 0.51 cm with one feedback pass and the paper's input (0.55 / 0.49 with the
+  // height as the last input, before issue 12)
   EXPECT_LT(fed_rmse.x(), 0.007);
   EXPECT_LT(fed_rmse.y(), 0.007);
   EXPECT_LT(fed_rmse.x(), 0.6 * std::min(still_rmse.x(), cop_rmse.x()));
@@ -196,7 +238,7 @@ TEST(ComHorizontalNet, StepAllocatesNothing) {
   est.reset(s.seq.com[0].head<2>(), s.seq.loads[0]);
   Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   const long before = testing::allocation_count();
-  for (std::size_t t = 0; t < s.seq.com.size(); ++t) sum += est.step(s.seq.loads[t], s.seq.com[t].z());
+  for (std::size_t t = 0; t < s.seq.com.size(); ++t) sum += est.step(s.seq.loads[t]);
   EXPECT_EQ(testing::allocation_count(), before);
   EXPECT_TRUE(sum.allFinite());
 }
@@ -212,8 +254,8 @@ TEST(ComHorizontalNet, SaveLoadRoundTripGivesTheSameEstimates) {
   e1.reset(s.seq.com[0].head<2>(), s.seq.loads[0]);
   e2.reset(s.seq.com[0].head<2>(), s.seq.loads[0]);
   for (std::size_t t = 0; t < s.seq.com.size(); ++t) {
-    const Eigen::Vector2d a = e1.step(s.seq.loads[t], s.seq.com[t].z());
-    const Eigen::Vector2d b = e2.step(s.seq.loads[t], s.seq.com[t].z());
+    const Eigen::Vector2d a = e1.step(s.seq.loads[t]);
+    const Eigen::Vector2d b = e2.step(s.seq.loads[t]);
     ASSERT_TRUE((a.array() == b.array()).all()) << "frame " << t;
   }
 
