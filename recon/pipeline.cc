@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -20,8 +21,44 @@ struct MethodWord {
   void (*apply)(PipelineOptions*);
 };
 
-const std::array<MethodWord, 15>& method_words() {
-  static const std::array<MethodWord, 15> words = {{
+// paper_published: the paper's stages and parameters with every forcecap deviation of
+// docs/architecture.md's table turned off; where the paper is silent forcecap's settings stay
+// (docs/architecture.md, "The paper as published: paper_published", lists both)
+void apply_paper_published(PipelineOptions* o) {
+  constexpr double kNever = std::numeric_limits<double>::infinity();
+  // horizontal COM: the nets alone, never re-anchored to the ZMP filter (the finite check stays)
+  o->com = PipelineOptions::HorizontalCom::kNets;
+  o->nets_max_gap_m = kNever;
+  // vertical COM: Eq. 2's double integral with the zero-velocity decay and nothing else
+  o->height_prior = false;
+  o->arm_rest_height = false;
+  o->stance_com_offset_m = 0;  // the calibrated T-pose COM is the start
+  o->vertical.velocity_leak_s = 0;
+  o->vertical.height_leak_s = 0;
+  o->vertical.zero_velocity_gate = 0;
+  o->vertical.off_boards_hold = false;
+  o->vertical.board_gap_s = kNever;  // no reporting-gap correction: the resampled totals as they are
+  // angular momentum: Eq. 3 with m c'' of the reconstructed COM, the drift rule, no high-pass
+  o->angular_momentum = true;
+  o->angular.acc_from_com = true;
+  o->angular.highpass_s = 0;
+  // feet: the paper's 15 cm lift and a linear landing interpolation
+  o->feet.lift_height_m = 0.15;
+  o->feet.smoothstep_landing = false;
+  // Move hands: the latest sample stays the target however old (no staleness rule)
+  o->arms.stale_s = std::numeric_limits<double>::max();
+  // IK: Eq. 6 as least squares (no Cauchy loss), no pose prior beyond the PCA, no previous-frame
+  // term, one Fibonacci search per component in order of importance (one sweep), the cleanup on
+  o->ik = PipelineOptions::Ik::kFibonacci;
+  o->ik_options.weights.angular_momentum_saturation = kNever;
+  o->ik_options.weights.mean = 0;
+  o->ik_options.weights.previous = 0;
+  o->ik_options.fibonacci.sweeps = 1;
+  o->footskate_cleanup = true;
+}
+
+const std::array<MethodWord, 16>& method_words() {
+  static const std::array<MethodWord, 16> words = {{
       {"paper",
        "ridge horizontal COM, height prior, Fibonacci IK, Move hands, angular momentum, footskate "
        "cleanup",
@@ -60,6 +97,10 @@ const std::array<MethodWord, 15>& method_words() {
        [](PipelineOptions* o) { o->height_prior = false; }},
       {"tpose_rest", "vertical COM leak toward the T-pose height instead of the arms' standing height",
        [](PipelineOptions* o) { o->arm_rest_height = false; }},
+      {"paper_published",
+       "the paper as published: nets horizontal COM with its input, Eq. 2 with the zero-velocity "
+       "decay alone, Eq. 3 from the reconstructed COM, 15 cm lift, quadratic Eq. 6 over the PCA",
+       apply_paper_published},
   }};
   return words;
 }

@@ -26,6 +26,19 @@ void AngularMomentumModel::step(AngularMomentumData& d, const AngularMomentumInp
     if (in.fz[b] >= params_.min_board_load_n) total += in.fz[b];
   }
 
+  // the horizontal COM acceleration: given, or the second difference of the COM
+  if (params_.acc_from_com) {
+    const Eigen::Vector2d c = in.com.head<2>();
+    d.com_acc = d.com_frames >= 2
+                    ? Eigen::Vector2d((c - 2 * d.com_prev[0] + d.com_prev[1]) / (params_.dt * params_.dt))
+                    : Eigen::Vector2d::Zero();
+    d.com_prev[1] = d.com_prev[0];
+    d.com_prev[0] = c;
+    if (d.com_frames < 2) ++d.com_frames;
+  } else {
+    d.com_acc = in.com_acc.head<2>();
+  }
+
   // horizontal force m c''_xy shared by load; torque of each board's force about the COM
   Eigen::Vector3d torque = Eigen::Vector3d::Zero();
   for (int b = 0; b < kNumBoards; ++b) {
@@ -35,7 +48,7 @@ void AngularMomentumModel::step(AngularMomentumData& d, const AngularMomentumInp
       continue;
     }
     const double share = in.fz[b] / total;
-    f << share * mass_ * in.com_acc.x(), share * mass_ * in.com_acc.y(), in.fz[b];
+    f << share * mass_ * d.com_acc.x(), share * mass_ * d.com_acc.y(), in.fz[b];
     torque += (in.cop[b] - in.com).cross(f);
   }
   d.torque = torque;

@@ -35,6 +35,10 @@ struct AngularMomentumParams {
   // is a constant torque bias, which the high-pass bounds to bias * tau instead of letting the
   // integral ramp. 0.2 s: the lowest MPJPE on scenarios/train (docs/algorithms.md, "Pipeline").
   double highpass_s = 0.2;
+  // Source of the horizontal force m c''_xy: the input's com_acc (false; the pipeline gives the
+  // ZMP filter's acceleration), or the second difference of the input's COM itself (true: the
+  // paper's "horizontal force from the reconstructed COM"), zero until three frames are in.
+  bool acc_from_com = false;
 };
 
 // One frame of input, world frame.
@@ -56,6 +60,10 @@ struct AngularMomentumState {
   bool decaying = false;
   Eigen::Vector3d l_low = Eigen::Vector3d::Zero();  // low-passed l (highpass_s)
   Eigen::Vector3d l_out = Eigen::Vector3d::Zero();  // l minus l_low: the stage's output
+  // acc_from_com: the COM of the last two frames and how many frames were taken (up to 2)
+  std::array<Eigen::Vector2d, 2> com_prev{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  int com_frames = 0;
+  Eigen::Vector2d com_acc = Eigen::Vector2d::Zero();  // the c''_xy used in the last step
 };
 using AngularMomentumData = AngularMomentumState;
 
@@ -70,7 +78,8 @@ class AngularMomentumModel {
   void reset(AngularMomentumData& d) const { d = AngularMomentumData{}; }
 
   // One frame: L += dt * sum over loaded boards of (p_b - c) x F_b, then the decay rule, then the
-  // high-pass into l_out.
+  // high-pass into l_out. With acc_from_com, c''_xy = (c(t) - 2 c(t-1) + c(t-2)) / dt^2 of in.com
+  // replaces in.com_acc.
   void step(AngularMomentumData& d, const AngularMomentumInput& in) const;
 
   const AngularMomentumParams& params() const { return params_; }

@@ -71,11 +71,12 @@ void FeetModel::step(FeetData& d, const FeetInput& in) const {
           break;
         }
         if (f.phase == FootPhase::kLanding) {
-          // follow the COP while it settles; smoothstep blend from the lifted target
+          // follow the COP while it settles; smoothstep (or the paper's linear) blend from the
+          // lifted target
           if (!low) f.target = in.cop[b] + offset_[b];
           ++f.blend_frames;
           const double s = std::min(1.0, static_cast<double>(f.blend_frames) / blend_total_);
-          const double w = s * s * (3 - 2 * s);
+          const double w = params_.smoothstep_landing ? s * s * (3 - 2 * s) : s;
           set_targets(d, b, f.blend_from + w * (f.target - f.blend_from));
           if (f.blend_frames >= blend_total_) f.phase = FootPhase::kStance;
         }

@@ -37,6 +37,9 @@ struct FeetParams {
   double lift_height_m = 0.10;
   // Time to blend from the lifted target to the new position on landing, s.
   double land_blend_s = 0.20;
+  // The blend's profile: smoothstep 3 s^2 - 2 s^3 (no velocity jump at either end), or linear in
+  // time (false), the paper's "interpolate to the new COP".
+  bool smoothstep_landing = true;
   // Heel-to-toe distance of the targets, m (about 0.15 of body height).
   double foot_length_m = 0.26;
 };

@@ -41,6 +41,36 @@ TEST(AngularMomentum, ConstantOffAxisForceGivesTheHandTorque) {
   EXPECT_FALSE(am.state().decaying);
 }
 
+// acc_from_com (paper_published): the horizontal force comes from the second difference of the
+// COM it is given. A COM on a parabola with c''_x = 0.2 m/s^2 gives, from the third frame on, the
+// same torque as the input's com_acc of the hand-computed case above; the first two frames have
+// no difference yet and take no horizontal force.
+TEST(AngularMomentum, AccelerationFromTheComsSecondDifference) {
+  AngularMomentumParams params;
+  params.acc_from_com = true;
+  AngularMomentum am(params, kMass);
+  AngularMomentumInput in;
+  in.cop = {Eigen::Vector3d(0.05, 0.1, 0.053), Eigen::Vector3d(0.05, -0.1, 0.053)};
+  in.fz = {400.0, 300.0};
+  in.com_acc = {5.0, 5.0, 0.0};  // ignored
+  for (int k = 0; k < 6; ++k) {
+    const double t = k * params.dt;
+    // x = 0.1 t^2: its second difference is 0.2 m/s^2 exactly; 8 N and 6 N by load share
+    in.com = {0.1 * t * t, 0.0, 1.0};
+    am.step(in);
+    if (k < 2) {
+      EXPECT_EQ(am.state().force[0].x(), 0.0) << k;
+      continue;
+    }
+    EXPECT_NEAR(am.state().force[0].x(), 8.0, 1e-9) << k;
+    EXPECT_NEAR(am.state().force[1].x(), 6.0, 1e-9) << k;
+    const Eigen::Vector3d r0 = in.cop[0] - in.com, r1 = in.cop[1] - in.com;
+    const Eigen::Vector3d expected =
+        r0.cross(Eigen::Vector3d(8.0, 0.0, 400.0)) + r1.cross(Eigen::Vector3d(6.0, 0.0, 300.0));
+    EXPECT_NEAR((am.state().torque - expected).norm(), 0.0, 1e-9) << k;
+  }
+}
+
 TEST(AngularMomentum, DecayBringsLToZeroAtRest) {
   AngularMomentum am({}, kMass);
   AngularMomentumParams off_params;

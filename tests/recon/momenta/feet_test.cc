@@ -114,6 +114,32 @@ TEST(Feet, LandingAtANewPlaceBlendsToIt) {
   EXPECT_NEAR(feet.state().foot[0].pos.z(), kBoardSurfaceHeight, 1e-12);
 }
 
+// the paper's linear landing interpolation (feet.smoothstep_landing off, paper_published): a
+// quarter of the way through the blend the foot has covered a quarter of the way, where the
+// smoothstep covers 3/16 - 2/64 = 5/32 of it
+TEST(Feet, LinearLandingCoversTheBlendInProportionToTime) {
+  const Calibration cal = two_boards();
+  for (const bool smooth : {false, true}) {
+    FeetParams p;
+    p.smoothstep_landing = smooth;
+    Feet feet(p, cal);
+    FeetInput in = standing(cal);
+    in.fz = {0.0, 700.0};
+    for (int k = 0; k < 20; ++k) feet.step(in);
+    const Eigen::Vector3d lifted = feet.state().foot[0].pos;
+    in.fz = {300.0, 400.0};
+    in.cop[0] = cal.cop_world[0] + Eigen::Vector3d(0.12, 0.01, 0.0);
+    const Eigen::Vector3d target = in.cop[0];
+    feet.step(in);
+    const int blend = static_cast<int>(std::lround(p.land_blend_s / p.dt));
+    ASSERT_EQ(blend % 4, 0);
+    for (int k = 1; k <= blend / 4; ++k) feet.step(in);
+    const double share = smooth ? 5.0 / 32.0 : 0.25;
+    EXPECT_NEAR((feet.state().foot[0].pos - (lifted + share * (target - lifted))).norm(), 0.0, 1e-12)
+        << (smooth ? "smoothstep" : "linear");
+  }
+}
+
 TEST(Feet, LandingUsesTheCalibratedOffset) {
   Calibration cal = two_boards();
   cal.foot_world[0] = cal.cop_world[0] + Eigen::Vector3d(-0.03, 0.0, 0.0);
