@@ -37,7 +37,8 @@ void apply_paper_published(PipelineOptions* o) {
   o->vertical.height_leak_s = 0;
   o->vertical.zero_velocity_gate = 0;
   o->vertical.off_boards_hold = false;
-  o->vertical.board_gap_s = kNever;  // no reporting-gap correction: the resampled totals as they are
+  // kept: the reporting-gap correction (vertical.board_gap_s), the board stream's conditioning
+  // (the rig's boards report on change; the paper's streamed)
   // angular momentum: Eq. 3 with m c'' of the reconstructed COM, the drift rule, no high-pass
   o->angular_momentum = true;
   o->angular.acc_from_com = true;

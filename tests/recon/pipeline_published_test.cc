@@ -41,7 +41,6 @@ TEST(PaperPublished, SetsEveryOptionOfThePaper) {
       {"vertical.height_leak_s", [](const PipelineOptions& o) { return o.vertical.height_leak_s; }, 0},
       {"vertical.zero_velocity_gate", [](const PipelineOptions& o) { return o.vertical.zero_velocity_gate; }, 0},
       {"vertical.off_boards_hold", [](const PipelineOptions& o) { return flag(o.vertical.off_boards_hold); }, 0},
-      {"vertical.board_gap_s", [](const PipelineOptions& o) { return o.vertical.board_gap_s; }, kInf},
       {"angular.acc_from_com", [](const PipelineOptions& o) { return flag(o.angular.acc_from_com); }, 1},
       {"angular.highpass_s", [](const PipelineOptions& o) { return o.angular.highpass_s; }, 0},
       {"feet.lift_height_m", [](const PipelineOptions& o) { return o.feet.lift_height_m; }, 0.15},
@@ -65,6 +64,7 @@ TEST(PaperPublished, SetsEveryOptionOfThePaper) {
   EXPECT_TRUE(published.footskate_cleanup);
   EXPECT_TRUE(published.vertical.decay);
   EXPECT_TRUE(published.angular.decay);
+  EXPECT_EQ(published.vertical.board_gap_s, paper.vertical.board_gap_s);  // input conditioning
   EXPECT_EQ(published.ik, PipelineOptions::Ik::kFibonacci);
   EXPECT_EQ(published.hands, PipelineOptions::Hands::kMove);
   EXPECT_TRUE(method_needs_com_nets(published));
@@ -122,7 +122,9 @@ TEST(PaperPublished, RunsASimulatedSessionAndBeatsTheHeldTPose) {
               "COM h %.2f v %.2f cm, angles %.1f deg, footskate %.2f cm/s\n",
               m.mpjpe_cm, trivial.mpjpe_cm, m.com_rmse_cm_horizontal, m.com_rmse_cm_vertical,
               m.joint_angle_err_deg, m.footskate_cm_s);
-  EXPECT_LT(m.mpjpe_cm, trivial.mpjpe_cm);
+  // measured (gcc release, the shipped models): MPJPE 7.70 cm against 19.72 for the held T-pose;
+  // COM h 2.31 and v 5.09 cm, angles 22.1 deg (the T-pose's arms are the error of the held pose)
+  EXPECT_LT(m.mpjpe_cm, 0.6 * trivial.mpjpe_cm);
 }
 
 }  // namespace
