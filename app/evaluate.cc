@@ -39,7 +39,7 @@ void print_usage() {
       "(the simulation fails, the rig falls or slides, its Newton residual reaches 1 %% of body\n"
       "weight, the reconstruction fails) is a FAILED row with its reason; the mean rows count the\n"
       "failed ones and average the others; the exit code is then 1.\n"
-      "With no argument: the default suite scenarios/eval, method \"paper\".\n\n"
+      "With no argument: the default suite scenarios/eval, method \"forcecap\".\n\n"
       "options:\n"
       "  --suite DIR        a suite (as a positional argument; default scenarios/eval)\n"
       "  --all-frames       score every frame, the calibration T-pose too\n"
@@ -49,7 +49,7 @@ void print_usage() {
       "                     scored on the other (long: every fold simulates and trains; needs the\n"
       "                     motion-capture clips, FORCECAP_MOCAP_DIR, docs/mocap.md)\n"
       "  --cache DIR        with --tables: keep the training sessions there and reuse them\n"
-      "  --method M         reconstruction method (default paper; see below)\n"
+      "  --method M         reconstruction method (default forcecap; see below)\n"
       "  --compare          run every method side by side on the same sessions (all devices on),\n"
       "                     with the camera-only baseline kinect_alone (no boards; Fig. 7)\n"
       "  --sweep NAME       robustness sweep: noise (board noise x0.5..x4), subjects (sizes not in\n"
@@ -113,7 +113,7 @@ Sweep board_offset_sweep() {
 
 struct Settings {
   std::vector<fs::path> inputs;  // suite folders and scenario files
-  std::string method = "paper";
+  std::string method = "forcecap";
   bool compare = false;
   bool all_frames = false;
   bool tables = false;
@@ -329,7 +329,9 @@ int run_evaluate(const std::vector<std::string>& args) {
   RunSettings run;
   if (s.compare) {
     run.methods = compare_methods();
-    if (s.method != "paper") run.methods.insert(run.methods.begin(), s.method);
+    if (std::find(run.methods.begin(), run.methods.end(), s.method) == run.methods.end()) {
+      run.methods.insert(run.methods.begin(), s.method);
+    }
   } else {
     run.methods = {s.method};
   }

@@ -21,10 +21,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// the method label of a variant's run: the variant alone for paper, else variant+method
+// the method label of a variant's run: the variant alone for the default method, else
+// variant+method
 std::string label_of(const Variant& v, const std::string& method) {
   if (v.label.empty()) return method;
-  return method == "paper" ? v.label : v.label + "+" + method;
+  return method == "forcecap" ? v.label : v.label + "+" + method;
 }
 
 ScenarioEvaluation score_one(const Scenario& scenario, const Session& session,
@@ -80,9 +81,9 @@ std::vector<ScenarioEvaluation> all_failed(const std::string& name, const Task& 
 
 const std::vector<std::string>& compare_methods() {
   static const std::vector<std::string> methods = {
-      "paper", "nets_com", "nets_com+no_height_prior", "no_angmom", "no_cleanup", "physics_com",
-      "fusion_com", "gauss_newton", "nlopt_full",
-      "wiimote", "kinect", "kinect_alone"};
+      "forcecap", "paper", "forcecap+nets_com", "forcecap+no_angmom", "forcecap+no_cleanup",
+      "forcecap+physics_com", "forcecap+fusion_com", "gauss_newton", "nlopt_full",
+      "forcecap+wiimote", "forcecap+kinect", "kinect_alone"};
   return methods;
 }
 

@@ -38,7 +38,7 @@ struct Task {
 
 // What every task of a run shares.
 struct RunSettings {
-  std::vector<std::string> methods = {"paper"};
+  std::vector<std::string> methods = {"forcecap"};
   bool all_devices = false;       // Move, IMU and Kinect on whatever the scenario says (--compare)
   bool score_all_frames = false;  // else only the frames after the calibration T-pose
   const TrainedModels* models = nullptr;

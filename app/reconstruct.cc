@@ -28,14 +28,14 @@ void print_usage() {
       "frames and the per-frame step time (p50 / p99).\n\n"
       "options:\n"
       "  -o, --out DIR     write poses.csv into DIR instead of the session\n"
-      "  --method M        stage variants (default paper); words, joined by '+':\n%s"
+      "  --method M        stage variants (default forcecap); words, joined by '+':\n%s"
       "  --models DIR      trained models (default models/trained of the data directory)\n"
       "  -h, --help        this text\n",
       method_help());
 }
 
 int run_reconstruct(const std::vector<std::string>& args) {
-  std::string session_dir, out, method = "paper", models;
+  std::string session_dir, out, method = "forcecap", models;
   std::vector<std::string> positional;
   if (const auto code = parse_cli("reconstruct", args,
                                   {{{"-o", "--out"}, "a directory", store_to(&out)},

@@ -20,8 +20,8 @@ struct MethodWord {
   void (*apply)(PipelineOptions*);
 };
 
-const std::array<MethodWord, 15>& method_words() {
-  static const std::array<MethodWord, 15> words = {{
+const std::array<MethodWord, 16>& method_words() {
+  static const std::array<MethodWord, 16> words = {{
       {"paper",
        "ridge horizontal COM, height prior, Fibonacci IK, Move hands, angular momentum, footskate "
        "cleanup",
@@ -42,6 +42,10 @@ const std::array<MethodWord, 15>& method_words() {
        [](PipelineOptions* o) { o->ik = PipelineOptions::Ik::kGaussNewton; }},
       {"nlopt_full", "nlopt IK over the full joint space",
        [](PipelineOptions* o) { o->ik = PipelineOptions::Ik::kNloptFull; }},
+      {"forcecap",
+       "the default: as paper, but forcecap's IK, Levenberg-Marquardt over every joint with the PCA "
+       "as a Gaussian prior and the joint limits",
+       [](PipelineOptions* o) { o->ik = PipelineOptions::Ik::kJointLm; }},
       {"wiimote", "Wiimote IMU arm nets instead of Move hands",
        [](PipelineOptions* o) {
          o->hands = PipelineOptions::Hands::kWiimote;
@@ -72,6 +76,7 @@ IkOptions ik_options_of(const PipelineOptions& o) {
     case PipelineOptions::Ik::kFibonacci: ik.solver = IkOptions::kFibonacci; break;
     case PipelineOptions::Ik::kGaussNewton: ik.solver = IkOptions::kGaussNewton; break;
     case PipelineOptions::Ik::kNloptFull: ik.solver = IkOptions::kNloptFull; break;
+    case PipelineOptions::Ik::kJointLm: ik.solver = IkOptions::kJointLm; break;
   }
   ik.footskate_cleanup = o.footskate_cleanup;
   return ik;

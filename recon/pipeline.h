@@ -46,8 +46,9 @@ struct PipelineOptions {
   // forcecap's ridge (recon/estimators/com_horizontal.h).
   using HorizontalCom = HorizontalComMethod;
   // IK solver of Eq. 6: the paper's Fibonacci search, Levenberg-Marquardt in the same PCA
-  // coordinates, or nlopt over the full joint space.
-  enum class Ik { kFibonacci, kGaussNewton, kNloptFull };
+  // coordinates, nlopt over the full joint space, or forcecap's Levenberg-Marquardt over every
+  // joint with the PCA as a Gaussian prior (recon/ik/joint_lm_ik.h).
+  enum class Ik { kFibonacci, kGaussNewton, kNloptFull, kJointLm };
   // Hand and arm source: Move spheres (the paper's main set-up), Wiimote IMU nets, Kinect
   // skeleton, or none (the arms follow the pose space alone).
   enum class Hands { kMove, kWiimote, kKinect, kNone };
@@ -98,9 +99,10 @@ struct PipelineOptions {
   IkOptions ik_options;
 };
 
-// Parses a method string: "paper" (the paper's stages with forcecap's two COM estimators: the
-// horizontal COM ridge and the vertical height prior), or words joined with '+' that modify
-// "paper", e.g. "physics_com+no_cleanup". The words and their meaning are method_help()'s table,
+// Parses a method string: "forcecap" (the default: "paper" with forcecap's joint-space IK),
+// "paper" (the paper's stages with forcecap's two COM estimators: the horizontal COM ridge and the
+// vertical height prior), or words joined with '+' that modify "paper" in order, e.g.
+// "forcecap+physics_com+no_cleanup". The words and their meaning are method_help()'s table,
 // the one list (docs/algorithms.md, "Pipeline", names the same). Throws std::invalid_argument
 // naming the unknown word.
 PipelineOptions parse_method(const std::string& method);

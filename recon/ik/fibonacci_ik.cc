@@ -24,7 +24,9 @@ FibonacciModel::FibonacciModel(const PoseSpace& space, const IkOptions& ik_optio
 FibonacciIk::FibonacciIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options)
     : objective_(model, space, options.weights),
       trial_(Eigen::VectorXd::Zero(model.nq())),
-      rotation_(Eigen::VectorXd::Zero(model.nv())) {}
+      rotation_(Eigen::VectorXd::Zero(model.nv())),
+      hinges_(Eigen::VectorXd::Zero(space.n_dof())),
+      z_(Eigen::VectorXd::Zero(space.n_kept())) {}
 
 double FibonacciIk::score() {
   ++evaluations_;
@@ -95,6 +97,9 @@ double FibonacciIk::solve(const FibonacciModel& fm, const IkTargets& targets,
   const int root_qpos = objective_.root_qpos();
   const int root_dof = objective_.root_dof();
 
+  if (fm.options.project_warm_start) {
+    project_pose_onto_space(space, hinge_qpos, q, hinges_, z_);
+  }
   // root translation in closed form
   trial_ = q;
   double cost = score();

@@ -56,6 +56,8 @@ class FibonacciIk {
   Eigen::VectorXd trial_;
   Eigen::VectorXd rotation_;
   Eigen::Vector3d translation_ = Eigen::Vector3d::Zero();
+  Eigen::VectorXd hinges_;  // scratch of the warm start's projection
+  Eigen::VectorXd z_;
   int evaluations_ = 0;
 };
 

@@ -40,6 +40,8 @@ GaussNewtonIk::GaussNewtonIk(const BodyModel& model, const PoseSpace& space,
   lm_.resize(n);
   tangent_ = Eigen::VectorXd::Zero(model.nv());
   trial_ = Eigen::VectorXd::Zero(model.nq());
+  hinges_ = Eigen::VectorXd::Zero(space.n_dof());
+  z_ = Eigen::VectorXd::Zero(space.n_kept());
 }
 
 double GaussNewtonIk::solve(const GaussNewtonModel& gn, const IkTargets& targets,
@@ -50,6 +52,9 @@ double GaussNewtonIk::solve(const GaussNewtonModel& gn, const IkTargets& targets
   evaluations_ = 1;
   jacobian_evaluations_ = 0;
 
+  if (options.project_warm_start) {
+    project_pose_onto_space(objective_.space(), objective_.space_qpos(), q, hinges_, z_);
+  }
   // root translation in closed form
   objective_.evaluate(q);
   q.segment<3>(objective_.root_qpos()) += objective_.best_translation();

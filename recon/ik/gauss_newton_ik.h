@@ -48,6 +48,8 @@ class GaussNewtonIk {
   LmWorkspace lm_;
   Eigen::VectorXd tangent_;
   Eigen::VectorXd trial_;
+  Eigen::VectorXd hinges_;  // scratch of the warm start's projection
+  Eigen::VectorXd z_;
   int evaluations_ = 0;
   int jacobian_evaluations_ = 0;
 };

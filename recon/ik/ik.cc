@@ -6,6 +6,7 @@
 #include "recon/ik/fibonacci_ik.h"
 #include "recon/ik/footskate_cleanup.h"
 #include "recon/ik/gauss_newton_ik.h"
+#include "recon/ik/joint_lm_ik.h"
 #include "recon/ik/nlopt_ik.h"
 
 namespace forcecap {
@@ -24,6 +25,9 @@ IkModel::IkModel(const BodyModel& body, const PoseSpace& space, const IkOptions&
     case IkOptions::kNloptFull:
       (void)IkObjective(body, space, options.weights);
       nlopt_ = std::make_unique<const NloptModel>(body, options);
+      break;
+    case IkOptions::kJointLm:
+      joint_lm_ = std::make_unique<const JointLmModel>(body, space, options);
       break;
     default:
       throw std::invalid_argument("IkOptions: unknown solver");
@@ -49,6 +53,7 @@ IkSolver::IkSolver(const IkModel& model) : q_(model.neutral_pose()), q_prev_(mod
     gauss_newton_ = std::make_unique<GaussNewtonIk>(body, space, options);
   }
   if (model.nlopt() != nullptr) nlopt_ = std::make_unique<NloptIk>(body, space, options);
+  if (model.joint_lm() != nullptr) joint_lm_ = std::make_unique<JointLmIk>(body, space, options);
   if (model.footskate() != nullptr) {
     cleanup_ = std::make_unique<FootskateCleanup>(body, *model.footskate());
   }
@@ -71,6 +76,7 @@ const Eigen::VectorXd& IkSolver::solve(const IkModel& model, const IkTargets& ta
   if (fibonacci_) fibonacci_->solve(*model.fibonacci(), targets, q_prev_, q_);
   if (gauss_newton_) gauss_newton_->solve(*model.gauss_newton(), targets, q_prev_, q_);
   if (nlopt_) nlopt_->solve(*model.nlopt(), targets, q_prev_, q_);
+  if (joint_lm_) joint_lm_->solve(*model.joint_lm(), targets, q_prev_, q_);
   if (cleanup_) cleanup_->apply(*model.footskate(), targets, q_);
   return q_;
 }

@@ -28,6 +28,8 @@ struct FibonacciOptions {
   double bracket_sigmas = 0.5;   // search half-width in standard deviations of the component
   double orientation_bracket = 0.05;  // search half-width of each root rotation component, rad
   double sweep_shrink = 0.4;     // bracket factor from one sweep to the next
+  // start each frame from the previous pose projected onto the pose space (as GaussNewtonOptions)
+  bool project_warm_start = false;
 };
 
 // Levenberg-Marquardt in the same coordinates (root 6 + PCA z).
@@ -38,6 +40,10 @@ struct GaussNewtonOptions {
   double initial_damping = 1e-3; // Marquardt factor on the diagonal of J^T J
   double min_damping = 1e-7;
   double max_damping = 1e6;
+  // start each frame from the previous pose projected onto the pose space (the search's state is
+  // z): otherwise what the footskate cleanup and the initial T-pose put off the space stays in the
+  // pose, because no step along the components can remove it (docs/ik.md, "Gauss-Newton")
+  bool project_warm_start = true;
 };
 
 // Full joint space (root + every hinge) with nlopt, the slow baseline.
@@ -66,24 +72,45 @@ struct FootskateOptions {
   double absolute_tolerance = 0;      // on the leg cost (0.5 is 1 mm of foot error); 0 = off
 };
 
+// forcecap's solver: the PCA-space Levenberg-Marquardt for the coarse pose, then
+// Levenberg-Marquardt over every joint with the pose space as a Gaussian prior and the joint limits
+// (recon/ik/joint_lm_ik.h).
+struct JointLmOptions {
+  // Jacobian evaluations of the PCA-space stage (0: none; measured no better on scenarios/train)
+  int coarse_iterations = 0;
+  int iterations = 3;            // Jacobian evaluations of the joint-space stage per frame
+  int max_retries = 4;           // damping increases per iteration before giving up the step
+  double relative_tolerance = 1e-4;  // stop when a step lowers the cost by less than this fraction
+  double initial_damping = 1e-3; // Marquardt factor on the diagonal of the normal matrix
+  double min_damping = 1e-7;
+  double max_damping = 1e6;
+  // scale of the Gaussian prior's cost: 1 is the Gaussian fitted to the examples, whose one
+  // standard deviation along a component costs 0.5
+  double prior_weight = 1.0;
+  double min_sigma_perp = 0.02;  // rad: floor of the prior's deviation off the kept components
+};
+
 struct IkOptions {
-  enum Solver { kFibonacci, kGaussNewton, kNloptFull };
+  enum Solver { kFibonacci, kGaussNewton, kNloptFull, kJointLm };
   Solver solver = kFibonacci;
   bool footskate_cleanup = false;
   IkWeights weights;
   FibonacciOptions fibonacci;
   GaussNewtonOptions gauss_newton;
   NloptFullOptions nlopt;
+  JointLmOptions joint_lm;
   FootskateOptions footskate;
 };
 
 struct FibonacciModel;
 struct GaussNewtonModel;
 struct NloptModel;
+struct JointLmModel;
 struct FootskateModel;
 class FibonacciIk;
 class GaussNewtonIk;
 class NloptIk;
+class JointLmIk;
 class FootskateCleanup;
 
 // The IK stage's const Model: the body, the pose space, the options and the derived constants of
@@ -106,6 +133,7 @@ class IkModel {
   const FibonacciModel* fibonacci() const { return fibonacci_.get(); }
   const GaussNewtonModel* gauss_newton() const { return gauss_newton_.get(); }
   const NloptModel* nlopt() const { return nlopt_.get(); }
+  const JointLmModel* joint_lm() const { return joint_lm_.get(); }
   const FootskateModel* footskate() const { return footskate_.get(); }
   // The pose the IK starts from before a reset: upright at the standing height.
   const Eigen::VectorXd& neutral_pose() const { return neutral_; }
@@ -117,13 +145,14 @@ class IkModel {
   std::unique_ptr<const FibonacciModel> fibonacci_;
   std::unique_ptr<const GaussNewtonModel> gauss_newton_;
   std::unique_ptr<const NloptModel> nlopt_;
+  std::unique_ptr<const JointLmModel> joint_lm_;
   std::unique_ptr<const FootskateModel> footskate_;
   Eigen::VectorXd neutral_;
 };
 
 // The IK stage's mutable Data: the chosen solver's and the cleanup's workspaces and the pose of the
 // sequence, sized at construction for one IkModel; reset and solve take that model. solve
-// allocates nothing for kFibonacci and kGaussNewton, with or without the default footskate
+// allocates nothing for kFibonacci, kGaussNewton and kJointLm, with or without the default footskate
 // cleanup; kNloptFull and the FootskateOptions::kNlopt cleanup allocate inside nlopt only.
 class IkSolver {
  public:
@@ -144,6 +173,7 @@ class IkSolver {
   std::unique_ptr<FibonacciIk> fibonacci_;
   std::unique_ptr<GaussNewtonIk> gauss_newton_;
   std::unique_ptr<NloptIk> nlopt_;
+  std::unique_ptr<JointLmIk> joint_lm_;
   std::unique_ptr<FootskateCleanup> cleanup_;
   Eigen::VectorXd q_;
   Eigen::VectorXd q_prev_;

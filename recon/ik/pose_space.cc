@@ -95,6 +95,14 @@ void pose_reconstruct(const PoseSpace& space, const Eigen::Ref<const Eigen::Vect
   q.noalias() += space.components * z;
 }
 
+void project_pose_onto_space(const PoseSpace& space, const std::vector<int>& qpos, Eigen::Ref<Eigen::VectorXd> q,
+                             Eigen::Ref<Eigen::VectorXd> hinges, Eigen::Ref<Eigen::VectorXd> z) {
+  for (std::size_t j = 0; j < qpos.size(); ++j) hinges(static_cast<Eigen::Index>(j)) = q(qpos[j]);
+  pose_project(space, hinges, z);
+  pose_reconstruct(space, z, hinges);
+  for (std::size_t j = 0; j < qpos.size(); ++j) q(qpos[j]) = hinges(static_cast<Eigen::Index>(j));
+}
+
 std::string pose_space_checksum(const PoseSpace& space) {
   WeightHasher h;
   h.add(static_cast<std::int64_t>(space.n_dof()));

@@ -47,6 +47,12 @@ void pose_project(const PoseSpace& space, const Eigen::Ref<const Eigen::VectorXd
 void pose_reconstruct(const PoseSpace& space, const Eigen::Ref<const Eigen::VectorXd>& z,
                       Eigen::Ref<Eigen::VectorXd> q);
 
+// Replaces the pose-space hinges of the full pose q (their qpos addresses in the space's column
+// order) by their projection mean + C C^T (theta - mean) onto the space. hinges (n_dof) and z
+// (n_kept) are scratch. Allocates nothing.
+void project_pose_onto_space(const PoseSpace& space, const std::vector<int>& qpos, Eigen::Ref<Eigen::VectorXd> q,
+                             Eigen::Ref<Eigen::VectorXd> hinges, Eigen::Ref<Eigen::VectorXd> z);
+
 // Checksum of the space's sizes and numbers (docs/learning.md).
 std::string pose_space_checksum(const PoseSpace& space);
 

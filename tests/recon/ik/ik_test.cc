@@ -176,13 +176,19 @@ TEST_F(IkTest, EverySolverRecoversAnUnseenPose) {
   struct Case {
     IkOptions::Solver solver;
     const char* name;
-    double tolerance;  // m, worst MPJPE over the pairs (measured: 0.01 mm, 5.3 mm, 12.6 mm)
+    // m, worst MPJPE over the pairs (measured: 0.03 mm, 6.9 mm, 16.3 mm, 3.8 mm: the joint space
+    // leaves the hinges the family ties together free but for the weak prior)
+    double tolerance;
   };
   for (const Case& c : {Case{IkOptions::kGaussNewton, "gauss-newton", 1e-4},
                         Case{IkOptions::kNloptFull, "nlopt full", 0.01},
-                        Case{IkOptions::kFibonacci, "fibonacci", 0.025}}) {
+                        Case{IkOptions::kFibonacci, "fibonacci", 0.025},
+                        Case{IkOptions::kJointLm, "joint lm", 5e-3}}) {
     IkOptions options;
     options.solver = c.solver;
+    // the Gaussian prior as weak as the mean pull (its default moves the optimum off the pose)
+    options.joint_lm.prior_weight = kExactMeanWeight;
+    options.joint_lm.iterations = 8;
     options.weights.mean = kExactMeanWeight;
     options.weights.angular_momentum = kExactAngularMomentumWeight;
     double start = 0;
@@ -462,10 +468,12 @@ TEST_F(IkTest, WithoutAngularMomentumTheOtherTermsHold) {
 
 TEST_F(IkTest, TracksASequence) {
   // 2 s of smooth motion through the family; each frame from the solver's own previous solution
-  for (const IkOptions::Solver solver : {IkOptions::kGaussNewton, IkOptions::kFibonacci}) {
+  for (const IkOptions::Solver solver :
+       {IkOptions::kGaussNewton, IkOptions::kFibonacci, IkOptions::kJointLm}) {
     IkOptions options;
     options.weights.mean = kExactMeanWeight;
     options.weights.angular_momentum = kExactAngularMomentumWeight;
+    options.joint_lm.prior_weight = kExactMeanWeight;
     options.solver = solver;
     const IkModel ik_model(model, space, options);
     IkSolver ik(ik_model);
@@ -489,10 +497,14 @@ TEST_F(IkTest, TracksASequence) {
       worst = std::max(worst, e);
       held += mpjpe(model, truth_at(0), truth);  // the trivial answer: the first pose held
     }
-    std::printf("%s sequence: mean MPJPE %.3f mm, worst %.3f mm; the first pose held %.3f mm\n",
-                solver == IkOptions::kGaussNewton ? "gauss-newton" : "fibonacci", 1e3 * sum / frames,
-                1e3 * worst, 1e3 * held / frames);
-    EXPECT_LT(sum / frames, solver == IkOptions::kGaussNewton ? 1e-4 : 0.015);
+    const char* name = solver == IkOptions::kGaussNewton ? "gauss-newton"
+                       : solver == IkOptions::kFibonacci ? "fibonacci"
+                                                         : "joint lm";
+    std::printf("%s sequence: mean MPJPE %.3f mm, worst %.3f mm; the first pose held %.3f mm\n", name,
+                1e3 * sum / frames, 1e3 * worst, 1e3 * held / frames);
+    // measured 0.000, 5.6 and 0.97 mm
+    const double bound = solver == IkOptions::kGaussNewton ? 1e-4 : solver == IkOptions::kFibonacci ? 0.015 : 2e-3;
+    EXPECT_LT(sum / frames, bound) << name;
     EXPECT_LT(sum, 0.3 * held);
   }
 }
@@ -515,12 +527,13 @@ std::pair<long, long> solve_allocations(const BodyModel& model, const PoseSpace&
   return {testing::allocation_count() - before, testing::new_count() - new_before};
 }
 
-// both PCA-space solvers, alone and with the default cleanup, allocate nothing per frame, neither
+// the PCA-space solvers and the joint-space LM, alone and with the default cleanup, allocate nothing per frame, neither
 // by operator new nor on the C heap; the nlopt cleanup does allocate (inside nlopt_optimize), which
 // shows that the counter sees C allocations
 TEST_F(IkTest, PerFrameSolveAllocatesNothing) {
   for (const bool cleanup : {false, true}) {
-    for (const IkOptions::Solver solver : {IkOptions::kGaussNewton, IkOptions::kFibonacci}) {
+    for (const IkOptions::Solver solver :
+         {IkOptions::kGaussNewton, IkOptions::kFibonacci, IkOptions::kJointLm}) {
       IkOptions options;
       options.solver = solver;
       options.footskate_cleanup = cleanup;
@@ -537,6 +550,44 @@ TEST_F(IkTest, PerFrameSolveAllocatesNothing) {
   EXPECT_GT(heap, 0);
 }
 
+// What a frame leaves off the pose space (the cleanup's leg changes, the initial T-pose) cannot be
+// undone by steps along the components: Gauss-Newton starts each frame from the previous pose
+// projected onto the space, and without that projection the off-space part stays exactly as it was.
+TEST_F(IkTest, GaussNewtonStartsFromThePreviousPoseProjectedOntoTheSpace) {
+  std::mt19937_64 pair_rng(21);
+  const Pair pair = random_pair(model, pair_rng);
+  const IkTargets t = targets_of(model, pair.truth, pair.previous, kDt);
+  VectorXd start = pair.previous;
+  start(model.qpos_index("lelbow")) += 0.3;  // off the space: the family ties the elbow to the shoulder
+  start(model.qpos_index("rknee")) += 0.2;
+  const int n = space.n_dof();
+  const int first = model.qpos_index(space.joint_names[0]);
+  auto off_space = [&](const VectorXd& q) {
+    const VectorXd d = q.segment(first, n) - space.mean;
+    return (d - space.components * (space.components.transpose() * d)).norm();
+  };
+  double off[2] = {0, 0};
+  double err[2] = {0, 0};
+  for (const bool project : {false, true}) {
+    IkOptions options;
+    options.solver = IkOptions::kGaussNewton;
+    options.gauss_newton.project_warm_start = project;
+    options.weights.mean = kExactMeanWeight;
+    const IkModel ik_model(model, space, options);
+    IkSolver ik(ik_model);
+    ik.reset(ik_model, start);
+    const VectorXd q = ik.solve(ik_model, t);
+    off[project] = off_space(q);
+    err[project] = mpjpe(model, q, pair.truth);
+  }
+  std::printf("off the space after one frame: %.4f rad kept without the projection, %.2e with; "
+              "MPJPE %.2f against %.2f mm\n", off[0], off[1], 1e3 * err[0], 1e3 * err[1]);
+  EXPECT_NEAR(off[0], off_space(start), 1e-9);
+  EXPECT_GT(off[0], 0.3);
+  EXPECT_LT(off[1], 1e-9);
+  EXPECT_LT(err[1], 0.5 * err[0]);
+}
+
 TEST_F(IkTest, RejectsBadInput) {
   IkOptions options;
   options.fibonacci.evaluations = 1;
@@ -544,6 +595,13 @@ TEST_F(IkTest, RejectsBadInput) {
   const IkModel ik_model(model, space, IkOptions{});
   IkSolver ik(ik_model);
   EXPECT_THROW(ik.reset(ik_model, VectorXd::Zero(3)), std::invalid_argument);
+  IkOptions joint;
+  joint.solver = IkOptions::kJointLm;
+  joint.joint_lm.prior_weight = -1;
+  EXPECT_THROW(IkModel(model, space, joint), std::invalid_argument);
+  joint.joint_lm = JointLmOptions{};
+  joint.joint_lm.iterations = 0;
+  EXPECT_THROW(IkModel(model, space, joint), std::invalid_argument);
   FootskateOptions cleanup;
   cleanup.max_iterations = 0;
   EXPECT_THROW(FootskateModel(model, cleanup), std::invalid_argument);
