@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -81,7 +82,7 @@ std::vector<ScenarioEvaluation> all_failed(const std::string& name, const Task& 
 
 const std::vector<std::string>& compare_methods() {
   static const std::vector<std::string> methods = {
-      "forcecap", "paper", "forcecap+nets_com", "forcecap+no_angmom", "forcecap+no_cleanup",
+      "forcecap", "paper", "paper_published", "forcecap+nets_com", "forcecap+no_angmom", "forcecap+no_cleanup",
       "forcecap+physics_com", "forcecap+fusion_com", "gauss_newton", "nlopt_full",
       "forcecap+wiimote", "forcecap+kinect", "kinect_alone"};
   return methods;
@@ -235,6 +236,29 @@ void check_clips(const std::vector<Scenario>& scenarios) {
                                  ": no file " + clip.string() + " (the mocap folder is " +
                                  mocap_dir().string() + ", set by FORCECAP_MOCAP_DIR; docs/mocap.md)");
       }
+    }
+  }
+}
+
+void check_not_held_out(const std::vector<Scenario>& scenarios) {
+  std::map<std::string, fs::path> held;  // clip word -> the held-out scenario playing it
+  for (const char* split : {"heldout", "partial"}) {
+    const fs::path dir = data_dir() / "scenarios" / "real" / split;
+    if (!fs::is_directory(dir)) continue;
+    for (const fs::path& f : list_suite(dir)) {
+      for (const MotionSegment& seg : load_scenario(f).motion) {
+        if (seg.type == "bvh") held.emplace(segment_word(seg, "file"), f);
+      }
+    }
+  }
+  for (const Scenario& s : scenarios) {
+    for (const MotionSegment& seg : s.motion) {
+      if (seg.type != "bvh") continue;
+      const auto it = held.find(segment_word(seg, "file"));
+      if (it == held.end()) continue;
+      throw std::runtime_error(s.file.string() + ":" + std::to_string(seg.line) + ": clip " + it->first +
+                               " is held out for evaluation (" + it->second.string() +
+                               "); training on it would leak the evaluation");
     }
   }
 }

@@ -72,4 +72,9 @@ std::vector<std::filesystem::path> scenario_files(const std::vector<std::filesys
 // FORCECAP_MOCAP_DIR (require_mocap_dir's message) when the folder or a clip is missing.
 void check_clips(const std::vector<Scenario>& scenarios);
 
+// Throws std::runtime_error naming the scenario file and line when a scenario plays a clip that
+// the held-out real suites (scenarios/real/heldout and scenarios/real/partial under data_dir())
+// play: training on them would leak the evaluation (forcecap train refuses them).
+void check_not_held_out(const std::vector<Scenario>& scenarios);
+
 }  // namespace forcecap::app

@@ -70,6 +70,7 @@ std::vector<fs::path> training_files(const std::vector<fs::path>& suites, bool d
       for (const std::string& note : scenarios.back().notes) std::fprintf(stderr, "note: %s\n", note.c_str());
     }
   }
+  check_not_held_out(scenarios);
   try {
     check_clips(scenarios);
   } catch (const std::runtime_error& e) {

@@ -39,9 +39,9 @@ namespace {
 
 constexpr const char* kScenario = "train/train_freeform_b.yaml";
 // The method whose pipeline gives the IK benchmarks their targets.
-constexpr const char* kDefaultMethod = "paper";
+constexpr const char* kDefaultMethod = "forcecap";
 // Pipeline methods timed besides those of --compare: the Gauss-Newton-only target of issue 12.
-const char* const kExtraMethods[] = {"gauss_newton+no_cleanup"};
+const char* const kExtraMethods[] = {"gauss_newton+no_cleanup", "forcecap+no_cleanup", "paper_published"};
 // Objective evaluations per timed batch (the frame is set outside the timing).
 constexpr int kCallsPerBatch = 16;
 
@@ -58,6 +58,8 @@ const SolverEntry kSolvers[] = {
     {"gauss_newton+cleanup", IkOptions::kGaussNewton, true},
     {"nlopt_full", IkOptions::kNloptFull, false},
     {"nlopt_full+cleanup", IkOptions::kNloptFull, true},
+    {"joint_lm", IkOptions::kJointLm, false},
+    {"joint_lm+cleanup", IkOptions::kJointLm, true},
 };
 
 Scenario bench_scenario() {

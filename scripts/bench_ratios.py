@@ -6,7 +6,7 @@ compare; then the speed targets of issue 12 with what the run gave.
 
     build/bench/speed_bench --benchmark_repetitions=3 --benchmark_out=speed.json \\
         --benchmark_out_format=json
-    python3 scripts/bench_ratios.py speed.json [--default-method paper]
+    python3 scripts/bench_ratios.py speed.json [--default-method forcecap]
 
 With repetitions the median is used (the _median rows when the run kept only aggregates)."""
 import argparse
@@ -60,8 +60,8 @@ def collect(rows):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("json", help="speed_bench --benchmark_out file (JSON)")
-    parser.add_argument("--default-method", default="paper",
-                        help="the default method's word, for its target (default: paper)")
+    parser.add_argument("--default-method", default="forcecap",
+                        help="the default method's word, for its target (default: forcecap)")
     args = parser.parse_args()
     try:
         with open(args.json, encoding="utf-8") as f:

@@ -72,9 +72,8 @@ struct FootskateOptions {
   double absolute_tolerance = 0;      // on the leg cost (0.5 is 1 mm of foot error); 0 = off
 };
 
-// forcecap's solver: the PCA-space Levenberg-Marquardt for the coarse pose, then
-// Levenberg-Marquardt over every joint with the pose space as a Gaussian prior and the joint limits
-// (recon/ik/joint_lm_ik.h).
+// forcecap's solver: Levenberg-Marquardt over every joint with the pose space as a Gaussian prior
+// and the joint limits, optionally after a coarse PCA-space stage (recon/ik/joint_lm_ik.h).
 struct JointLmOptions {
   // Jacobian evaluations of the PCA-space stage (0: none; measured no better on scenarios/train)
   int coarse_iterations = 0;

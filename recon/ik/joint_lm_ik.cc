@@ -125,8 +125,9 @@ double JointLmIk::total_cost(const JointLmModel& jm, const Eigen::VectorXd& q) {
 }
 
 // Solves the damped normal equations over the free DOFs; a DOF whose step leaves the box is held
-// at its bound and the others re-solved with it held (at most a few passes), then the step is
-// clamped into the box.
+// at its bound and the others re-solved with it held (at most three passes; a held DOF is not
+// released within a frame's step), then the step is clamped into the box. Returns false, with no
+// step, when a Cholesky factorization fails.
 bool JointLmIk::box_step(const JointLmModel& jm, const Eigen::VectorXd& /*q*/, double damping) {
   const int nv = static_cast<int>(step_.size());
   held_.setZero();
@@ -151,6 +152,7 @@ bool JointLmIk::box_step(const JointLmModel& jm, const Eigen::VectorXd& /*q*/, d
     Eigen::Ref<Eigen::MatrixXd> block = system_.topLeftCorner(nf, nf);
     Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(block);
     factorized = llt.info() == Eigen::Success;
+    if (!factorized) return false;  // no step: the caller raises the damping
     Eigen::Ref<Eigen::VectorXd> x = rhs_.head(nf);
     llt.solveInPlace(x);
     bool clamped = false;
@@ -212,7 +214,10 @@ double JointLmIk::solve(const JointLmModel& jm, const IkTargets& targets, const 
     const double start_cost = cost;
     bool accepted = false;
     for (int retry = 0; retry <= o.max_retries; ++retry) {
-      box_step(jm, q, damping);
+      if (!box_step(jm, q, damping)) {
+        damping = std::min(damping * 4.0, o.max_damping);
+        continue;
+      }
       trial_ = q;
       qpos_integrate(model, trial_, step_);
       const double trial_cost = total_cost(jm, trial_);

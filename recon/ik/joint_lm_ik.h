@@ -1,12 +1,13 @@
-// forcecap's IK solver (not the paper's): the coarse pose by Levenberg-Marquardt in the PCA
-// coordinates (recon/ik/gauss_newton_ik.h), then a few Levenberg-Marquardt iterations over every
-// joint (root 6 + every hinge) on the Eq. 6 objective plus the pose space read as a Gaussian prior,
-// inside the hinges' joint limits, warm-started from the previous frame. Details: docs/ik.md,
-// "Joint-space Levenberg-Marquardt".
+// forcecap's IK solver (not the paper's): a few Levenberg-Marquardt iterations over every joint
+// (root 6 + every hinge) on the Eq. 6 objective plus the pose space read as a Gaussian prior,
+// inside the hinges' joint limits, warm-started from the previous frame; optionally (off by
+// default) a coarse pose first by Levenberg-Marquardt in the PCA coordinates
+// (recon/ik/gauss_newton_ik.h). Details: docs/ik.md, "Joint-space Levenberg-Marquardt".
 //
 // The prior is the Gaussian the PCA fits to its examples: covariance C diag(variance) C^T on the
 // kept components plus sigma_perp^2 (I - C C^T) on the discarded directions, sigma_perp^2 the
-// mean variance of the discarded components (probabilistic PCA's estimate), floored. Its cost,
+// mean variance of the discarded components (probabilistic PCA's estimate), floored at
+// min_sigma_perp; a kept component's variance is floored at sigma_perp^2. Its cost,
 // 0.5 prior_weight^2 (theta - mean)^T Sigma^-1 (theta - mean), is quadratic with a constant
 // Hessian, so it enters the normal equations exactly. The joint limits are a box on the step:
 // a step that leaves the box is clamped there and the rest re-solved with the clamped hinges held.

@@ -163,5 +163,28 @@ TEST(RealSuites, SplitByActionAndStyle) {
   EXPECT_EQ(styles.size(), 7u);
 }
 
+// training refuses every clip of the held-out suites, naming the file and line, and accepts the
+// training suites
+TEST(RealSuites, TrainingRefusesTheHeldOutClips) {
+  for (const char* split : {"heldout", "partial"}) {
+    const std::vector<fs::path> files = list_suite(data_dir() / "scenarios" / "real" / split);
+    ASSERT_FALSE(files.empty());
+    const Scenario s = load_scenario(files.front());
+    try {
+      check_not_held_out({s});
+      ADD_FAILURE() << split << ": accepted";
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(files.front().string() + ":"), std::string::npos) << what;
+      EXPECT_NE(what.find("held out for evaluation"), std::string::npos) << what;
+    }
+  }
+  std::vector<Scenario> train;
+  for (const char* dir : {"scenarios/train", "scenarios/real/train"}) {
+    for (const fs::path& f : list_suite(data_dir() / dir)) train.push_back(load_scenario(f));
+  }
+  EXPECT_NO_THROW(check_not_held_out(train));
+}
+
 }  // namespace
 }  // namespace forcecap::app

@@ -144,7 +144,7 @@ std::vector<std::string> help_words() {
 
 TEST(PipelineTest, EveryHelpWordParses) {
   const std::vector<std::string> words = help_words();
-  EXPECT_EQ(words.size(), 16u);
+  EXPECT_EQ(words.size(), 18u);
   for (const std::string& w : words) {
     EXPECT_NO_THROW(parse_method(w)) << w;
     EXPECT_NO_THROW(parse_method("paper+" + w)) << w;
@@ -299,7 +299,8 @@ TEST(PipelineTest, StepAllocatesNothingWithEveryHandSource) {
   const WiimoteArmNets arm_nets = load_wiimote_arm_nets(
       std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "models/trained/arm_nets.json");
   for (const char* method : {"wiimote", "wiimote_gyro", "wiimote+gauss_newton", "kinect",
-                             "kinect+no_cleanup", "paper", "no_angmom", "nets_com+no_height_prior"}) {
+                             "kinect+no_cleanup", "paper", "no_angmom", "nets_com+no_height_prior",
+                             "forcecap", "forcecap+wiimote", "forcecap+kinect", "paper_published"}) {
     const PipelineOptions options = parse_method(method);
     const std::optional<WiimoteArmNets> nets =
         method_needs_arm_nets(options) ? std::optional<WiimoteArmNets>(arm_nets) : std::nullopt;
