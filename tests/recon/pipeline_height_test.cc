@@ -1,7 +1,7 @@
 // The vertical COM (docs/algorithms.md, "Vertical COM") on four short simulated motions in which the
 // hands do what the height prior's features read badly: both hands overhead, the hands hanging
 // down, a squat with the arms raised overhead, and a bow (the trunk flexed forward). Each runs
-// through the rig on a varied body and the shipped models; the reconstruction's vertical COM must
+// through the rig on the nominal body (variation off) and the shipped models; the reconstruction's vertical COM must
 // beat the trivial answer (the calibrated standing height held) and stay under a measured
 // threshold, and with both hands overhead it must not stand more than a few centimetres above the
 // truth (the prior alone put it 15 cm too high on the real held-out clips).
