@@ -1,5 +1,5 @@
 // Closed-loop regression of the whole reconstruction: every scenario of scenarios/ci is simulated
-// (body variation on), reconstructed by the paper's method with the shipped models
+// (body variation on), reconstructed by the default method (forcecap; paper before issue 12) with the shipped models
 // (models/trained), scored over the frames after the calibration against the rig's truth (the
 // varied person's joints), and each score checked against the scenario's `thresholds:` (measured
 // values plus the margin stated in the file, only ever lowered: scenarios/ci/thresholds.ledger),
@@ -87,10 +87,12 @@ constexpr TrivialBound kTrivialBounds[] = {
     {"angmom_rmse", 0.9},              // none beats L = 0: every scenario is a known loss
 };
 
-// The scores that do not beat the trivial one today (paper method, models/trained; reported in
-// issue 11 with the numbers measured when this list was written, reconstruction / trivial). Each
-// must still lose: one that now beats the trivial score by its bound fails the test until it is
-// taken off this list, so the list only shrinks.
+// The scores that do not beat the trivial one today (models/trained; reported in issue 11 with the
+// paper method's numbers measured when this list was written, reconstruction / trivial; issue 12
+// moved the test to the default method forcecap, which took the two joint-angle losses off and put
+// ci_squat's foot error, 0.3 % short of its 2 % bound, on). Each must still lose: one that now
+// beats the trivial score by its bound fails the test until it is taken off this list, so the list
+// only shrinks while the method stays.
 struct KnownLoss {
   const char* scenario;
   const char* metric;
@@ -98,12 +100,11 @@ struct KnownLoss {
 constexpr KnownLoss kKnownLosses[] = {
     // reconstruction / trivial, after calibration, body variation on, the shipped models
     {"ci_arms_imu", "com_rmse_cm_horizontal"},  // 0.233 / 0.184 cm: the COM hardly moves
-    {"ci_arms_imu", "joint_angle_err_deg"},     // 17.12 / 13.15 deg: the pose space trained with the
-                                                // real clips (issue 11 note)
     {"ci_arms_imu", "angmom_rmse"},             // 0.998 / 0.998 kg m^2/s
     {"ci_one_leg", "angmom_rmse"},              // 10.74 / 0.813
     {"ci_one_leg", "foot_err_cm"},              // 2.186 / 1.134 cm: the lifted foot
-    {"ci_one_leg", "joint_angle_err_deg"},      // 15.71 / 14.95 deg: as ci_arms_imu's
+    {"ci_squat", "foot_err_cm"},                // 0.861 / 0.879 cm: the feet stand still in a squat and
+                                                // the trivial answer holds them where calibrated
     {"ci_squat", "angmom_rmse"},                // 1.703 / 0.415
     {"ci_squat", "linmom_rmse"},                // 15.93 / 11.60 kg m/s: the vertical momentum
     {"ci_weight_shift", "angmom_rmse"},         // 5.444 / 0.890
@@ -123,7 +124,7 @@ TEST(PipelineRegressionTest, CiSuiteWithinThresholds) {
   const std::vector<fs::path> files = list_suite(root / "scenarios" / "ci");
   ASSERT_FALSE(files.empty());
   ReconstructOptions options;
-  options.pipeline = parse_method("paper");
+  options.pipeline = parse_method("forcecap");
   for (const fs::path& file : files) {
     SCOPED_TRACE(file.string());
     const Scenario scenario = load_scenario(file);
