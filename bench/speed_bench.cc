@@ -40,8 +40,9 @@ namespace {
 constexpr const char* kScenario = "train/train_freeform_b.yaml";
 // The method whose pipeline gives the IK benchmarks their targets.
 constexpr const char* kDefaultMethod = "forcecap";
-// Pipeline methods timed besides those of --compare: the Gauss-Newton-only target of issue 12.
-const char* const kExtraMethods[] = {"gauss_newton+no_cleanup", "forcecap+no_cleanup", "paper_published"};
+// Pipeline methods timed besides those of --compare: the Gauss-Newton-only target of issue 12 and
+// the default without its cleanup.
+const char* const kExtraMethods[] = {"gauss_newton+no_cleanup", "forcecap+no_cleanup"};
 // Objective evaluations per timed batch (the frame is set outside the timing).
 constexpr int kCallsPerBatch = 16;
 
