@@ -1,5 +1,6 @@
 #include "recon/ik/ik_objective.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -14,6 +15,43 @@ void check_weight(double w, const char* name) {
 }
 
 }  // namespace
+
+DofLimits dof_limits(const BodyModel& model) {
+  const mjModel* m = model.model();
+  const int nv = model.nv();
+  DofLimits limits{Eigen::VectorXd::Constant(nv, -HUGE_VAL), Eigen::VectorXd::Constant(nv, HUGE_VAL),
+                   Eigen::VectorXi::Constant(nv, -1)};
+  std::vector<bool> in_body(static_cast<std::size_t>(m->nbody), false);
+  for (const int b : model.bodies()) in_body[static_cast<std::size_t>(b)] = true;
+  for (int dof = 0; dof < nv; ++dof) {
+    const int joint = m->dof_jntid[dof];
+    if (!in_body[static_cast<std::size_t>(m->dof_bodyid[dof])]) {
+      limits.lower(dof) = limits.upper(dof) = 0;
+      continue;
+    }
+    if (m->jnt_type[joint] != mjJNT_HINGE) continue;
+    limits.dof_qpos(dof) = m->jnt_qposadr[joint];
+    if (m->jnt_limited[joint] != 0) {
+      limits.lower(dof) = m->jnt_range[2 * joint];
+      limits.upper(dof) = m->jnt_range[2 * joint + 1];
+    }
+  }
+  return limits;
+}
+
+void step_bounds(const DofLimits& limits, const Eigen::Ref<const Eigen::VectorXd>& q,
+                 Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) {
+  for (Eigen::Index dof = 0; dof < limits.lower.size(); ++dof) {
+    const int adr = limits.dof_qpos(dof);
+    if (adr < 0) {
+      lower(dof) = limits.lower(dof);
+      upper(dof) = limits.upper(dof);
+    } else {
+      lower(dof) = std::min(limits.lower(dof) - q(adr), 0.0);
+      upper(dof) = std::max(limits.upper(dof) - q(adr), 0.0);
+    }
+  }
+}
 
 IkObjective::IkObjective(const BodyModel& model, const PoseSpace& space, const IkWeights& weights)
     : model_(model),

@@ -29,6 +29,19 @@ inline constexpr int kIkSiteCount = 6;
 inline constexpr std::array<const char*, kIkSiteCount> kIkSiteNames = {
     "lhand_move", "rhand_move", "lheel", "ltoe", "rheel", "rtoe"};
 
+// Per DOF of a body: the joint limits of the full-joint-space solvers (nlopt_full, joint LM).
+struct DofLimits {
+  Eigen::VectorXd lower;    // absolute limits: infinite when unlimited (the root), both 0 for a DOF
+  Eigen::VectorXd upper;    // outside the body, which stays fixed
+  Eigen::VectorXi dof_qpos; // qpos address of each hinge DOF, -1 for the other DOFs
+};
+// The limits of the body's DOFs (hinges from the mjModel's ranges).
+DofLimits dof_limits(const BodyModel& model);
+// Bounds of a tangent step from pose q: a hinge's limits relative to q (one already outside may
+// only move back), the other DOFs' absolute limits. Allocates nothing.
+void step_bounds(const DofLimits& limits, const Eigen::Ref<const Eigen::VectorXd>& q,
+                 Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper);
+
 // Per-frame targets of Eq. 6, world frame, SI units.
 struct IkTargets {
   double dt = 1.0 / 60.0;  // frame step h, s (momenta are differences to the previous pose over h)

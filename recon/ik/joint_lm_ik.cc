@@ -51,28 +51,8 @@ JointLmModel::JointLmModel(const BodyModel& model, const PoseSpace& space, const
     : options((check(options.joint_lm), options.joint_lm)),
       coarse(model, space, coarse_options(options)) {
   const IkObjective objective(model, space, options.weights);
-  const mjModel* m = model.model();
   const int nv = model.nv();
-  lower = Eigen::VectorXd::Constant(nv, -HUGE_VAL);
-  upper = Eigen::VectorXd::Constant(nv, HUGE_VAL);
-  dof_qpos = Eigen::VectorXi::Constant(nv, -1);
-  fixed = Eigen::VectorXi::Zero(nv);
-  std::vector<bool> in_body(static_cast<std::size_t>(m->nbody), false);
-  for (const int b : model.bodies()) in_body[static_cast<std::size_t>(b)] = true;
-  for (int dof = 0; dof < nv; ++dof) {
-    const int joint = m->dof_jntid[dof];
-    if (!in_body[static_cast<std::size_t>(m->dof_bodyid[dof])]) {
-      lower(dof) = upper(dof) = 0;
-      fixed(dof) = 1;
-      continue;
-    }
-    if (m->jnt_type[joint] != mjJNT_HINGE) continue;
-    dof_qpos(dof) = m->jnt_qposadr[joint];
-    if (m->jnt_limited[joint] != 0) {
-      lower(dof) = m->jnt_range[2 * joint];
-      upper(dof) = m->jnt_range[2 * joint + 1];
-    }
-  }
+  limits = dof_limits(model);
   // the prior's precision on the hinge DOFs of the pose space
   sigma_perp = discarded_sigma(space, options.joint_lm.min_sigma_perp);
   const int n = space.n_dof();
@@ -107,7 +87,7 @@ JointLmIk::JointLmIk(const BodyModel& model, const PoseSpace& space, const IkOpt
   trial_ = Eigen::VectorXd::Zero(model.nq());
 }
 
-void JointLmIk::deviation(const JointLmModel& /*jm*/, const Eigen::VectorXd& q) {
+void JointLmIk::deviation(const Eigen::VectorXd& q) {
   const PoseSpace& space = objective_.space();
   const std::vector<int>& qpos = objective_.space_qpos();
   const std::vector<int>& dofs = objective_.space_dof();
@@ -115,7 +95,7 @@ void JointLmIk::deviation(const JointLmModel& /*jm*/, const Eigen::VectorXd& q) 
 }
 
 double JointLmIk::prior_cost(const JointLmModel& jm, const Eigen::VectorXd& q) {
-  deviation(jm, q);
+  deviation(q);
   prior_grad_.noalias() = jm.precision * deviation_;
   return 0.5 * deviation_.dot(prior_grad_);
 }
@@ -128,7 +108,7 @@ double JointLmIk::total_cost(const JointLmModel& jm, const Eigen::VectorXd& q) {
 // at its bound and the others re-solved with it held (at most three passes; a held DOF is not
 // released within a frame's step), then the step is clamped into the box. Returns false, with no
 // step, when a Cholesky factorization fails.
-bool JointLmIk::box_step(const JointLmModel& jm, const Eigen::VectorXd& /*q*/, double damping) {
+bool JointLmIk::box_step(double damping) {
   const int nv = static_cast<int>(step_.size());
   held_.setZero();
   step_.setZero();
@@ -136,7 +116,8 @@ bool JointLmIk::box_step(const JointLmModel& jm, const Eigen::VectorXd& /*q*/, d
   for (int pass = 0; pass < 3; ++pass) {
     int nf = 0;
     for (int i = 0; i < nv; ++i) {
-      if (jm.fixed(i) == 0 && held_(i) == 0) free_(nf++) = i;
+      // a DOF with an empty box (outside the body) is never free
+      if (held_(i) == 0 && step_lower_(i) < step_upper_(i)) free_(nf++) = i;
     }
     if (nf == 0) break;
     for (int a = 0; a < nf; ++a) {
@@ -206,15 +187,11 @@ double JointLmIk::solve(const JointLmModel& jm, const IkTargets& targets, const 
     gradient_.noalias() = jac.transpose() * objective_.residual();
     gradient_ += prior_grad_;
     // this iteration's box: the limits relative to q (a hinge already outside may only move back)
-    for (int i = 0; i < nv; ++i) {
-      const double current = jm.dof_qpos(i) >= 0 ? q(jm.dof_qpos(i)) : 0.0;
-      step_lower_(i) = jm.fixed(i) != 0 ? 0.0 : std::min(jm.lower(i) - current, 0.0);
-      step_upper_(i) = jm.fixed(i) != 0 ? 0.0 : std::max(jm.upper(i) - current, 0.0);
-    }
+    step_bounds(jm.limits, q, step_lower_, step_upper_);
     const double start_cost = cost;
     bool accepted = false;
     for (int retry = 0; retry <= o.max_retries; ++retry) {
-      if (!box_step(jm, q, damping)) {
+      if (!box_step(damping)) {
         damping = std::min(damping * 4.0, o.max_damping);
         continue;
       }

@@ -29,10 +29,7 @@ struct JointLmModel {
   JointLmOptions options;
   GaussNewtonModel coarse;      // the PCA-space stage (its iterations: options.coarse_iterations)
   Eigen::MatrixXd precision;    // nv x nv: prior_weight^2 Sigma^-1 on the pose-space hinge DOFs
-  Eigen::VectorXd lower;        // per DOF, absolute limits (-inf / +inf when unlimited; a DOF
-  Eigen::VectorXd upper;        // outside the body has both 0 and stays fixed)
-  Eigen::VectorXi dof_qpos;     // qpos address of each hinge DOF, -1 for the root
-  Eigen::VectorXi fixed;        // 1 for a DOF outside the body
+  DofLimits limits;             // per DOF; a DOF outside the body has an empty box and stays fixed
   double sigma_perp = 0;        // rad: the prior's standard deviation off the kept components
 };
 
@@ -58,9 +55,9 @@ class JointLmIk {
 
  private:
   // the box-constrained damped step into step_; returns false when no factorization succeeded
-  bool box_step(const JointLmModel& jm, const Eigen::VectorXd& q, double damping);
+  bool box_step(double damping);
   // hinge deviation from the mean, DOF-indexed, into deviation_
-  void deviation(const JointLmModel& jm, const Eigen::VectorXd& q);
+  void deviation(const Eigen::VectorXd& q);
 
   GaussNewtonIk coarse_;
   IkObjective objective_;

@@ -13,28 +13,7 @@ NloptModel::NloptModel(const BodyModel& model, const IkOptions& ik_options)
   if (options.max_evaluations < 1 || !(options.relative_tolerance >= 0)) {
     throw std::invalid_argument("NloptFullOptions: max_evaluations >= 1, relative_tolerance >= 0");
   }
-  const mjModel* m = model.model();
-  const int nv = model.nv();
-  range_lower = Eigen::VectorXd::Constant(nv, -HUGE_VAL);
-  range_upper = Eigen::VectorXd::Constant(nv, HUGE_VAL);
-  dof_qpos = Eigen::VectorXi::Constant(nv, -1);
-  // the body's DOFs are free (root) or hinges with limits; DOFs outside the body stay fixed
-  std::vector<bool> in_body(static_cast<std::size_t>(m->nbody), false);
-  for (const int b : model.bodies()) in_body[static_cast<std::size_t>(b)] = true;
-  for (int dof = 0; dof < nv; ++dof) {
-    const int joint = m->dof_jntid[dof];
-    if (!in_body[static_cast<std::size_t>(m->dof_bodyid[dof])]) {
-      range_lower(dof) = 0;
-      range_upper(dof) = 0;
-      continue;
-    }
-    if (m->jnt_type[joint] != mjJNT_HINGE) continue;
-    dof_qpos(dof) = m->jnt_qposadr[joint];
-    if (m->jnt_limited[joint] != 0) {
-      range_lower(dof) = m->jnt_range[2 * joint];
-      range_upper(dof) = m->jnt_range[2 * joint + 1];
-    }
-  }
+  limits = dof_limits(model);
 }
 
 NloptIk::NloptIk(const BodyModel& model, const PoseSpace& space, const IkOptions& options)
@@ -79,15 +58,7 @@ double NloptIk::solve(const NloptModel& nm, const IkTargets& targets, const Eige
   q.segment<3>(objective_.root_qpos()) += objective_.best_translation();
   base_ = q;
   // bounds of the step: the joint limits relative to the warm start (which may lie outside)
-  for (Eigen::Index dof = 0; dof < x_.size(); ++dof) {
-    const double current = nm.dof_qpos(dof) >= 0 ? q(nm.dof_qpos(dof)) : 0.0;
-    lower_(dof) = std::min(nm.range_lower(dof) - current, 0.0);
-    upper_(dof) = std::max(nm.range_upper(dof) - current, 0.0);
-    if (nm.dof_qpos(dof) < 0) {
-      lower_(dof) = nm.range_lower(dof);
-      upper_(dof) = nm.range_upper(dof);
-    }
-  }
+  step_bounds(nm.limits, q, lower_, upper_);
   auto opt = static_cast<nlopt_opt>(opt_);
   nlopt_set_lower_bounds(opt, lower_.data());
   nlopt_set_upper_bounds(opt, upper_.data());

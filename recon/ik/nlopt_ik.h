@@ -19,9 +19,7 @@ struct NloptModel {
   NloptModel(const BodyModel& model, const IkOptions& options);
 
   NloptFullOptions options;
-  Eigen::VectorXd range_lower;  // per DOF, absolute joint limits (infinite when unlimited; 0 for a
-  Eigen::VectorXd range_upper;  // DOF outside the body, which stays fixed)
-  Eigen::VectorXi dof_qpos;     // qpos address of each hinge DOF, -1 for other DOFs
+  DofLimits limits;
 };
 
 // The solver's state: the nlopt problem, the objective's workspace and the step's bounds.

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -183,13 +184,10 @@ TEST(PipelineTest, DocumentedMethodWordsAreTheTable) {
   }
 }
 
-// a moved PipelineModel gives the very poses of one built in place, the trained models included:
-// every COM estimator's and IK's method and every hand source (the Move hands, the Wiimote IMU
-// with the shipped arm nets, the Kinect skeleton), on a session with every device
-TEST(PipelineTest, MovedModelGivesTheSamePoses) {
-  const Fixture& f = fixture();
+// a 3 s T-pose and a 3 s weight shift with the Move, Wiimote IMU and Kinect streams all on
+Session every_device_session(const char* name, std::uint64_t seed) {
   Scenario scenario;
-  scenario.name = "pipeline_test_moved_model";
+  scenario.name = name;
   scenario.calibration_s = 3.0;
   MotionSegment shift;
   shift.type = "weight_shift";
@@ -197,10 +195,18 @@ TEST(PipelineTest, MovedModelGivesTheSamePoses) {
   shift.params["amplitude"] = 0.3;
   shift.params["rate"] = 0.4;
   scenario.motion.push_back(shift);
-  scenario.seed = 12;
+  scenario.seed = seed;
   scenario.sensors.imu.enabled = true;
   scenario.sensors.kinect.enabled = true;
-  const Session session = simulate_scenario(scenario);
+  return simulate_scenario(scenario);
+}
+
+// a moved PipelineModel gives the very poses of one built in place, the trained models included:
+// every COM estimator's and IK's method and every hand source (the Move hands, the Wiimote IMU
+// with the shipped arm nets, the Kinect skeleton), on a session with every device
+TEST(PipelineTest, MovedModelGivesTheSamePoses) {
+  const Fixture& f = fixture();
+  const Session session = every_device_session("pipeline_test_moved_model", 12);
   ASSERT_FALSE(session.imu.empty());
   ASSERT_FALSE(session.skeleton.empty());
   const Calibration calibration = calibrate_session(session, ReconstructOptions{});
@@ -279,19 +285,7 @@ TEST(PipelineTest, StepAllocatesNothing) {
 // other devices streaming alongside; on a session with every device on, replayed twice
 TEST(PipelineTest, StepAllocatesNothingWithEveryHandSource) {
   const Fixture& f = fixture();
-  Scenario scenario;
-  scenario.name = "pipeline_test_every_device";
-  scenario.calibration_s = 3.0;
-  MotionSegment shift;
-  shift.type = "weight_shift";
-  shift.duration = 3.0;
-  shift.params["amplitude"] = 0.3;
-  shift.params["rate"] = 0.4;
-  scenario.motion.push_back(shift);
-  scenario.seed = 13;
-  scenario.sensors.imu.enabled = true;
-  scenario.sensors.kinect.enabled = true;
-  const Session session = simulate_scenario(scenario);
+  const Session session = every_device_session("pipeline_test_every_device", 13);
   ASSERT_FALSE(session.hands.empty());
   ASSERT_FALSE(session.imu.empty());
   ASSERT_FALSE(session.skeleton.empty());
