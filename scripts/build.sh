@@ -6,6 +6,8 @@
 #             sanitizers' stack traces keep function, file and line (inlined frames too), the
 #             compile takes a fifth to a third less CPU and the objects a quarter of the space
 #             of -g (docs/benchmarks.md, "CI time")
+# Both link with lld (scripts/install-deps.sh installs it): a test program's link under the
+# sanitizers takes a third of the CPU of GNU ld's, and there are a hundred of them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kind=${1:-release}
@@ -16,5 +18,6 @@ case "$kind" in
             -DFORCECAP_BUILD_BENCH=OFF) ;;
   *) echo "build.sh: unknown configuration '$kind' (release, sanitize)" >&2; exit 2 ;;
 esac
+flags+=(-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=lld -DCMAKE_SHARED_LINKER_FLAGS=-fuse-ld=lld)
 cmake -S . -B "$dir" -G Ninja "${flags[@]}" > /dev/null
 cmake --build "$dir" -j "$(nproc)"

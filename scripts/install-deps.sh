@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages forcecap builds and tests with. Idempotent: does nothing when
 # everything is already there.
 set -euo pipefail
-packages=(cmake ninja-build g++ clang libclang-rt-14-dev pkg-config
+packages=(cmake ninja-build g++ clang libclang-rt-14-dev lld pkg-config
   libmujoco-dev libeigen3-dev libglfw3-dev libopencv-dev libnlopt-cxx-dev
   libgtest-dev libbenchmark-dev libosmesa6-dev libqhull-dev nlohmann-json3-dev libyaml-cpp-dev
   libevemu-dev libevdev-dev libxwiimote-dev xvfb chromium python3)

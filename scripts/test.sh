@@ -3,16 +3,24 @@
 # regression, install, scripts), then the unit tests again under AddressSanitizer +
 # UndefinedBehaviorSanitizer but those labelled asan_slow (tests/CMakeLists.txt: long simulated
 # sessions, over a minute each there), then each fuzzer for a bounded time. Each stage's time is
-# printed at its end (where the time goes: docs/benchmarks.md, "CI time").
+# printed at its end with its user CPU (where the time goes: docs/benchmarks.md, "CI time").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$(date +%s)
 stage_start=$start
+stage_cpu=0
+times_file=$(mktemp)
+trap 'rm -f "$times_file"' EXIT
 stage() {
-  local now
+  local now cpu
   now=$(date +%s)
-  echo "test.sh: $1 took $(( now - stage_start )) s"
+  # the user CPU seconds of every finished child process so far: the second line of bash's
+  # `times` ("XmY.YYYs ..."), written to a file because a subshell would not see them
+  times > "$times_file"
+  cpu=$(awk 'NR == 2 { split($1, p, /[ms]/); printf "%d", p[1] * 60 + p[2] }' "$times_file")
+  echo "test.sh: $1 took $(( now - stage_start )) s ($(( cpu - stage_cpu )) s of user CPU)"
   stage_start=$now
+  stage_cpu=$cpu
 }
 bash scripts/install-deps.sh
 # the house: no source file over 800 lines, no function over 120 (scripts/check_house.py)

@@ -24,27 +24,67 @@ elseif(CMAKE_BUILD_TYPE STREQUAL "Release")
   set(test_optimization -O1)
 endif()
 
+# The sanitizer build compiles only the test programs its stage runs (scripts/test.sh:
+# `ctest -L unit -LE asan_slow`): not the regression tests, the asan_slow files or the viewer's
+# window tests, about 120 s of its compiler and linker CPU (docs/benchmarks.md, "CI time").
+# -DFORCECAP_SANITIZE_EVERY_TEST=ON builds them too, to run one under the sanitizers by hand.
+option(FORCECAP_SANITIZE_EVERY_TEST "sanitizer build: also the tests scripts/test.sh does not run there" OFF)
+set(stage_tests_only OFF)
+if(FORCECAP_SANITIZE AND NOT FORCECAP_SANITIZE_EVERY_TEST)
+  set(stage_tests_only ON)
+endif()
+
+# One precompiled header for every test program of the areas (GoogleTest, Eigen, nlohmann/json
+# and the standard headers most test files include): each test object otherwise parses them
+# again, a fifth to a third of its compile time at the tests' low optimisation (docs/benchmarks.md,
+# "CI time"). It is built once, by forcecap_test_pch, with the test programs' exact flags (a PCH
+# is valid only for the flags and the compiler it was made with; release and sanitizer builds each
+# make their own), and reused by every test object. A file that must define a macro before Eigen
+# is first included (pipeline_test.cc: EIGEN_RUNTIME_NO_MALLOC) skips it.
+set(test_pch_headers <algorithm> <cmath> <cstdio> <filesystem> <fstream> <map> <random> <sstream>
+  <string> <vector> <Eigen/Core> <Eigen/Geometry> <gtest/gtest.h> <nlohmann/json.hpp>)
+set(test_pch_skip recon/pipeline_test.cc)
+function(forcecap_test_flags exe)
+  target_compile_options(${exe} PRIVATE ${FORCECAP_WARNINGS} ${test_optimization})
+  target_link_libraries(${exe} PRIVATE forcecap_sim forcecap_hw GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${exe} PRIVATE
+    FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}"
+    FORCECAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+    FORCECAP_BINARY="$<TARGET_FILE:forcecap>")
+endfunction()
+set(test_pch_source ${CMAKE_CURRENT_BINARY_DIR}/test_pch.cc)
+if(NOT EXISTS ${test_pch_source})
+  file(WRITE ${test_pch_source} "// the object of the tests' precompiled header (tests/CMakeLists.txt)\n")
+endif()
+add_library(forcecap_test_pch OBJECT ${test_pch_source})
+forcecap_test_flags(forcecap_test_pch)
+target_precompile_headers(forcecap_test_pch PRIVATE ${test_pch_headers})
+
 # one executable per test file, mirroring the source tree: tests/recon/momenta/feet_test.cc -> recon_feet_test
 foreach(area recon sim hw app)
   file(GLOB_RECURSE tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cc")
   foreach(src ${tests})
     get_filename_component(stem ${src} NAME_WE)
     set(exe ${area}_${stem})
-    add_executable(${exe} ${src})
-    target_compile_options(${exe} PRIVATE ${FORCECAP_WARNINGS} ${test_optimization})
-    target_link_libraries(${exe} PRIVATE forcecap_sim forcecap_hw GTest::gtest GTest::gtest_main)
-    if(area STREQUAL "app")
-      target_link_libraries(${exe} PRIVATE forcecap_app)
-    endif()
-    target_compile_definitions(${exe} PRIVATE
-      FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}"
-      FORCECAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
-      FORCECAP_BINARY="$<TARGET_FILE:forcecap>")
     set(labels unit)
     if(stem MATCHES "regression")
       set(labels regression)
     elseif(stem IN_LIST asan_slow_files)
       set(labels unit_asan_slow)
+    endif()
+    if(stage_tests_only AND NOT labels STREQUAL "unit")
+      continue()
+    endif()
+    add_executable(${exe} ${src})
+    forcecap_test_flags(${exe})
+    file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
+    if(rel IN_LIST test_pch_skip)
+      set_source_files_properties(${src} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+    else()
+      target_precompile_headers(${exe} REUSE_FROM forcecap_test_pch)
+    endif()
+    if(area STREQUAL "app")
+      target_link_libraries(${exe} PRIVATE forcecap_app)
     endif()
     gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
   endforeach()
@@ -58,13 +98,18 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 # scripts/test.sh leaves them out (-LE asan_slow). The properties are set after the discovered
 # tests are read (a TEST_INCLUDE_FILES entry after every gtest_discover_tests one). ctest ignores
 # a name that no longer exists, so scripts.asan_slow_names checks that every one was found.
+# BvhClips.EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck (75 s under the sanitizers,
+# 126 real clips through the BVH reader and the retargeting) joined them in issue 16: the same
+# reader and retargeting run under the sanitizers in bvh_test and bvh_conventions_test on shorter
+# clips, and the BVH fuzzer feeds the reader arbitrary bytes.
 set(asan_slow_tests
   PipelineTest.MovedModelGivesTheSamePoses
   PipelineTest.StepAllocatesNothing
   PipelineTest.StepAllocatesNothingWithEveryHandSource
   Reference.EverySuiteScenarioBuilds
   ComHorizontalNet.TracksAnUnseenSwayInClosedLoop
-  Arms.WiimoteNetClosedLoopOnUnseenMotionAndBaseline)
+  Arms.WiimoteNetClosedLoopOnUnseenMotionAndBaseline
+  BvhClips.EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck)
 set(asan_slow_file ${CMAKE_CURRENT_BINARY_DIR}/asan_slow_labels.cmake)
 set(asan_slow_text "")
 foreach(name ${asan_slow_tests})
@@ -103,7 +148,7 @@ target_compile_options(viewer_scene_test PRIVATE ${FORCECAP_WARNINGS})
 target_link_libraries(viewer_scene_test PRIVATE forcecap_viewer_scene GTest::gtest GTest::gtest_main)
 gtest_discover_tests(viewer_scene_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 find_program(XVFB_RUN xvfb-run)
-if(XVFB_RUN)
+if(XVFB_RUN AND NOT stage_tests_only)
   add_executable(viewer_window_test viewer/viewer_window_test.cc)
   target_compile_options(viewer_window_test PRIVATE ${FORCECAP_WARNINGS})
   target_link_libraries(viewer_window_test PRIVATE opencv_core opencv_imgcodecs GTest::gtest GTest::gtest_main)
@@ -121,6 +166,6 @@ if(XVFB_RUN)
   target_compile_definitions(viewer_feed_test PRIVATE FORCECAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   set_target_properties(viewer_feed_test PROPERTIES CROSSCOMPILING_EMULATOR "${XVFB_RUN};-a")
   gtest_discover_tests(viewer_feed_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS viewer RUN_SERIAL TRUE)
-else()
+elseif(NOT XVFB_RUN)
   message(STATUS "xvfb-run not found: the viewer's window test is not registered")
 endif()

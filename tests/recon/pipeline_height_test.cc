@@ -9,7 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
-#include <memory>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -53,25 +53,34 @@ MotionSegment segment(const char* type, double duration, std::map<std::string, d
   return s;
 }
 
-struct Motions {
-  TrainedModels models;
-  std::map<std::string, Session> sessions;
-};
+// The shipped models, loaded once per test process, and each motion simulated the first time a
+// test scores it: ctest runs every test in a process of its own, so a test simulates only its own
+// motion (all four in each process were three quarters of the file's time, two minutes of the
+// sanitizer stage).
+const TrainedModels& models() {
+  static const TrainedModels m = load_trained_models(data_dir() / "models" / "trained");
+  return m;
+}
 
-const Motions& motions() {
-  static const std::unique_ptr<Motions> m = [] {
-    auto out = std::make_unique<Motions>();
-    out->models = load_trained_models(data_dir() / "models" / "trained");
-    out->sessions["hands_overhead"] =
-        simulate_motion("height_test_hands_overhead", segment("reach", 6.0, {{"rate", 0.2}}, {{"side", "both"}}), 41);
-    out->sessions["hands_down"] = simulate_motion("height_test_hands_down", segment("quiet_stand", 6.0, {}, {}), 42);
-    out->sessions["squat_arms_up"] = simulate_motion(
+Session simulate_named(const std::string& motion) {
+  if (motion == "hands_overhead")
+    return simulate_motion("height_test_hands_overhead", segment("reach", 6.0, {{"rate", 0.2}}, {{"side", "both"}}), 41);
+  if (motion == "hands_down")
+    return simulate_motion("height_test_hands_down", segment("quiet_stand", 6.0, {}, {}), 42);
+  if (motion == "squat_arms_up")
+    return simulate_motion(
         "height_test_squat_arms_up", segment("squat", 6.0, {{"depth", 0.25}, {"rate", 0.3}}, {{"arms", "up"}}), 43);
-    out->sessions["bow"] = simulate_motion(
+  if (motion == "bow")
+    return simulate_motion(
         "height_test_bow", segment("lean", 6.0, {{"amplitude", 25.0}, {"rate", 0.2}}, {{"direction", "forward"}}), 44);
-    return out;
-  }();
-  return *m;
+  throw std::invalid_argument("pipeline_height_test: no motion named '" + motion + "'");
+}
+
+const Session& motion_session(const std::string& motion) {
+  static std::map<std::string, Session> sessions;
+  auto it = sessions.find(motion);
+  if (it == sessions.end()) it = sessions.emplace(motion, simulate_named(motion)).first;
+  return it->second;
 }
 
 struct HeightScore {
@@ -84,10 +93,10 @@ struct HeightScore {
 // Scored as forcecap evaluate scores: every frame from the end of the calibration on, against the
 // nearest truth record.
 HeightScore score(const std::string& motion, const char* method) {
-  const Session& session = motions().sessions.at(motion);
+  const Session& session = motion_session(motion);
   ReconstructOptions options;
   options.pipeline = parse_method(method);
-  const ReconstructResult r = reconstruct_session(session, motions().models, options);
+  const ReconstructResult r = reconstruct_session(session, models(), options);
   const double standing = r.poses.front().com.z();
   HeightScore s;
   double sq = 0, standing_sq = 0, lo = 1e9, hi = -1e9;
