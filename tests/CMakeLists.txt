@@ -40,10 +40,14 @@ endif()
 # "CI time"). It is built once, by forcecap_test_pch, with the test programs' exact flags (a PCH
 # is valid only for the flags and the compiler it was made with; release and sanitizer builds each
 # make their own), and reused by every test object. A file that must define a macro before Eigen
-# is first included (pipeline_test.cc: EIGEN_RUNTIME_NO_MALLOC) skips it.
+# is first included (pipeline_test.cc: EIGEN_RUNTIME_NO_MALLOC) skips it, and so do the files on
+# which gcc 12 with the header reports its false -Warray-bounds in libstdc++'s inlined
+# std::string operator+ (a string literal appended to a temporary; without the header the same
+# code compiles clean): add a file here when gcc reports that warning from char_traits.h.
 set(test_pch_headers <algorithm> <cmath> <cstdio> <filesystem> <fstream> <map> <random> <sstream>
   <string> <vector> <Eigen/Core> <Eigen/Geometry> <gtest/gtest.h> <nlohmann/json.hpp>)
-set(test_pch_skip recon/pipeline_test.cc)
+set(test_pch_skip recon/pipeline_test.cc hw/xwiimote_board_test.cc app/camera_test.cc
+  app/skeleton_send_test.cc)
 function(forcecap_test_flags exe)
   target_compile_options(${exe} PRIVATE ${FORCECAP_WARNINGS} ${test_optimization})
   target_link_libraries(${exe} PRIVATE forcecap_sim forcecap_hw GTest::gtest GTest::gtest_main)
