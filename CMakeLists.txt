@@ -88,7 +88,7 @@ target_link_libraries(forcecap_app PUBLIC forcecap_sim forcecap_hw ${OSMESA_LIBR
 # the viewer (forcecap view): its scene builder, free of any window, and the GLFW window, linked
 # into the command and the tests that need them only
 find_package(glfw3 REQUIRED)
-add_library(forcecap_viewer_scene STATIC app/viewer/viewer_scene.cc)
+add_library(forcecap_viewer_scene STATIC app/viewer/viewer_scene.cc app/viewer/live_feed.cc)
 target_compile_options(forcecap_viewer_scene PRIVATE ${FORCECAP_WARNINGS})
 target_link_libraries(forcecap_viewer_scene PUBLIC forcecap_app)
 add_library(forcecap_viewer OBJECT app/viewer/viewer.cc app/viewer/view_cmd.cc)

@@ -70,8 +70,11 @@ void print_usage() {
       "  --skeleton PORT   a body tracker's skeleton as JSON lines on udp 127.0.0.1:PORT\n"
       "  --queue N         items per queue (default 4096)\n"
       "  --quiet           no status line\n"
-      "  --view            show the poses in a window as they come (docs/viewer.md)\n"
+      "  --view            show the session in a window as it comes: the poses, each board's\n"
+      "                    loads, COP and reaction, the flags, the plots (docs/viewer.md)\n"
       "  --screenshot FILE --frames N   with --view: draw N frames, save the window, stop\n"
+      "  --no-markers, --no-plots, --xray   with --view: start without the markers or the\n"
+      "                    plots, or with the body see-through (keys M, P, X)\n"
       "  -h, --help        this text\n",
       method_help());
 }
@@ -225,15 +228,19 @@ int run_live_command(const std::vector<std::string>& args) {
            {{"--quiet"}, "", [&](const std::string&) { return a.quiet = true, std::string(); }},
            {{"--view"}, "", [&](const std::string&) { return a.view = true, std::string(); }},
            {{"--screenshot"}, "a file", store_to(&a.view_options.screenshot)},
-           {{"--frames"}, "a count", [&](const std::string& v) { return parse_number("--frames", v, &a.view_options.frames); }}},
+           {{"--frames"}, "a count", [&](const std::string& v) { return parse_number("--frames", v, &a.view_options.frames); }},
+           {{"--no-markers"}, "", [&](const std::string&) { return a.view_options.markers = false, std::string(); }},
+           {{"--no-plots"}, "", [&](const std::string&) { return a.view_options.plots = false, std::string(); }},
+           {{"--xray"}, "", [&](const std::string&) { return a.view_options.xray = true, std::string(); }}},
           print_usage, &a.inputs)) {
     return *code;
   }
   if (a.udp < 0 || a.udp > 65535) return usage_error("live", "--udp: not a port: " + std::to_string(a.udp));
   if (!(a.speed > 0)) return usage_error("live", "--speed must be positive");
   if (a.queue < 1) return usage_error("live", "--queue must be at least 1");
-  if (!a.view && (!a.view_options.screenshot.empty() || a.view_options.frames != 0)) {
-    return usage_error("live", "--screenshot and --frames go with --view");
+  if (!a.view && (!a.view_options.screenshot.empty() || a.view_options.frames != 0 || !a.view_options.markers ||
+                  !a.view_options.plots || a.view_options.xray)) {
+    return usage_error("live", "--screenshot, --frames, --no-markers, --no-plots and --xray go with --view");
   }
   if (!a.view_options.screenshot.empty() && a.view_options.frames < 1) {
     return usage_error("live", "--screenshot needs --frames N (N >= 1)");
@@ -282,8 +289,10 @@ int run_live_command(const std::vector<std::string>& args) {
     std::signal(SIGTERM, on_signal);
     if (!a.view) return report(a, run_live(std::move(sources), trained, o, *clock));
     if (!live_view_runner()) throw std::runtime_error("--view: this build of forcecap has no viewer");
-    return live_view_runner()(o.meta, &g_stop, a.view_options, [&](std::function<void(const PoseRecord&)> on_pose) {
-      o.on_pose = std::move(on_pose);
+    return live_view_runner()(o.meta, &g_stop, a.view_options, [&](const LiveViewHooks& hooks) {
+      o.on_pose = hooks.on_pose;
+      o.on_board = hooks.on_board;
+      o.on_calibration = hooks.on_calibration;
       return report(a, run_live(std::move(sources), trained, o, *clock));
     });
   } catch (const SessionError& e) {

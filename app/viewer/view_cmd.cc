@@ -2,7 +2,6 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -10,6 +9,7 @@
 #include "app/cli.h"
 #include "app/commands.h"
 #include "app/live_view.h"
+#include "app/viewer/live_feed.h"
 #include "app/viewer/viewer.h"
 #include "recon/contract/session.h"
 
@@ -87,25 +87,25 @@ int run_view(const std::vector<std::string>& args) {
   return 0;
 }
 
-// forcecap live --view: the live run on a thread, its poses handed to the window's feed under a
-// lock; closing the window stops the session (the recording is finished normally)
+// forcecap live --view: the live run on a thread, its poses, board samples and calibration handed
+// to the window through a LiveViewFeed; closing the window stops the session (the recording is
+// finished normally)
 int run_live_view(const SessionMeta& meta, std::atomic<bool>* stop, const LiveViewOptions& view,
-                  const std::function<int(std::function<void(const PoseRecord&)>)>& run) {
-  std::mutex mutex;
-  std::vector<PoseRecord> pending;
-  std::atomic<bool> done{false};
+                  const std::function<int(const LiveViewHooks&)>& run) {
+  LiveViewFeed feed;
   std::exception_ptr error;
   int code = 1;
   std::thread live([&] {
     try {
-      code = run([&](const PoseRecord& p) {
-        const std::lock_guard<std::mutex> lock(mutex);
-        pending.push_back(p);
-      });
+      LiveViewHooks hooks;
+      hooks.on_pose = [&](const PoseRecord& p) { feed.add_pose(p); };
+      hooks.on_board = [&](const BoardSample& b) { feed.add_board(b); };
+      hooks.on_calibration = [&](const Calibration& c) { feed.set_calibration(c); };
+      code = run(hooks);
     } catch (...) {
       error = std::current_exception();
     }
-    done.store(true);
+    feed.finish();
   });
   ViewerData data;
   data.meta = meta;
@@ -113,15 +113,13 @@ int run_live_view(const SessionMeta& meta, std::atomic<bool>* stop, const LiveVi
   s.title = "forcecap live";
   s.screenshot = view.screenshot;
   s.frames = view.frames;
-  const ViewerFeed feed = [&](ViewerData& d) {
-    const std::lock_guard<std::mutex> lock(mutex);
-    for (PoseRecord& p : pending) d.poses.push_back(std::move(p));
-    pending.clear();
-    return !done.load();
-  };
+  s.scene.show_markers = view.markers;
+  s.plots = view.plots;
+  s.xray = view.xray;
   std::exception_ptr viewer_error;
+  ViewerStats st;
   try {
-    run_viewer(std::move(data), s, feed);
+    st = run_viewer(std::move(data), s, [&](ViewerData& d) { return feed.drain(d); });
   } catch (...) {
     viewer_error = std::current_exception();
   }
@@ -129,6 +127,10 @@ int run_live_view(const SessionMeta& meta, std::atomic<bool>* stop, const LiveVi
   live.join();
   if (error) std::rethrow_exception(error);
   if (viewer_error) std::rethrow_exception(viewer_error);
+  std::printf("live view: %d window frames, pose frame %zu -> %zu (t %.3f -> %.3f s); markers %d (COP %d, "
+              "reaction arrows %d)%s%s\n",
+              st.window_frames, st.first_index, st.last_index, st.first_t, st.last_t, st.marker_geoms,
+              st.cop_geoms, st.reaction_geoms, s.screenshot.empty() ? "" : "; screenshot ", s.screenshot.c_str());
   return code;
 }
 

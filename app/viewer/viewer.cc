@@ -401,7 +401,8 @@ ViewerStats run_viewer(ViewerData data, const ViewerSettings& settings, const Vi
     const double dt = v.s.screenshot.empty() ? now - wall : kScreenshotStepS;
     wall = now;
     if (v.data.frame_count() == 0) {
-      glfwWaitEventsTimeout(0.02);  // a live feed that has sent nothing yet
+      if (!v.feed_open) throw std::runtime_error("view: the live session ended without a pose");
+      glfwWaitEventsTimeout(0.02);  // a live feed that has sent nothing yet (before the calibration)
       continue;
     }
     if (!v.paused && !first) {
@@ -413,6 +414,11 @@ ViewerStats run_viewer(ViewerData data, const ViewerSettings& settings, const Vi
     mjrRect viewport = {0, 0, 0, 0};
     glfwGetFramebufferSize(v.window, &viewport.width, &viewport.height);
     stats.marker_geoms = update_scene(v, f);
+    stats.cop_geoms = stats.reaction_geoms = 0;
+    for (int i = 0; i < std::min(stats.marker_geoms, static_cast<int>(f.markers.size())); ++i) {
+      stats.cop_geoms += f.markers[i].kind == ViewerMarker::Kind::kCop;
+      stats.reaction_geoms += f.markers[i].kind == ViewerMarker::Kind::kReaction;
+    }
     stats.ghost_geoms = f.truth ? count_group(v, kTruthGroup) : 0;
     stats.body_geoms = f.pose ? count_group(v, kPoseGroup) : 0;
     mjr_setBuffer(mjFB_WINDOW, &v.con);

@@ -10,6 +10,7 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <type_traits>
 
 #include <nlohmann/json.hpp>
 
@@ -194,16 +195,21 @@ void recorder_loop(std::vector<std::unique_ptr<SourceSlot>>& slots, const LiveOp
   }
 }
 
-// the Framer fed by drain(), keeping the span of the samples' times for the status line
+// the Framer fed by drain(), keeping the span of the samples' times for the status line and
+// handing the board samples to LiveOptions::on_board
 struct FramerFeed {
-  explicit FramerFeed(Framer& f) : framer(f) {}
+  FramerFeed(Framer& f, const std::function<void(const BoardSample&)>& board) : framer(f), on_board(board) {}
   template <class S>
   void push(int i, const S& s) {
     if (std::isfinite(s.t)) first = std::min(first, s.t), latest = std::max(latest, s.t);
+    if constexpr (std::is_same_v<S, BoardSample>) {
+      if (on_board) on_board(s);
+    }
     framer.push(i, s);
   }
   void set_idle(int i, bool idle) { framer.set_idle(i, idle); }
   Framer& framer;
+  const std::function<void(const BoardSample&)>& on_board;
   double first = std::numeric_limits<double>::infinity();
   double latest = -std::numeric_limits<double>::infinity();
 };
@@ -219,7 +225,7 @@ class Consumer {
   Consumer(std::vector<std::unique_ptr<SourceSlot>>& slots, const TrainedModels& models,
            const LiveOptions& o, const LiveClock& clock, LiveResult* result)
       : slots_(slots), models_(models), o_(o), clock_(clock), result_(result),
-        framer_(o.reconstruct.pipeline.rate_hz, static_cast<int>(slots.size())), feed_(framer_) {
+        framer_(o.reconstruct.pipeline.rate_hz, static_cast<int>(slots.size())), feed_(framer_, o.on_board) {
     if (o.udp_port > 0) udp_.emplace(o.udp_port);
   }
 
@@ -324,6 +330,7 @@ void Consumer::try_calibrate(bool all_ended) {
                  in.pipeline, models_.height_prior, models_.com_ridge);
   pipeline_ = std::make_unique<Pipeline>(*model_);
   result_->calibrated = true;
+  if (o_.on_calibration) o_.on_calibration(result_->calibration);
   if (udp_) udp_->send(pose_header_json(in.pipeline.rate_hz, qpos_names(model_->humanoid())));
 }
 

@@ -52,6 +52,12 @@ struct LiveOptions {
   const std::atomic<bool>* stop = nullptr;
   // Called on the consumer thread after each pose (the UDP stream is sent before it).
   std::function<void(const PoseRecord&)> on_pose;
+  // Called on the consumer thread with each board sample as it takes it from the pipeline's
+  // queues (before the calibration too), and once with the calibration when it is found: what
+  // the live view (forcecap live --view) draws the loads, COPs and reactions from. Like on_pose,
+  // each must return at once: the pipeline waits for it.
+  std::function<void(const BoardSample&)> on_board;
+  std::function<void(const Calibration&)> on_calibration;
   // Keep every pose in LiveResult::poses.
   bool keep_poses = true;
 };
