@@ -148,6 +148,62 @@ TEST_F(ViewerWindow, LiveViewShowsThePosesAsTheyComeAndClosingItEndsTheSession) 
   EXPECT_TRUE(fs::exists(rec / "boards.csv")) << log;
 }
 
+// pixels of the reaction arrows' and COP markers' green (kReactionColour, kCopColour, lit): green
+// well over red and blue, which nothing else in the 3D view is (grey floor, blue sky, orange body,
+// black outlines, white boards); the text overlay's corner is left out
+int arrow_pixels(const cv::Mat& bgr) {
+  int n = 0;
+  for (int y = 0; y < bgr.rows; ++y) {
+    for (int x = 0; x < bgr.cols; ++x) {
+      if (x < 360 && y < 260) continue;
+      const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
+      n += p[1] > 80 && p[1] > 1.5 * p[2] && p[1] > 1.3 * p[0];
+    }
+  }
+  return n;
+}
+
+// forcecap live --view draws the board data as forcecap view does: each board's COP and reaction
+// arrow (in the scene's geoms and in the pixels), none with the markers off (--no-markers)
+TEST_F(ViewerWindow, LiveViewDrawsEachBoardsCopAndReaction) {
+  struct LiveShot {
+    std::string log;
+    cv::Mat image;
+    int cop = -1, arrows = -1;
+  };
+  auto live = [&](const std::string& name, const std::string& options) {
+    const fs::path shot = kDir / (name + ".png");
+    fs::remove(shot);
+    LiveShot r;
+    const int code = run(std::string(XVFB_RUN) + " -a -s \"-screen 0 1024x768x24\" " + FORCECAP_BINARY +
+                             " live --replay " + (kDir / "recorded").string() +
+                             " --fast --quiet --view --no-plots --screenshot " + shot.string() + " --frames 3 " + options,
+                         kDir / (name + ".log"));
+    r.log = read(kDir / (name + ".log"));
+    EXPECT_EQ(code, 0) << r.log;
+    std::smatch m;
+    if (std::regex_search(r.log, m, std::regex(R"(markers \d+ \(COP (\d+), reaction arrows (\d+)\))"))) {
+      r.cop = std::stoi(m[1]);
+      r.arrows = std::stoi(m[2]);
+    }
+    r.image = cv::imread(shot.string(), cv::IMREAD_COLOR);
+    return r;
+  };
+  const LiveShot on = live("live_markers", "--xray");
+  const LiveShot off = live("live_no_markers", "--xray --no-markers");
+  ASSERT_FALSE(on.image.empty()) << on.log;
+  ASSERT_FALSE(off.image.empty()) << off.log;
+  // both feet on their boards at the end of the squat
+  EXPECT_EQ(on.cop, 2) << on.log;
+  EXPECT_EQ(on.arrows, 2) << on.log;
+  EXPECT_EQ(off.cop, 0) << off.log;
+  EXPECT_EQ(off.arrows, 0) << off.log;
+  const int with = arrow_pixels(on.image), without = arrow_pixels(off.image);
+  std::printf("arrow-green pixels: %d with the markers, %d without\n", with, without);
+  EXPECT_GT(with, 300);
+  EXPECT_EQ(without, 0);
+}
+
 TEST_F(ViewerWindow, RefusesAMissingSessionClearly) {
   const ViewRun r = view(kDir / "absent", "absent", "--frames 1");
   EXPECT_NE(r.code, 0);
