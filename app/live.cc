@@ -75,6 +75,7 @@ void print_usage() {
       "  --screenshot FILE --frames N   with --view: draw N frames, save the window, stop\n"
       "  --no-markers, --no-plots, --xray   with --view: start without the markers or the\n"
       "                    plots, or with the body see-through (keys M, P, X)\n"
+      "  --size WxH        with --view: the window's size in pixels (default 1280x800)\n"
       "  -h, --help        this text\n",
       method_help());
 }
@@ -199,6 +200,17 @@ int report(const LiveArgs& a, const LiveResult& r) {
   return 0;
 }
 
+// --size WxH of the live view's window, as forcecap view's
+std::string parse_window_size(const std::string& v, LiveViewOptions* view) {
+  const auto x = v.find('x');
+  if (x == std::string::npos) return "--size must look like 1280x800";
+  std::string why = parse_number("--size", v.substr(0, x), &view->width);
+  if (why.empty()) why = parse_number("--size", v.substr(x + 1), &view->height);
+  if (why.empty() && !(view->width >= 64 && view->height >= 64 && view->width <= 8192 && view->height <= 8192))
+    why = "--size: each side must be 64 to 8192 pixels";
+  return why;
+}
+
 int run_live_command(const std::vector<std::string>& args) {
   LiveArgs a;
   if (const auto code = parse_cli(
@@ -231,7 +243,8 @@ int run_live_command(const std::vector<std::string>& args) {
            {{"--frames"}, "a count", [&](const std::string& v) { return parse_number("--frames", v, &a.view_options.frames); }},
            {{"--no-markers"}, "", [&](const std::string&) { return a.view_options.markers = false, std::string(); }},
            {{"--no-plots"}, "", [&](const std::string&) { return a.view_options.plots = false, std::string(); }},
-           {{"--xray"}, "", [&](const std::string&) { return a.view_options.xray = true, std::string(); }}},
+           {{"--xray"}, "", [&](const std::string&) { return a.view_options.xray = true, std::string(); }},
+           {{"--size"}, "WxH", [&](const std::string& v) { return parse_window_size(v, &a.view_options); }}},
           print_usage, &a.inputs)) {
     return *code;
   }
@@ -239,8 +252,9 @@ int run_live_command(const std::vector<std::string>& args) {
   if (!(a.speed > 0)) return usage_error("live", "--speed must be positive");
   if (a.queue < 1) return usage_error("live", "--queue must be at least 1");
   if (!a.view && (!a.view_options.screenshot.empty() || a.view_options.frames != 0 || !a.view_options.markers ||
-                  !a.view_options.plots || a.view_options.xray)) {
-    return usage_error("live", "--screenshot, --frames, --no-markers, --no-plots and --xray go with --view");
+                  !a.view_options.plots || a.view_options.xray || a.view_options.width != LiveViewOptions{}.width ||
+                  a.view_options.height != LiveViewOptions{}.height)) {
+    return usage_error("live", "--screenshot, --frames, --size, --no-markers, --no-plots and --xray go with --view");
   }
   if (!a.view_options.screenshot.empty() && a.view_options.frames < 1) {
     return usage_error("live", "--screenshot needs --frames N (N >= 1)");

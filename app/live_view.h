@@ -30,10 +30,11 @@ struct LiveViewHooks {
 // `screenshot` with `frames` > 0: draw that many window frames, save the window as PNG, close it
 // (the check under Xvfb, as forcecap view --screenshot). `markers` false hides the COM, COP and
 // reaction markers (key M), `plots` false the plots (key P); `xray` starts with the body
-// see-through (key X).
+// see-through (key X). The window is width x height px.
 struct LiveViewOptions {
   std::string screenshot;
   int frames = 0;
+  int width = 1280, height = 800;
   bool markers = true;
   bool plots = true;
   bool xray = false;

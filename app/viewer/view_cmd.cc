@@ -116,6 +116,8 @@ int run_live_view(const SessionMeta& meta, std::atomic<bool>* stop, const LiveVi
   s.scene.show_markers = view.markers;
   s.plots = view.plots;
   s.xray = view.xray;
+  s.width = view.width;
+  s.height = view.height;
   std::exception_ptr viewer_error;
   ViewerStats st;
   try {

@@ -330,9 +330,11 @@ int count_group(const Window& v, int group) {
 
 void draw_overlays(Window& v, const ViewerFrame& f, const mjrRect& viewport) {
   char status[300];
-  std::snprintf(status, sizeof status, "t = %.2f s  (%.2f .. %.2f)\nframe %zu / %zu\n%s  x%g\n%s%s", v.t,
+  // four lines, beside the left column's four blank ones ("live" on the third: a line more would
+  // put the bodies and the flags beside the wrong labels)
+  std::snprintf(status, sizeof status, "t = %.2f s  (%.2f .. %.2f)\nframe %zu / %zu\n%s  x%g%s\n%s", v.t,
                 v.first_t(), v.last_t(), f.index, v.data.frame_count() - 1, v.paused ? "paused" : "playing",
-                v.s.speed, v.s.follow ? "follow COM" : "free camera", v.feed_open ? "\nlive" : "");
+                v.s.speed, v.feed_open ? "  live" : "", v.s.follow ? "follow COM" : "free camera");
   const char* bodies = f.pose && f.truth ? "recon (orange), truth (ghost)"
                        : f.pose          ? "recon (orange); no truth"
                                          : "truth (ghost); no poses";
