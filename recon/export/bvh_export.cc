@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -106,19 +107,42 @@ void write_hierarchy(std::ostringstream& s, const std::vector<BvhBody>& joints, 
   s << pad << "}\n";
 }
 
-// R = Rx(a) Rz(b) Ry(c): the angles (rad) with b in [-pi/2, pi/2]
-Eigen::Vector3d xzy_angles(const Eigen::Matrix3d& r) {
+// R = Rx(a) Rz(b) Ry(c): the angles (rad) with b in [-pi/2, pi/2]. At b = +-pi/2 only a - c
+// (b > 0) or a + c is defined: a is then taken as `a_hint` and c follows from R.
+Eigen::Vector3d xzy_angles(const Eigen::Matrix3d& r, double a_hint) {
   const double b = std::asin(std::clamp(-r(0, 1), -1.0, 1.0));
-  return Eigen::Vector3d(std::atan2(r(2, 1), r(1, 1)), b, std::atan2(r(0, 2), r(0, 0)));
+  // cos b below 1e-9: atan2 of the first column would be of rounding noise
+  const double a = std::hypot(r(2, 1), r(1, 1)) < 1e-9 ? a_hint : std::atan2(r(2, 1), r(1, 1));
+  // Rz(b) Ry(c) = Rx(a)^T R: its bottom row is (-sin c, 0, cos c)
+  const Eigen::Matrix3d m = Eigen::AngleAxisd(-a, Eigen::Vector3d::UnitX()).toRotationMatrix() * r;
+  return Eigen::Vector3d(a, b, std::atan2(-m(2, 0), m(2, 2)));
 }
 
-// the angle (deg) nearest to `previous` among angle + k 360: keeps the root's Euler angles
-// continuous, so that an importer that interpolates them does not spin the body
+// the angle (deg) nearest to `previous` among angle + k 360
 double unwrap(double angle, double previous) {
   return angle - 360.0 * std::round((angle - previous) / 360.0);
 }
 
 }  // namespace
+
+Eigen::Vector3d continuous_xzy_deg(const Eigen::Vector3d& angles, const Eigen::Vector3d* previous) {
+  if (!previous) return angles;
+  // the two triples of one rotation, Rx(a) Rz(b) Ry(c) = Rx(a + 180) Rz(180 - b) Ry(c + 180),
+  // each wrapped to the previous frame's; the nearer one (sum of squared steps) is kept
+  const Eigen::Vector3d other(angles[0] + 180.0, 180.0 - angles[1], angles[2] + 180.0);
+  Eigen::Vector3d best;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& candidate : {angles, other}) {
+    Eigen::Vector3d c;
+    for (int k = 0; k < 3; ++k) c[k] = unwrap(candidate[k], (*previous)[k]);
+    const double d = (c - *previous).squaredNorm();
+    if (d < best_d) {
+      best_d = d;
+      best = c;
+    }
+  }
+  return best;
+}
 
 Eigen::Matrix3d yup_from_world() {
   Eigen::Matrix3d c;
@@ -138,23 +162,27 @@ std::string format_bvh(const ExportData& data) {
   std::snprintf(buf, sizeof buf, "Frame Time: %.8f\n", data.frame_time);
   s << buf;
   const Eigen::Matrix3d c = yup_from_world();
-  Eigen::Vector3d previous = Eigen::Vector3d::Zero();
+  // each joint's channel triple of the previous frame: the next is chosen nearest to it
+  std::vector<Eigen::Vector3d> previous(joints.size());
   for (std::size_t f = 0; f < data.frames.size(); ++f) {
     const Eigen::VectorXd& q = data.frames[f].pose.qpos;
     const Eigen::Vector3d root = yup(q.head<3>());
     const Eigen::Quaterniond quat(q[3], q[4], q[5], q[6]);
-    Eigen::Vector3d euler = kRadToDeg * xzy_angles(c * quat.normalized().toRotationMatrix() * c.transpose());
-    for (int k = 0; k < 3; ++k) {
-      if (f > 0) euler[k] = unwrap(euler[k], previous[k]);
-    }
-    previous = euler;
-    s << num(root.x()) << " " << num(root.y()) << " " << num(root.z()) << " " << num(euler[0]) << " "
-      << num(euler[1]) << " " << num(euler[2]);
-    for (std::size_t j = 1; j < joints.size(); ++j) {
-      const std::array<int, 3>& h = joints[j].hinge;
-      auto angle = [&](int axis) { return h[static_cast<std::size_t>(axis)] < 0 ? 0.0 : kRadToDeg * q[h[static_cast<std::size_t>(axis)]]; };
-      // world x -> BVH X, world y -> BVH -Z, world z -> BVH Y
-      s << " " << num(angle(0)) << " " << num(-angle(1)) << " " << num(angle(2));
+    const double a_hint = f > 0 ? previous[0][0] / kRadToDeg : 0.0;
+    const Eigen::Vector3d root_angles =
+        kRadToDeg * xzy_angles(c * quat.normalized().toRotationMatrix() * c.transpose(), a_hint);
+    s << num(root.x()) << " " << num(root.y()) << " " << num(root.z());
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      Eigen::Vector3d angles = root_angles;
+      if (j > 0) {
+        const std::array<int, 3>& h = joints[j].hinge;
+        auto angle = [&](int axis) { return h[static_cast<std::size_t>(axis)] < 0 ? 0.0 : kRadToDeg * q[h[static_cast<std::size_t>(axis)]]; };
+        // world x -> BVH X, world y -> BVH -Z, world z -> BVH Y
+        angles = Eigen::Vector3d(angle(0), -angle(1), angle(2));
+      }
+      angles = continuous_xzy_deg(angles, f > 0 ? &previous[j] : nullptr);
+      previous[j] = angles;
+      s << " " << num(angles[0]) << " " << num(angles[1]) << " " << num(angles[2]);
     }
     s << "\n";
   }

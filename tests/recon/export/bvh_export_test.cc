@@ -89,19 +89,33 @@ TEST(BvhExport, RandomPosesReadBackByTheProjectsParser) {
       worst_global = std::max(worst_global, angle_deg(c * world * c.transpose(), fk[j].linear()));
       const Eigen::Vector3d xpos(state.d->xpos[3 * b], state.d->xpos[3 * b + 1], state.d->xpos[3 * b + 2]);
       worst_pos_mm = std::max(worst_pos_mm, 1000 * (c.transpose() * fk[j].translation() - xpos).norm());
-      // each hinge's angle straight from its channel: X = x hinge, Z = -(y hinge), Y = z hinge
+      // each hinge's angle straight from its channel: X = x hinge, Z = -(y hinge), Y = z hinge,
+      // up to the writer's choice among the triples of one rotation (continuous_xzy_deg: these
+      // random poses jump from frame to frame): the hinges' triple or (X + 180, 180 - Z, Y + 180),
+      // each modulo 360
+      if (bj.parent < 0) continue;
+      Eigen::Vector3d hinges = Eigen::Vector3d::Zero(), channels = Eigen::Vector3d::Zero();
       for (int k = 0; k < m->body_jntnum[b]; ++k) {
         const int jnt = m->body_jntadr[b] + k;
         if (m->jnt_type[jnt] != mjJNT_HINGE) continue;
         const int axis = m->jnt_axis[3 * jnt] > 0.5 ? 0 : m->jnt_axis[3 * jnt + 1] > 0.5 ? 1 : 2;
+        hinges[axis] = (axis == 1 ? -1 : 1) * kDeg * q[m->jnt_qposadr[jnt]];
+      }
+      for (int axis = 0; axis < 3; ++axis) {
         const BvhChannel want = axis == 0 ? BvhChannel::kXrotation : axis == 1 ? BvhChannel::kZrotation : BvhChannel::kYrotation;
         int col = -1;
         for (std::size_t ch = 0; ch < bj.channels.size(); ++ch)
           if (bj.channels[ch] == want) col = bj.first_channel + static_cast<int>(ch);
         ASSERT_GE(col, 0);
-        const double sign = axis == 1 ? -1 : 1;
-        worst_hinge = std::max(worst_hinge, std::abs(sign * clip.frames(f, col) - kDeg * q[m->jnt_qposadr[jnt]]));
+        channels[axis] = clip.frames(f, col);
       }
+      auto off = [](const Eigen::Vector3d& x, const Eigen::Vector3d& y) {
+        double worst = 0;
+        for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(std::remainder(x[k] - y[k], 360.0)));
+        return worst;
+      };
+      const Eigen::Vector3d other(hinges[0] + 180, 180 - hinges[1], hinges[2] + 180);
+      worst_hinge = std::max(worst_hinge, std::min(off(channels, hinges), off(channels, other)));
     }
   }
   EXPECT_LT(worst_local, 0.01) << "joint rotations, deg";
@@ -220,6 +234,111 @@ TEST(BvhExport, RetargetingTheFileRecoversTheMotion) {
   EXPECT_LT(worst_mm, 5.0);
   ASSERT_FALSE(info.segments.empty());
   EXPECT_LT(info.segments.front().worst_deg, 2.0);
+}
+
+}  // namespace
+}  // namespace forcecap
+
+namespace forcecap {
+namespace {
+
+// the two Euler triples continuous_xzy_deg chooses between are one rotation, computed a second way
+TEST(BvhExport, TheTwoXzyTriplesAreOneRotation) {
+  std::mt19937_64 rng(16);
+  std::uniform_real_distribution<double> u(-400, 400);
+  auto xzy = [](const Eigen::Vector3d& deg) {
+    const Eigen::Vector3d r = deg / kDeg;
+    return (Eigen::AngleAxisd(r[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(r[1], Eigen::Vector3d::UnitZ()) *
+            Eigen::AngleAxisd(r[2], Eigen::Vector3d::UnitY())).toRotationMatrix();
+  };
+  double worst = 0;
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d angles(u(rng), u(rng), u(rng)), previous(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d chosen = continuous_xzy_deg(angles, &previous);
+    worst = std::max(worst, angle_deg(xzy(angles), xzy(chosen)));
+    // and it is the nearest of the candidates: never farther than the given triple wrapped
+    Eigen::Vector3d wrapped;
+    for (int k = 0; k < 3; ++k) wrapped[k] = previous[k] + std::remainder(angles[k] - previous[k], 360.0);
+    EXPECT_LE((chosen - previous).squaredNorm(), (wrapped - previous).squaredNorm() + 1e-9);
+    for (int k = 0; k < 3; ++k) EXPECT_LE(std::abs(chosen[k] - previous[k]), 180.0 + 1e-9);
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_EQ(continuous_xzy_deg(Eigen::Vector3d(10, 95, -170), nullptr), Eigen::Vector3d(10, 95, -170));
+}
+
+// A bend of the root forward through +90 and back through -90 degrees (the Euler angles' middle
+// one, BVH Z: exactly 90 at two frames), while it turns past 180 and 360 about the vertical and
+// a hinge, stored wrapped to (-180, 180] the way an atan2 gives it, turns past 180: every channel
+// steps as little as the rotation does, and the project's reader gets the rotations back.
+TEST(BvhExport, ChannelsStayContinuousThroughABendPast90AndATurnPast180) {
+  ExportData data = random_motion(Subject{}, 481, 6);
+  const Eigen::Matrix3d c = yup_from_world();
+  const long hinge = 7;  // the first hinge of the humanoid
+  for (std::size_t f = 0; f < data.frames.size(); ++f) {
+    const double i = static_cast<double>(f);
+    // pitch 0 -> 120 -> -120 -> 0 in 1 degree steps
+    const double pitch = f <= 120 ? i : f <= 360 ? 240 - i : i - 480;
+    const double roll = 20 + 10 * std::sin(i / 40), yaw = 100 + 0.625 * i;
+    const Eigen::Matrix3d bvh = (Eigen::AngleAxisd(roll / kDeg, Eigen::Vector3d::UnitX()) *
+                                 Eigen::AngleAxisd(pitch / kDeg, Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(yaw / kDeg, Eigen::Vector3d::UnitY())).toRotationMatrix();
+    const Eigen::Quaterniond q(c.transpose() * bvh * c);
+    Eigen::VectorXd& qpos = data.frames[f].pose.qpos;
+    qpos.head<3>() = Eigen::Vector3d(0, 0, 1);
+    qpos.segment<4>(3) << q.w(), q.x(), q.y(), q.z();
+    qpos.tail(qpos.size() - 7).setZero();
+    qpos[hinge] = std::remainder(150 + 0.25 * i, 360.0) / kDeg;  // 150 .. 270 degrees, wrapped
+  }
+  const BvhClip clip = parse_bvh(format_bvh(data), "bend.bvh");
+  const BodyModel body(data.humanoid);
+  BodyData state(body), before(body);
+  const mjModel* m = body.model();
+  double worst_rotation_step = 0, worst_channel_step = 0, worst_local = 0;
+  for (int f = 0; f < clip.num_frames(); ++f) {
+    set_state(body, state, data.frames[static_cast<std::size_t>(f)].pose.qpos);
+    if (f > 0) set_state(body, before, data.frames[static_cast<std::size_t>(f - 1)].pose.qpos);
+    for (std::size_t j = 0; j < clip.joints.size(); ++j) {
+      const BvhJoint& bj = clip.joints[j];
+      if (bj.end_site) continue;
+      const int b = mj_name2id(m, mjOBJ_BODY, bj.name.c_str());
+      auto local = [&](const mjData* d) {
+        return bj.parent < 0 ? xmat(d, b) : Eigen::Matrix3d(xmat(d, m->body_parentid[b]).transpose() * xmat(d, b));
+      };
+      worst_local = std::max(worst_local, angle_deg(c * local(state.d) * c.transpose(),
+                                                    clip.local_rotation(f, static_cast<int>(j)).toRotationMatrix()));
+      if (f == 0) continue;
+      worst_rotation_step = std::max(worst_rotation_step, angle_deg(local(before.d), local(state.d)));
+      for (std::size_t ch = 0; ch < bj.channels.size(); ++ch) {
+        if (bj.channels[ch] == BvhChannel::kXposition || bj.channels[ch] == BvhChannel::kYposition ||
+            bj.channels[ch] == BvhChannel::kZposition) {
+          continue;
+        }
+        const int col = bj.first_channel + static_cast<int>(ch);
+        worst_channel_step = std::max(worst_channel_step, std::abs(clip.frames(f, col) - clip.frames(f - 1, col)));
+      }
+    }
+  }
+  std::printf("largest step: rotation %.2f deg, channel %.2f deg; rotations read back within %.2e deg\n",
+              worst_rotation_step, worst_channel_step, worst_local);
+  EXPECT_LT(worst_rotation_step, 3.0);  // the motion is smooth: a few degrees a frame at most
+  // the other branch at the bend would step 140 degrees, a wrap 360
+  EXPECT_LT(worst_channel_step, 30.0);
+  EXPECT_LT(worst_local, 0.01);
+  // the hinge's channel went on past 180 to 270 instead of wrapping to -90
+  int jnt = -1;
+  for (int k = 0; k < m->njnt; ++k)
+    if (m->jnt_qposadr[k] == hinge) jnt = k;
+  ASSERT_GE(jnt, 0);
+  const int axis = m->jnt_axis[3 * jnt] > 0.5 ? 0 : m->jnt_axis[3 * jnt + 1] > 0.5 ? 1 : 2;
+  const int j = clip.find_joint(mj_id2name(m, mjOBJ_BODY, m->jnt_bodyid[jnt]));
+  ASSERT_GE(j, 0);
+  const BvhJoint& bj = clip.joints[static_cast<std::size_t>(j)];
+  const BvhChannel want = axis == 0 ? BvhChannel::kXrotation : axis == 1 ? BvhChannel::kZrotation : BvhChannel::kYrotation;
+  int col = -1;
+  for (std::size_t ch = 0; ch < bj.channels.size(); ++ch)
+    if (bj.channels[ch] == want) col = bj.first_channel + static_cast<int>(ch);
+  ASSERT_GE(col, 0);
+  EXPECT_NEAR(clip.frames(clip.num_frames() - 1, col), (axis == 1 ? -1 : 1) * 270.0, 1e-4);
 }
 
 }  // namespace
