@@ -29,9 +29,11 @@ void print_usage() {
       "  --bvh FILE   the motion on the humanoid's skeleton, metres, Y up (Blender: File > Import >\n"
       "               Motion Capture (.bvh), scale 1)\n"
       "  --csv FILE   COM, linear and angular momenta, each foot's vertical force and COP per pose\n"
-      "  --mot FILE   OpenSim ground reaction forces per foot (ExternalLoads), Y up\n"
+      "               (needs the boards)\n"
+      "  --mot FILE   OpenSim ground reaction forces per foot (ExternalLoads), Y up (needs the boards)\n"
       "  --trc FILE   OpenSim virtual markers, mm, Y up\n"
-      "  --c3d FILE   markers, COM and the boards as type-2 force plates, mm, Z up\n"
+      "  --c3d FILE   markers, COM and the boards as type-2 force plates, mm, Z up (without plates\n"
+      "               when the boards are absent or give no calibration)\n"
       "  -h, --help   this text\n");
 }
 
@@ -87,6 +89,10 @@ int run_export(const std::vector<std::string>& args) {
       replace_file(wanted[i].path, texts[i]);
       std::printf("%s: %zu frames at %.6g Hz -> %s\n", session_dir.c_str(), data.frames.size(),
                   1.0 / data.frame_time, wanted[i].path.c_str());
+      if (std::string(wanted[i].option) == "--c3d" && !data.boards_missing.empty()) {
+        std::fprintf(stderr, "forcecap export: %s: markers and COM only, no force plates: %s/boards.csv: %s\n",
+                     wanted[i].path.c_str(), session_dir.c_str(), data.boards_missing.c_str());
+      }
     }
     return 0;
   } catch (const FileError& e) {

@@ -48,7 +48,8 @@ C3dFile make_c3d(const ExportData& data) {
   for (const std::string& m : export_marker_names()) c.point_labels.push_back(m);
   c.point_labels.push_back("COM");
   std::vector<int> boards;
-  for (int b = 0; b < kNumBoards; ++b)
+  // no force plates when the boards were not read: the markers alone (FORCE_PLATFORM:USED = 0)
+  for (int b = 0; b < kNumBoards && data.boards_missing.empty(); ++b)
     if (data.board_present[static_cast<std::size_t>(b)]) boards.push_back(b);
   const char* names[6] = {"FX", "FY", "FZ", "MX", "MY", "MZ"};
   const char* units[6] = {"N", "N", "N", "Nmm", "Nmm", "Nmm"};

@@ -16,7 +16,9 @@
 
 namespace forcecap {
 
-// Throws ExportError for unevenly spaced poses (require_even_clock).
+// When the session's boards were not read (ExportData::boards_missing) the file has the points
+// and no force plate or analog channel (FORCE_PLATFORM:USED = 0). Throws ExportError for unevenly
+// spaced poses (require_even_clock).
 C3dFile make_c3d(const ExportData& data);
 
 }  // namespace forcecap

@@ -141,7 +141,7 @@ ExportData gather_export(const Session& session, const std::string& session_dir)
   try {
     data.calibration = calibrate_session(session, ReconstructOptions{});
   } catch (const std::exception& e) {
-    throw ExportError(session_dir + "/boards.csv", 0, std::string("the boards give no calibration: ") + e.what());
+    data.boards_missing = std::string("the boards give no calibration: ") + e.what();
   }
 
   const BodyModel body(data.humanoid);
@@ -159,8 +159,15 @@ ExportData gather_export(const Session& session, const std::string& session_dir)
       f.markers[static_cast<std::size_t>(m)] = site_position(body, state, sites[static_cast<std::size_t>(m)]);
     }
   }
-  read_boards(session, &data);
+  if (data.boards_missing.empty()) read_boards(session, &data);
   return data;
+}
+
+void require_boards(const ExportData& data, const std::string& format) {
+  if (data.boards_missing.empty()) return;
+  throw ExportError(data.session + "/boards.csv", 0,
+                    format + " needs the boards' forces, and " + data.boards_missing +
+                        " (BVH and TRC need only the poses)");
 }
 
 void require_even_clock(const ExportData& data, const std::string& format) {

@@ -59,13 +59,22 @@ struct ExportData {
   double frame_time = 0;
   // every spacing within 1 % of frame_time (BVH, TRC and C3D need an even clock)
   bool evenly_spaced = false;
+  // empty when the boards were read (calibration and ExportFrame::boards); otherwise why not (no
+  // board samples, or no calibration from them; the file is the session's boards.csv). BVH and TRC need only the
+  // poses; the CSV and the .mot refuse (require_boards); the C3D has no force plates then.
+  std::string boards_missing;
 };
 
 // Gathers a read session. Throws ExportError naming the session's file for: no poses ("run
 // forcecap reconstruct first"), qpos columns that are not the humanoid's of the session's subject
-// (poses.csv, naming the count), a non-finite qpos value (poses.csv and the row's line), fewer
-// than 2 poses, and a calibration the boards do not give (ReconstructError's reason).
+// (poses.csv, naming the count), a non-finite qpos value (poses.csv and the row's line) and fewer
+// than 2 poses. Boards that are absent or give no calibration are not an error here: they leave
+// boards_missing set (ReconstructError's reason) and every frame's boards zero.
 ExportData gather_export(const Session& session, const std::string& session_dir);
+
+// Throws ExportError (boards.csv, with boards_missing's reason) when the boards were not read;
+// `format` names the format that needs them.
+void require_boards(const ExportData& data, const std::string& format);
 
 // Throws ExportError (poses.csv) unless the poses are evenly spaced; `format` names the format.
 void require_even_clock(const ExportData& data, const std::string& format);

@@ -34,6 +34,7 @@ std::string motion_csv_header() {
 }
 
 std::string format_motion_csv(const ExportData& data) {
+  require_boards(data, "the motion CSV");
   std::ostringstream s;
   s << motion_csv_header() << "\n";
   const Eigen::Vector3d none = Eigen::Vector3d::Constant(std::nan(""));
@@ -53,6 +54,7 @@ std::string format_motion_csv(const ExportData& data) {
 }
 
 std::string format_mot(const ExportData& data, const std::string& name) {
+  require_boards(data, "the OpenSim .mot");
   const char* sides[] = {"", "1_"};  // right foot, then left (OpenSim's example GRF files)
   std::vector<std::string> columns = {"time"};
   for (const char* p : sides)

@@ -14,6 +14,7 @@ namespace forcecap {
 //   lfoot_fz, lfoot_cop_x lfoot_cop_y lfoot_cop_z, rfoot_fz, rfoot_cop_x ..., then lcontact,
 //   rcontact, flags. A foot's values are its board's (the left board's for the left foot): the
 //   vertical force in N and the COP in m; the COP is "nan" where the board carries under 1 N.
+// Throws ExportError when the session's boards were not read (require_boards).
 std::string format_motion_csv(const ExportData& data);
 // The header row of format_motion_csv.
 std::string motion_csv_header();
@@ -25,7 +26,7 @@ std::string motion_csv_header();
 // body in N, point in m, torque in N m. A vertical-only board measures no shear: vx = vz = 0, and
 // with the force at its own COP the torque about the point is zero except for the free moment about
 // the vertical, which the board cannot measure either: written 0 (docs/export.md). `name` is the
-// first header line (the file name).
+// first header line (the file name). Throws ExportError when the boards were not read.
 std::string format_mot(const ExportData& data, const std::string& name);
 
 // OpenSim .trc of the virtual markers (export_marker_names()), in mm: `PathFileType 4 (X/Y/Z)

@@ -1,6 +1,7 @@
 // forcecap export as a person runs it: every format from a session directory, and the bad input
 // (no poses, a poses.csv of the wrong width, a missing output directory, no format) refused with
-// a clear message and nothing written.
+// a clear message and nothing written; a session whose boards are absent or give no calibration
+// still gives the formats of the poses alone (BVH, TRC, C3D without force plates).
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -118,6 +119,68 @@ TEST(ExportCommand, MissingOutputDirectoryIsAUsageError) {
   EXPECT_FALSE(fs::exists(dir / "m.csv"));  // nothing written when one output cannot be
   EXPECT_EQ(run_export({(dir / "s").string()}, &err), 2);
   EXPECT_NE(err.find("nothing to write"), std::string::npos) << err;
+}
+
+// the formats of a session without usable boards against the same session's with them
+void expect_pose_formats_without_boards(const Session& session, const std::string& name, const std::string& reason) {
+  const fs::path dir = fresh_dir(name);
+  write_session(dir / "full", testing::exported_session().session);
+  write_session(dir / "s", session);
+  fs::create_directories(dir / "a");
+  fs::create_directories(dir / "b");
+  std::string err;
+  ASSERT_EQ(run_export({(dir / "full").string(), "--bvh", (dir / "a" / "m.bvh").string(), "--trc",
+                        (dir / "a" / "m.trc").string(), "--c3d", (dir / "a" / "m.c3d").string()},
+                       &err),
+            0)
+      << err;
+  ASSERT_EQ(run_export({(dir / "s").string(), "--bvh", (dir / "b" / "m.bvh").string(), "--trc",
+                        (dir / "b" / "m.trc").string(), "--c3d", (dir / "b" / "m.c3d").string()},
+                       &err),
+            0)
+      << err;
+  // the C3D says it has no plates and why
+  EXPECT_NE(err.find("m.c3d: markers and COM only, no force plates: " + (dir / "s" / "boards.csv").string()),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find(reason), std::string::npos) << err;
+  // the poses' formats do not depend on the boards: byte for byte the full session's
+  EXPECT_EQ(read_all(dir / "b" / "m.bvh"), read_all(dir / "a" / "m.bvh"));
+  EXPECT_EQ(read_all(dir / "b" / "m.trc"), read_all(dir / "a" / "m.trc"));
+  const C3dFile full = read_c3d(read_all(dir / "a" / "m.c3d"), "a/m.c3d");
+  const C3dFile bare = read_c3d(read_all(dir / "b" / "m.c3d"), "b/m.c3d");
+  EXPECT_EQ(full.plates.size(), 2u);
+  EXPECT_TRUE(bare.plates.empty());
+  EXPECT_TRUE(bare.analog_labels.empty());
+  EXPECT_EQ(bare.point_labels, full.point_labels);
+  ASSERT_EQ(bare.num_frames(), full.num_frames());
+  for (int f = 0; f < full.num_frames(); ++f)
+    for (std::size_t p = 0; p < full.point_labels.size(); ++p)
+      ASSERT_EQ(bare.points[static_cast<std::size_t>(f)][p], full.points[static_cast<std::size_t>(f)][p]);
+  // the formats of the forces refuse, naming boards.csv and the reason, and write nothing
+  for (const char* option : {"--csv", "--mot"}) {
+    const fs::path out = dir / "b" / (std::string("m.") + (option + 2));
+    EXPECT_EQ(run_export({(dir / "s").string(), option, out.string(), "--bvh", (dir / "b" / "n.bvh").string()}, &err), 1);
+    EXPECT_NE(err.find((dir / "s" / "boards.csv").string() + ":0: the " +
+                       (std::string(option) == "--csv" ? "motion CSV" : "OpenSim .mot") + " needs the boards' forces"),
+              std::string::npos)
+        << err;
+    EXPECT_NE(err.find(reason), std::string::npos) << err;
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_FALSE(fs::exists(dir / "b" / "n.bvh"));
+  }
+}
+
+TEST(ExportCommand, NoBoardsStillGivesThePosesFormats) {
+  Session s = testing::exported_session().session;
+  s.boards.clear();  // no boards.csv
+  expect_pose_formats_without_boards(s, "export_cmd_no_boards", "no balance-board samples (boards.csv is empty or missing)");
+}
+
+TEST(ExportCommand, BoardsWithoutACalibrationStillGiveThePosesFormats) {
+  Session s = testing::exported_session().session;
+  for (BoardSample& b : s.boards) b.load.fill(0);  // nobody stood on them
+  expect_pose_formats_without_boards(s, "export_cmd_zero_boards", "no board carried more than 50 N");
 }
 
 }  // namespace
