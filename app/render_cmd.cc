@@ -34,7 +34,7 @@ void print_usage() {
       "  --end T          video: last time, s (default the last frame)\n"
       "  --fps F          video: frames per second (default 25)\n"
       "  --codec FOURCC   video: the only codec to try (default by extension: .mp4 avc1 (H.264),\n"
-      "                   else mp4v; .webm VP80; .avi MJPG)\n"
+      "                   else mp4v, which no browser plays; .webm VP80; .avi MJPG)\n"
       "  --size WxH       size of one panel in pixels (default 400x520)\n"
       "  --no-shadows     render without shadows (about twice as fast)\n"
       "  -o, --out FILE   output file (required)\n"
@@ -74,15 +74,15 @@ int render_still(const Session& session, const std::string& out, long frame, dou
   return 0;
 }
 
-int render_video(const Session& session, const std::string& out, const ClipOptions& clip,
-                 const std::string& codec, int width, int height, bool shadows) {
+int render_video(const Session& session, const std::string& out, const ClipOptions& clip, int width,
+                 int height, bool shadows) {
   PoseComparisonScene scene(session.meta.subject, session.meta.qpos_names, session.meta.boards);
   OffscreenRenderer renderer(width, height);
   renderer.set_shadows(shadows);
   if (clip_times(session.truth, session.poses, clip).empty()) {
     return usage_error("render", "no frames between --start and --end");
   }
-  if (!codec.empty()) VideoFile probe(out, clip.fps, cv::Size(width, height), codec);  // refuses early
+  if (!clip.fourcc.empty()) VideoFile probe(out, clip.fps, cv::Size(width, height), clip.fourcc);  // refuses early
   int last_decile = -1;
   const auto started = std::chrono::steady_clock::now();
   const VideoResult r = write_comparison_video(
@@ -99,6 +99,11 @@ int render_video(const Session& session, const std::string& out, const ClipOptio
               !session.truth.empty() && !session.poses.empty()
                   ? "truth | reconstructed | overlay"
                   : (session.truth.empty() ? "reconstructed only (no truth)" : "truth only (no poses)"));
+  if (!browser_video_format(r.fourcc)) {
+    std::fprintf(stderr, "render: note: %s is %s, which video players play but no web browser does; "
+                         "for a browser write .webm (VP8) or .mp4 with --codec avc1 (H.264)\n",
+                 out.c_str(), r.fourcc.c_str());
+  }
   return 0;
 }
 
@@ -143,17 +148,22 @@ int run_render(const std::vector<std::string>& args) {
     return usage_error("render", out + ": unknown output type (use .png, .mp4, .webm or .avi)");
   }
   if (codec.size() > 0 && codec.size() != 4) return usage_error("render", "--codec takes a four-character code");
+  if (!still && !std::isnan(time)) {
+    char why[256];
+    std::snprintf(why, sizeof why,
+                  "--time T picks a still's moment (-o FILE.png); a video's span is --start and --end: "
+                  "--start %g for a video from %g s", time, time);
+    return usage_error("render", why);
+  }
 
   const Session session = read_session(session_dir);
   if (session.truth.empty() && session.poses.empty()) {
     return usage_error("render", session_dir + " has neither truth.csv nor poses.csv frames: nothing to "
                                                "show (run forcecap reconstruct first)");
   }
-  if (!still && !std::isnan(time)) {
-    return usage_error("render", "--time picks a still's moment; a video takes --start and --end");
-  }
   if (still) return render_still(session, out, frame, time, width, height, shadows);
-  return render_video(session, out, clip, codec, width, height, shadows);
+  clip.fourcc = codec;
+  return render_video(session, out, clip, width, height, shadows);
 }
 
 }  // namespace

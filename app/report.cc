@@ -198,16 +198,19 @@ const ScenarioEvaluation* worst_scenario(const std::vector<ScenarioEvaluation>& 
   return worst;
 }
 
-// A short clip of the worst scenario around its worst scored frame, as an inline MP4. Renders
-// with its own small renderer (the stills' one has the stills' size).
+// A short clip of the worst scenario around its worst scored frame, inline in a codec browsers
+// play (the first of options.clip_codecs this OpenCV writes). Renders with its own small renderer
+// (the stills' one has the stills' size).
 std::string clip_section(const std::vector<ScenarioEvaluation>& evaluations, const ReportOptions& options,
                          const fs::path& dir, ReportResult& result) {
   const ScenarioEvaluation* e = worst_scenario(evaluations);
   if (!e || !(options.clip_seconds > 0)) return "";
   std::ostringstream html;
   html << "<section id=\"clip\">\n<h2>Clip of the worst scenario</h2>\n";
-  const fs::path file = dir / "worst_clip.tmp.mp4";
+  fs::path file;
   try {
+    const BrowserVideoFormat format = first_browser_video_format(dir, options.clip_codecs);
+    file = dir / ("worst_clip.tmp" + format.extension);
     const Humanoid humanoid = make_humanoid(e->subject);
     const std::vector<std::string> names = e->qpos_names.empty() ? qpos_names(humanoid) : e->qpos_names;
     const FrameSeries series = frame_series(BodyModel(humanoid), e->truth, e->poses, options.max_dt_s);
@@ -222,6 +225,7 @@ std::string clip_section(const std::vector<ScenarioEvaluation>& evaluations, con
     clip.start_s = std::max(e->poses.front().t,
                             std::min(centre - 0.5 * options.clip_seconds, e->poses.back().t - options.clip_seconds));
     clip.end_s = clip.start_s + options.clip_seconds;
+    clip.fourcc = format.fourcc;
     PoseComparisonScene scene(e->subject, names, e->boards);
     OffscreenRenderer renderer(options.clip_width, options.clip_height);
     renderer.set_shadows(false);
@@ -237,13 +241,13 @@ std::string clip_section(const std::vector<ScenarioEvaluation>& evaluations, con
                   e->name.c_str(), e->method.c_str(), clip.start_s, clip.start_s + (v.frames - 1) / clip.fps,
                   v.frames, clip.fps, v.fourcc.c_str(), e->metrics.mpjpe_cm);
     html << "<figure><video controls loop muted autoplay playsinline width=\"" << v.size.width << "\" height=\""
-         << v.size.height << "\" src=\"data:video/mp4;base64," << base64_encode(bytes)
+         << v.size.height << "\" src=\"data:" << format.mime << ";base64," << base64_encode(bytes)
          << "\"></video><figcaption>" << xml_escape(caption)
          << ": truth (grey), reconstructed (orange), overlay</figcaption></figure>\n";
     result.clip_frames = v.frames;
   } catch (const std::exception& ex) {
     std::error_code ec;
-    fs::remove(file, ec);
+    if (!file.empty()) fs::remove(file, ec);
     result.warnings.push_back(e->name + ": clip not rendered: " + ex.what());
     html << "<p class=\"note\">Clip not rendered: " << xml_escape(ex.what()) << "</p>\n";
   }

@@ -22,13 +22,16 @@ struct ReportOptions {
   int still_width = 300;     // px, one panel of a still
   int still_height = 390;
   double min_still_gap_s = 0.5;  // the worst frames shown lie at least this far apart
-  // A clip of the scenario with the largest MPJPE, centred on its worst scored frame, as an inline
-  // H.264 MP4 (<video>), without shadows; 0 s renders none. Small on purpose: about 3 s of CPU
-  // (OSMesa) and some 100 kB in the page.
+  // A clip of the scenario with the largest MPJPE, centred on its worst scored frame, inline
+  // (<video>), without shadows; 0 s renders none. Small on purpose: about 3 s of CPU (OSMesa) and
+  // some 100 kB in the page. Its codec: the first of clip_codecs that browsers play
+  // (browser_video_format in app/video.h: never mp4v) and this OpenCV writes; none: no clip and a
+  // warning.
   double clip_seconds = 3;
   double clip_fps = 10;
   int clip_width = 200;      // px, one panel of the clip
   int clip_height = 260;
+  std::vector<std::string> clip_codecs = {"avc1", "VP80", "VP90"};
   double max_dt_s = 0.005;       // pose and truth frames further apart are not paired
   // qpos columns plotted true vs reconstructed (the paper's Fig. 6); absent ones are skipped.
   std::vector<std::string> joints = {"q_lhip_y",  "q_rhip_y",      "q_lknee",      "q_rknee",

@@ -16,6 +16,45 @@ std::vector<std::string> video_codecs(const std::filesystem::path& path) {
   return {};
 }
 
+const std::vector<BrowserVideoFormat>& browser_video_formats() {
+  static const std::vector<BrowserVideoFormat> formats = {
+      {"avc1", ".mp4", "video/mp4"}, {"VP80", ".webm", "video/webm"}, {"VP90", ".webm", "video/webm"}};
+  return formats;
+}
+
+const BrowserVideoFormat* browser_video_format(const std::string& fourcc) {
+  for (const BrowserVideoFormat& f : browser_video_formats())
+    if (f.fourcc == fourcc) return &f;
+  return nullptr;
+}
+
+BrowserVideoFormat first_browser_video_format(const std::filesystem::path& dir, const std::vector<std::string>& fourccs) {
+  std::string tried, refused;
+  for (const std::string& c : fourccs) {
+    const BrowserVideoFormat* f = browser_video_format(c);
+    if (!f) {
+      refused += (refused.empty() ? "" : ", ") + c;
+      continue;
+    }
+    const std::filesystem::path probe = dir / ("codec_probe.tmp" + f->extension);
+    bool opens = false;
+    try {
+      VideoFile file(probe, 10, cv::Size(64, 48), f->fourcc);
+      file.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar(128, 128, 128)));
+      file.close();
+      opens = true;
+    } catch (const std::runtime_error&) {
+    }
+    std::error_code ec;
+    std::filesystem::remove(probe, ec);
+    if (opens) return *f;
+    tried += (tried.empty() ? "" : ", ") + c;
+  }
+  throw std::runtime_error("no video codec a browser plays: OpenCV's writer opened none of " +
+                           (tried.empty() ? std::string("(none tried)") : tried) +
+                           (refused.empty() ? "" : "; not played by browsers: " + refused));
+}
+
 VideoFile::VideoFile(const std::filesystem::path& path, double fps, cv::Size size, const std::string& fourcc)
     : path_(path), size_(size) {
   if (!(fps > 0 && fps <= 240)) {
@@ -94,7 +133,7 @@ VideoResult write_comparison_video(const std::filesystem::path& path, PoseCompar
     if (!file) {
       // H.264 and its 4:2:0 chroma want even sides: pad by a row or column of the image's edge
       result.size = cv::Size(image.cols + image.cols % 2, image.rows + image.rows % 2);
-      file = std::make_unique<VideoFile>(path, options.fps, result.size);
+      file = std::make_unique<VideoFile>(path, options.fps, result.size, options.fourcc);
       result.fourcc = file->fourcc();
     }
     cv::Mat frame = image;

@@ -21,6 +21,23 @@ namespace forcecap::app {
 // ("MJPG", OpenCV's own writer, no FFmpeg needed). Any other extension has none.
 std::vector<std::string> video_codecs(const std::filesystem::path& path);
 
+// A codec that current browsers play in <video> (Chrome, Firefox, Safari, Edge), its container's
+// extension and MIME type.
+struct BrowserVideoFormat {
+  std::string fourcc;
+  std::string extension;  // with the dot
+  std::string mime;
+};
+// Every one forcecap writes, in the order it prefers them: H.264 ("avc1") in MP4, VP8 ("VP80")
+// and VP9 ("VP90") in WebM. MPEG-4 part 2 ("mp4v") is not one: no browser plays it.
+const std::vector<BrowserVideoFormat>& browser_video_formats();
+// The browser_video_formats() entry of a fourcc; nullptr for any other (mp4v, MJPG, ...).
+const BrowserVideoFormat* browser_video_format(const std::string& fourcc);
+// The first of `fourccs` that is a browser format and that OpenCV's writer opens here (probed by
+// writing a small file in `dir`, removed again). Throws std::runtime_error naming the codecs
+// tried, and which are not browser formats, when none is left.
+BrowserVideoFormat first_browser_video_format(const std::filesystem::path& dir, const std::vector<std::string>& fourccs);
+
 // An open video file of a fixed frame size.
 class VideoFile {
  public:
@@ -48,6 +65,7 @@ struct ClipOptions {
   double start_s = -1e300;  // clipped to the session's first frame
   double end_s = 1e300;     // clipped to its last
   double fps = 25;          // output frames per second of session time
+  std::string fourcc;       // the only codec to try; empty: video_codecs(path) in order
 };
 
 // Output times t0, t0 + 1/fps, ... up to the end of the span of the given records (poses when

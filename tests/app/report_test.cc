@@ -9,12 +9,14 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "app/evaluation.h"
 #include "app/plot_svg.h"
 #include "app/render.h"
 #include "sim/metrics.h"
 #include "sim/scene.h"
+#include "tests/app/video_container.h"
 
 namespace forcecap::app {
 namespace {
@@ -32,6 +34,36 @@ std::string slurp(const fs::path& path) {
   std::stringstream s;
   s << f.rdbuf();
   return s.str();
+}
+
+// the bytes of the page's inline clip (data:MIME;base64,...) and its MIME type
+std::string inline_clip(const std::string& html, std::string* mime) {
+  const std::size_t at = html.find("src=\"data:video/");
+  if (at == std::string::npos) return "";
+  const std::size_t semi = html.find(';', at), start = html.find(',', at) + 1, end = html.find('"', start);
+  *mime = html.substr(at + 10, semi - at - 10);
+  std::string out;
+  int bits = 0, value = 0;
+  for (std::size_t i = start; i < end && html[i] != '='; ++i) {
+    const char c = html[i];
+    const int v = c >= 'A' && c <= 'Z' ? c - 'A' : c >= 'a' && c <= 'z' ? c - 'a' + 26 : c >= '0' && c <= '9' ? c - '0' + 52 : c == '+' ? 62 : 63;
+    value = (value << 6) | v;
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      out += static_cast<char>((value >> bits) & 0xff);
+    }
+  }
+  return out;
+}
+
+// frames OpenCV decodes from a clip's bytes (written to `file` for the reader)
+int decoded_frames(const std::string& bytes, const fs::path& file) {
+  std::ofstream(file, std::ios::binary) << bytes;
+  cv::VideoCapture in(file.string());
+  int n = 0;
+  for (cv::Mat m; in.read(m);) ++n;
+  return n;
 }
 
 fs::path scratch(const std::string& name) {
@@ -421,10 +453,46 @@ TEST_F(SyntheticMotion, ReportHasEveryPlotAndTheStills) {
   EXPECT_EQ(count(html, "<video "), 1u);
   EXPECT_EQ(count(html, "src=\"data:video/mp4;base64,"), 1u);
   EXPECT_NE(html.find("11 frames at 10 fps"), std::string::npos);
+  // a codec browsers play, by the clip's own container: H.264 in MP4 here (never mp4v)
+  std::string mime;
+  const std::string clip = inline_clip(html, &mime);
+  EXPECT_EQ(mime, "video/mp4");
+  EXPECT_EQ(testing::container_codec(clip), "avc1");
+  EXPECT_EQ(decoded_frames(clip, dir / "clip.mp4"), 11);
   EXPECT_NE(html.find("Methods compared"), std::string::npos);
   EXPECT_NE(html.find("metrics only"), std::string::npos);
   EXPECT_NE(html.find("<table class=\"metrics\">"), std::string::npos);
   EXPECT_EQ(html.find("src=\"http"), std::string::npos) << "self-contained";
+}
+
+// where H.264 is not wanted (or not there) the clip is VP8 in WebM, and a codec no browser plays
+// is never used: no clip and a warning instead
+TEST_F(SyntheticMotion, ReportClipIsAlwaysABrowserCodec) {
+  make(300, 0.3);
+  ReportOptions options;
+  options.stills = 0;
+  options.clip_seconds = 0.5;  // 6 frames at 10 fps
+  options.clip_codecs = {"mp4v", "VP80"};
+  const fs::path dir = scratch("report_webm");
+  const ReportResult r = write_report(dir, {evaluation_}, options);
+  EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+  const std::string html = slurp(dir / "index.html");
+  std::string mime;
+  const std::string clip = inline_clip(html, &mime);
+  EXPECT_EQ(mime, "video/webm");
+  EXPECT_EQ(testing::container_codec(clip), "V_VP8");
+  EXPECT_EQ(decoded_frames(clip, dir / "clip.webm"), 6);
+  EXPECT_NE(html.find("codec VP80"), std::string::npos);
+
+  options.clip_codecs = {"mp4v"};
+  const fs::path none = scratch("report_mp4v");
+  const ReportResult n = write_report(none, {evaluation_}, options);
+  ASSERT_EQ(n.warnings.size(), 1u);
+  EXPECT_NE(n.warnings[0].find("not played by browsers: mp4v"), std::string::npos) << n.warnings[0];
+  EXPECT_EQ(n.clip_frames, 0);
+  EXPECT_EQ(slurp(none / "index.html").find("<video "), std::string::npos);
+  for (const auto& entry : fs::directory_iterator(none))  // no probe or clip file left behind
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
 }
 
 TEST_F(SyntheticMotion, RendererDrawsBothBodies) {

@@ -4,7 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "app/commands.h"
+#include "tests/app/video_container.h"
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -116,6 +122,83 @@ TEST(Video, ASessionWithoutTruthIsTheReconstructionAlone) {
   EXPECT_EQ(v.frames, 11);
   EXPECT_EQ(v.size, cv::Size(80, 104));
   EXPECT_EQ(v.fourcc, "MJPG");
+}
+
+std::string read_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// the fourcc OpenCV reads back (empty for WebM, whose Matroska entry has none)
+std::string capture_fourcc(const fs::path& p) {
+  cv::VideoCapture in(p.string());
+  const int f = static_cast<int>(in.get(cv::CAP_PROP_FOURCC));
+  std::string s;
+  for (int k = 0; k < 4; ++k)
+    if (const char c = static_cast<char>((f >> (8 * k)) & 0xff)) s += c;
+  return s;
+}
+
+// every browser format is written here as what it says, read back two ways: the container's own
+// codec entry and OpenCV's reader; mp4v and MJPG are not browser formats
+TEST(Video, BrowserFormatsAreWrittenAsTheirCodec) {
+  fs::create_directories(kDir);
+  EXPECT_EQ(browser_video_format("mp4v"), nullptr);
+  EXPECT_EQ(browser_video_format("MJPG"), nullptr);
+  const std::pair<const char*, const char*> want[] = {{"avc1", "avc1"}, {"VP80", "V_VP8"}, {"VP90", "V_VP9"}};
+  ASSERT_EQ(browser_video_formats().size(), 3u);
+  for (const auto& [fourcc, in_container] : want) {
+    const BrowserVideoFormat* f = browser_video_format(fourcc);
+    ASSERT_NE(f, nullptr) << fourcc;
+    EXPECT_EQ(first_browser_video_format(kDir, {"mp4v", fourcc}).fourcc, fourcc);
+    const fs::path path = kDir / (std::string("browser_") + fourcc + f->extension);
+    {
+      VideoFile file(path, 10, cv::Size(96, 64), f->fourcc);
+      for (int i = 0; i < 5; ++i) file.write(cv::Mat(64, 96, CV_8UC3, cv::Scalar(40 * i, 90, 160)));
+    }
+    const std::string bytes = read_bytes(path);
+    EXPECT_EQ(testing::container_codec(bytes), in_container) << path;
+    EXPECT_EQ(f->mime, f->extension == ".mp4" ? "video/mp4" : "video/webm");
+    if (f->extension == ".mp4") {
+      EXPECT_EQ(capture_fourcc(path), "avc1");
+    }
+    cv::VideoCapture in(path.string());
+    int frames = 0;
+    for (cv::Mat m; in.read(m);) ++frames;
+    EXPECT_EQ(frames, 5) << path;
+  }
+  // the probe leaves no file behind
+  for (const auto& entry : fs::directory_iterator(kDir))
+    EXPECT_EQ(entry.path().filename().string().find("codec_probe"), std::string::npos) << entry.path();
+  try {
+    first_browser_video_format(kDir, {"mp4v", "MJPG"});
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("not played by browsers: mp4v, MJPG"), std::string::npos) << e.what();
+  }
+  // an mp4v file is what its name says too (the check above would see it)
+  {
+    VideoFile file(kDir / "mpeg4.mp4", 10, cv::Size(96, 64), "mp4v");
+    file.write(cv::Mat(64, 96, CV_8UC3, cv::Scalar(1, 2, 3)));
+  }
+  EXPECT_EQ(testing::container_codec(read_bytes(kDir / "mpeg4.mp4")), "mp4v");
+}
+
+// render --time on a video is refused before the session is read, saying what to give instead
+TEST(Video, RenderTimeForAVideoSaysToUseStart) {
+  for (const app::Command& c : app::commands()) {
+    if (std::string(c.name) != "render") continue;
+    ::testing::internal::CaptureStderr();
+    const int code = c.run({"/nonexistent-session", "-o", (kDir / "t.mp4").string(), "--time", "1.5"});
+    const std::string err = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(code, 2);
+    EXPECT_NE(err.find("--start 1.5 for a video from 1.5 s"), std::string::npos) << err;
+    EXPECT_FALSE(fs::exists(kDir / "t.mp4"));
+    return;
+  }
+  FAIL() << "no render command";
 }
 
 }  // namespace
