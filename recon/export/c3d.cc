@@ -65,13 +65,19 @@ std::vector<C3dParameter> standard_parameters(const C3dFile& c, int data_start, 
       P::of_strings("POINT", "LABELS", c.point_labels, true),
       P::of_strings("POINT", "UNITS", {c.point_units}, false),
       P::of_ints("ANALOG", "USED", {channels}),
-      P::of_strings("ANALOG", "LABELS", c.analog_labels, true),
-      P::of_floats("ANALOG", "SCALE", std::vector<float>(static_cast<std::size_t>(channels), 1.0f), {channels}),
-      P::of_ints("ANALOG", "OFFSET", std::vector<int>(static_cast<std::size_t>(channels), 0), {channels}),
       P::of_floats("ANALOG", "GEN_SCALE", {1.0f}),
       P::of_floats("ANALOG", "RATE", {static_cast<float>(c.point_rate * c.analog_per_frame)}),
-      P::of_strings("ANALOG", "UNITS", c.analog_units, true),
-      P::of_ints("FORCE_PLATFORM", "USED", {plates})};
+      P::of_ints("FORCE_PLATFORM", "USED", {plates}),
+      P::of_ints("FORCE_PLATFORM", "ZERO", {0, 0}, {2})};
+  // the per-channel and per-plate arrays only when there are channels and plates: no parameter
+  // with a dimension of 0 (markers alone: ANALOG:USED = FORCE_PLATFORM:USED = 0)
+  if (channels > 0) {
+    ps.push_back(P::of_strings("ANALOG", "LABELS", c.analog_labels, true));
+    ps.push_back(P::of_floats("ANALOG", "SCALE", std::vector<float>(static_cast<std::size_t>(channels), 1.0f), {channels}));
+    ps.push_back(P::of_ints("ANALOG", "OFFSET", std::vector<int>(static_cast<std::size_t>(channels), 0), {channels}));
+    ps.push_back(P::of_strings("ANALOG", "UNITS", c.analog_units, true));
+  }
+  if (plates == 0) return ps;
   std::vector<int> type, channel;
   std::vector<float> corners, origin;
   for (const C3dForcePlate& p : c.plates) {
@@ -82,7 +88,6 @@ std::vector<C3dParameter> standard_parameters(const C3dFile& c, int data_start, 
     channel.insert(channel.end(), p.channel.begin(), p.channel.end());
   }
   ps.push_back(P::of_ints("FORCE_PLATFORM", "TYPE", type, {plates}));
-  ps.push_back(P::of_ints("FORCE_PLATFORM", "ZERO", {0, 0}, {2}));
   ps.push_back(P::of_floats("FORCE_PLATFORM", "CORNERS", corners, {3, 4, plates}));
   ps.push_back(P::of_floats("FORCE_PLATFORM", "ORIGIN", origin, {3, plates}));
   ps.push_back(P::of_ints("FORCE_PLATFORM", "CHANNEL", channel, {6, plates}));

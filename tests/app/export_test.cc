@@ -152,6 +152,14 @@ void expect_pose_formats_without_boards(const Session& session, const std::strin
   EXPECT_EQ(full.plates.size(), 2u);
   EXPECT_TRUE(bare.plates.empty());
   EXPECT_TRUE(bare.analog_labels.empty());
+  // USED 0 and no per-plate or per-channel array: no parameter has a dimension of 0
+  ASSERT_NE(bare.find("FORCE_PLATFORM", "USED"), nullptr);
+  EXPECT_EQ(bare.find("FORCE_PLATFORM", "USED")->ints(), std::vector<int>{0});
+  EXPECT_EQ(bare.find("FORCE_PLATFORM", "CORNERS"), nullptr);
+  EXPECT_EQ(bare.find("ANALOG", "LABELS"), nullptr);
+  ASSERT_NE(full.find("FORCE_PLATFORM", "CORNERS"), nullptr);
+  for (const C3dParameter& p : bare.parameters)
+    for (const int d : p.dims) EXPECT_GT(d, 0) << p.group << ":" << p.name;
   EXPECT_EQ(bare.point_labels, full.point_labels);
   ASSERT_EQ(bare.num_frames(), full.num_frames());
   for (int f = 0; f < full.num_frames(); ++f)
