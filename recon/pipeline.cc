@@ -64,8 +64,8 @@ void apply_paper_published(PipelineOptions* o) {
   o->footskate_cleanup = true;
 }
 
-const std::array<MethodWord, 21>& method_words() {
-  static const std::array<MethodWord, 21> words = {{
+const std::array<MethodWord, 22>& method_words() {
+  static const std::array<MethodWord, 22> words = {{
       {"paper",
        "ridge horizontal COM, height prior, Fibonacci IK, Move hands, angular momentum, footskate "
        "cleanup",
@@ -110,6 +110,8 @@ const std::array<MethodWord, 21>& method_words() {
        [](PipelineOptions* o) { o->hands = PipelineOptions::Hands::kNone; }},
       {"no_board_pose", "with no_hands: no board-only pose, the arms and trunk follow Eq. 6 alone",
        [](PipelineOptions* o) { o->board_only.enabled = false; }},
+      {"no_ankle_lean", "with no_hands: the board-only pose without its ankle lean (the ankles free of the stance prior)",
+       [](PipelineOptions* o) { o->board_only.ankle_weight = 0; }},
       {"no_height_prior", "vertical COM without the learned height prior from the Move hands",
        [](PipelineOptions* o) { o->height_prior = false; }},
       {"no_height_bounds", "vertical COM without forcecap's kinematic bounds on the height",
@@ -343,7 +345,8 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
       angular_(options_.angular, mass_of(calibration_, subject)),
       feet_(options_.feet, calibration_),
       arms_(shared_->body, options_.arms, shared_->arm_nets ? &*shared_->arm_nets : nullptr),
-      ik_(shared_->body, shared_->pose_space, ik_options_of(options_, shared_->body)) {
+      ik_(shared_->body, shared_->pose_space, ik_options_of(options_, shared_->body)),
+      ankle_lean_(shared_->body) {
   const BodyModel& body = shared_->body;
   BodyData data(body);
   set_state(body, data, initial_pose_);
@@ -357,12 +360,19 @@ PipelineModel::PipelineModel(const Subject& subject, const Calibration& calibrat
   }
 }
 
+bool PipelineModel::ankle_lean_on() const {
+  const PipelineOptions& o = options_;
+  return o.hands == PipelineOptions::Hands::kNone && o.board_only.enabled && o.board_only.ankle_weight > 0;
+}
+
 Pipeline::Pipeline(const PipelineModel& model)
     : model_(model),
       dt_(model.dt()),
       arms_(model.arms()),
       ik_(model.ik()),
-      height_target_(model.body(), model.initial_pose()) {
+      height_target_(model.body(), model.initial_pose()),
+      lean_data_(model.body()) {
+  if (model.ankle_lean_on()) stance_rest_ = board_only_stance(model.body(), model.options().board_only).rest;
   out_.qpos = model.initial_pose();
   reset();
 }
@@ -601,6 +611,13 @@ std::uint32_t Pipeline::set_ik_targets(const Eigen::Vector3d& c, const Eigen::Ve
   if (o.hands == PipelineOptions::Hands::kNone) {
     targets_.site_weight[kLeftHand] = 0;
     targets_.site_weight[kRightHand] = 0;
+    // the ankle lean: the last pose turned about its ankles toward this frame's COM target
+    if (m.ankle_lean_on() && c.allFinite()) {
+      m.ankle_lean().set_rest(m.body(), lean_data_, ik_.pose(), c, stance_rest_);
+      targets_.stance_rest = &stance_rest_;
+    } else {
+      targets_.stance_rest = nullptr;
+    }
   } else {
     apply_arm_targets(arms, &targets_);
   }

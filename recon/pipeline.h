@@ -189,6 +189,10 @@ class PipelineModel {
   const FeetModel& feet() const { return feet_; }
   const ArmModel& arms() const { return arms_; }
   const IkModel& ik() const { return ik_; }
+  // The board-only pose's ankle lean (recon/arms/board_only.h).
+  const AnkleLeanModel& ankle_lean() const { return ankle_lean_; }
+  // The board-only pose's ankle lean is on: no hand source, the board-only pose with an ankle weight.
+  bool ankle_lean_on() const;
 
  private:
   PipelineOptions options_;  // first: checked before any stage is built
@@ -214,6 +218,7 @@ class PipelineModel {
   FeetModel feet_;
   ArmModel arms_;
   IkModel ik_;
+  AnkleLeanModel ankle_lean_;
 };
 
 // The samples that arrived since the last frame, each stream in time order, and the frame time.
@@ -299,6 +304,10 @@ class Pipeline {
   ArmTracker arms_;
   IkSolver ik_;
   HeightTargetData height_target_;
+  // the board-only pose's ankle lean: the kinematics of the last pose, and this frame's stance rest
+  // (empty when the ankle lean is off)
+  BodyData lean_data_;
+  Eigen::VectorXd stance_rest_;
 
   ResampledFrame frame_;
   IkTargets targets_;

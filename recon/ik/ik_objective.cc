@@ -150,6 +150,11 @@ void IkObjective::set_frame(const IkTargets& targets, const Eigen::Ref<const Eig
                                 std::to_string(q_prev.size()) + ", the model needs " +
                                 std::to_string(model_.nq()));
   }
+  if (targets.stance_rest != nullptr && targets.stance_rest->size() != model_.nq()) {
+    throw std::invalid_argument("IkObjective::set_frame: stance_rest has size " +
+                                std::to_string(targets.stance_rest->size()) + ", the model needs " +
+                                std::to_string(model_.nq()));
+  }
   targets_ = targets;
   q_prev_ = q_prev;
   // row weights: option weight times this frame's multiplier
@@ -186,9 +191,10 @@ void IkObjective::fill_residual(const Eigen::Ref<const Eigen::VectorXd>& q) {
     error_(mean_row_ + j) = q(space_qpos_[j]) - space_.mean(j);
   }
   if (stance_row_ >= 0) {
+    const Eigen::VectorXd& rest = targets_.stance_rest != nullptr ? *targets_.stance_rest : weights_.stance.rest;
     for (int dof = 0; dof < model_.nv(); ++dof) {
       const int adr = stance_qpos_[static_cast<std::size_t>(dof)];
-      error_(stance_row_ + dof) = adr < 0 ? 0.0 : q(adr) - weights_.stance.rest(adr);
+      error_(stance_row_ + dof) = adr < 0 ? 0.0 : q(adr) - rest(adr);
     }
   }
   residual_ = row_weight_.cwiseProduct(error_);

@@ -58,6 +58,10 @@ struct IkTargets {
   std::array<double, kIkSiteCount> site_weight = {1, 1, 1, 1, 1, 1};
   // Feet carrying load this frame (left, right): the footskate cleanup pins only these.
   std::array<bool, 2> foot_loaded = {true, true};
+  // This frame's rest pose of the stance prior (size nq), replacing StancePrior::rest; null: the
+  // prior's own. The board-only pose's ankle lean moves the ankles' rest frame by frame
+  // (recon/arms/board_only.h). Must outlive the solve it is given to.
+  const Eigen::VectorXd* stance_rest = nullptr;
 };
 
 // forcecap's stance prior (not the paper's; docs/ik.md, "Stance prior"): one row per DOF,

@@ -160,6 +160,8 @@ TEST(PipelineTest, EveryHelpWordParses) {
   EXPECT_TRUE(parse_method("forcecap").ridge.unit_static_gain);
   EXPECT_TRUE(parse_method("no_hands").board_only.enabled);
   EXPECT_FALSE(parse_method("no_hands+no_board_pose").board_only.enabled);
+  EXPECT_GT(parse_method("no_hands").board_only.ankle_weight, 0);
+  EXPECT_EQ(parse_method("no_hands+no_ankle_lean").board_only.ankle_weight, 0);
 }
 
 TEST(PipelineTest, DocumentedMethodWordsAreTheTable) {

@@ -343,6 +343,31 @@ TEST_F(IkObjectiveTest, StancePriorAddsWeightedHingeDeviations) {
   EXPECT_THROW(IkObjective(model, space, negative), std::invalid_argument);
 }
 
+// a frame's stance rest (IkTargets::stance_rest, the board-only pose's ankle lean) replaces the
+// prior's own: the cost is that of an objective built with it as the rest, and a wrong size throws
+TEST_F(IkObjectiveTest, FrameStanceRestReplacesThePriorsRest) {
+  IkWeights w = quadratic_weights();
+  w.stance.rest = random_pose(model, rng);
+  w.stance.weight = VectorXd::Zero(model.nv());
+  for (const HumanoidJoint& j : model.humanoid().joints) w.stance.weight(model.dof_index(j.name)) = 2.0;
+  IkWeights other = w;
+  other.stance.rest = random_pose(model, rng);
+  IkObjective with(model, space, w), built(model, space, other);
+  const VectorXd target = random_pose(model, rng);
+  const VectorXd q_prev = previous_of(model, target, 0.02, rng);
+  IkTargets t = targets_of(model, target, q_prev, 1.0 / 60);
+  built.set_frame(t, q_prev);
+  const VectorXd q = random_pose(model, rng);
+  const double own = (with.set_frame(t, q_prev), with.evaluate(q));
+  t.stance_rest = &other.stance.rest;
+  with.set_frame(t, q_prev);
+  EXPECT_NEAR(with.evaluate(q), built.evaluate(q), 1e-12);
+  EXPECT_GT(std::abs(own - built.evaluate(q)), 1e-3);  // the two rests differ
+  const VectorXd wrong = VectorXd::Zero(3);
+  t.stance_rest = &wrong;
+  EXPECT_THROW(with.set_frame(t, q_prev), std::invalid_argument);
+}
+
 TEST_F(IkObjectiveTest, RejectsBadInput) {
   IkWeights no_saturation;
   no_saturation.angular_momentum_saturation = 0;
