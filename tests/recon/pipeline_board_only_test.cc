@@ -144,12 +144,12 @@ double trivial_mpjpe_cm(const Rig& r, const char* method) {
   return best;
 }
 
-// the no_hands MPJPE against the trivial answer's, at most (measured worst 0.59, train_lean_diagonal)
+// the no_hands MPJPE against the trivial answer's, at most (measured worst 0.58, ci_weight_shift)
 constexpr double kTrivialShare = 0.75;
 // the least hang() of either hand over the scored frames, at least (measured 0.95-0.98; without
 // the board-only pose 0.47-0.54)
 constexpr double kMinHang = 0.9;
-// RMS trunk tilt error against the truth's, deg, at most (measured 1.24, 3.19, 4.64)
+// RMS trunk tilt error against the truth's, deg, at most (measured 1.11, 3.10, 4.81)
 constexpr double kMaxTrunkTiltErrDeg = 6.0;
 
 TEST(BoardOnlyPose, WithinOneAndAHalfTimesTheMoveHandsMpjpe) {
@@ -289,16 +289,19 @@ TEST(BoardOnlyPose, AnkleShareOfAPureAnkleLeanIsOne) {
 }
 
 // The sagittal sway and lean of scenarios/train, where the rig's subject leans at the ankles (truth
-// share 1.14 and 0.91; in train_lean_diagonal it is 0.43, the rig leaning with the hips too)
+// share 1.14 and 0.91; in train_lean_diagonal it is 0.43, the rig leaning with the hips too); the
+// ankle lean's weight was chosen on these two (docs/arms.md, "The ankle lean")
 constexpr std::array<const char*, 2> kLeanScenarios = {"scenarios/train/train_quiet_sway.yaml",
                                                        "scenarios/train/train_lean_slow.yaml"};
 // the truth's share, at least: the premise that these sessions lean at the ankles
 constexpr double kMinTruthShare = 0.8;
-// no_hands: the ankles' share in [0.55, 1.5] (measured 0.89 and 0.68), the lean's spread at least
-// 0.6 of the truth's (measured 0.75 and 0.74; held still it is 0), the mean dorsiflexion within
-// 1 deg RMS of the truth's (measured 0.56 and 0.77 deg)
-constexpr double kMinAnkleShare = 0.55;
-constexpr double kMaxAnkleShare = 1.5;
+// no_hands with the board-only pose's ankle lean: the ankles' share in [0.85, 1.25] (measured 1.12
+// and 0.93; 0.86 and 0.68 before the ankle lean) and within 0.06 of the truth's (measured 0.017 and
+// 0.016 off), the lean's spread at least 0.6 of the truth's (measured 0.82 and 0.76; held still it
+// is 0), the mean dorsiflexion within 1 deg RMS of the truth's (measured 0.69 and 0.75 deg)
+constexpr double kMinAnkleShare = 0.85;
+constexpr double kMaxAnkleShare = 1.25;
+constexpr double kMaxShareOffTruth = 0.06;
 constexpr double kMinLeanSpread = 0.6;
 constexpr double kMaxDorsiflexionErrDeg = 1.0;
 
@@ -324,6 +327,7 @@ TEST(BoardOnlyPose, AnklesCarryTheLean) {
     EXPECT_GE(truth.share, kMinTruthShare);
     EXPECT_GE(board.share, kMinAnkleShare);
     EXPECT_LE(board.share, kMaxAnkleShare);
+    EXPECT_LE(std::abs(board.share - truth.share), kMaxShareOffTruth);
     EXPECT_GE(board.phi_sd_deg, kMinLeanSpread * truth.phi_sd_deg);
     EXPECT_LE(err, kMaxDorsiflexionErrDeg);
   }

@@ -202,7 +202,11 @@ TEST(PipelineSingleBoard, SlowLeansMoveTheTrueCom) {
 // The issue asks for the standing height within 1 cm; the worst frame of the still windows
 // measured 1.08 cm with the models shipped at the end of issue 13's session (0.91 cm with those
 // before the retrain; neither the weight bias state nor the height bounds move it), so the
-// threshold is the measurement with a margin and the 1 cm target is a stated miss.
+// threshold is the measurement with a margin and the 1 cm target is a stated miss. The error is an
+// offset of this person's COM height, which nothing on a board observes: with the Move hands the
+// height prior's (1.0 cm high, inside its training residual of 1.4 cm at this stature), boards alone
+// the nominal body's standing height against the varied person's (docs/algorithms.md, "Why the
+// standing height misses 1 cm there").
 void expect_follows_the_lean(const LeanScore& s, const char* method) {
   for (std::size_t k = 0; k < leans().size(); ++k) {
     EXPECT_NEAR(s.to_truth[k], 1.0, 0.1) << method << " " << leans()[k].name;
@@ -215,7 +219,11 @@ TEST(PipelineSingleBoard, DefaultComFollowsSlowLeans) { expect_follows_the_lean(
 // Board only: the horizontal COM as with the hands. The standing height is not within the issue's
 // 1 cm: before the board-only pose the IK kept the calibration's T-pose arms and the height's rest
 // target was the T-pose's (3.15 cm off); with the arms hanging it measured 1.95 cm, the worst
-// frame of the still windows (a stated miss; the threshold is the measurement with a margin).
+// frame of the still windows (a stated miss; the threshold is the measurement with a margin): the
+// nominal body's standing COM height is 1.9 cm above this person's, in the calibration T-pose as with
+// the arms down, where the truth's offset has SD 1.27 cm over the 17 varied bodies of
+// scenarios/train. The ankle lean of the board-only pose leaves it unchanged (the output COM is the
+// vertical filter's).
 TEST(PipelineSingleBoard, BoardOnlyComFollowsSlowLeans) {
   const LeanScore s = score("forcecap+no_hands");
   for (std::size_t k = 0; k < leans().size(); ++k) EXPECT_NEAR(s.to_truth[k], 1.0, 0.1) << leans()[k].name;
