@@ -65,8 +65,8 @@ struct PipelineOptions {
   Hands hands = Hands::kMove;
   CalibrationStance calibration_stance = CalibrationStance::kTPose;
   // forcecap's board-only pose (recon/arms/board_only.h): with hands kNone and board_only.enabled
-  // the IK carries its stance prior (the arms hang, the trunk stays upright, the ankles are free of
-  // it); the other hand sources are untouched.
+  // the IK carries its stance prior (the arms hang, the trunk stays upright, the ankles lean as an
+  // inverted pendulum: Pipeline sets their rest each frame); the other hand sources are untouched.
   BoardOnlyPoseOptions board_only;
   // The angular momentum term of Eq. 6 (Eq. 3 integrated); off zeroes its IK weight.
   bool angular_momentum = true;

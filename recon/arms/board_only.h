@@ -3,8 +3,8 @@
 // wherever the COM target pulled them: on real quiet standing the trunk bent hard and an arm flung
 // out. The board-only pose is a stance prior on the IK (recon/ik/ik_objective.h, StancePrior)
 // toward a relaxed standing pose: the arms hang at the sides, the trunk and the neck stay straight
-// on the pelvis, the hips and knees keep their standing angles weakly, and the ankles are free of
-// it, so the trunk bends only when the forces ask for it. The joint LM's pose-space prior shares
+// on the pelvis, and the hips and knees keep their standing angles weakly, so the trunk bends only
+// when the forces ask for it. The joint LM's pose-space prior shares
 // the COM's motion between the leg hinges and the ankles as its examples do (on the rig's slow lean
 // the ankles carried about two thirds of it), so the ankle pitch hinges get an inverted-pendulum
 // rest of their own, frame by frame (AnkleLeanModel): the last pose turned about its ankles by the
