@@ -145,7 +145,7 @@ std::vector<std::string> help_words() {
 
 TEST(PipelineTest, EveryHelpWordParses) {
   const std::vector<std::string> words = help_words();
-  EXPECT_EQ(words.size(), 21u);
+  EXPECT_EQ(words.size(), 22u);
   for (const std::string& w : words) {
     EXPECT_NO_THROW(parse_method(w)) << w;
     EXPECT_NO_THROW(parse_method("paper+" + w)) << w;
@@ -160,6 +160,8 @@ TEST(PipelineTest, EveryHelpWordParses) {
   EXPECT_TRUE(parse_method("forcecap").ridge.unit_static_gain);
   EXPECT_TRUE(parse_method("no_hands").board_only.enabled);
   EXPECT_FALSE(parse_method("no_hands+no_board_pose").board_only.enabled);
+  EXPECT_GT(parse_method("no_hands").board_only.ankle_weight, 0);
+  EXPECT_EQ(parse_method("no_hands+no_ankle_lean").board_only.ankle_weight, 0);
 }
 
 TEST(PipelineTest, DocumentedMethodWordsAreTheTable) {
