@@ -24,6 +24,8 @@ GaussNewtonModel::GaussNewtonModel(const BodyModel& model, const PoseSpace& spac
     map.row(objective.space_dof()[j]).tail(space.n_kept()) =
         space.components.row(static_cast<Eigen::Index>(j));
   }
+  // the regularizer rows' part of J_z^T J_z, the same every frame
+  regularizer_hessian = map.transpose() * objective.regularizer_gram().asDiagonal() * map;
   lm.max_retries = o.max_retries;
   lm.min_damping = o.min_damping;
   lm.max_damping = o.max_damping;
@@ -33,8 +35,8 @@ GaussNewtonIk::GaussNewtonIk(const BodyModel& model, const PoseSpace& space,
                              const IkOptions& options)
     : objective_(model, space, options.weights) {
   const int n = 6 + space.n_kept();
-  const int rows = objective_.residual_size();
-  jz_ = Eigen::MatrixXd::Zero(rows, n);
+  jz_ = Eigen::MatrixXd::Zero(IkObjective::kPreviousRow, n);
+  regularizer_gradient_ = Eigen::VectorXd::Zero(model.nv());
   hessian_ = Eigen::MatrixXd::Zero(n, n);
   gradient_ = Eigen::VectorXd::Zero(n);
   lm_.resize(n);
@@ -55,19 +57,32 @@ double GaussNewtonIk::solve(const GaussNewtonModel& gn, const IkTargets& targets
   if (options.project_warm_start) {
     project_pose_onto_space(objective_.space(), objective_.space_qpos(), q, hinges_, z_);
   }
-  // root translation in closed form
+  // root translation in closed form; the residual follows it without kinematics and the Jacobian
+  // does not depend on it, so the first iteration needs no second kinematics pass
   objective_.evaluate(q);
-  q.segment<3>(objective_.root_qpos()) += objective_.best_translation();
+  const Eigen::Vector3d shift = objective_.best_translation();
+  q.segment<3>(objective_.root_qpos()) += shift;
+  double cost = objective_.translate_last_evaluation(shift);
 
+  const int dense_rows = IkObjective::kPreviousRow;
+  const auto& jacobian = objective_.jacobian();
+  const Eigen::VectorXd& residual = objective_.residual();
   double damping = options.initial_damping;
-  double cost = 0;
   for (int iteration = 0; iteration < options.iterations; ++iteration) {
-    cost = objective_.evaluate_with_jacobian(q);
+    // the last evaluation is the current pose: the translated warm start, then the accepted trial
+    objective_.jacobian_at_last_evaluation();
     ++jacobian_evaluations_;
-    // normal equations in the solver's coordinates
-    jz_.noalias() = objective_.jacobian() * gn.map;
+    // normal equations in the solver's coordinates: the 27 dense rows (COM, momenta, sites), plus
+    // the regularizer rows, whose Jacobian is one weighted entry per row: their J^T J is the
+    // model's constant regularizer_hessian and their J^T r a sum over single entries
+    jz_.noalias() = jacobian.topRows(dense_rows) * gn.map;
     hessian_.noalias() = jz_.transpose() * jz_;
-    gradient_.noalias() = jz_.transpose() * objective_.residual();
+    hessian_ += gn.regularizer_hessian;
+    regularizer_gradient_.noalias() =
+        jacobian.bottomRows(jacobian.rows() - dense_rows).transpose() *
+        residual.tail(residual.size() - dense_rows);
+    gradient_.noalias() = jz_.transpose() * residual.head(dense_rows);
+    gradient_.noalias() += gn.map.transpose() * regularizer_gradient_;
     const double start_cost = cost;
     const bool accepted = lm_step(
         hessian_, gradient_, gn.lm, lm_, damping, cost,
@@ -79,7 +94,8 @@ double GaussNewtonIk::solve(const GaussNewtonModel& gn, const IkTargets& targets
           return objective_.evaluate(trial_);
         },
         [&] { q = trial_; });
-    // converged: the step no longer pays for another Jacobian
+    // converged: the step no longer pays for another Jacobian; a rejected step leaves the last
+    // evaluation off the current pose, so the frame ends either way
     if (!accepted || start_cost - cost <= options.relative_tolerance * start_cost) break;
   }
   return cost;

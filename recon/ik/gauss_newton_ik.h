@@ -23,6 +23,9 @@ struct GaussNewtonModel {
   GaussNewtonOptions options;
   Eigen::MatrixXd map;  // nv x (6 + k): tangent step from a step in the solver's coordinates
   LmSettings lm;        // max_retries, min_damping, max_damping of the options
+  // M^T D M, D the objective's regularizer_gram(): the regularizer rows' (previous frame, mean,
+  // stance prior) part of the normal matrix J_z^T J_z, the same every frame; (6 + k) x (6 + k)
+  Eigen::MatrixXd regularizer_hessian;
 };
 
 // The solver's state: the objective's workspace and the normal equations, sized at construction.
@@ -42,7 +45,8 @@ class GaussNewtonIk {
 
  private:
   IkObjective objective_;
-  Eigen::MatrixXd jz_;
+  Eigen::MatrixXd jz_;  // the dense rows of J_z (IkObjective::kPreviousRow x (6 + k))
+  Eigen::VectorXd regularizer_gradient_;  // J^T r over the regularizer rows, size nv
   Eigen::MatrixXd hessian_;
   Eigen::VectorXd gradient_;
   LmWorkspace lm_;

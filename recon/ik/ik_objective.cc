@@ -152,6 +152,7 @@ void IkObjective::set_frame(const IkTargets& targets, const Eigen::Ref<const Eig
   }
   targets_ = targets;
   q_prev_ = q_prev;
+  evaluated_ = false;
   // row weights: option weight times this frame's multiplier
   row_weight_.segment<3>(kComRow).setConstant(weights_.com * targets.com_weight);
   row_weight_.segment<3>(kLinearMomentumRow)
@@ -205,11 +206,42 @@ void IkObjective::fill_residual(const Eigen::Ref<const Eigen::VectorXd>& q) {
 
 double IkObjective::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
   fill_residual(q);
+  evaluated_ = true;
   return 0.5 * residual_.squaredNorm();
 }
 
 double IkObjective::evaluate_with_jacobian(const Eigen::Ref<const Eigen::VectorXd>& q) {
   const double cost = evaluate(q);
+  jacobian_at_last_evaluation();
+  return cost;
+}
+
+double IkObjective::translate_last_evaluation(const Eigen::Vector3d& d) {
+  if (!evaluated_) {
+    throw std::logic_error("IkObjective::translate_last_evaluation: no evaluation since set_frame");
+  }
+  // the saturated angular momentum rows do not move with d (cost_translated)
+  for (Eigen::Index i = 0; i < error_.size(); ++i) {
+    const double g = shift_gain_(i);
+    if (g == 0) continue;
+    error_(i) += g * d(shift_axis_[i]);
+    residual_(i) = row_weight_(i) * error_(i);
+  }
+  return 0.5 * residual_.squaredNorm();
+}
+
+Eigen::VectorXd IkObjective::regularizer_gram() const {
+  const int nv = model_.nv();
+  Eigen::VectorXd gram = row_weight_.segment(kPreviousRow, nv).array().square();
+  for (int j = 0; j < space_.n_dof(); ++j) gram(space_dof_[j]) += row_weight_(mean_row_ + j) * row_weight_(mean_row_ + j);
+  if (stance_row_ >= 0) gram += row_weight_.segment(stance_row_, nv).array().square().matrix();
+  return gram;
+}
+
+void IkObjective::jacobian_at_last_evaluation() {
+  if (!evaluated_) {
+    throw std::logic_error("IkObjective::jacobian_at_last_evaluation: no evaluation since set_frame");
+  }
   const int nv = model_.nv();
   jacobian_.setZero();
   // COM and sites: MuJoCo's analytic Jacobians
@@ -237,7 +269,6 @@ double IkObjective::evaluate_with_jacobian(const Eigen::Ref<const Eigen::VectorX
   if (stance_row_ >= 0) {
     for (int i = 0; i < nv; ++i) jacobian_(stance_row_ + i, i) = row_weight_(stance_row_ + i);
   }
-  return cost;
 }
 
 Eigen::Vector3d IkObjective::best_translation() const {

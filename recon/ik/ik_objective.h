@@ -127,6 +127,23 @@ class IkObjective {
   // derivative of s is dropped): J^T r then points along the loss's gradient, times
   // s^2 (1 + r^2 / c^2) > 0.
   double evaluate_with_jacobian(const Eigen::Ref<const Eigen::VectorXd>& q);
+  // The Jacobian of evaluate_with_jacobian at the pose of the last evaluation (evaluate,
+  // evaluate_with_jacobian or translate_last_evaluation) without repeating its kinematics: a
+  // solver whose accepted trial was its last evaluation takes the Jacobian there at the price of
+  // the Jacobian alone. Bit for bit what evaluate_with_jacobian at that pose gives. Throws
+  // std::logic_error when nothing was evaluated since set_frame.
+  void jacobian_at_last_evaluation();
+  // Moves the root of the last evaluated pose by d (world, m) without kinematics: the residual and
+  // the returned cost become those of that pose translated by d (exact, as for best_translation;
+  // equal to cost_translated(d)). The Jacobian does not depend on the root translation (every
+  // row is a relative position, a momentum about the COM or a regularizer), so
+  // jacobian_at_last_evaluation stays valid for the translated pose; data() keeps the kinematics
+  // of the untranslated one. Throws std::logic_error when nothing was evaluated since set_frame.
+  double translate_last_evaluation(const Eigen::Vector3d& d);
+  // Per DOF, the squared Jacobian entries of the regularizer rows (previous frame, PCA mean and
+  // stance prior) summed: their part of J^T J, which is diagonal (each row is one DOF times its
+  // weight) and set by the weights alone, so a solver can form it once. Size nv.
+  Eigen::VectorXd regularizer_gram() const;
 
   // Root translation d (world, m) minimizing the cost of the last evaluated pose shifted by d. Every
   // term is affine in the root translation (COM and sites shift by d, the linear momentum by
@@ -187,6 +204,8 @@ class IkObjective {
   Eigen::VectorXd residual_;
   // scale of the saturated angular momentum rows at the last evaluation
   double angular_scale_ = 1.0;
+  // whether residual_ and data_ hold an evaluation of this frame
+  bool evaluated_ = false;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_;
   Jacobian3 jac3_;
   Jacobian6 centroidal_;

@@ -171,9 +171,15 @@ double JointLmIk::solve(const JointLmModel& jm, const IkTargets& targets, const 
   double damping = o.initial_damping;
   double cost = 0;
   for (int iteration = 0; iteration < o.iterations; ++iteration) {
-    cost = objective_.evaluate_with_jacobian(q) + prior_cost(jm, q);
+    if (iteration == 0) {
+      cost = objective_.evaluate_with_jacobian(q) + prior_cost(jm, q);
+      ++evaluations_;
+    } else {
+      // the accepted trial, at q, was the last evaluation of the objective and of the prior (its
+      // gradient included): only the Jacobian is missing, bit for bit as evaluated afresh
+      objective_.jacobian_at_last_evaluation();
+    }
     ++jacobian_evaluations_;
-    ++evaluations_;
     // normal equations: the dense rows, the diagonal regularizer rows, the prior's precision
     const auto& jac = objective_.jacobian();
     hessian_.noalias() = jac.topRows(dense_rows).transpose() * jac.topRows(dense_rows);
