@@ -13,14 +13,19 @@
 namespace forcecap {
 namespace {
 
-using RowMatrix3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
-
 Eigen::Vector3d vec3(const mjtNum* p) { return Eigen::Vector3d(p[0], p[1], p[2]); }
 
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d s;
-  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return s;
+// res = I v for a spatial inertia in MuJoCo's 10-number layout (the inertia about the frame's
+// origin: xx, yy, zz, xy, xz, yz; then the mass times the COM offset, x, y, z; then the mass) and
+// a motion v = [angular; linear velocity of the origin]: res = [angular momentum about the
+// origin; linear momentum]. What MuJoCo's internal mju_mulInertVec does (not in its public API).
+void inertia_times_motion(const mjtNum* i, const mjtNum* v, mjtNum* res) {
+  res[0] = i[0] * v[0] + i[3] * v[1] + i[4] * v[2] - i[8] * v[4] + i[7] * v[5];
+  res[1] = i[3] * v[0] + i[1] * v[1] + i[5] * v[2] + i[8] * v[3] - i[6] * v[5];
+  res[2] = i[4] * v[0] + i[5] * v[1] + i[2] * v[2] - i[7] * v[3] + i[6] * v[4];
+  res[3] = i[8] * v[1] - i[7] * v[2] + i[9] * v[3];
+  res[4] = i[6] * v[2] - i[8] * v[0] + i[9] * v[4];
+  res[5] = i[7] * v[0] - i[6] * v[1] + i[9] * v[5];
 }
 
 // compiles the body's MJCF (recon/body/mjcf.h)
@@ -96,8 +101,7 @@ int BodyModel::dof_index(const std::string& joint) const {
   return model_->jnt_dofadr[joint_id(model_, joint)];
 }
 
-BodyData::BodyData(const BodyModel& model)
-    : d(mj_makeData(model.model())), jacp(3, model.nv()), jacr(3, model.nv()) {
+BodyData::BodyData(const BodyModel& model) : d(mj_makeData(model.model())) {
   if (d == nullptr) throw std::runtime_error("BodyData: mj_makeData failed");
 }
 
@@ -105,8 +109,7 @@ BodyData::~BodyData() {
   if (d != nullptr) mj_deleteData(d);
 }
 
-BodyData::BodyData(BodyData&& other) noexcept
-    : d(std::exchange(other.d, nullptr)), jacp(std::move(other.jacp)), jacr(std::move(other.jacr)) {}
+BodyData::BodyData(BodyData&& other) noexcept : d(std::exchange(other.d, nullptr)) {}
 
 void set_state(const BodyModel& model, BodyData& data, const Eigen::Ref<const Eigen::VectorXd>& qpos) {
   check_size(qpos.size(), model.nq(), "qpos");
@@ -158,21 +161,30 @@ void site_jacobian(const BodyModel& model, const BodyData& data, int site, Jacob
 
 void centroidal_momentum_matrix(const BodyModel& model, BodyData& data, Jacobian6& a) {
   const mjModel* m = model.model();
+  mjData* d = data.d;
   a.resize(6, model.nv());
   a.setZero();
-  const Eigen::Vector3d c = com(model, data);
-  for (const int b : model.bodies()) {
-    const double mb = m->body_mass[b];
-    mj_jacBodyCom(m, data.d, data.jacp.data(), data.jacr.data(), b);
-    // linear rows: sum of m_i J_i; angular rows: m_i (x_i - c) x J_i + R_i I_i R_i^T Jr_i
-    const Eigen::Vector3d r = vec3(data.d->xipos + 3 * b) - c;
-    const Eigen::Map<const RowMatrix3> rot(data.d->ximat + 9 * b);
-    const Eigen::Matrix3d inertia =
-        rot * vec3(m->body_inertia + 3 * b).asDiagonal() * rot.transpose();
-    const Eigen::Matrix3d moment = mb * skew(r);
-    a.topRows<3>().noalias() += mb * data.jacp;
-    a.bottomRows<3>().noalias() += moment * data.jacp;
-    a.bottomRows<3>().noalias() += inertia * data.jacr;
+  // MuJoCo's com-based frame (world axes, origin at the subtree COM of the body's tree root, the
+  // pelvis, i.e. the humanoid's COM) holds each body's spatial inertia (cinert) and each DOF's
+  // motion axis (cdof) after set_state. The composite inertia of a body's subtree is the sum of
+  // its bodies' inertias, accumulated leaf to root into mjData's crb (the values mj_crb would
+  // give these bodies; nothing in set_state reads crb). DOF j moving at unit speed moves its
+  // body's subtree rigidly about cdof_j, so column j of A is that composite inertia times cdof_j:
+  // the subtree's momentum [angular about the COM; linear] in MuJoCo's order, swapped below.
+  const std::vector<int>& bodies = model.bodies();
+  for (const int b : bodies) mju_copy(d->crb + 10 * b, d->cinert + 10 * b, 10);
+  for (auto it = bodies.rbegin(); it + 1 != bodies.rend(); ++it) {
+    mju_addTo(d->crb + 10 * m->body_parentid[*it], d->crb + 10 * *it, 10);
+  }
+  for (const int b : bodies) {
+    for (int j = m->body_dofadr[b]; j < m->body_dofadr[b] + m->body_dofnum[b]; ++j) {
+      mjtNum h[6];
+      inertia_times_motion(d->crb + 10 * b, d->cdof + 6 * j, h);
+      for (int k = 0; k < 3; ++k) {
+        a(k, j) = h[3 + k];
+        a(3 + k, j) = h[k];
+      }
+    }
   }
 }
 

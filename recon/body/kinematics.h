@@ -82,9 +82,6 @@ class BodyData {
 
   // MuJoCo's data; set_state fills its positions, COM quantities and (with qvel) velocities.
   mjData* d = nullptr;
-  // Scratch for centroidal_momentum_matrix: one body's translational and rotational Jacobian.
-  Jacobian3 jacp;
-  Jacobian3 jacr;
 };
 
 // Sets qpos (size nq) and runs mj_kinematics and mj_comPos. Throws std::invalid_argument on a size
@@ -111,7 +108,8 @@ void com_jacobian(const BodyModel& model, BodyData& data, Jacobian3& jac);
 void site_jacobian(const BodyModel& model, const BodyData& data, int site, Jacobian3& jacp,
                    Jacobian3* jacr = nullptr);
 // Centroidal momentum matrix A (6 x nv): [p; l] = A qvel, p linear momentum, l angular momentum
-// about the COM. Needs set_state (positions); resized if needed.
+// about the COM. Its linear rows are the mass times the COM Jacobian. Needs set_state
+// (positions); resized if needed. Uses mjData's crb (composite inertias) as scratch.
 void centroidal_momentum_matrix(const BodyModel& model, BodyData& data, Jacobian6& a);
 
 // out_v = q1 - q0 as a velocity over unit time (mj_differentiatePos); out_v has size nv.

@@ -1,6 +1,7 @@
 #include "recon/ik/gauss_newton_ik.h"
 
 #include <stdexcept>
+#include <vector>
 
 #include "recon/ik/lm_step.h"
 
@@ -36,6 +37,7 @@ GaussNewtonIk::GaussNewtonIk(const BodyModel& model, const PoseSpace& space,
     : objective_(model, space, options.weights) {
   const int n = 6 + space.n_kept();
   jz_ = Eigen::MatrixXd::Zero(IkObjective::kPreviousRow, n);
+  jh_ = Eigen::MatrixXd::Zero(IkObjective::kPreviousRow, space.n_dof());
   regularizer_gradient_ = Eigen::VectorXd::Zero(model.nv());
   hessian_ = Eigen::MatrixXd::Zero(n, n);
   gradient_ = Eigen::VectorXd::Zero(n);
@@ -65,6 +67,7 @@ double GaussNewtonIk::solve(const GaussNewtonModel& gn, const IkTargets& targets
   double cost = objective_.translate_last_evaluation(shift);
 
   const int dense_rows = IkObjective::kPreviousRow;
+  const std::vector<int>& space_dof = objective_.space_dof();
   const auto& jacobian = objective_.jacobian();
   const Eigen::VectorXd& residual = objective_.residual();
   double damping = options.initial_damping;
@@ -74,8 +77,14 @@ double GaussNewtonIk::solve(const GaussNewtonModel& gn, const IkTargets& targets
     ++jacobian_evaluations_;
     // normal equations in the solver's coordinates: the 27 dense rows (COM, momenta, sites), plus
     // the regularizer rows, whose Jacobian is one weighted entry per row: their J^T J is the
-    // model's constant regularizer_hessian and their J^T r a sum over single entries
-    jz_.noalias() = jacobian.topRows(dense_rows) * gn.map;
+    // model's constant regularizer_hessian. The dense rows' J_z = J M by M's blocks: the root
+    // columns as they are, the pose space's hinge columns times the basis
+    const auto dense = jacobian.topRows(dense_rows);
+    jz_.leftCols<6>() = dense.middleCols<6>(objective_.root_dof());
+    for (std::size_t j = 0; j < space_dof.size(); ++j) {
+      jh_.col(static_cast<Eigen::Index>(j)) = dense.col(space_dof[j]);
+    }
+    jz_.rightCols(jz_.cols() - 6).noalias() = jh_ * objective_.space().components;
     hessian_.noalias() = jz_.transpose() * jz_;
     hessian_ += gn.regularizer_hessian;
     regularizer_gradient_.noalias() =

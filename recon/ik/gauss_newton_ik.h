@@ -46,6 +46,7 @@ class GaussNewtonIk {
  private:
   IkObjective objective_;
   Eigen::MatrixXd jz_;  // the dense rows of J_z (IkObjective::kPreviousRow x (6 + k))
+  Eigen::MatrixXd jh_;  // the dense rows' columns of the pose space's hinges, in its order
   Eigen::VectorXd regularizer_gradient_;  // J^T r over the regularizer rows, size nv
   Eigen::MatrixXd hessian_;
   Eigen::VectorXd gradient_;

@@ -244,17 +244,16 @@ void IkObjective::jacobian_at_last_evaluation() {
   }
   const int nv = model_.nv();
   jacobian_.setZero();
-  // COM and sites: MuJoCo's analytic Jacobians
-  com_jacobian(model_, data_, jac3_);
-  jacobian_.middleRows<3>(kComRow) = row_weight_(kComRow) * jac3_;
+  // momenta: A(q) / h, the dependence of A on q neglected
+  centroidal_momentum_matrix(model_, data_, centroidal_);
+  // COM: A's linear rows over the mass; sites: MuJoCo's analytic Jacobians
+  jacobian_.middleRows<3>(kComRow) = (row_weight_(kComRow) / model_.mass()) * centroidal_.topRows<3>();
   for (int s = 0; s < kIkSiteCount; ++s) {
     const int row = kSiteRow + 3 * s;
     if (row_weight_(row) == 0) continue;
     site_jacobian(model_, data_, site_ids_[s], jac3_);
     jacobian_.middleRows<3>(row) = row_weight_(row) * jac3_;
   }
-  // momenta: A(q) / h, the dependence of A on q neglected
-  centroidal_momentum_matrix(model_, data_, centroidal_);
   jacobian_.middleRows<3>(kLinearMomentumRow) =
       (row_weight_(kLinearMomentumRow) / targets_.dt) * centroidal_.topRows<3>();
   jacobian_.middleRows<3>(kAngularMomentumRow) =
