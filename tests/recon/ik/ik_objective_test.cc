@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -359,6 +360,56 @@ TEST_F(IkObjectiveTest, RejectsBadInput) {
   EXPECT_THROW(objective.set_frame(t, VectorXd::Zero(model.nq())), std::invalid_argument);
   t.dt = 0.01;
   EXPECT_THROW(objective.set_frame(t, VectorXd::Zero(3)), std::invalid_argument);
+}
+
+// The solver shortcuts of Gauss-Newton: the Jacobian at the last evaluation is bit for bit that of
+// evaluate_with_jacobian; the residual translated without kinematics is that of the translated
+// pose evaluated afresh (the saturated angular momentum term on), and so is its Jacobian, which
+// the translation does not change; regularizer_gram is J^T J over the regularizer rows (with a
+// stance prior); and neither shortcut runs before an evaluation of the frame.
+TEST_F(IkObjectiveTest, ShortcutsMatchAFreshEvaluation) {
+  IkWeights w;
+  w.stance.rest = random_pose(model, rng);
+  w.stance.weight = VectorXd::Zero(model.nv());
+  for (const HumanoidJoint& j : model.humanoid().joints) w.stance.weight(model.dof_index(j.name)) = 0.7;
+  IkObjective objective(model, space, w);
+  for (int trial = 0; trial < 3; ++trial) {
+    const VectorXd truth = random_pose(model, rng);
+    const VectorXd q_prev = previous_of(model, truth, 0.02, rng);
+    objective.set_frame(targets_of(model, truth, q_prev, 1.0 / 60), q_prev);
+    EXPECT_THROW(objective.jacobian_at_last_evaluation(), std::logic_error);
+    EXPECT_THROW(objective.translate_last_evaluation(Eigen::Vector3d::Zero()), std::logic_error);
+    const VectorXd q = random_pose(model, rng);
+    const double cost = objective.evaluate_with_jacobian(q);
+    const Eigen::MatrixXd fresh = objective.jacobian();
+    objective.evaluate(q);
+    objective.jacobian_at_last_evaluation();
+    EXPECT_EQ((objective.jacobian() - fresh).cwiseAbs().maxCoeff(), 0.0);
+    // translated: against the translated pose with kinematics
+    const Eigen::Vector3d d = objective.best_translation();
+    const double predicted = objective.cost_translated(d);
+    const double shifted = objective.translate_last_evaluation(d);
+    const VectorXd shifted_residual = objective.residual();
+    objective.jacobian_at_last_evaluation();
+    const Eigen::MatrixXd shifted_jacobian = objective.jacobian();
+    VectorXd moved = q;
+    moved.segment<3>(model.qpos_index("root")) += d;
+    const double actual = objective.evaluate_with_jacobian(moved);
+    std::printf("cost %.9e, translated without kinematics %.12e, with %.12e (|d| %.3f m)\n", cost,
+                shifted, actual, d.norm());
+    EXPECT_LT(actual, cost);
+    EXPECT_NEAR(shifted, actual, 1e-12 * actual);
+    EXPECT_NEAR(shifted, predicted, 1e-12 * actual);
+    EXPECT_LT((shifted_residual - objective.residual()).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT((shifted_jacobian - objective.jacobian()).norm(), 1e-9 * objective.jacobian().norm());
+    // the regularizer rows' J^T J is the diagonal regularizer_gram
+    const auto& jac = objective.jacobian();
+    const Eigen::MatrixXd reg = jac.bottomRows(jac.rows() - IkObjective::kPreviousRow);
+    const Eigen::MatrixXd gram = reg.transpose() * reg;
+    const VectorXd diagonal = objective.regularizer_gram();
+    EXPECT_LT((gram - Eigen::MatrixXd(diagonal.asDiagonal())).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_GT(diagonal.minCoeff(), 0.0);
+  }
 }
 
 }  // namespace
