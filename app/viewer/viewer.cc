@@ -330,9 +330,11 @@ int count_group(const Window& v, int group) {
 
 void draw_overlays(Window& v, const ViewerFrame& f, const mjrRect& viewport) {
   char status[300];
-  std::snprintf(status, sizeof status, "t = %.2f s  (%.2f .. %.2f)\nframe %zu / %zu\n%s  x%g\n%s%s", v.t,
+  // four lines, beside the left column's four blank ones ("live" on the third: a line more would
+  // put the bodies and the flags beside the wrong labels)
+  std::snprintf(status, sizeof status, "t = %.2f s  (%.2f .. %.2f)\nframe %zu / %zu\n%s  x%g%s\n%s", v.t,
                 v.first_t(), v.last_t(), f.index, v.data.frame_count() - 1, v.paused ? "paused" : "playing",
-                v.s.speed, v.s.follow ? "follow COM" : "free camera", v.feed_open ? "\nlive" : "");
+                v.s.speed, v.feed_open ? "  live" : "", v.s.follow ? "follow COM" : "free camera");
   const char* bodies = f.pose && f.truth ? "recon (orange), truth (ghost)"
                        : f.pose          ? "recon (orange); no truth"
                                          : "truth (ghost); no poses";
@@ -401,7 +403,8 @@ ViewerStats run_viewer(ViewerData data, const ViewerSettings& settings, const Vi
     const double dt = v.s.screenshot.empty() ? now - wall : kScreenshotStepS;
     wall = now;
     if (v.data.frame_count() == 0) {
-      glfwWaitEventsTimeout(0.02);  // a live feed that has sent nothing yet
+      if (!v.feed_open) throw std::runtime_error("view: the live session ended without a pose");
+      glfwWaitEventsTimeout(0.02);  // a live feed that has sent nothing yet (before the calibration)
       continue;
     }
     if (!v.paused && !first) {
@@ -413,6 +416,11 @@ ViewerStats run_viewer(ViewerData data, const ViewerSettings& settings, const Vi
     mjrRect viewport = {0, 0, 0, 0};
     glfwGetFramebufferSize(v.window, &viewport.width, &viewport.height);
     stats.marker_geoms = update_scene(v, f);
+    stats.cop_geoms = stats.reaction_geoms = 0;
+    for (int i = 0; i < std::min(stats.marker_geoms, static_cast<int>(f.markers.size())); ++i) {
+      stats.cop_geoms += f.markers[i].kind == ViewerMarker::Kind::kCop;
+      stats.reaction_geoms += f.markers[i].kind == ViewerMarker::Kind::kReaction;
+    }
     stats.ghost_geoms = f.truth ? count_group(v, kTruthGroup) : 0;
     stats.body_geoms = f.pose ? count_group(v, kPoseGroup) : 0;
     mjr_setBuffer(mjFB_WINDOW, &v.con);
