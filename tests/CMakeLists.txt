@@ -152,14 +152,17 @@ target_compile_options(viewer_scene_test PRIVATE ${FORCECAP_WARNINGS})
 target_link_libraries(viewer_scene_test PRIVATE forcecap_viewer_scene GTest::gtest GTest::gtest_main)
 gtest_discover_tests(viewer_scene_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # the live view's feed against viewer_data, and fed by a live replay: it simulates and reconstructs
-# a session, so it carries unit_asan_slow as the live session's own test does
-add_executable(viewer_live_feed_test viewer/live_feed_test.cc)
-target_compile_options(viewer_live_feed_test PRIVATE ${FORCECAP_WARNINGS} ${test_optimization})
-target_link_libraries(viewer_live_feed_test PRIVATE forcecap_viewer_scene GTest::gtest GTest::gtest_main)
-target_compile_definitions(viewer_live_feed_test PRIVATE
-  FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}"
-  FORCECAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
-gtest_discover_tests(viewer_live_feed_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit_asan_slow)
+# a session, so it carries unit_asan_slow as the live session's own test does (and the sanitizer
+# build leaves it out with them)
+if(NOT stage_tests_only)
+  add_executable(viewer_live_feed_test viewer/live_feed_test.cc)
+  target_compile_options(viewer_live_feed_test PRIVATE ${FORCECAP_WARNINGS} ${test_optimization})
+  target_link_libraries(viewer_live_feed_test PRIVATE forcecap_viewer_scene GTest::gtest GTest::gtest_main)
+  target_compile_definitions(viewer_live_feed_test PRIVATE
+    FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}"
+    FORCECAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  gtest_discover_tests(viewer_live_feed_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit_asan_slow)
+endif()
 find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN AND NOT stage_tests_only)
   add_executable(viewer_window_test viewer/viewer_window_test.cc)
