@@ -74,6 +74,11 @@ int run_export(const std::vector<std::string>& args) {
   for (const Output& o : outputs) {
     if (o.path.empty()) continue;
     if (const std::string why = check_output(o); !why.empty()) return usage_error("export", why);
+    // two formats into one file would leave only the last one written
+    for (const Output& w : wanted) {
+      if (fs::weakly_canonical(w.path) == fs::weakly_canonical(o.path))
+        return usage_error("export", std::string(w.option) + " and " + o.option + " name the same file: " + o.path);
+    }
     wanted.push_back(o);
   }
   if (wanted.empty()) return usage_error("export", "nothing to write: give --bvh, --csv, --mot, --trc or --c3d");

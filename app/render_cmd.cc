@@ -109,7 +109,7 @@ int render_video(const Session& session, const std::string& out, const ClipOptio
 
 int run_render(const std::vector<std::string>& args) {
   std::string session_dir, out, codec;
-  long frame = 0;
+  long frame = -1;  // -1: not given (frame 0 unless --time)
   double time = NAN;
   ClipOptions clip;
   int width = 400, height = 520;
@@ -155,6 +155,9 @@ int run_render(const std::vector<std::string>& args) {
                   "--start %g for a video from %g s", time, time);
     return usage_error("render", why);
   }
+
+  if (frame >= 0 && !std::isnan(time)) return usage_error("render", "--frame and --time both pick the still: give one");
+  if (frame < 0) frame = 0;
 
   const Session session = read_session(session_dir);
   if (session.truth.empty() && session.poses.empty()) {

@@ -129,9 +129,9 @@ int run_live_view(const SessionMeta& meta, std::atomic<bool>* stop, const LiveVi
   live.join();
   if (error) std::rethrow_exception(error);
   if (viewer_error) std::rethrow_exception(viewer_error);
-  std::printf("live view: %d window frames, pose frame %zu -> %zu (t %.3f -> %.3f s); markers %d (COP %d, "
-              "reaction arrows %d)%s%s\n",
-              st.window_frames, st.first_index, st.last_index, st.first_t, st.last_t, st.marker_geoms,
+  std::printf("live view: %d window frames, pose frame %zu -> %zu (t %.3f -> %.3f s); body geoms %d; markers %d "
+              "(COP %d, reaction arrows %d)%s%s\n",
+              st.window_frames, st.first_index, st.last_index, st.first_t, st.last_t, st.body_geoms, st.marker_geoms,
               st.cop_geoms, st.reaction_geoms, s.screenshot.empty() ? "" : "; screenshot ", s.screenshot.c_str());
   return code;
 }

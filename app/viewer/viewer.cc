@@ -404,7 +404,15 @@ ViewerStats run_viewer(ViewerData data, const ViewerSettings& settings, const Vi
     wall = now;
     if (v.data.frame_count() == 0) {
       if (!v.feed_open) throw std::runtime_error("view: the live session ended without a pose");
-      glfwWaitEventsTimeout(0.02);  // a live feed that has sent nothing yet (before the calibration)
+      // a live feed that has sent nothing yet (before the calibration): say so in the window
+      mjrRect blank = {0, 0, 0, 0};
+      glfwGetFramebufferSize(v.window, &blank.width, &blank.height);
+      mjr_setBuffer(mjFB_WINDOW, &v.con);
+      mjr_rectangle(blank, 0.15f, 0.15f, 0.18f, 1.0f);
+      mjr_overlay(mjFONT_BIG, mjGRID_TOPLEFT, blank, "calibrating",
+                  "stand still on the boards (arms down, or in the T-pose with hand trackers)", &v.con);
+      glfwSwapBuffers(v.window);
+      glfwWaitEventsTimeout(0.05);
       continue;
     }
     if (!v.paused && !first) {

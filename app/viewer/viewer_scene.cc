@@ -145,7 +145,12 @@ ViewerFrame build_viewer_frame(const ViewerData& data, std::size_t k, const View
     const std::optional<Eigen::Vector3d>& com = f.com_pose ? f.com_pose : f.com_truth;
     if (com) {
       f.markers.push_back(sphere(ViewerMarker::Kind::kCom, *com, 0.035, f.com_pose ? kComColour : kTrueComColour));
-      const Eigen::Vector3d ground(com->x(), com->y(), 0.003);
+      // projected onto the support plane: the boards' top surface where the person stands on
+      // boards (on the floor, 5 cm lower, the dot would sit inside a board and not be seen)
+      bool on_boards = false;
+      for (int b = 0; b < kNumBoards; ++b) on_boards = on_boards || data.meta.board_present[b];
+      const double support_z = on_boards ? kBoardSurfaceHeight + 0.004 : 0.003;
+      const Eigen::Vector3d ground(com->x(), com->y(), support_z);
       f.markers.push_back(sphere(ViewerMarker::Kind::kComGround, ground, 0.02, f.com_pose ? kComColour : kTrueComColour));
       f.markers.push_back(connector(ViewerMarker::Kind::kComGround, mjGEOM_CAPSULE, *com, ground, 0.003,
                                     {0.4f, 0.4f, 0.4f, 0.6f}, -1));

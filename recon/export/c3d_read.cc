@@ -178,7 +178,8 @@ C3dFile read_c3d(const std::string& bytes, const std::string& file) {
   if (processor != kC3dIntel) {
     throw C3dError(file, 0, "processor type " + std::to_string(processor) + ": only Intel (84) byte order is read");
   }
-  const std::size_t end = std::min(bytes.size(), ps + static_cast<std::size_t>(kC3dBlock) * static_cast<std::size_t>(r.u8(ps + 2, "the parameter section header")));
+  const int param_blocks = r.u8(ps + 2, "the parameter section header");
+  const std::size_t end = std::min(bytes.size(), ps + static_cast<std::size_t>(kC3dBlock) * static_cast<std::size_t>(param_blocks));
   C3dFile c;
   c.parameters = read_parameters(r, ps + 4, end);
   const float scale = r.f32(12, "the header");
@@ -208,7 +209,10 @@ C3dFile read_c3d(const std::string& bytes, const std::string& file) {
   c.plates = read_plates(c, file);
   const int data_start = first_int(c, "POINT", "DATA_START", file);
   if (data_start != r.u16(16, "the header")) throw C3dError(file, 0, "POINT:DATA_START differs from the header's");
-  if (data_start <= param_block) throw C3dError(file, 0, "POINT:DATA_START is not after the parameter section");
+  if (data_start < param_block + param_blocks) {
+    throw C3dError(file, 0, "POINT:DATA_START (block " + std::to_string(data_start) + ") is inside the parameter section (blocks " +
+                                std::to_string(param_block) + " to " + std::to_string(param_block + param_blocks - 1) + ")");
+  }
   read_data(r, static_cast<std::size_t>(kC3dBlock) * static_cast<std::size_t>(data_start - 1), frames, &c);
   return c;
 }

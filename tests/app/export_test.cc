@@ -121,6 +121,19 @@ TEST(ExportCommand, MissingOutputDirectoryIsAUsageError) {
   EXPECT_NE(err.find("nothing to write"), std::string::npos) << err;
 }
 
+TEST(ExportCommand, TwoFormatsIntoOneFileAreRefused) {
+  const fs::path dir = fresh_dir("export_cmd_same_file");
+  write_session(dir / "s", testing::exported_session().session);
+  std::string err;
+  // the same file by two spellings: only the last format would have been left
+  EXPECT_EQ(run_export({(dir / "s").string(), "--bvh", (dir / "m.txt").string(), "--trc",
+                        (dir / "." / "m.txt").string()},
+                       &err),
+            2);
+  EXPECT_NE(err.find("--bvh and --trc name the same file"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir / "m.txt"));
+}
+
 // the formats of a session without usable boards against the same session's with them
 void expect_pose_formats_without_boards(const Session& session, const std::string& name, const std::string& reason) {
   const fs::path dir = fresh_dir(name);

@@ -201,5 +201,19 @@ TEST(Video, RenderTimeForAVideoSaysToUseStart) {
   FAIL() << "no render command";
 }
 
+TEST(Video, RenderFrameAndTimeTogetherAreRefused) {
+  for (const app::Command& c : app::commands()) {
+    if (std::string(c.name) != "render") continue;
+    ::testing::internal::CaptureStderr();
+    const int code = c.run({"/nonexistent-session", "-o", (kDir / "t.png").string(), "--frame", "3", "--time", "1.5"});
+    const std::string err = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(code, 2);  // a usage error before the session is read
+    EXPECT_NE(err.find("--frame and --time both pick the still: give one"), std::string::npos) << err;
+    EXPECT_FALSE(fs::exists(kDir / "t.png"));
+    return;
+  }
+  FAIL() << "no render command";
+}
+
 }  // namespace
 }  // namespace forcecap::app

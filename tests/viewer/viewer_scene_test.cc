@@ -136,7 +136,9 @@ TEST_F(ViewerScene, ComGroundProjectionAndFlags) {
       found = true;
       EXPECT_NEAR(m.from.x(), data_.poses[4].com.x(), 1e-12);
       EXPECT_NEAR(m.from.y(), data_.poses[4].com.y(), 1e-12);
-      EXPECT_LT(m.from.z(), 0.01);
+      // on the boards' top surface (visible), not at floor level inside a board
+      EXPECT_GT(m.from.z(), kBoardSurfaceHeight);
+      EXPECT_LT(m.from.z(), kBoardSurfaceHeight + 0.01);
     }
   }
   EXPECT_TRUE(found);

@@ -144,6 +144,9 @@ TEST_F(ViewerWindow, LiveViewShowsThePosesAsTheyComeAndClosingItEndsTheSession) 
   std::smatch m;
   ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(live: (\d+) frames)"))) << log;
   EXPECT_GT(std::stoi(m[1]), 0) << log;
+  // the window drew the reconstructed body (its geoms in the scene), not only a background
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(body geoms (\d+))"))) << log;
+  EXPECT_GT(std::stoi(m[1]), 10) << log;
   EXPECT_TRUE(fs::exists(rec / "session.json")) << log;
   EXPECT_TRUE(fs::exists(rec / "boards.csv")) << log;
 }

@@ -246,6 +246,11 @@ TEST(C3d, ReaderRefusesWhatItCannotRead) {
   runaway[523] = static_cast<char>(0x7f);  // the first record's offset points far past the section
   runaway[524] = 0x7f;
   EXPECT_THROW(read_c3d(runaway, "x.c3d"), C3dError);
+  // a parameter section that claims one block more than lies before DATA_START: the data would
+  // start inside it
+  std::string overlap = b;
+  overlap[514] = static_cast<char>(static_cast<unsigned char>(b[514]) + 1);
+  expect_error(overlap, "is inside the parameter section");
 }
 
 // Damaged files: every byte of the header and parameter section set to random values, one at a
