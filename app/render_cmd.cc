@@ -82,7 +82,18 @@ int render_video(const Session& session, const std::string& out, const ClipOptio
   if (clip_times(session.truth, session.poses, clip).empty()) {
     return usage_error("render", "no frames between --start and --end");
   }
-  if (!clip.fourcc.empty()) VideoFile probe(out, clip.fps, cv::Size(width, height), clip.fourcc);  // refuses early
+  if (!clip.fourcc.empty()) {  // refuses early, on a probe file beside the output (removed)
+    const std::filesystem::path o(out);
+    const std::filesystem::path probe_path = o.parent_path() / (o.stem().string() + ".probe" + o.extension().string());
+    std::error_code ignored;
+    try {
+      VideoFile probe(probe_path, clip.fps, cv::Size(width, height), clip.fourcc);
+    } catch (...) {
+      std::filesystem::remove(probe_path, ignored);
+      throw;
+    }
+    std::filesystem::remove(probe_path, ignored);
+  }
   int last_decile = -1;
   const auto started = std::chrono::steady_clock::now();
   const VideoResult r = write_comparison_video(

@@ -120,31 +120,43 @@ VideoResult write_comparison_video(const std::filesystem::path& path, PoseCompar
                                    const ClipOptions& options, const std::function<void(int, int)>& progress) {
   const std::vector<double> times = clip_times(truth, poses, options);
   if (times.empty()) throw std::invalid_argument(path.string() + ": no frames in the requested span");
+  // written beside the file under another name (the extension kept: it picks the container) and
+  // renamed in at the end, so a failed render leaves no half video and an older one untouched
+  const std::filesystem::path partial =
+      path.parent_path() / (path.stem().string() + ".partial" + path.extension().string());
   std::unique_ptr<VideoFile> file;
   VideoResult result;
   const int total = static_cast<int>(times.size());
-  for (int i = 0; i < total; ++i) {
-    const double t = times[static_cast<std::size_t>(i)];
-    const Eigen::VectorXd* q_true = truth.empty() ? nullptr : &truth[nearest_record(truth, t)].qpos;
-    const Eigen::VectorXd* q_pose = poses.empty() ? nullptr : &poses[nearest_record(poses, t)].qpos;
-    char caption[128];
-    std::snprintf(caption, sizeof caption, "%s  t = %.2f s", label.c_str(), t);
-    const cv::Mat image = scene.render(renderer, q_true, q_pose, caption);
-    if (!file) {
-      // H.264 and its 4:2:0 chroma want even sides: pad by a row or column of the image's edge
-      result.size = cv::Size(image.cols + image.cols % 2, image.rows + image.rows % 2);
-      file = std::make_unique<VideoFile>(path, options.fps, result.size, options.fourcc);
-      result.fourcc = file->fourcc();
+  try {
+    for (int i = 0; i < total; ++i) {
+      const double t = times[static_cast<std::size_t>(i)];
+      const Eigen::VectorXd* q_true = truth.empty() ? nullptr : &truth[nearest_record(truth, t)].qpos;
+      const Eigen::VectorXd* q_pose = poses.empty() ? nullptr : &poses[nearest_record(poses, t)].qpos;
+      char caption[128];
+      std::snprintf(caption, sizeof caption, "%s  t = %.2f s", label.c_str(), t);
+      const cv::Mat image = scene.render(renderer, q_true, q_pose, caption);
+      if (!file) {
+        // H.264 and its 4:2:0 chroma want even sides: pad by a row or column of the image's edge
+        result.size = cv::Size(image.cols + image.cols % 2, image.rows + image.rows % 2);
+        file = std::make_unique<VideoFile>(partial, options.fps, result.size, options.fourcc);
+        result.fourcc = file->fourcc();
+      }
+      cv::Mat frame = image;
+      if (image.size() != result.size) {
+        cv::copyMakeBorder(image, frame, 0, result.size.height - image.rows, 0, result.size.width - image.cols,
+                           cv::BORDER_REPLICATE);
+      }
+      file->write(frame);
+      if (progress) progress(i + 1, total);
     }
-    cv::Mat frame = image;
-    if (image.size() != result.size) {
-      cv::copyMakeBorder(image, frame, 0, result.size.height - image.rows, 0, result.size.width - image.cols,
-                         cv::BORDER_REPLICATE);
-    }
-    file->write(frame);
-    if (progress) progress(i + 1, total);
+    file->close();
+    std::filesystem::rename(partial, path);
+  } catch (...) {
+    file.reset();
+    std::error_code ignored;
+    std::filesystem::remove(partial, ignored);
+    throw;
   }
-  file->close();
   result.frames = file->frames();
   return result;
 }

@@ -22,6 +22,13 @@ namespace fs = std::filesystem;
 
 const fs::path kDir = fs::path(FORCECAP_TEST_TMP) / "video";
 
+std::string read_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
 TEST(Video, CodecsByExtension) {
   EXPECT_EQ(video_codecs("a.mp4"), (std::vector<std::string>{"avc1", "mp4v"}));
   EXPECT_EQ(video_codecs("a.MP4"), (std::vector<std::string>{"avc1", "mp4v"}));
@@ -122,13 +129,16 @@ TEST(Video, ASessionWithoutTruthIsTheReconstructionAlone) {
   EXPECT_EQ(v.frames, 11);
   EXPECT_EQ(v.size, cv::Size(80, 104));
   EXPECT_EQ(v.fourcc, "MJPG");
-}
-
-std::string read_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  // a render that fails part way (here its progress callback throws at frame 4) leaves the video
+  // that was there as it was, and no partial file beside it
+  const std::string before = read_bytes(kDir / "alone.avi");
+  EXPECT_THROW(write_comparison_video(kDir / "alone.avi", scene, renderer, {}, poses, "x", o,
+                                      [](int done, int) {
+                                        if (done == 4) throw std::runtime_error("disk full");
+                                      }),
+               std::runtime_error);
+  EXPECT_EQ(read_bytes(kDir / "alone.avi"), before);
+  EXPECT_FALSE(fs::exists(kDir / "alone.partial.avi"));
 }
 
 // the fourcc OpenCV reads back (empty for WebM, whose Matroska entry has none)
