@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "app/cli.h"
@@ -87,11 +88,12 @@ int run_export(const std::vector<std::string>& args) {
     for (const SessionWarning& w : session.warnings)
       std::fprintf(stderr, "%s:%d: warning: %s\n", w.file.c_str(), w.line, w.reason.c_str());
     const ExportData data = gather_export(session, session_dir);
-    // every file formatted before any is written: a failing format changes nothing
-    std::vector<std::string> texts;
-    for (const Output& o : wanted) texts.push_back(format_output(o.option, data, o.path));
+    // every file formatted before any is written, and all written beside their places before
+    // any is renamed in: a failing format or write changes nothing
+    std::vector<std::pair<fs::path, std::string>> files;
+    for (const Output& o : wanted) files.emplace_back(o.path, format_output(o.option, data, o.path));
+    replace_files(files);
     for (std::size_t i = 0; i < wanted.size(); ++i) {
-      replace_file(wanted[i].path, texts[i]);
       std::printf("%s: %zu frames at %.6g Hz -> %s\n", session_dir.c_str(), data.frames.size(),
                   1.0 / data.frame_time, wanted[i].path.c_str());
       if (std::string(wanted[i].option) == "--c3d" && !data.boards_missing.empty()) {

@@ -87,6 +87,37 @@ void replace_file(const fs::path& path, const std::string& text) {
   }
 }
 
+void replace_files(const std::vector<std::pair<fs::path, std::string>>& files) {
+  std::vector<fs::path> written;
+  auto remove_written = [&written] {
+    std::error_code ignored;
+    for (const fs::path& tmp : written) fs::remove(tmp, ignored);
+  };
+  for (const auto& [path, text] : files) {
+    const fs::path tmp = path.string() + ".tmp";
+    try {
+      write_file(tmp, text);
+    } catch (const SessionError&) {
+      std::error_code ignored;
+      fs::remove(tmp, ignored);
+      remove_written();
+      throw;
+    }
+    written.push_back(tmp);
+  }
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    std::error_code ec;
+    fs::rename(written[i], files[i].first, ec);
+    if (ec) {
+      // the temporaries not yet renamed go; the files renamed before stay replaced (a rename
+      // needs no space, so this takes a permission change or a removed directory mid-way)
+      std::error_code ignored;
+      for (std::size_t j = i; j < written.size(); ++j) fs::remove(written[j], ignored);
+      throw SessionError(files[i].first.string(), 0, "cannot replace: " + ec.message());
+    }
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // whole sessions
 
@@ -114,16 +145,15 @@ void write_session(const fs::path& dir, const Session& session) {
          [&](const std::string& p) { return format_poses_csv(session.poses, q, p); });
 
   make_dir(dir);
-  replace_file(dir / kMetaFile, meta_text);
-  // a stream's file is written when it has data or is a listed device
+  // a stream's file is written when it has data or is a listed device; every file is written
+  // beside its place before any is renamed in, so a failed write (a full disk) changes nothing
+  std::vector<std::pair<fs::path, std::string>> files = {{dir / kMetaFile, meta_text}};
   for (int i = 0; i < kNumStreams; ++i) {
-    const Stream stream = static_cast<Stream>(i);
-    const fs::path path = dir / kStreamFiles[stream];
-    if (texts[stream]) {
-      replace_file(path, *texts[stream]);
-    } else {
-      remove_stale(path);
-    }
+    if (texts[i]) files.emplace_back(dir / kStreamFiles[i], *texts[i]);
+  }
+  replace_files(files);
+  for (int i = 0; i < kNumStreams; ++i) {
+    if (!texts[i]) remove_stale(dir / kStreamFiles[i]);
   }
 }
 

@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "recon/contract/file_error.h"
@@ -99,16 +100,22 @@ struct Session {
 };
 
 // Writes the whole session into dir (created if needed). Every file is formatted (and checked)
-// before any is written, so a session that fails the checks changes nothing in dir; each file then
-// goes through a temporary file and a rename (replace_file), so no file is ever half written. An
-// I/O failure after the first rename (a full disk) can leave some files new and the rest old: the
-// error names the file. Throws SessionError on a check or I/O failure.
+// before any is written, so a session that fails the checks changes nothing in dir; the files then
+// go in together through replace_files, so a failed write (a full disk) changes nothing either and
+// no file is ever half written. Stream files of an earlier session that this one lacks are removed
+// after the new files are in. Throws SessionError on a check or I/O failure, naming the file.
 void write_session(const std::filesystem::path& dir, const Session& session);
 
 // Replaces path by text: writes PATH.tmp in the same directory, then renames it over path, so a
 // reader never sees half a file and a failed write leaves path as it was (the temporary file is
 // removed). Throws SessionError naming the file.
 void replace_file(const std::filesystem::path& path, const std::string& text);
+
+// Replaces a set of files together: every PATH.tmp is written first, then each is renamed over its
+// path. A failed write removes every temporary and leaves all the files as they were; only a
+// failed rename (which needs no space: a permission change or a directory removed between the
+// two steps) can leave the files renamed before it replaced. Throws SessionError naming the file.
+void replace_files(const std::vector<std::pair<std::filesystem::path, std::string>>& files);
 
 // Reads a session directory. Streams whose file is absent are empty (devices says which are
 // expected; an expected stream that is missing is an error). Throws SessionError naming file, line

@@ -70,6 +70,28 @@ TEST(ExportCommand, WritesEveryFormat) {
     EXPECT_EQ(entry.path().extension().string().find("tmp"), std::string::npos) << entry.path();
 }
 
+// A write that fails on the last format (its temporary file's name taken by a directory, as a
+// full disk would fail it) leaves the files of an earlier export as they were, and no temporary.
+TEST(ExportCommand, AFailedWriteChangesNoOutput) {
+  const fs::path dir = fresh_dir("export_cmd_failed_write");
+  write_session(dir / "s", testing::exported_session().session);
+  const fs::path out = dir / "out";
+  fs::create_directories(out);
+  std::ofstream(out / "m.bvh") << "an older export";
+  fs::create_directory(out / "m.c3d.tmp");
+  std::string err;
+  EXPECT_EQ(run_export({(dir / "s").string(), "--bvh", (out / "m.bvh").string(), "--trc", (out / "m.trc").string(),
+                        "--c3d", (out / "m.c3d").string()},
+                       &err),
+            1);
+  EXPECT_NE(err.find("m.c3d.tmp"), std::string::npos) << err;
+  EXPECT_EQ(read_all(out / "m.bvh"), "an older export");
+  EXPECT_FALSE(fs::exists(out / "m.trc"));
+  EXPECT_FALSE(fs::exists(out / "m.c3d"));
+  EXPECT_FALSE(fs::exists(out / "m.bvh.tmp"));
+  EXPECT_FALSE(fs::exists(out / "m.trc.tmp"));
+}
+
 TEST(ExportCommand, SessionWithoutPosesSaysToReconstruct) {
   const fs::path dir = fresh_dir("export_cmd_no_poses");
   Session s = testing::exported_session().session;

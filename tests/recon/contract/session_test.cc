@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -61,6 +62,45 @@ TEST(Session, OnlyNonEmptyOrListedStreamsAreWritten) {
   const Session back = read_session(dir);
   EXPECT_TRUE(back.hands.empty() && back.imu.empty() && back.truth.empty());
   EXPECT_EQ(back.boards.size(), s.boards.size());
+}
+
+// A write that fails part-way (here a temporary file's name taken by a directory, the way a full
+// disk fails a later file) leaves every file of the earlier session as it was and no temporary.
+TEST(Session, AFailedWriteChangesNoFile) {
+  const fs::path dir = fresh_dir("failed_write");
+  const Session first = full_session(1);
+  write_session(dir, first);
+  std::map<std::string, std::string> before;
+  for (const auto& e : fs::directory_iterator(dir)) before[e.path().filename().string()] = slurp(e.path());
+  fs::create_directory(dir / "poses.csv.tmp");  // poses.csv is the last file written
+  Session second = full_session(2);
+  EXPECT_THROW(write_session(dir, second), SessionError);
+  fs::remove(dir / "poses.csv.tmp");
+  std::map<std::string, std::string> after;
+  for (const auto& e : fs::directory_iterator(dir)) after[e.path().filename().string()] = slurp(e.path());
+  EXPECT_EQ(after, before);  // same names (no .tmp left) and same bytes
+  // and the same write goes through once the obstacle is gone
+  write_session(dir, second);
+  expect_same_streams(second, read_session(dir));
+}
+
+TEST(Session, ReplaceFilesWritesAllOrNone) {
+  const fs::path dir = fresh_dir("replace_files");
+  fs::create_directories(dir);
+  replace_files({{dir / "a.txt", "old a"}, {dir / "b.txt", "old b"}});
+  fs::create_directory(dir / "c.txt.tmp");
+  EXPECT_THROW(replace_files({{dir / "a.txt", "new a"}, {dir / "b.txt", "new b"}, {dir / "c.txt", "c"}}),
+               SessionError);
+  EXPECT_EQ(slurp(dir / "a.txt"), "old a");
+  EXPECT_EQ(slurp(dir / "b.txt"), "old b");
+  EXPECT_FALSE(fs::exists(dir / "a.txt.tmp"));
+  EXPECT_FALSE(fs::exists(dir / "b.txt.tmp"));
+  EXPECT_FALSE(fs::exists(dir / "c.txt"));
+  fs::remove(dir / "c.txt.tmp");
+  replace_files({{dir / "a.txt", "new a"}, {dir / "c.txt", "c"}});
+  EXPECT_EQ(slurp(dir / "a.txt"), "new a");
+  EXPECT_EQ(slurp(dir / "b.txt"), "old b");
+  EXPECT_EQ(slurp(dir / "c.txt"), "c");
 }
 
 // ---------------------------------------------------------------------------------------------
