@@ -84,7 +84,7 @@ std::vector<ScenarioEvaluation> all_failed(const std::string& name, const Task& 
 
 const std::vector<std::string>& compare_methods() {
   static const std::vector<std::string> methods = {
-      "forcecap", "paper", "paper_published", "forcecap+nets_com", "forcecap+no_angmom", "forcecap+no_cleanup",
+      "forcecap", "paper_ik", "paper_published", "forcecap+nets_com", "forcecap+no_angmom", "forcecap+no_cleanup",
       "forcecap+physics_com", "forcecap+fusion_com", "gauss_newton", "nlopt_full",
       "forcecap+wiimote", "forcecap+kinect", "kinect_alone"};
   return methods;

@@ -66,9 +66,10 @@ void apply_paper_published(PipelineOptions* o) {
 
 const std::array<MethodWord, 22>& method_words() {
   static const std::array<MethodWord, 22> words = {{
-      {"paper",
-       "ridge horizontal COM, height prior, Fibonacci IK, Move hands, angular momentum, footskate "
-       "cleanup",
+      {"paper_ik",
+       "the paper's Fibonacci IK over the PCA pose space with forcecap's COM estimators (ridge "
+       "horizontal COM, height prior and bounds, weight bias, arms' rest height); Move hands, "
+       "angular momentum, footskate cleanup",
        [](PipelineOptions*) {}},
       {"nets_com", "horizontal COM by the paper's cascade-correlation nets instead of the ridge",
        [](PipelineOptions* o) { o->com = PipelineOptions::HorizontalCom::kNets; }},
@@ -89,7 +90,7 @@ const std::array<MethodWord, 22>& method_words() {
       {"nlopt_full", "nlopt IK over the full joint space",
        [](PipelineOptions* o) { o->ik = PipelineOptions::Ik::kNloptFull; }},
       {"forcecap",
-       "the default: as paper, but forcecap's IK, Levenberg-Marquardt over every joint with the PCA "
+       "the default: as paper_ik, but forcecap's IK, Levenberg-Marquardt over every joint with the PCA "
        "as a Gaussian prior and the joint limits",
        [](PipelineOptions* o) { o->ik = PipelineOptions::Ik::kJointLm; }},
       {"wiimote", "Wiimote IMU arm nets instead of Move hands",
@@ -127,6 +128,10 @@ const std::array<MethodWord, 22>& method_words() {
   }};
   return words;
 }
+
+// paper_ik's name before session 17: it claimed the paper for a hybrid of the paper's IK and
+// forcecap's COM estimators, so it is refused with the two names that say what each is
+constexpr const char* kRenamedPaperWord = "paper";
 
 IkOptions ik_options_of(const PipelineOptions& o, const BodyModel& body) {
   IkOptions ik = o.ik_options;
@@ -288,6 +293,12 @@ PipelineOptions parse_method(const std::string& method) {
   std::string word;
   int count = 0;
   while (std::getline(words, word, '+')) {
+    if (word == kRenamedPaperWord) {
+      throw std::invalid_argument(
+          "method word 'paper' in '" + method +
+          "' is renamed: 'paper_ik' is that method (the paper's Fibonacci IK over the PCA pose "
+          "space with forcecap's COM estimators), 'paper_published' is the paper as published");
+    }
     const MethodWord* found = nullptr;
     for (const MethodWord& w : method_words())
       if (word == w.word) found = &w;

@@ -5,7 +5,7 @@
 // malloc) for every method but nlopt_full and a footskate cleanup set to FootskateOptions::kNlopt,
 // whose nlopt_optimize calls allocate inside nlopt. Details: docs/algorithms.md, "Pipeline".
 //
-//   PipelineModel model(subject, calibration, nets, space, arm_nets, parse_method("paper"));
+//   PipelineModel model(subject, calibration, nets, space, arm_nets, parse_method("paper_ik"));
 //   Pipeline pipeline(model);
 //   pipeline.reset();
 //   for each frame: const PoseRecord& pose = pipeline.step(input);
@@ -108,7 +108,7 @@ struct PipelineOptions {
   // at 0.6 m/s, a brisk sway.
   double gap_return_s = 0.5;
   // The method string this came from (parse_method), for descriptions.
-  std::string method = "paper";
+  std::string method = "paper_ik";
 
   // stage settings; dt fields are overwritten from rate_hz when the pipeline is built. The
   // reporting-gap time is vertical.board_gap_s, the angular momentum high-pass angular.highpass_s.
@@ -122,12 +122,15 @@ struct PipelineOptions {
   IkOptions ik_options;
 };
 
-// Parses a method string: "forcecap" (the default: "paper" with forcecap's joint-space IK),
-// "paper" (the paper's stages with forcecap's two COM estimators: the horizontal COM ridge and the
-// vertical height prior), or words joined with '+' that modify "paper" in order, e.g.
+// Parses a method string: "forcecap" (the default: "paper_ik" with forcecap's joint-space IK),
+// "paper_ik" (the paper's Fibonacci search over the PCA pose space as the IK, with forcecap's COM
+// estimators: the horizontal COM ridge, the height prior, the kinematic height bounds, the weight
+// bias state, the arms' rest height; PipelineOptions{} is this method), "paper_published" (the
+// paper as published), or words joined with '+' that modify "paper_ik" in order, e.g.
 // "forcecap+physics_com+no_cleanup". The words and their meaning are method_help()'s table,
 // the one list (docs/algorithms.md, "Pipeline", names the same). Throws std::invalid_argument
-// naming the unknown word.
+// naming the unknown word; the word "paper" (this hybrid's name before session 17, a name that
+// claimed the paper) is refused with a message naming "paper_ik" and "paper_published".
 PipelineOptions parse_method(const std::string& method);
 
 // The words parse_method accepts, one per line as "  word: meaning", for help texts.

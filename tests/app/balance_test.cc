@@ -288,7 +288,7 @@ TEST(Balance, EvaluationReportListsTheBoardCopOfEachScenario) {
   e.board_samples = one_board_session().boards;
   e.boards = one_board_session().meta.boards;
   ScenarioEvaluation other = e;
-  other.method = "paper";
+  other.method = "paper_ik";
   const fs::path dir = scratch("evaluation");
   ReportOptions options;
   options.stills = 0;

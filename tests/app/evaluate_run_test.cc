@@ -100,7 +100,7 @@ TEST(RunTask, ASimulationThatFailsIsAFailedRowPerMethod) {
         "  - {type: bvh, file: no_such_clip.bvh, map: no_such.map, duration: 2}\n");
   const TrainedModels models;
   RunSettings settings;
-  settings.methods = {"paper", "gauss_newton"};
+  settings.methods = {"paper_ik", "gauss_newton"};
   settings.models = &models;
   settings.table = "eval";
   const auto results = run_tasks({{dir / "broken.yaml", Variant{}}}, settings);

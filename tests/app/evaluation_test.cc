@@ -150,9 +150,9 @@ TEST(EvaluationFailures, AMethodWithMoreFailuresIsNeverBest) {
 }
 
 TEST(EvaluationTables, ThreeTablesKeepTheirScenariosApart) {
-  std::vector<ScenarioEvaluation> e = {scored("e1", "paper", 3.0), scored("e2", "paper", 5.0),
-                                       scored("r1", "paper", 9.0), failed_evaluation("r2", "paper", "fell"),
-                                       scored("t1", "paper", 7.0)};
+  std::vector<ScenarioEvaluation> e = {scored("e1", "paper_ik", 3.0), scored("e2", "paper_ik", 5.0),
+                                       scored("r1", "paper_ik", 9.0), failed_evaluation("r2", "paper_ik", "fell"),
+                                       scored("t1", "paper_ik", 7.0)};
   for (int i : {0, 1}) e[i].table = "eval";
   for (int i : {2, 3}) e[i].table = "real_heldout";
   e[4].table = "cv_train";
@@ -165,10 +165,10 @@ TEST(EvaluationTables, ThreeTablesKeepTheirScenariosApart) {
   const nlohmann::json j = evaluation_json(e);
   ASSERT_TRUE(j.contains("tables"));
   EXPECT_EQ(j["tables"]["eval"]["scenarios"].get<int>(), 2);
-  EXPECT_EQ(j["tables"]["real_heldout"]["summary_by_method"]["paper"]["failed"].get<int>(), 1);
-  EXPECT_NEAR(j["tables"]["real_heldout"]["summary_by_method"]["paper"]["metrics"]["mpjpe_cm"].get<double>(), 9.0,
+  EXPECT_EQ(j["tables"]["real_heldout"]["summary_by_method"]["paper_ik"]["failed"].get<int>(), 1);
+  EXPECT_NEAR(j["tables"]["real_heldout"]["summary_by_method"]["paper_ik"]["metrics"]["mpjpe_cm"].get<double>(), 9.0,
               1e-12);
-  EXPECT_NEAR(j["tables"]["cv_train"]["summary_by_method"]["paper"]["metrics"]["mpjpe_cm"].get<double>(), 7.0,
+  EXPECT_NEAR(j["tables"]["cv_train"]["summary_by_method"]["paper_ik"]["metrics"]["mpjpe_cm"].get<double>(), 7.0,
               1e-12);
   EXPECT_EQ(j["scenarios"][2]["table"].get<std::string>(), "real_heldout");
   EXPECT_EQ(evaluations_from_json(j, "x.json")[2].table, "real_heldout");
@@ -178,7 +178,7 @@ TEST(EvaluationTables, ThreeTablesKeepTheirScenariosApart) {
   EXPECT_EQ(count(html, "<td class=\"over\">1</td>"), 1u) << "real_heldout's one failure, flagged";
   EXPECT_EQ(count(html, "<td class=\"over\">1/2</td>"), 1u) << "and in its own table";
   // without tables there is no "tables" key
-  EXPECT_FALSE(evaluation_json({scored("x", "paper", 1.0)}).contains("tables"));
+  EXPECT_FALSE(evaluation_json({scored("x", "paper_ik", 1.0)}).contains("tables"));
 }
 
 }  // namespace

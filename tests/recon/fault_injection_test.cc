@@ -399,7 +399,7 @@ TEST(FaultInjection, MethodNeedingAMissingStreamIsRefused) {
   ReconstructOptions options;
   for (const auto& [method, stream] : {std::pair<const char*, const char*>{"forcecap", "hands.csv"},
                                        {"forcecap+wiimote_gyro", "imu.csv"},
-                                       {"paper+kinect", "skeleton.csv"}}) {
+                                       {"paper_ik+kinect", "skeleton.csv"}}) {
     options.pipeline = parse_method(method);
     try {
       reconstruct_session(s, fixture().models, options);

@@ -125,7 +125,7 @@ HeightScore score(const std::string& motion, const char* method) {
 }
 
 TEST(PipelineHeight, HandsOverheadDoNotLiftTheCom) {
-  const HeightScore s = score("hands_overhead", "paper");
+  const HeightScore s = score("hands_overhead", "paper_ik");
   // the arms overhead lift the true COM a few centimetres
   EXPECT_GT(s.truth_range, 0.03);
   // measured: RMSE 1.26 cm, at most 0.35 cm above the truth, against 2.10 cm for the standing
@@ -136,7 +136,7 @@ TEST(PipelineHeight, HandsOverheadDoNotLiftTheCom) {
 }
 
 TEST(PipelineHeight, HandsDown) {
-  const HeightScore s = score("hands_down", "paper");
+  const HeightScore s = score("hands_down", "paper_ik");
   // measured: 0.26 cm against 2.88 cm for the standing height held (the arms come down from the
   // calibration's T-pose)
   EXPECT_LT(s.rmse, 0.005);
@@ -144,8 +144,8 @@ TEST(PipelineHeight, HandsDown) {
 }
 
 TEST(PipelineHeight, SquatWithArmsRaised) {
-  const HeightScore s = score("squat_arms_up", "paper");
-  const HeightScore unbounded = score("squat_arms_up", "paper+no_height_bounds");
+  const HeightScore s = score("squat_arms_up", "paper_ik");
+  const HeightScore unbounded = score("squat_arms_up", "paper_ik+no_height_bounds");
   EXPECT_GT(s.truth_range, 0.15);
   // measured: 2.86 cm against 13.39 cm for the standing height held
   EXPECT_LT(s.rmse, 0.036);
@@ -154,7 +154,7 @@ TEST(PipelineHeight, SquatWithArmsRaised) {
 }
 
 TEST(PipelineHeight, Bow) {
-  const HeightScore s = score("bow", "paper");
+  const HeightScore s = score("bow", "paper_ik");
   EXPECT_GT(s.truth_range, 0.02);
   // measured: 0.30 cm against 3.19 cm for the standing height held
   EXPECT_LT(s.rmse, 0.005);

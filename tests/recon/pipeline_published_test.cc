@@ -54,19 +54,19 @@ TEST(PaperPublished, SetsEveryOptionOfThePaper) {
       {"ik_options.fibonacci.sweeps", [](const PipelineOptions& o) { return o.ik_options.fibonacci.sweeps; }, 1},
   };
   const PipelineOptions published = parse_method("paper_published");
-  const PipelineOptions paper = parse_method("paper");
+  const PipelineOptions paper_ik = parse_method("paper_ik");
   for (const Setting& s : table) {
     EXPECT_EQ(s.get(published), s.published) << s.name;
-    // each is a change: the default method keeps forcecap's value
-    EXPECT_NE(s.get(paper), s.published) << s.name << " is not a deviation of the default";
+    // each is a change: paper_ik keeps forcecap's value
+    EXPECT_NE(s.get(paper_ik), s.published) << s.name << " is not a deviation of paper_ik";
   }
   // what the paper keeps on
   EXPECT_TRUE(published.angular_momentum);
   EXPECT_TRUE(published.footskate_cleanup);
   EXPECT_TRUE(published.vertical.decay);
   EXPECT_TRUE(published.angular.decay);
-  EXPECT_EQ(published.vertical.board_gap_s, paper.vertical.board_gap_s);  // input conditioning
-  EXPECT_EQ(published.vertical.long_gap_s, paper.vertical.long_gap_s);
+  EXPECT_EQ(published.vertical.board_gap_s, paper_ik.vertical.board_gap_s);  // input conditioning
+  EXPECT_EQ(published.vertical.long_gap_s, paper_ik.vertical.long_gap_s);
   EXPECT_EQ(published.ik, PipelineOptions::Ik::kFibonacci);
   EXPECT_EQ(published.hands, PipelineOptions::Hands::kMove);
   EXPECT_TRUE(method_needs_com_nets(published));

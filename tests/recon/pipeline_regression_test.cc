@@ -1,10 +1,11 @@
 // Closed-loop regression of the whole reconstruction: every scenario of scenarios/ci is simulated
-// (body variation on), reconstructed by the default method (forcecap; paper before issue 12) with the shipped models
-// (models/trained), scored over the frames after the calibration against the rig's truth (the
-// varied person's joints), and each score checked against the scenario's `thresholds:` (measured
-// values plus the margin stated in the file, only ever lowered: scenarios/ci/thresholds.ledger),
-// and each accuracy score against the trivial reconstruction: the better of the calibration T-pose and the standing pose
-// with the arms hanging held still, the COM held where the calibration put it, zero momenta.
+// (body variation on), reconstructed by the default method (forcecap; before issue 12 paper_ik,
+// then named paper) with the shipped models (models/trained), scored over the frames after the
+// calibration against the rig's truth (the varied person's joints), and each score checked against
+// the scenario's `thresholds:` (measured values plus the margin stated in the file, only ever
+// lowered: scenarios/ci/thresholds.ledger), and each accuracy score against the trivial
+// reconstruction: the better of the calibration T-pose and the standing pose with the arms hanging
+// held still, the COM held where the calibration put it, zero momenta.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -88,11 +89,11 @@ constexpr TrivialBound kTrivialBounds[] = {
 };
 
 // The scores that do not beat the trivial one today (models/trained; reported in issue 11 with the
-// paper method's numbers measured when this list was written, reconstruction / trivial; issue 12
-// moved the test to the default method forcecap, which took the two joint-angle losses off and put
-// ci_squat's foot error, 0.3 % short of its 2 % bound, on). Each must still lose: one that now
-// beats the trivial score by its bound fails the test until it is taken off this list, so the list
-// only shrinks while the method stays.
+// numbers of paper_ik, then named paper, measured when this list was written, reconstruction /
+// trivial; issue 12 moved the test to the default method forcecap, which took the two joint-angle
+// losses off and put ci_squat's foot error, 0.3 % short of its 2 % bound, on). Each must still
+// lose: one that now beats the trivial score by its bound fails the test until it is taken off this
+// list, so the list only shrinks while the method stays.
 struct KnownLoss {
   const char* scenario;
   const char* metric;

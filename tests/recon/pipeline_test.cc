@@ -115,17 +115,41 @@ void expect_finite(const std::vector<PoseRecord>& poses) {
 }
 
 TEST(PipelineTest, MethodStrings) {
-  EXPECT_EQ(parse_method("paper").com, PipelineOptions::HorizontalCom::kRidge);
+  EXPECT_EQ(parse_method("paper_ik").com, PipelineOptions::HorizontalCom::kRidge);
   EXPECT_EQ(parse_method("nets_com").com, PipelineOptions::HorizontalCom::kNets);
-  EXPECT_EQ(parse_method("paper+fusion_com").com, PipelineOptions::HorizontalCom::kFusion);
+  EXPECT_EQ(parse_method("paper_ik+fusion_com").com, PipelineOptions::HorizontalCom::kFusion);
   const PipelineOptions o = parse_method("physics_com+no_cleanup+gauss_newton+kinect");
   EXPECT_EQ(o.com, PipelineOptions::HorizontalCom::kPhysics);
   EXPECT_FALSE(o.footskate_cleanup);
   EXPECT_EQ(o.ik, PipelineOptions::Ik::kGaussNewton);
   EXPECT_EQ(o.hands, PipelineOptions::Hands::kKinect);
   EXPECT_FALSE(parse_method("no_angmom").angular_momentum);
-  EXPECT_THROW(parse_method("paper+fast"), std::invalid_argument);
+  EXPECT_THROW(parse_method("paper_ik+fast"), std::invalid_argument);
   EXPECT_THROW(parse_method(""), std::invalid_argument);
+}
+
+// paper_ik was named "paper" before session 17, a name that claimed the paper for a hybrid of the
+// paper's IK and forcecap's COM estimators: the old word is refused alone and in a chain, and the
+// message names the method string, the new word and the paper as published
+TEST(PipelineTest, OldPaperWordIsRefusedNamingTheNewOnes) {
+  for (const std::string method : {"paper", "paper+no_cleanup", "forcecap+paper"}) {
+    try {
+      parse_method(method);
+      ADD_FAILURE() << method << " parsed";
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("'" + method + "'"), std::string::npos) << what;
+      EXPECT_NE(what.find("'paper_ik'"), std::string::npos) << what;
+      EXPECT_NE(what.find("'paper_published'"), std::string::npos) << what;
+    }
+  }
+  // the words that begin alike are not caught by it
+  EXPECT_NO_THROW(parse_method("paper_ik+no_cleanup"));
+  EXPECT_NO_THROW(parse_method("paper_published"));
+  // PipelineOptions{} is paper_ik: the default options carry its name
+  EXPECT_EQ(PipelineOptions{}.method, "paper_ik");
+  EXPECT_EQ(parse_method("paper_ik").ik, PipelineOptions{}.ik);
+  EXPECT_EQ(parse_method("paper_ik").ik, PipelineOptions::Ik::kFibonacci);
 }
 
 // every word method_help() lists parses, the two vertical-COM words do what they say, and the words
@@ -148,14 +172,14 @@ TEST(PipelineTest, EveryHelpWordParses) {
   EXPECT_EQ(words.size(), 22u);
   for (const std::string& w : words) {
     EXPECT_NO_THROW(parse_method(w)) << w;
-    EXPECT_NO_THROW(parse_method("paper+" + w)) << w;
+    EXPECT_NO_THROW(parse_method("paper_ik+" + w)) << w;
   }
   EXPECT_FALSE(parse_method("no_height_prior").height_prior);
-  EXPECT_TRUE(parse_method("paper").height_prior);
+  EXPECT_TRUE(parse_method("paper_ik").height_prior);
   EXPECT_FALSE(parse_method("tpose_rest").arm_rest_height);
-  EXPECT_TRUE(parse_method("paper").arm_rest_height);
+  EXPECT_TRUE(parse_method("paper_ik").arm_rest_height);
   EXPECT_FALSE(parse_method("no_weight_bias").vertical.weight_bias);
-  EXPECT_TRUE(parse_method("paper").vertical.weight_bias);
+  EXPECT_TRUE(parse_method("paper_ik").vertical.weight_bias);
   EXPECT_FALSE(parse_method("ridge_as_fitted").ridge.unit_static_gain);
   EXPECT_TRUE(parse_method("forcecap").ridge.unit_static_gain);
   EXPECT_TRUE(parse_method("no_hands").board_only.enabled);
@@ -220,7 +244,7 @@ TEST(PipelineTest, MovedModelGivesTheSamePoses) {
   const Calibration calibration = calibrate_session(session, ReconstructOptions{});
   const WiimoteArmNets arm_nets =
       load_wiimote_arm_nets(std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "models/trained/arm_nets.json");
-  for (const char* method : {"paper", "fusion_com", "wiimote", "gauss_newton", "nlopt_full", "kinect"}) {
+  for (const char* method : {"paper_ik", "fusion_com", "wiimote", "gauss_newton", "nlopt_full", "kinect"}) {
     const PipelineOptions options = parse_method(method);
     const std::optional<WiimoteArmNets> nets =
         method_needs_arm_nets(options) ? std::optional<WiimoteArmNets>(arm_nets) : std::nullopt;
@@ -255,11 +279,11 @@ TEST(PipelineTest, MovedModelGivesTheSamePoses) {
 }
 
 // thousands of frames allocate nothing on the heap, neither by operator new nor on the C heap
-// (malloc inside MuJoCo or nlopt would count): the paper method with its default (damped
+// (malloc inside MuJoCo or nlopt would count): paper_ik with its default (damped
 // least-squares) footskate cleanup, Gauss-Newton with and without it, the nets and the fusion COM
 TEST(PipelineTest, StepAllocatesNothing) {
   const Fixture& f = fixture();
-  for (const char* method : {"paper", "paper+no_cleanup", "gauss_newton",
+  for (const char* method : {"paper_ik", "paper_ik+no_cleanup", "gauss_newton",
                              "physics_com+no_cleanup+gauss_newton", "fusion_com+no_cleanup",
                              "nets_com+no_cleanup"}) {
     const PipelineOptions options = parse_method(method);
@@ -301,7 +325,7 @@ TEST(PipelineTest, StepAllocatesNothingWithEveryHandSource) {
   const WiimoteArmNets arm_nets = load_wiimote_arm_nets(
       std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "models/trained/arm_nets.json");
   for (const char* method : {"wiimote", "wiimote_gyro", "wiimote+gauss_newton", "kinect",
-                             "kinect+no_cleanup", "paper", "no_angmom", "nets_com+no_height_prior",
+                             "kinect+no_cleanup", "paper_ik", "no_angmom", "nets_com+no_height_prior",
                              "forcecap", "forcecap+wiimote", "forcecap+kinect", "paper_published"}) {
     const PipelineOptions options = parse_method(method);
     const std::optional<WiimoteArmNets> nets =
@@ -336,7 +360,7 @@ TEST(PipelineTest, MissingRidgeIsAClearError) {
   const Fixture& f = fixture();
   try {
     const PipelineModel model(f.session.meta.subject, f.calibration, f.models.com_nets,
-                              f.models.pose_space, std::nullopt, parse_method("paper"),
+                              f.models.pose_space, std::nullopt, parse_method("paper_ik"),
                               f.models.height_prior);
     FAIL() << "no error";
   } catch (const std::invalid_argument& e) {
@@ -367,7 +391,7 @@ TEST(PipelineTest, BoardSilentMidSessionIsFlagged) {
     if (!(b.board == 0 && b.t > 4.0)) kept.push_back(b);
   s.boards = kept;
   ReconstructOptions options;
-  options.pipeline = parse_method("paper+no_cleanup");
+  options.pipeline = parse_method("paper_ik+no_cleanup");
   const ReconstructResult r = reconstruct_session(s, fixture().models, options);
   expect_finite(r.poses);
   int flagged = 0, late = 0;
@@ -396,7 +420,7 @@ TEST(PipelineTest, NanSamplesAreFlagged) {
   s.hands[300].left.x() = std::nan("");
   bad_times.push_back(s.hands[300].t);
   ReconstructOptions options;
-  options.pipeline = parse_method("paper+no_cleanup");
+  options.pipeline = parse_method("paper_ik+no_cleanup");
   const ReconstructResult r = reconstruct_session(s, fixture().models, options);
   expect_finite(r.poses);
   const double dt = 1.0 / options.pipeline.rate_hz;
@@ -467,7 +491,7 @@ const TruthRecord& nearest_truth(const std::vector<TruthRecord>& truth, double t
 // tell of the angular momentum when the COM is known
 AngularMomentumErrors eq3_with_true_com(const Session& s, double calibration_s) {
   const Calibration cal = calibrate_session(s, ReconstructOptions{});
-  const PipelineOptions options = parse_method("paper");
+  const PipelineOptions options = parse_method("paper_ik");
   AngularMomentumParams params = options.angular;
   params.dt = 1.0 / options.rate_hz;
   AngularMomentum am(params, cal.mass_kg > 0 ? cal.mass_kg : s.meta.subject.mass);
@@ -520,7 +544,7 @@ AngularMomentumErrors pipeline_angular_momentum(const Session& s, double calibra
 // With the true COM, Eq. 3 on the simulated board stream must recover it better than L = 0, and
 // about the other axes (none in the truth) it must add less than the swing's own size. The
 // vertical axis is not the boards' to tell: they measure no shear. The pipeline's own L, whose COM
-// is estimated, is printed beside it and not asserted: on this swing the paper method's is worse
+// is estimated, is printed beside it and not asserted: on this swing paper_ik's is worse
 // than L = 0 about y (measured 1.03 against 0.90) and the nets' adds 0.5 about x (a 1 cm
 // horizontal COM error is a 7 N m torque bias, docs/architecture.md); issue 11 reports it, and
 // pipeline_regression_test.cc lists it among the known losses per ci scenario.
@@ -544,7 +568,7 @@ TEST(PipelineTest, AngularMomentumMatchesTruth) {
   EXPECT_GT(e.truth_rms.y(), 10 * e.truth_rms.x());
   EXPECT_LT(e.rmse.y(), kAngularMomentumShareOfZero * e.truth_rms.y());
   EXPECT_LT(e.rmse.x(), kAngularMomentumShareOfZero * e.truth_rms.y());
-  for (const char* method : {"paper+no_cleanup", "nets_com+no_cleanup"})
+  for (const char* method : {"paper_ik+no_cleanup", "nets_com+no_cleanup"})
     pipeline_angular_momentum(session, scenario.calibration_s, method);
 }
 

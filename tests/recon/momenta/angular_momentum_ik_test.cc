@@ -65,7 +65,7 @@ Metrics ik_with_true_targets(double l_weight, double saturation, bool hands = tr
   const BodyModel body(make_humanoid(s.session.meta.subject));
   const BodyModel truth_body(simulated_humanoid(s.scenario));
   BodyData truth_data(truth_body);
-  IkOptions options = parse_method("paper").ik_options;
+  IkOptions options = parse_method("paper_ik").ik_options;
   options.solver = IkOptions::kFibonacci;
   options.footskate_cleanup = false;
   options.weights.angular_momentum *= l_weight > 0 ? l_weight : 1.0;
