@@ -14,7 +14,7 @@ motion:
   - {type: arm_swing, duration: 3}
   - {type: torso_twist, duration: 2}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, the default method forcecap since
-# issue 12, paper before; models/trained),
+# issue 12, paper_ik (then named paper) before; models/trained),
 # scored after the calibration with body variation on (re-measured once, in the commit that turned
 # both on, issue 11; the thresholds only go down from here: scenarios/ci/thresholds.ledger):
 # measured com_rmse_cm_horizontal 0.233, com_rmse_cm_vertical 1.013, mpjpe_cm 7.866, joint_angle_err_deg 17.120, footskate_cm_s 0.082; each threshold the measured value plus 25 %

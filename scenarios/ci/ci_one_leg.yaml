@@ -11,7 +11,7 @@ timestep: 0.002
 motion:
   - {type: one_leg_stand, duration: 6, side: left, lift: 0.06}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, the default method forcecap since
-# issue 12, paper before; models/trained),
+# issue 12, paper_ik (then named paper) before; models/trained),
 # scored after the calibration with body variation on (re-measured once, in the commit that turned
 # both on, issue 11; the thresholds only go down from here: scenarios/ci/thresholds.ledger):
 # measured com_rmse_cm_horizontal 3.003, com_rmse_cm_vertical 1.639, mpjpe_cm 6.975, joint_angle_err_deg 15.711, footskate_cm_s 0.145; each threshold the measured value plus 25 %

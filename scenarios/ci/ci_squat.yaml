@@ -11,7 +11,7 @@ timestep: 0.002
 motion:
   - {type: squat, duration: 4, depth: 0.15, rate: 0.5}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, the default method forcecap since
-# issue 12, paper before; models/trained),
+# issue 12, paper_ik (then named paper) before; models/trained),
 # scored after the calibration with body variation on (re-measured once, in the commit that turned
 # both on, issue 11; the thresholds only go down from here: scenarios/ci/thresholds.ledger):
 # measured com_rmse_cm_horizontal 0.773, com_rmse_cm_vertical 2.554, mpjpe_cm 6.985, joint_angle_err_deg 15.186, footskate_cm_s 0.078; each threshold the measured value plus 25 %

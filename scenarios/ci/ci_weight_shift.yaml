@@ -11,7 +11,7 @@ timestep: 0.002
 motion:
   - {type: weight_shift, duration: 5, amplitude: 0.3, rate: 0.4}
 # regression thresholds (tests/recon/pipeline_regression_test.cc, the default method forcecap since
-# issue 12, paper before; models/trained),
+# issue 12, paper_ik (then named paper) before; models/trained),
 # scored after the calibration with body variation on (re-measured once, in the commit that turned
 # both on, issue 11; the thresholds only go down from here: scenarios/ci/thresholds.ledger):
 # measured com_rmse_cm_horizontal 2.343, com_rmse_cm_vertical 3.432, mpjpe_cm 4.207, joint_angle_err_deg 9.451, footskate_cm_s 0.903; each threshold the measured value plus 25 %

@@ -264,6 +264,23 @@ TEST(EvaluationMerge, SortsShardsAndRejectsDuplicates) {
   EXPECT_EQ(merge_evaluations({shard0, {synthetic("squat", "other", 4)}}).size(), 3u);
 }
 
+// a shard written before session 17 names paper_ik by its old word "paper", which parse_method now
+// refuses: reading carries the method string without parsing it, so the old shard reads and merges
+// beside a new one, its rows under the name they were written with
+TEST(EvaluationMerge, ReadsAShardWhoseMethodIsTheOldPaperWord) {
+  const fs::path dir = scratch("old_method_word");
+  write_evaluation_json(dir / "old.json", {synthetic("squat", "paper", 1), synthetic("lean", "paper", 2)});
+  write_evaluation_json(dir / "new.json", {synthetic("squat", "paper_ik", 1)});
+  const auto merged =
+      merge_evaluations({read_evaluation_json(dir / "old.json"), read_evaluation_json(dir / "new.json")});
+  ASSERT_EQ(merged.size(), 3u);
+  EXPECT_EQ(merged[0].name, "lean");
+  EXPECT_EQ(merged[0].method, "paper");
+  EXPECT_EQ(merged[1].method, "paper");
+  EXPECT_EQ(merged[2].method, "paper_ik");
+  EXPECT_DOUBLE_EQ(merged[1].metrics.mpjpe_cm, merged[2].metrics.mpjpe_cm);
+}
+
 TEST(EvaluationTables, CompareMarksTheBestOfEveryColumn) {
   std::vector<CompareRow> rows(3);
   rows[0].method = "fibonacci";
