@@ -10,6 +10,8 @@
 #include <regex>
 #include <string>
 
+#include <sys/wait.h>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -24,8 +26,10 @@ std::string read(const fs::path& file) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
+// the command's exit code (-1 when it did not exit normally)
 int run(const std::string& command, const fs::path& log) {
-  return std::system((command + " > " + log.string() + " 2>&1").c_str());
+  const int status = std::system((command + " > " + log.string() + " 2>&1").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 struct ViewRun {
@@ -209,8 +213,12 @@ TEST_F(ViewerWindow, LiveViewDrawsEachBoardsCopAndReaction) {
 
 TEST_F(ViewerWindow, RefusesAMissingSessionClearly) {
   const ViewRun r = view(kDir / "absent", "absent", "--frames 1");
-  EXPECT_NE(r.code, 0);
-  EXPECT_NE(r.log.find("absent"), std::string::npos) << r.log;
+  EXPECT_EQ(r.code, 1);
+  // the session reader's message, whole: the path and the reason, before any window opens
+  EXPECT_NE(r.log.find("forcecap view: error: " + (kDir / "absent").string() + ":0: session directory does not exist"),
+            std::string::npos)
+      << r.log;
+  EXPECT_FALSE(fs::exists(kDir / "absent.png"));
 }
 
 }  // namespace
