@@ -20,9 +20,10 @@ void LiveViewFeed::set_calibration(const Calibration& calibration) {
   calibration_ = calibration;
 }
 
-void LiveViewFeed::finish() {
+void LiveViewFeed::finish(const std::string& error) {
   const std::lock_guard<std::mutex> lock(mutex_);
   finished_ = true;
+  error_ = error;
 }
 
 bool LiveViewFeed::drain(ViewerData& data) {
@@ -34,6 +35,7 @@ bool LiveViewFeed::drain(ViewerData& data) {
     taken_boards_.swap(boards_);
     calibration.swap(calibration_);
     open = !finished_;
+    if (!open) data.ended_note = error_.empty() ? "the live session ended" : "the live session stopped: " + error_;
   }
   if (calibration && !data.calibrated) {
     // the samples drawn so far were read before the calibration: tare them now

@@ -6,6 +6,7 @@
 
 #include <mutex>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "app/viewer/viewer_scene.h"
@@ -21,8 +22,9 @@ class LiveViewFeed {
   void add_pose(const PoseRecord& pose);
   void add_board(const BoardSample& sample);
   void set_calibration(const Calibration& calibration);
-  // The live run has ended (nothing more comes).
-  void finish();
+  // The live run has ended (nothing more comes); `error` is what stopped it ("" for a normal end).
+  // The window says so once it has drained everything before it (ViewerData::ended_note).
+  void finish(const std::string& error = "");
 
   // Appends what has arrived to `data`: the poses, and the board samples per board in time order
   // (a sample with a non-finite time, one before its board's last, or one of a board outside
@@ -38,6 +40,7 @@ class LiveViewFeed {
   std::mutex mutex_;
   std::vector<PoseRecord> poses_;
   std::vector<BoardSample> boards_;
+  std::string error_;
   std::optional<Calibration> calibration_;
   bool finished_ = false;
   // the window's side (drain only): the vectors swapped in, reused for their capacity

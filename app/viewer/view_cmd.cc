@@ -105,7 +105,18 @@ int run_live_view(const SessionMeta& meta, std::atomic<bool>* stop, const LiveVi
     } catch (...) {
       error = std::current_exception();
     }
-    feed.finish();
+    // the window says why the run stopped at once (the command prints it when the window closes)
+    std::string why;
+    if (error) {
+      try {
+        std::rethrow_exception(error);
+      } catch (const std::exception& e) {
+        why = e.what();
+      } catch (...) {
+        why = "an unknown error";
+      }
+    }
+    feed.finish(why);
   });
   ViewerData data;
   data.meta = meta;

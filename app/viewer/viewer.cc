@@ -328,13 +328,31 @@ int count_group(const Window& v, int group) {
   return n;
 }
 
+// text broken at spaces into lines of at most `width` characters (a longer word stays whole)
+std::string wrapped(const std::string& text, std::size_t width) {
+  std::string out, line;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    std::size_t end = text.find(' ', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string word = text.substr(start, end - start);
+    if (!line.empty() && line.size() + 1 + word.size() > width) {
+      out += line + "\n";
+      line.clear();
+    }
+    line += (line.empty() ? "" : " ") + word;
+    start = end + 1;
+  }
+  return out + line;
+}
+
 void draw_overlays(Window& v, const ViewerFrame& f, const mjrRect& viewport) {
   char status[300];
   // four lines, beside the left column's four blank ones ("live" on the third: a line more would
   // put the bodies and the flags beside the wrong labels)
   std::snprintf(status, sizeof status, "t = %.2f s  (%.2f .. %.2f)\nframe %zu / %zu\n%s  x%g%s\n%s", v.t,
                 v.first_t(), v.last_t(), f.index, v.data.frame_count() - 1, v.paused ? "paused" : "playing",
-                v.s.speed, v.feed_open ? "  live" : "", v.s.follow ? "follow COM" : "free camera");
+                v.s.speed, v.feed_open ? "  live" : v.data.ended_note.empty() ? "" : "  live: ended", v.s.follow ? "follow COM" : "free camera");
   const char* bodies = f.pose && f.truth ? "recon (orange), truth (ghost)"
                        : f.pose          ? "recon (orange); no truth"
                                          : "truth (ghost); no poses";
@@ -346,6 +364,13 @@ void draw_overlays(Window& v, const ViewerFrame& f, const mjrRect& viewport) {
   right += "\n";
   mjr_overlay(mjFONT_NORMAL, mjGRID_TOPLEFT, viewport, left, right.c_str(), &v.con);
   if (v.help) mjr_overlay(mjFONT_NORMAL, mjGRID_BOTTOMLEFT, viewport, kHelp, kHelpText, &v.con);
+  if (!v.feed_open && !v.data.ended_note.empty() && !v.help) {
+    // a live session's end, bottom left above the timeline (where the help goes when asked for),
+    // wrapped to half the window: why nothing moves any more
+    const mjrRect note = {viewport.left, viewport.bottom + 20, viewport.width / 2, viewport.height / 2};
+    const std::size_t chars = static_cast<std::size_t>(std::max(16, note.width / 12));
+    mjr_overlay(mjFONT_NORMAL, mjGRID_BOTTOMLEFT, note, wrapped(v.data.ended_note, chars).c_str(), "", &v.con);
+  }
 
   // the timeline along the bottom: played part, the rest
   const int margin = 12;
@@ -434,6 +459,7 @@ ViewerStats run_viewer(ViewerData data, const ViewerSettings& settings, const Vi
     mjr_setBuffer(mjFB_WINDOW, &v.con);
     mjr_render(viewport, &v.scn, &v.con);
     draw_overlays(v, f, viewport);
+    stats.ended_note = v.feed_open ? "" : v.data.ended_note;
     if (stats.window_frames == 0) {
       stats.first_index = f.index;
       stats.first_t = f.t;

@@ -36,6 +36,7 @@ struct ViewerStats {
   int body_geoms = 0;          // geoms of the reconstructed body in the last frame's scene
   int marker_geoms = 0;        // markers added to the last frame's scene
   int cop_geoms = 0, reaction_geoms = 0;  // of them, board COPs and reaction arrows
+  std::string ended_note;      // the feed's end note drawn in the last frame ("" when none)
 };
 
 // Called before every drawn frame with the data, to append what has arrived (a live session);

@@ -27,6 +27,10 @@ struct ViewerData {
   std::array<std::vector<BoardSample>, kNumBoards> boards;
   Calibration calibration;
   bool calibrated = false;  // calibration holds the session's tare (else loads are drawn as read)
+  // a live feed's end, drawn in the window once the feed has ended: "the live session ended", or
+  // "the live session stopped: " and the error that stopped it ("" while it runs, and for a
+  // recorded session)
+  std::string ended_note;
 
   std::size_t frame_count() const { return poses.empty() ? truth.size() : poses.size(); }
   double frame_time(std::size_t k) const { return poses.empty() ? truth[k].t : poses[k].t; }
