@@ -135,6 +135,8 @@ bool drain(SourceSlot& slot, SpscQueue<LiveSample>& queue, int i, Merge& merge, 
 // the recorder thread's state and loop
 struct RecorderRun {
   SessionRecorder* recorder = nullptr;
+  SessionMeta meta;          // the recording's session.json as started
+  std::size_t notes = 0;     // the sources' events in session.json so far
   long recorded = 0, unrecordable = 0;
   std::string first_unrecordable;
   std::string error;  // a write failure: the rest is drained and not written
@@ -150,6 +152,22 @@ struct RecorderMerge {
   void set_idle(int i, bool idle) { merged.frontiers().set_idle(i, idle); }
   MergedStreams merged;
 };
+
+// the sources' events (a disconnect, a reconnect, a board's button press) into session.json as they
+// come, not only at the end: a recorder killed later keeps them (finish writes them all again,
+// with the end's own notes)
+void write_new_notes(std::vector<std::unique_ptr<SourceSlot>>& slots, RecorderRun* run) {
+  std::vector<std::string> events;
+  for (auto& slot : slots) {
+    const std::lock_guard<std::mutex> lock(slot->mutex);
+    events.insert(events.end(), slot->events.begin(), slot->events.end());
+  }
+  if (events.size() <= run->notes) return;
+  SessionMeta meta = run->meta;
+  meta.warnings.insert(meta.warnings.end(), events.begin(), events.end());
+  run->recorder->write_meta(meta);
+  run->notes = events.size();
+}
 
 void recorder_loop(std::vector<std::unique_ptr<SourceSlot>>& slots, const LiveOptions& o,
                    const LiveClock& clock, RecorderRun* run) {
@@ -185,6 +203,7 @@ void recorder_loop(std::vector<std::unique_ptr<SourceSlot>>& slots, const LiveOp
     if (run->error.empty()) {
       try {
         run->recorder->flush_if_due();
+        write_new_notes(slots, run);
       } catch (const std::exception& e) {
         run->error = e.what();
         std::fprintf(stderr, "live: the recording stopped: %s (the reconstruction goes on)\n", e.what());
@@ -421,6 +440,7 @@ LiveResult run_live(std::vector<std::unique_ptr<SampleSource>> sources, const Tr
   for (auto& slot : slots) threads.emplace_back(device_loop, std::ref(*slot), std::cref(options), std::cref(abort), clock.fast());
   RecorderRun rec;
   rec.recorder = recorder.get();
+  rec.meta = result.meta;
   std::thread recorder_thread;
   if (recorder) recorder_thread = std::thread(recorder_loop, std::ref(slots), std::cref(options), std::cref(clock), &rec);
   else {

@@ -321,6 +321,8 @@ void SessionRecorder::flush_if_due() {
   }
 }
 
+void SessionRecorder::write_meta(const SessionMeta& meta) { write_meta_file(impl_->dir, meta); }
+
 void SessionRecorder::finish(const SessionMeta& meta) {
   const bool has_qpos_file = impl_->streams[kTruth] || impl_->streams[kPoses];
   if (has_qpos_file && meta.qpos_names != impl_->qpos_names) {

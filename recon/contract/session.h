@@ -144,6 +144,9 @@ class SessionRecorder {
   void flush_if_due();
   // Rewrites session.json (e.g. with physics checks filled in) and flushes every stream.
   void finish(const SessionMeta& meta);
+  // Rewrites session.json alone, through replace_file (a live recording's notes as they come, so
+  // a killed recorder keeps them). Throws SessionError naming the file.
+  void write_meta(const SessionMeta& meta);
 
  private:
   struct Impl;

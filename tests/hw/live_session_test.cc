@@ -291,6 +291,11 @@ TEST(LiveSession, NanBurstIsFlaggedRecordedAndRecoveredFrom) {
   EXPECT_EQ(after, 0);
 }
 
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 // A source that vanishes (kDisconnected) over [from, to) of its recording's time: those samples
 // never come, as when a board drops off the Bluetooth link.
 class VanishingSource : public SampleSource {
@@ -341,7 +346,17 @@ TEST(LiveSession, BoardVanishingForTwoSecondsIsFlaggedNotedAndRecovered) {
   LiveClock clock = LiveClock::replay(t0, 4.0);
   std::vector<std::unique_ptr<SampleSource>> sources = replay_sources(std::move(recs), &clock);
   sources[0] = std::make_unique<VanishingSource>(std::move(sources[0]), gone0, gone1);
-  const LiveResult live = run_live(std::move(sources), models(), evemu_options(dir / "rec"), clock);
+  LiveOptions o = evemu_options(dir / "rec");
+  // session.json as it stands 1 s of replay after the board came back, while the session runs
+  std::string meta_mid_run;
+  o.on_pose = [&](const PoseRecord& p) {
+    if (meta_mid_run.empty() && p.t > gone1 + 1.0) meta_mid_run = read_text(dir / "rec" / "session.json");
+  };
+  const LiveResult live = run_live(std::move(sources), models(), o, clock);
+  // the notes were in session.json while the session ran (a recorder killed then keeps them)
+  EXPECT_NE(meta_mid_run.find("left board left.evemu disconnected at"), std::string::npos) << meta_mid_run;
+  EXPECT_NE(meta_mid_run.find("left board left.evemu reconnected at"), std::string::npos) << meta_mid_run;
+  EXPECT_NE(meta_mid_run.find("test marker at "), std::string::npos) << meta_mid_run;
   expect_recorded(dir / "rec", emitted);
   const Session rec = read_session(dir / "rec");
   std::string notes;
@@ -447,11 +462,6 @@ TEST(LiveSession, KilledLiveLosesAtMostASecond) {
   const double reached = rec.boards.back().t - rig().boards.front().t;
   std::printf("killed: the status line last said %.2f s of data, the recording reaches %.2f s\n", seen, reached);
   EXPECT_GE(reached, seen - 1.0);
-}
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file);
-  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 // The command: without devices and without --replay a clear error; two evemu files replayed as
