@@ -43,9 +43,53 @@ endif()
 set(FORCECAP_SOURCE_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 set(FORCECAP_INSTALL_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/forcecap")
 
+# Unity builds of the libraries and the command's objects (scripts/build.sh turns them on for both
+# of the CI's builds): the files of one library include the same Eigen, MuJoCo and nlohmann/json
+# headers and instantiate the same templates, which a unity source of FORCECAP_UNITY_BATCH files
+# parses and compiles once (docs/benchmarks.md, "CI time"). Off by default: a change to one file
+# recompiles its whole batch. A file whose file-local helpers share a name with another file's
+# (two `number` functions in anonymous namespaces would be overloads of each other in one unity
+# source) or that opens a namespace with `using namespace` is listed in forcecap_unity_skip and
+# compiled alone; a file with its own compile definitions (data_paths.cc) CMake leaves alone.
+option(FORCECAP_UNITY_BUILD "unity builds of the libraries (scripts/build.sh turns it on)" OFF)
+set(FORCECAP_UNITY_BATCH 8 CACHE STRING "files per unity source")
+set(forcecap_unity_skip
+  # session_detail's `using namespace`; at, columns_of (c3d_read.cc, training.cc)
+  recon/contract/session.cc recon/contract/session_csv.cc recon/contract/session_json.cc
+  # check_sequence, fill_input, to_matrix (recon/arms/wiimote.cc)
+  recon/momenta/com_horizontal_net.cc
+  # json_vector, vector_json (each other's)
+  recon/ik/pose_space.cc recon/learn/cascor.cc
+  # num (recon/body/humanoid.cc)
+  recon/export/bvh_export.cc recon/export/tables.cc
+  # kDegToRad, number, read_boards, vec3 (bvh.cc, board_statics.cc, controller.cc)
+  sim/scenario.cc
+  # kGravity, require (sensor_models.cc)
+  sim/rig.cc
+  # kDeg, wrap (reference.cc, bvh_decompose.cc)
+  sim/reference_solver.cc sim/reference_bvh.cc
+  # draw (reference.cc)
+  sim/body_variation.cc
+  # hours, number (evemu_board.cc, camera_intrinsics.cc); first_time (import_session.cc)
+  hw/import_csv.cc hw/live/replay_source.cc
+  # with every member of PoseUdpSender defined in the same source, clang's -Wunused-private-field
+  # reports its port_, set by the constructor and read nowhere (a header of hw/live left as it is)
+  hw/live/pose_stream.cc
+  # positive (skeleton_send.cc); seconds_since (evaluate_tables.cc); usable (plot_svg.cc);
+  # number (balance.cc)
+  app/wiimote_calibrate.cc app/train.cc app/train_suite.cc app/evaluation.cc)
+list(TRANSFORM forcecap_unity_skip PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
+set_source_files_properties(${forcecap_unity_skip} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+function(forcecap_unity target)
+  if(FORCECAP_UNITY_BUILD)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${FORCECAP_UNITY_BATCH})
+  endif()
+endfunction()
+
 function(forcecap_library name dir)
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cc")
   add_library(${name} ${srcs})
+  forcecap_unity(${name})
   target_compile_options(${name} PRIVATE ${FORCECAP_WARNINGS} ${FORCECAP_FUZZ_FLAGS})
   target_include_directories(${name} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
@@ -82,6 +126,7 @@ find_library(OSMESA_LIBRARY OSMesa REQUIRED)
 file(GLOB app_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/app/*.cc")
 list(REMOVE_ITEM app_srcs "${CMAKE_CURRENT_SOURCE_DIR}/app/main.cc")
 add_library(forcecap_app OBJECT ${app_srcs})
+forcecap_unity(forcecap_app)
 target_compile_options(forcecap_app PRIVATE ${FORCECAP_WARNINGS})
 target_link_libraries(forcecap_app PUBLIC forcecap_sim forcecap_hw ${OSMESA_LIBRARY} opencv_core opencv_imgproc
   opencv_imgcodecs opencv_videoio Threads::Threads)

@@ -29,7 +29,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void print_usage() {
+void print_boards_usage() {
   std::printf(
       "usage: forcecap boards [--assign | --tare | --check-calibration] [options]\n\n"
       "Lists the connected balance boards (Bluetooth address, side from the pairing config,\n"
@@ -190,7 +190,7 @@ int run_boards(const std::vector<std::string>& args) {
       {{"--seconds"}, "seconds", store_number<double>("--seconds", &seconds, [](double v) { return v > 0 && v <= 600; }, "in (0, 600]")},
       {{"--timeout"}, "seconds", store_number<double>("--timeout", &timeout, [](double v) { return v > 0 && v <= 3600; }, "in (0, 3600]")},
   };
-  if (auto code = parse_cli("boards", args, options, print_usage, &positional)) return *code;
+  if (auto code = parse_cli("boards", args, options, print_boards_usage, &positional)) return *code;
   if (!positional.empty()) return usage_error("boards", "unexpected argument '" + positional[0] + "'");
   if (int(assign) + int(tare) + int(check) > 1) return usage_error("boards", "--assign, --tare and --check-calibration are one at a time");
   if (config.empty()) return usage_error("boards", "neither XDG_CONFIG_HOME nor HOME is set: give --config FILE");
@@ -215,7 +215,7 @@ int run_boards(const std::vector<std::string>& args) {
 
 }  // namespace
 
-static const bool registered = register_command(
+static const bool registered_boards = register_command(
     {"boards", "list the connected balance boards; assign left/right, tare, check the calibration", &run_boards});
 
 }  // namespace forcecap::app

@@ -19,7 +19,7 @@ namespace forcecap::app {
 
 namespace {
 
-void print_usage() {
+void print_camera_usage() {
   std::printf(
       "usage: forcecap camera calibrate IMAGES_DIR -o INTRINSICS.json [--board CxR] [--square M]\n"
       "       forcecap camera world --intrinsics INTRINSICS.json --origin IMG --x-axis IMG\n"
@@ -55,7 +55,7 @@ int run_calibrate(const std::vector<std::string>& args) {
                                     "metres",
                                     store_number(
                                         "--square", &board.square_m, +[](double v) { return v > 0; }, "> 0")}},
-                                  print_usage, &positional)) {
+                                  print_camera_usage, &positional)) {
     return *code;
   }
   const auto x = board_text.find('x');
@@ -106,7 +106,7 @@ int run_world(const std::vector<std::string>& args) {
                                     store_number(
                                         "--x-distance", &x_distance, +[](double v) { return v > 0; }, "> 0")},
                                    {{"--hand"}, "left or right", store_to(&hand)}},
-                                  print_usage, &positional)) {
+                                  print_camera_usage, &positional)) {
     return *code;
   }
   if (!positional.empty()) return usage_error("camera world", "unexpected argument " + positional[0]);
@@ -134,7 +134,7 @@ int run_world(const std::vector<std::string>& args) {
 
 int run_camera(const std::vector<std::string>& args) {
   if (args.empty() || args[0] == "-h" || args[0] == "--help") {
-    print_usage();
+    print_camera_usage();
     return args.empty() ? 2 : 0;
   }
   const std::vector<std::string> rest(args.begin() + 1, args.end());
@@ -145,7 +145,7 @@ int run_camera(const std::vector<std::string>& args) {
 
 }  // namespace
 
-static const bool registered = register_command(
+static const bool registered_camera = register_command(
     {"camera", "webcam hand tracker set-up: chessboard intrinsics, three-pose world frame", &run_camera});
 
 }  // namespace forcecap::app

@@ -30,7 +30,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void print_usage() {
+void print_evaluate_usage() {
   std::printf(
       "usage: forcecap evaluate [SUITE_DIR|SCENARIO.yaml]... [options]\n\n"
       "Simulates every scenario of the suites and files on the rig, reconstructs each session,\n"
@@ -197,7 +197,7 @@ std::optional<int> parse_settings(const std::vector<std::string>& args, Settings
            {{"--jobs"}, "a number",
             store_number("--jobs", &s.jobs, +[](int v) { return v >= 0; }, ">= 0 (0: one per core)")},
            {{"-o", "--out"}, "a directory", store_to(&s.out)}},
-          print_usage, &positional)) {
+          print_evaluate_usage, &positional)) {
     return *code;
   }
   for (const std::string& p : positional) s.inputs.emplace_back(p);
@@ -383,7 +383,7 @@ int run_evaluate(const std::vector<std::string>& args) {
 
 }  // namespace
 
-static const bool registered = register_command(
+static const bool registered_evaluate = register_command(
     {"evaluate", "simulate, reconstruct and score a suite; table, JSON and HTML report", &run_evaluate});
 
 }  // namespace forcecap::app

@@ -19,7 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void print_usage() {
+void print_export_usage() {
   std::printf(
       "usage: forcecap export SESSION_DIR [--bvh FILE] [--csv FILE] [--mot FILE] [--trc FILE]\n"
       "                       [--c3d FILE]\n\n"
@@ -65,7 +65,7 @@ int run_export(const std::vector<std::string>& args) {
   std::vector<CliOption> options;
   for (Output& o : outputs) options.push_back({{o.option}, "a file", store_to(&o.path)});
   std::vector<std::string> positional;
-  if (const auto code = parse_cli("export", args, options, print_usage, &positional)) return *code;
+  if (const auto code = parse_cli("export", args, options, print_export_usage, &positional)) return *code;
   if (positional.size() > 1) return usage_error("export", "one session at a time");
   if (positional.empty()) return usage_error("export", "missing SESSION_DIR");
   const std::string session_dir = positional[0];
@@ -110,7 +110,7 @@ int run_export(const std::vector<std::string>& args) {
 
 }  // namespace
 
-static const bool registered = register_command(
+static const bool registered_export = register_command(
     {"export", "write a reconstructed session as BVH, CSV, OpenSim .mot/.trc or C3D", &run_export});
 
 }  // namespace forcecap::app

@@ -26,7 +26,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void print_usage() {
+void print_import_usage() {
   std::printf(
       "usage: forcecap import FILE -o DIR [options]\n"
       "       forcecap import --left FILE --right FILE -o DIR [options]\n\n"
@@ -263,7 +263,7 @@ int run_import(const std::vector<std::string>& args) {
            {{"--notes"}, "text", store_to(&a.notes)},
            {{"--right-start"}, "seconds", store_to(&a.right_start)},
            {{"--force"}, "", set_flag(&a.force)}},
-          print_usage, &positional)) {
+          print_import_usage, &positional)) {
     return *code;
   }
   if (positional.size() > 1) return usage_error("import", "one FILE, or --left and --right");
@@ -361,7 +361,7 @@ int run_import(const std::vector<std::string>& args) {
 
 }  // namespace
 
-static const bool registered = register_command(
+static const bool registered_import = register_command(
     {"import", "balance-board recordings (CSV, evemu-record) into a session directory", &run_import});
 
 }  // namespace forcecap::app

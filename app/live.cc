@@ -34,7 +34,7 @@ namespace fs = std::filesystem;
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop.store(true); }
 
-void print_usage() {
+void print_live_usage() {
   std::printf(
       "usage: forcecap live [-o SESSION_DIR] [--udp PORT] [--method M] [options]\n"
       "       forcecap live --replay SESSION_DIR | EVEMU [EVEMU] [--right EVEMU] [--fast | --speed X] ...\n\n"
@@ -245,7 +245,7 @@ int run_live_command(const std::vector<std::string>& args) {
            {{"--no-plots"}, "", [&](const std::string&) { return a.view_options.plots = false, std::string(); }},
            {{"--xray"}, "", [&](const std::string&) { return a.view_options.xray = true, std::string(); }},
            {{"--size"}, "WxH", [&](const std::string& v) { return parse_window_size(v, &a.view_options); }}},
-          print_usage, &a.inputs)) {
+          print_live_usage, &a.inputs)) {
     return *code;
   }
   if (a.udp < 0 || a.udp > 65535) return usage_error("live", "--udp: not a port: " + std::to_string(a.udp));
@@ -324,7 +324,7 @@ LiveViewRunner& live_view_runner() {
   return runner;
 }
 
-static const bool registered = register_command(
+static const bool registered_live = register_command(
     {"live", "the live session from devices, or from recordings (--replay): reconstruct, record, stream poses",
      &run_live_command});
 

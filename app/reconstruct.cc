@@ -20,7 +20,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void print_usage() {
+void print_reconstruct_usage() {
   std::printf(
       "usage: forcecap reconstruct SESSION_DIR [-o DIR] [--method M] [--models DIR]\n\n"
       "Calibrates over the session's calibration period (a rig session's T-pose window when it has\n"
@@ -44,7 +44,7 @@ int run_reconstruct(const std::vector<std::string>& args) {
                                   {{{"-o", "--out"}, "a directory", store_to(&out)},
                                    {{"--method"}, "a method string", store_to(&method)},
                                    {{"--models"}, "a directory", store_to(&models)}},
-                                  print_usage, &positional)) {
+                                  print_reconstruct_usage, &positional)) {
     return *code;
   }
   if (positional.size() > 1) return usage_error("reconstruct", "one session at a time");
@@ -109,7 +109,7 @@ int run_reconstruct(const std::vector<std::string>& args) {
 
 }  // namespace
 
-static const bool registered = register_command(
+static const bool registered_reconstruct = register_command(
     {"reconstruct", "run the reconstruction pipeline over a session and write poses.csv",
      &run_reconstruct});
 

@@ -17,7 +17,7 @@ namespace forcecap::app {
 
 namespace {
 
-void print_usage() {
+void print_render_cmd_usage() {
   std::printf(
       "usage: forcecap render SESSION_DIR -o OUT.png [--frame K | --time T]\n"
       "       forcecap render SESSION_DIR -o OUT.mp4|OUT.webm|OUT.avi [--start T] [--end T] [--fps F]\n\n"
@@ -147,7 +147,7 @@ int run_render(const std::vector<std::string>& args) {
                 why = "--size: each side must be 1 to 8192 pixels";
               return why;
             }}},
-          print_usage, &positional)) {
+          print_render_cmd_usage, &positional)) {
     return *code;
   }
   if (positional.size() > 1) return usage_error("render", "one session at a time");
@@ -182,7 +182,7 @@ int run_render(const std::vector<std::string>& args) {
 
 }  // namespace
 
-static const bool registered =
+static const bool registered_render_cmd =
     register_command({"render", "render a session's bodies as a PNG still or a video", &run_render});
 
 }  // namespace forcecap::app

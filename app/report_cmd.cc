@@ -18,7 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void print_usage() {
+void print_report_cmd_usage() {
   std::printf(
       "usage: forcecap report DIR|FILE.json... -o OUT_DIR\n"
       "       forcecap report SESSION_DIR -o OUT_DIR\n\n"
@@ -118,7 +118,7 @@ int run_report(const std::vector<std::string>& args) {
            {{"--stills"}, "a number", store_number("--stills", &options.stills, +[](int v) { return v >= 0; }, ">= 0")},
            {{"--rate"}, "a number", store_number("--rate", &resample.rate_hz, +[](double v) { return v > 0 && v <= 1000; }, "in (0, 1000]")},
            {{"--min-still"}, "a number", store_number("--min-still", &still.min_duration_s, +[](double v) { return v > 0; }, "> 0")}},
-          print_usage, &inputs)) {
+          print_report_cmd_usage, &inputs)) {
     return *code;
   }
   if (inputs.empty()) return usage_error("report", "give at least one DIR or evaluation JSON file");
@@ -166,7 +166,7 @@ int run_report(const std::vector<std::string>& args) {
 
 }  // namespace
 
-static const bool registered =
+static const bool registered_report_cmd =
     register_command({"report", "merge evaluation shards into one table and HTML report", &run_report});
 
 }  // namespace forcecap::app

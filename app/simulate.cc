@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 
 constexpr double kProgressIntervalS = 0.25;  // at most four progress updates a second
 
-void print_usage() {
+void print_simulate_usage() {
   std::printf(
       "usage: forcecap simulate SCENARIO.yaml -o DIR\n"
       "       forcecap simulate --suite SUITE_DIR -o DIR\n\n"
@@ -112,7 +112,7 @@ int run_simulate(const std::vector<std::string>& args) {
            {{"--suite"}, "a directory", store_to(&suite)},
            {{"--truth-rate"}, "a number",
             store_number("--truth-rate", &truth_rate, +[](double v) { return v > 0; }, "> 0")}},
-          print_usage, &positional)) {
+          print_simulate_usage, &positional)) {
     return *code;
   }
   if (positional.size() > 1) return usage_error("simulate", "one scenario file at a time (or --suite DIR)");
@@ -143,7 +143,7 @@ int run_simulate(const std::vector<std::string>& args) {
 
 }  // namespace
 
-static const bool registered =
+static const bool registered_simulate =
     register_command({"simulate", "run scenarios on the simulated rig and write sessions", &run_simulate});
 
 }  // namespace forcecap::app

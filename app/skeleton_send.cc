@@ -20,7 +20,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void print_usage() {
+void print_skeleton_send_usage() {
   std::printf(
       "usage: forcecap skeleton-send SESSION_DIR|skeleton.csv [--port N] [--speed X | --fast]\n"
       "  Sends every row of the session's skeleton.csv as one JSON packet (docs/live_hands.md)\n"
@@ -41,7 +41,7 @@ int run_skeleton_send(const std::vector<std::string>& args) {
       {{"--speed"}, "a factor", store_number<double>("--speed", &speed, &positive, "positive")},
       {{"--fast"}, "", set_flag(&fast)},
   };
-  if (auto code = parse_cli("skeleton-send", args, options, &print_usage, &positional)) return *code;
+  if (auto code = parse_cli("skeleton-send", args, options, &print_skeleton_send_usage, &positional)) return *code;
   if (positional.size() != 1) return usage_error("skeleton-send", "give one SESSION_DIR or skeleton.csv");
   fs::path file = positional[0];
   if (fs::is_directory(file)) file /= "skeleton.csv";
@@ -80,7 +80,7 @@ int run_skeleton_send(const std::vector<std::string>& args) {
 
 }  // namespace
 
-static const bool registered = register_command(
+static const bool registered_skeleton_send = register_command(
     {"skeleton-send", "replay a session's skeleton.csv as skeleton-stream packets over UDP (localhost)",
      &run_skeleton_send});
 

@@ -24,7 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void print_usage() {
+void print_train_usage() {
   std::printf(
       "usage: forcecap train [--suite DIR]... [-o DIR] [--cache DIR] [--jobs N]\n\n"
       "Simulates every scenario of the suites on the rig, builds the training data exactly as the\n"
@@ -98,7 +98,7 @@ int run_train(const std::vector<std::string>& args) {
            {{"--cache"}, "a directory", store_to(&cache)},
            {{"--jobs"}, "a number",
             store_number("--jobs", &jobs, +[](int v) { return v >= 0; }, ">= 0 (0: one per core)")}},
-          print_usage, &positional)) {
+          print_train_usage, &positional)) {
     return *code;
   }
   if (!positional.empty()) return usage_error("train", "unknown argument '" + positional[0] + "' (see --help)");
@@ -137,7 +137,7 @@ int run_train(const std::vector<std::string>& args) {
 
 }  // namespace
 
-static const bool registered = register_command(
+static const bool registered_train = register_command(
     {"train", "simulate the training suite and train the nets and the pose space", &run_train});
 
 }  // namespace forcecap::app

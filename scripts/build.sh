@@ -18,6 +18,6 @@ case "$kind" in
             -DFORCECAP_BUILD_BENCH=OFF) ;;
   *) echo "build.sh: unknown configuration '$kind' (release, sanitize)" >&2; exit 2 ;;
 esac
-flags+=(-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=lld -DCMAKE_SHARED_LINKER_FLAGS=-fuse-ld=lld)
+flags+=(-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=lld -DCMAKE_SHARED_LINKER_FLAGS=-fuse-ld=lld -DFORCECAP_UNITY_BUILD=ON)
 cmake -S . -B "$dir" -G Ninja "${flags[@]}" > /dev/null
 cmake --build "$dir" -j "$(nproc)"

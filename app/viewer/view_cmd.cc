@@ -138,7 +138,7 @@ int run_live_view(const SessionMeta& meta, std::atomic<bool>* stop, const LiveVi
 
 }  // namespace
 
-static const bool registered =
+static const bool registered_view_cmd =
     register_command({"view", "play a session in a window: bodies, COM, COP, forces, plots", &run_view});
 static const bool live_view_registered = (live_view_runner() = run_live_view, true);
 
