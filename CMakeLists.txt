@@ -50,7 +50,10 @@ set(FORCECAP_INSTALL_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/forcecap")
 # recompiles its whole batch. A file whose file-local helpers share a name with another file's
 # (two `number` functions in anonymous namespaces would be overloads of each other in one unity
 # source) or that opens a namespace with `using namespace` is listed in forcecap_unity_skip and
-# compiled alone; a file with its own compile definitions (data_paths.cc) CMake leaves alone.
+# compiled alone; a file with its own compile definitions (data_paths.cc) CMake leaves alone. A
+# new file's file-local helpers need names no other file of its library uses, or the file joins
+# the list: the same name with the same signature fails to compile, with another signature it
+# compiles and may call the other file's helper.
 option(FORCECAP_UNITY_BUILD "unity builds of the libraries (scripts/build.sh turns it on)" OFF)
 set(FORCECAP_UNITY_BATCH 8 CACHE STRING "files per unity source")
 set(forcecap_unity_skip
