@@ -7,7 +7,10 @@
 #             compile takes a fifth to a third less CPU and the objects a quarter of the space
 #             of -g (docs/benchmarks.md, "CI time")
 # Both link with lld (scripts/install-deps.sh installs it): a test program's link under the
-# sanitizers takes a third of the CPU of GNU ld's, and there are a hundred of them.
+# sanitizers takes a third of the CPU of GNU ld's, and there are a hundred of them. Both build the
+# libraries and the command's objects as unity sources (FORCECAP_UNITY_BUILD, CMakeLists.txt): a
+# clean build compiles the shared Eigen, MuJoCo and JSON code once per eight files, not once per
+# file (docs/benchmarks.md, "CI time"); an incremental build by hand may leave it off.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kind=${1:-release}
@@ -18,6 +21,6 @@ case "$kind" in
             -DFORCECAP_BUILD_BENCH=OFF) ;;
   *) echo "build.sh: unknown configuration '$kind' (release, sanitize)" >&2; exit 2 ;;
 esac
-flags+=(-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=lld -DCMAKE_SHARED_LINKER_FLAGS=-fuse-ld=lld)
+flags+=(-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=lld -DCMAKE_SHARED_LINKER_FLAGS=-fuse-ld=lld -DFORCECAP_UNITY_BUILD=ON)
 cmake -S . -B "$dir" -G Ninja "${flags[@]}" > /dev/null
 cmake --build "$dir" -j "$(nproc)"
