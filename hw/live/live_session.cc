@@ -155,14 +155,20 @@ struct RecorderMerge {
 
 // the sources' events (a disconnect, a reconnect, a board's button press) into session.json as they
 // come, not only at the end: a recorder killed later keeps them (finish writes them all again,
-// with the end's own notes)
+// with the end's own notes). Each pass counts the events under the locks and copies them only when
+// there are new ones (rare: a note per disconnect or button press)
 void write_new_notes(std::vector<std::unique_ptr<SourceSlot>>& slots, RecorderRun* run) {
+  std::size_t count = 0;
+  for (auto& slot : slots) {
+    const std::lock_guard<std::mutex> lock(slot->mutex);
+    count += slot->events.size();
+  }
+  if (count <= run->notes) return;
   std::vector<std::string> events;
   for (auto& slot : slots) {
     const std::lock_guard<std::mutex> lock(slot->mutex);
     events.insert(events.end(), slot->events.begin(), slot->events.end());
   }
-  if (events.size() <= run->notes) return;
   SessionMeta meta = run->meta;
   meta.warnings.insert(meta.warnings.end(), events.begin(), events.end());
   run->recorder->write_meta(meta);

@@ -56,7 +56,7 @@ TEST(ViewerFeed, KeepsToTheNewestFrameWhileFramesArrive) {
   EXPECT_EQ(image.cols, 320);
 }
 
-// A live session that stops with an error says so in the window at once, top right, while the
+// A live session that stops with an error says so in the window at once, bottom left, while the
 // window stays open on its last frame (the command prints the error when the window closes).
 TEST(ViewerFeed, SaysInTheWindowWhyTheLiveSessionStopped) {
   const Humanoid h = make_humanoid(Subject{});
