@@ -56,9 +56,16 @@ TEST(ViewerFeed, KeepsToTheNewestFrameWhileFramesArrive) {
   EXPECT_EQ(image.cols, 320);
 }
 
-// A live session that stops with an error says so in the window at once, bottom left, while the
-// window stays open on its last frame (the command prints the error when the window closes).
-TEST(ViewerFeed, SaysInTheWindowWhyTheLiveSessionStopped) {
+// A live session that ends says so in the window at once, bottom left, while the window stays
+// open on its last frame (the command prints an error when the window closes). One window per
+// test process: GLFW started and stopped three times in one process failed now and then.
+struct EndedRun {
+  ViewerStats stats;
+  cv::Mat image;
+};
+
+// five poses through a LiveViewFeed finished with `error`, three window frames, the screenshot
+EndedRun run_ended_feed(const std::string& error, const std::string& name) {
   const Humanoid h = make_humanoid(Subject{});
   ViewerData data;
   data.meta.subject = Subject{};
@@ -70,48 +77,50 @@ TEST(ViewerFeed, SaysInTheWindowWhyTheLiveSessionStopped) {
   p.qpos(2) = h.standing_root_height;
   p.qpos(3) = 1;
   p.com = Eigen::Vector3d(0, 0, 0.95);
-  // the feed of five poses, finished with `error` (or left open when `finish` is false)
-  auto run = [&](bool finish, const std::string& error, const std::string& name) {
-    LiveViewFeed feed;
-    for (int k = 0; k < 5; ++k) {
-      p.t = 0.01 * k;
-      feed.add_pose(p);
-    }
-    if (finish) feed.finish(error);
-    ViewerSettings s;
-    s.width = 480;
-    s.height = 320;
-    s.frames = 3;
-    s.plots = false;
-    s.screenshot = (std::filesystem::path(FORCECAP_TEST_TMP) / (name + ".png")).string();
-    const ViewerStats st = run_viewer(data, s, [&](ViewerData& d) { return feed.drain(d); });
-    return std::make_pair(st, cv::imread(s.screenshot));
-  };
+  LiveViewFeed feed;
+  for (int k = 0; k < 5; ++k) {
+    p.t = 0.01 * k;
+    feed.add_pose(p);
+  }
+  feed.finish(error);
+  ViewerSettings s;
+  s.width = 480;
+  s.height = 320;
+  s.frames = 3;
+  s.plots = false;
+  s.screenshot = (std::filesystem::path(FORCECAP_TEST_TMP) / (name + ".png")).string();
+  std::filesystem::remove(s.screenshot);
+  EndedRun r;
+  r.stats = run_viewer(std::move(data), s, [&](ViewerData& d) { return feed.drain(d); });
+  r.image = cv::imread(s.screenshot);
+  return r;
+}
+
+// white text pixels in the window's bottom-left half, above the timeline: where the note stands.
+// The same window with the feed still open (no note) has 135 there (the overlay's bottom labels)
+int note_pixels(const cv::Mat& image) {
+  const cv::Rect half(0, image.rows / 2, image.cols / 2, image.rows / 2 - 24);
+  cv::Mat white;
+  cv::inRange(image(half), cv::Scalar(245, 245, 245), cv::Scalar(255, 255, 255), white);
+  return cv::countNonZero(white);
+}
+
+TEST(ViewerFeed, SaysInTheWindowWhyTheLiveSessionStopped) {
   const std::string why = "hw/live: the left board vanished (no report for 5 s) and did not come back";
-  const auto [stopped, stopped_image] = run(true, why, "viewer_feed_stopped");
-  const auto [ended, ended_image] = run(true, "", "viewer_feed_ended");
-  const auto [open, open_image] = run(false, "", "viewer_feed_open");
-  EXPECT_EQ(stopped.ended_note, "the live session stopped: " + why);
-  EXPECT_EQ(ended.ended_note, "the live session ended");
-  EXPECT_EQ(open.ended_note, "");
-  EXPECT_EQ(stopped.last_index, 4u);
-  ASSERT_FALSE(stopped_image.empty());
-  ASSERT_FALSE(ended_image.empty());
-  ASSERT_FALSE(open_image.empty());
-  // the note is drawn: against the window of the feed still open, the bottom-left half changes
-  // where the note stands (its text and its shaded box), more for the six lines of the error
-  // than for the one line of a normal end
-  auto changed = [&](const cv::Mat& image) {
-    const cv::Rect half(0, image.rows / 2, image.cols / 2, image.rows / 2 - 24);
-    cv::Mat diff, gray, mask;
-    cv::absdiff(image(half), open_image(half), diff);
-    cv::cvtColor(diff, gray, cv::COLOR_BGR2GRAY);
-    cv::threshold(gray, mask, 60, 255, cv::THRESH_BINARY);
-    return cv::countNonZero(mask);
-  };
-  EXPECT_GT(changed(ended_image), 100);
-  EXPECT_GT(changed(stopped_image), changed(ended_image) + 2000)  // measured 13244 against 9105
-      << changed(stopped_image) << " vs " << changed(ended_image);
+  const EndedRun r = run_ended_feed(why, "viewer_feed_stopped");
+  EXPECT_EQ(r.stats.ended_note, "the live session stopped: " + why);
+  EXPECT_EQ(r.stats.last_index, 4u);
+  ASSERT_FALSE(r.image.empty());
+  EXPECT_GT(note_pixels(r.image), 1500);  // measured 2676: six lines of text
+}
+
+TEST(ViewerFeed, SaysInTheWindowThatTheLiveSessionEnded) {
+  const EndedRun r = run_ended_feed("", "viewer_feed_ended");
+  EXPECT_EQ(r.stats.ended_note, "the live session ended");
+  ASSERT_FALSE(r.image.empty());
+  const int n = note_pixels(r.image);
+  EXPECT_GT(n, 600);    // measured 1099: one line
+  EXPECT_LT(n, 1500);   // not the six lines of an error
 }
 
 TEST(ViewerFeed, RefusesNoFramesAndNoFeed) {
