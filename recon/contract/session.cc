@@ -69,23 +69,8 @@ bool listed(const SessionMeta& meta, Stream stream) {
 
 }  // namespace
 
-void replace_file(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  try {
-    write_file(tmp, text);
-  } catch (const SessionError&) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw;
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw SessionError(path.string(), 0, "cannot replace: " + ec.message());
-  }
-}
+// one file is a set of one: the same temporary, rename and clean-up
+void replace_file(const fs::path& path, const std::string& text) { replace_files({{path, text}}); }
 
 void replace_files(const std::vector<std::pair<fs::path, std::string>>& files) {
   std::vector<fs::path> written;
