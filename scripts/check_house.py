@@ -1,10 +1,20 @@
 #!/usr/bin/env python3
-"""Keeps the house: no source file over 800 lines, no function over 120 lines.
+"""Keeps the house: no source file over 800 lines, no function over 120 lines, and every test
+file's own helpers in an anonymous namespace.
 
 Usage: check_house.py [ROOT]   (ROOT defaults to the repository this script is in)
 
-Scans the .h and .cc files under ROOT/{recon,sim,hw,app,bench} (tests/ is not scanned) and prints
-one line per violation, "path:line: what", then exits 1; exits 0 when there is none.
+Scans the .h and .cc files under ROOT/{recon,sim,hw,app,bench} for the lengths (tests/ is not
+scanned for them), and the *_test.cc files under ROOT/tests for what they define at namespace
+scope, and prints one line per violation, "path:line: what", then exits 1; exits 0 when there is
+none.
+
+Test files share a program with the other test files of their area (tests/CMakeLists.txt), so a
+helper of theirs defined outside an anonymous namespace (a function, a class, a variable) could be
+merged by the linker with another file's helper of the same name, silently (an ODR violation).
+Outside anonymous namespaces a test file may hold only the tests themselves (TEST, TEST_F,
+TEST_P, TYPED_TEST, INSTANTIATE_TEST_SUITE_P, ...), using-declarations and directives, namespace
+aliases and static_asserts.
 
 A file's length is its number of lines. A function's length is the number of lines from its
 opening brace to its closing brace. Functions are found by matching braces at namespace and class
@@ -208,8 +218,86 @@ def scan_functions(text):
     return found
 
 
-def check(root):
+NAMESPACE_SCOPE_ALLOWED = re.compile(
+    r"^(TEST|TEST_F|TEST_P|TYPED_TEST|TYPED_TEST_P|TYPED_TEST_SUITE|INSTANTIATE_TEST_SUITE_P|"
+    r"INSTANTIATE_TYPED_TEST_SUITE_P|REGISTER_TYPED_TEST_SUITE_P|GTEST_ALLOW_\w+)\s*\(|"
+    r"^(using|namespace|static_assert)\b")
+
+
+def scan_namespace_definitions(text):
+    """(line, text) of each declaration at named-namespace scope, outside every anonymous one."""
+    code = blank(text)
+    found = []
+    stack = []  # "anonymous", "named" or "extern" for each open namespace-like brace
+    header, header_line = "", None
+    line = 1
+    i, n = 0, len(code)
+
+    def exposed():
+        return "anonymous" not in stack
+
+    while i < n:
+        c = code[i]
+        if c == "\n":
+            line += 1
+            header += " "
+        elif c == "{":
+            h = re.sub(r"\s+", " ", header).strip()
+            m = re.match(r"^(inline )?namespace( [\w:]+)?$", h)
+            if m:
+                stack.append("named" if m.group(2) else "anonymous")
+            elif re.match(r'^extern ?"?"?$', h):
+                stack.append("extern")
+            else:
+                if exposed() and not NAMESPACE_SCOPE_ALLOWED.match(h):
+                    found.append((header_line or line, h))
+                j = matching_brace(code, i)
+                line += code[i:j + 1].count("\n")
+                i = j + 1
+                # the rest of the statement (struct S {...} s; a brace initializer's ';')
+                while i < n and code[i] in " \t\n;":
+                    line += code[i] == "\n"
+                    i += 1
+                header, header_line = "", None
+                continue
+            header, header_line = "", None
+        elif c == "}":
+            if stack:
+                stack.pop()
+            header, header_line = "", None
+        elif c == ";":
+            h = re.sub(r"\s+", " ", header).strip()
+            if h and exposed() and not NAMESPACE_SCOPE_ALLOWED.match(h):
+                found.append((header_line or line, h))
+            header, header_line = "", None
+        else:
+            if header_line is None and not c.isspace():
+                header_line = line
+            header += c
+        i += 1
+    return found
+
+
+def check_tests(root):
     problems = []
+    base = os.path.join(root, "tests")
+    for dirpath, dirnames, filenames in os.walk(base):
+        dirnames.sort()
+        for name in sorted(filenames):
+            if not name.endswith("_test.cc"):
+                continue
+            path = os.path.join(dirpath, name)
+            rel = os.path.relpath(path, root)
+            with open(path, encoding="utf-8", errors="replace") as f:
+                text = f.read()
+            for at, what in scan_namespace_definitions(text):
+                problems.append(f"{rel}:{at}: '{what[:60]}' is defined outside an anonymous "
+                                f"namespace (a test file's helpers must be file-local)")
+    return problems
+
+
+def check(root):
+    problems = check_tests(root)
     for area in AREAS:
         base = os.path.join(root, area)
         for dirpath, dirnames, filenames in os.walk(base):
@@ -240,7 +328,8 @@ def main(argv):
     if problems:
         print(f"check_house: {len(problems)} violation(s)", file=sys.stderr)
         return 1
-    print("check_house: every file within 800 lines, every function within 120")
+    print("check_house: every file within 800 lines, every function within 120, every test "
+          "file's helpers file-local")
     return 0
 
 

@@ -64,12 +64,50 @@ add_library(forcecap_test_pch OBJECT ${test_pch_source})
 forcecap_test_flags(forcecap_test_pch)
 target_precompile_headers(forcecap_test_pch PRIVATE ${test_pch_headers})
 
-# one executable per test file, mirroring the source tree: tests/recon/momenta/feet_test.cc -> recon_feet_test
+# One test program per area and label (recon_tests, recon_slow_tests, sim_regression_tests, ...),
+# not one per file: each program links the whole library and is listed by gtest_discover_tests
+# once, and the hundred per-file programs' links and listings were 105 s of the release build's
+# job time and 251 s of the sanitizer build's (docs/benchmarks.md, "CI time"). ctest still runs
+# each test in its own process, under the test's own name and the labels of its file. What keeps
+# the files of one program apart:
+#   - a test file's helpers are in anonymous namespaces (scripts/check_house.py refuses any other
+#     definition at namespace scope in a *_test.cc), so two files' helpers of one name are two
+#     functions, never one ODR-merged definition;
+#   - the heap counter's replacements of malloc and operator new are compiled once per program
+#     (recon/alloc_counter.cc, linked into the recon and sim programs) and the header links only
+#     with them;
+#   - a file that changes what a shared header compiles to stays a program of its own
+#     (solo_test_files: pipeline_test.cc defines EIGEN_RUNTIME_NO_MALLOC before Eigen, which
+#     changes Eigen's inline allocation functions; in one program with other files the linker
+#     would keep one of the two versions).
+set(solo_test_files recon/pipeline_test.cc)
+set(alloc_counter_source ${CMAKE_CURRENT_SOURCE_DIR}/recon/alloc_counter.cc)
+function(forcecap_test_program exe area labels)
+  add_executable(${exe} ${ARGN})
+  forcecap_test_flags(${exe})
+  foreach(src ${ARGN})
+    file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
+    if(rel IN_LIST test_pch_skip)
+      set_source_files_properties(${src} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+    endif()
+  endforeach()
+  target_precompile_headers(${exe} REUSE_FROM forcecap_test_pch)
+  if(area STREQUAL "app")
+    target_link_libraries(${exe} PRIVATE forcecap_app)
+  endif()
+  if(area STREQUAL "recon" OR area STREQUAL "sim")
+    target_sources(${exe} PRIVATE ${alloc_counter_source})
+  endif()
+  gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+endfunction()
 foreach(area recon sim hw app)
   file(GLOB_RECURSE tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cc")
+  set(group_unit)
+  set(group_unit_asan_slow)
+  set(group_regression)
   foreach(src ${tests})
     get_filename_component(stem ${src} NAME_WE)
-    set(exe ${area}_${stem})
+    file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
     set(labels unit)
     if(stem MATCHES "regression")
       set(labels regression)
@@ -79,19 +117,21 @@ foreach(area recon sim hw app)
     if(stage_tests_only AND NOT labels STREQUAL "unit")
       continue()
     endif()
-    add_executable(${exe} ${src})
-    forcecap_test_flags(${exe})
-    file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
-    if(rel IN_LIST test_pch_skip)
-      set_source_files_properties(${src} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+    if(rel IN_LIST solo_test_files)
+      forcecap_test_program(${area}_${stem} ${area} ${labels} ${src})
     else()
-      target_precompile_headers(${exe} REUSE_FROM forcecap_test_pch)
+      list(APPEND group_${labels} ${src})
     endif()
-    if(area STREQUAL "app")
-      target_link_libraries(${exe} PRIVATE forcecap_app)
-    endif()
-    gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
   endforeach()
+  if(group_unit)
+    forcecap_test_program(${area}_tests ${area} unit ${group_unit})
+  endif()
+  if(group_unit_asan_slow)
+    forcecap_test_program(${area}_slow_tests ${area} unit_asan_slow ${group_unit_asan_slow})
+  endif()
+  if(group_regression)
+    forcecap_test_program(${area}_regression_tests ${area} regression ${group_regression})
+  endif()
 endforeach()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 

@@ -2,7 +2,9 @@
 # Self-test of scripts/check_house.py on generated fixture trees: a tree with one long function
 # and one long file must fail naming both (file and line); a clean tree with the constructs the
 # scan must not mistake for long functions (brace-initialised members, lambdas, long tables, a
-# function of exactly 120 lines, a long function under tests/) must pass.
+# function of exactly 120 lines, a long function under tests/, a test file whose helpers are all
+# file-local) must pass. A test file with a helper outside an anonymous namespace must fail, naming
+# each such helper and nothing else of the file.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 script="$here/../../scripts/check_house.py"
@@ -45,6 +47,32 @@ grep -q "^recon/ik/long_function.cc:4: function 'too_long' is 133 lines" <<< "$o
 grep -q "^sim/long_file.h:801: file has 810 lines" <<< "$out" || fail "long file not named: $out"
 grep -q "^recon/ik/long_lambda.cc:2: function" <<< "$out" || fail "long lambda without parameters not named: $out"
 [ "$(grep -c ': function \|: file has ' <<< "$out")" -eq 3 ] || fail "expected exactly 3 findings: $out"
+
+# --- test files: helpers outside an anonymous namespace
+mkdir -p "$bad/tests/recon"
+{
+  echo '#include <gtest/gtest.h>'
+  echo 'namespace forcecap {'
+  echo 'namespace {'
+  echo 'int file_local(int x) { return x; }'
+  echo '}  // namespace'
+  echo 'struct Shared {'
+  echo '  int f() const { return 1; }'
+  echo '};'
+  echo 'inline int shared_helper(int x) { return x + 1; }'
+  echo 'const double kShared = 2.0;'
+  echo 'using Vec = int;'
+  echo 'TEST(Suite, Name) { EXPECT_EQ(file_local(1), 1); }'
+  echo '}  // namespace forcecap'
+} > "$bad/tests/recon/helpers_test.cc"
+set +e
+out=$(python3 "$script" "$bad" 2>&1)
+set -e
+for what in "6: 'struct Shared'" "9: 'inline int shared_helper(int x)'" "10: 'const double kShared = 2.0'"; do
+  grep -q "^tests/recon/helpers_test.cc:$what is defined outside an anonymous namespace" <<< "$out" ||
+    fail "test helper $what not named: $out"
+done
+[ "$(grep -c '^tests/recon/helpers_test.cc' <<< "$out")" -eq 3 ] || fail "expected exactly 3 test-file findings: $out"
 
 # --- a clean tree
 good="$tmp/good"
@@ -91,5 +119,23 @@ mkdir -p "$good/recon" "$good/app" "$good/bench" "$good/recon/tests"
   echo '}'
 } > "$good/recon/tests/ignored.cc"
 echo 'enum class Mode { kA, kB };' > "$good/app/mode.h"
+mkdir -p "$good/tests/app"
+{
+  echo '#include <gtest/gtest.h>'
+  echo 'namespace forcecap::app {'
+  echo 'namespace {'
+  echo 'struct Fixture : ::testing::Test { int x = 1; };'
+  echo 'const char* kText = "} namespace {";'
+  echo '}  // namespace'
+  echo 'using namespace std::string_literals;'
+  echo 'static_assert(sizeof(int) >= 2);'
+  echo 'TEST_F(Fixture, Name) { EXPECT_EQ(x, 1); }'
+  echo 'TEST(Plain, Name) {'
+  echo '  struct Local { int y = 2; };'
+  echo '  EXPECT_EQ(Local{}.y, 2);'
+  echo '}'
+  echo 'INSTANTIATE_TEST_SUITE_P(Each, Fixture, ::testing::Values(1, 2));'
+  echo '}  // namespace forcecap::app'
+} > "$good/tests/app/clean_test.cc"
 python3 "$script" "$good" > "$tmp/good.out" 2>&1 || fail "a clean tree failed: $(cat "$tmp/good.out")"
 echo "check_house_test: passed"

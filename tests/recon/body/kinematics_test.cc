@@ -15,49 +15,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-// heap calls in this process, counted while g_count_allocations is set: through the sanitizer's
-// allocation hook in an AddressSanitizer build, else by wrapping glibc's malloc family
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-void count_allocation() {
-  if (g_count_allocations) ++g_allocations;
-}
-}  // namespace
-#if defined(__SANITIZE_ADDRESS__)
-#define FORCECAP_TEST_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define FORCECAP_TEST_ASAN 1
-#endif
-#endif
-#ifdef FORCECAP_TEST_ASAN
-extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
-                                                         void (*free_hook)(const volatile void*));
-namespace {
-void malloc_hook(const volatile void*, std::size_t) { count_allocation(); }
-void free_hook(const volatile void*) {}
-[[maybe_unused]] const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(malloc_hook, free_hook);
-}  // namespace
-#else
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t count, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* malloc(std::size_t size) noexcept {
-  count_allocation();
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t count, std::size_t size) noexcept {
-  count_allocation();
-  return __libc_calloc(count, size);
-}
-void* realloc(void* p, std::size_t size) noexcept {
-  count_allocation();
-  return __libc_realloc(p, size);
-}
-}
-#endif
+#include "tests/recon/alloc_counter.h"
 
 namespace forcecap {
 namespace {
@@ -257,15 +215,13 @@ TEST_F(Kinematics, StepsAllocateNothing) {
   VectorXd q2 = q;
   const int site = model.site("lhand_move");
   // the counter sees an ordinary heap allocation
-  g_allocations = 0;
-  g_count_allocations = true;
+  const long before_probe = testing::allocation_count();
   void* (*volatile allocate)(std::size_t) = std::malloc;
   void* probe = allocate(64);
-  g_count_allocations = false;
+  const long probe_count = testing::allocation_count() - before_probe;
   std::free(probe);
-  ASSERT_GE(g_allocations.load(), 1);
-  g_allocations = 0;
-  g_count_allocations = true;
+  ASSERT_GE(probe_count, 1);
+  const long before = testing::allocation_count();
   set_state(model, data, q, v);
   const Vector3d sum = com(model, data) + linear_momentum(model, data) + angular_momentum(model, data) +
                        site_position(model, data, site);
@@ -274,8 +230,7 @@ TEST_F(Kinematics, StepsAllocateNothing) {
   centroidal_momentum_matrix(model, data, a);
   qpos_integrate(model, q2, v, 0.01);
   qpos_difference(model, q2, q, dq);
-  g_count_allocations = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(testing::allocation_count() - before, 0);
   EXPECT_TRUE(sum.allFinite());
 }
 
