@@ -82,9 +82,27 @@ target_precompile_headers(forcecap_test_pch PRIVATE ${test_pch_headers})
 #     would keep one of the two versions).
 set(solo_test_files recon/pipeline_test.cc)
 set(alloc_counter_source ${CMAKE_CURRENT_SOURCE_DIR}/recon/alloc_counter.cc)
+# A test program names the archives of its area's libraries first on its link line, whole, before
+# the test objects: a template or inline function that a test object and a library object both
+# instantiate (Eigen's products, std containers) is kept once, from the first object that has it,
+# and the test objects compile at a lower optimisation than the libraries; with the libraries
+# first, the libraries' own calls keep their optimised copies. Measured in the sanitizer build
+# with every recon test in one program: Cascor.LearnsXorFarBetterThanLinear 17.7 s with the test
+# objects' -O0 copies, 3.6 s with the libraries first (5.1 s in its own program of before, which
+# had its own file's -O0 copies). Only the area's own libraries: hw's would load OpenCV's shared
+# libraries into every recon test's process (0.26 s at each start).
+set(whole_libraries_recon forcecap_recon forcecap_sim)
+set(whole_libraries_sim forcecap_recon forcecap_sim)
+set(whole_libraries_hw forcecap_recon forcecap_sim forcecap_hw)
+set(whole_libraries_app forcecap_recon forcecap_sim forcecap_hw)
 function(forcecap_test_program exe area labels)
   add_executable(${exe} ${ARGN})
   forcecap_test_flags(${exe})
+  set(whole "LINKER:--whole-archive")
+  foreach(lib ${whole_libraries_${area}})
+    list(APPEND whole "$<TARGET_FILE:${lib}>")
+  endforeach()
+  target_link_options(${exe} PRIVATE ${whole} "LINKER:--no-whole-archive")
   foreach(src ${ARGN})
     file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
     if(rel IN_LIST test_pch_skip)

@@ -181,12 +181,20 @@ void IkObjective::fill_residual(const Eigen::Ref<const Eigen::VectorXd>& q) {
   error_.segment(kPreviousRow, model_.nv()) = qvel_;
   qvel_ /= targets_.dt;
   set_state(model_, data_, q, qvel_);
-  error_.segment<3>(kComRow) = com(model_, data_) - targets_.com;
-  error_.segment<3>(kLinearMomentumRow) = linear_momentum(model_, data_) - targets_.linear_momentum;
-  error_.segment<3>(kAngularMomentumRow) =
-      angular_momentum(model_, data_) - targets_.angular_momentum;
+  // a disabled term's rows (weight 0) are 0 whatever its target holds: a hand without tracking
+  // may carry a NaN or a never-set target, and 0 * NaN would poison the cost and the step
+  const auto target_rows = [&](int row, const Eigen::Vector3d& value, const Eigen::Vector3d& target) {
+    if (row_weight_(row) == 0) {
+      error_.segment<3>(row).setZero();
+    } else {
+      error_.segment<3>(row) = value - target;
+    }
+  };
+  target_rows(kComRow, com(model_, data_), targets_.com);
+  target_rows(kLinearMomentumRow, linear_momentum(model_, data_), targets_.linear_momentum);
+  target_rows(kAngularMomentumRow, angular_momentum(model_, data_), targets_.angular_momentum);
   for (int s = 0; s < kIkSiteCount; ++s) {
-    error_.segment<3>(kSiteRow + 3 * s) = site_position(model_, data_, site_ids_[s]) - targets_.sites[s];
+    target_rows(kSiteRow + 3 * s, site_position(model_, data_, site_ids_[s]), targets_.sites[s]);
   }
   for (int j = 0; j < space_.n_dof(); ++j) {
     error_(mean_row_ + j) = q(space_qpos_[j]) - space_.mean(j);

@@ -49,7 +49,10 @@ struct IkTargets {
   Eigen::Vector3d com = Eigen::Vector3d::Zero();               // m
   Eigen::Vector3d linear_momentum = Eigen::Vector3d::Zero();   // kg m/s
   Eigen::Vector3d angular_momentum = Eigen::Vector3d::Zero();  // about the COM, kg m^2/s
-  std::array<Eigen::Vector3d, kIkSiteCount> sites{};           // m, in IkSite order
+  // m, in IkSite order; zeros until set (an Eigen vector's own default leaves its values unset)
+  std::array<Eigen::Vector3d, kIkSiteCount> sites = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                                                     Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                                                     Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   // Multipliers of the option weights for this frame; 0 disables a term (a hand without valid
   // tracking, an airborne foot, the "without angular momentum" ablation).
   double com_weight = 1.0;

@@ -225,6 +225,41 @@ TEST_F(IkObjectiveTest, ZeroWeightsDisableTerms) {
   EXPECT_GT(objective.residual().segment<3>(IkObjective::kSiteRow + 3).norm(), 0.0);
 }
 
+// A disabled term's target may hold anything (a hand without tracking carries NaN; a never-set
+// target is whatever the memory held): the cost, the residual and the Jacobian are those of the
+// same frame with the target at zero, bit for bit. Before, 0 * NaN made the cost NaN and the
+// frame's step was refused: a live session started from the T-pose when the heap held a NaN.
+TEST_F(IkObjectiveTest, ADisabledTermsTargetDoesNotReachTheCost) {
+  IkObjective objective(model, space, IkWeights{});
+  const VectorXd q = random_pose(model, rng);
+  const VectorXd q_prev = previous_of(model, q, 0.02, rng);
+  IkTargets zero = targets_of(model, random_pose(model, rng), q_prev, 1.0 / 60);
+  zero.site_weight[kLeftHand] = 0;
+  zero.site_weight[kRightHand] = 0;
+  zero.com_weight = 0;
+  zero.sites[kLeftHand].setZero();
+  zero.sites[kRightHand].setZero();
+  zero.com.setZero();
+  IkTargets garbage = zero;
+  garbage.sites[kLeftHand].setConstant(std::numeric_limits<double>::quiet_NaN());
+  garbage.sites[kRightHand].setConstant(std::numeric_limits<double>::infinity());
+  garbage.com.setConstant(-std::numeric_limits<double>::quiet_NaN());
+  objective.set_frame(zero, q_prev);
+  const double zero_cost = objective.evaluate_with_jacobian(q);
+  const VectorXd zero_residual = objective.residual();
+  const Eigen::MatrixXd zero_jacobian = objective.jacobian();
+  objective.set_frame(garbage, q_prev);
+  const double cost = objective.evaluate_with_jacobian(q);
+  ASSERT_TRUE(std::isfinite(cost));
+  EXPECT_EQ(cost, zero_cost);
+  EXPECT_EQ(objective.residual(), zero_residual);
+  EXPECT_EQ(objective.jacobian(), zero_jacobian);
+  EXPECT_EQ(objective.evaluate(q), zero_cost);
+  // a default target is zero, not unset memory
+  const IkTargets fresh;
+  for (const Eigen::Vector3d& site : fresh.sites) EXPECT_EQ(site, Eigen::Vector3d::Zero());
+}
+
 TEST_F(IkObjectiveTest, AngularMomentumTermIsTheCauchyLoss) {
   // only the angular momentum term: its cost against 0.5 c^2 log(1 + r^2 / c^2) computed from the
   // body's own angular momentum
