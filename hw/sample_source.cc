@@ -12,4 +12,20 @@ double clock_now_s(clockid_t id) {
 
 double monotonic_now_s() { return clock_now_s(CLOCK_MONOTONIC); }
 
+double monotonic_minus_realtime_s() {
+  double best_bracket = 0, offset = 0;
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    const double before = clock_now_s(CLOCK_MONOTONIC);
+    const double real = clock_now_s(CLOCK_REALTIME);
+    const double after = clock_now_s(CLOCK_MONOTONIC);
+    const double bracket = after - before;
+    if (attempt == 0 || bracket < best_bracket) {
+      best_bracket = bracket;
+      offset = 0.5 * (before + after) - real;
+    }
+    if (bracket < 20e-6) break;  // a read back to back: no preemption between
+  }
+  return offset;
+}
+
 }  // namespace forcecap

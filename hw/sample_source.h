@@ -25,6 +25,11 @@ using LiveSample = std::variant<BoardSample, HandSample, ImuSample, SkeletonSamp
 double clock_now_s(clockid_t id);
 // CLOCK_MONOTONIC now, s: the live samples' clock.
 double monotonic_now_s();
+// CLOCK_MONOTONIC minus CLOCK_REALTIME now, s: what moves a kernel's CLOCK_REALTIME stamp (an evdev
+// event, a datagram's arrival) onto the live samples' clock. The realtime read is bracketed by two
+// monotonic reads and the tightest of four tries is kept: two reads taken apart, a thread preempted
+// between them on a loaded machine would put the offset off by the preemption (milliseconds).
+double monotonic_minus_realtime_s();
 
 // What a source says about itself, for the status line and the recording's notes.
 struct SourceStatus {

@@ -36,7 +36,7 @@ double arrival_time(msghdr& msg) {
     timespec ts{};
     std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
     const double real = static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-    const double t = real + (mono_now - clock_now_s(CLOCK_REALTIME));
+    const double t = real + monotonic_minus_realtime_s();
     if (t <= mono_now + 1e-3 && t >= mono_now - kMaxArrivalAgeS) return std::min(t, mono_now);
   }
   return mono_now;

@@ -167,7 +167,8 @@ ReadResult WiimoteImuSource::read(std::vector<LiveSample>& out, double timeout_s
     e.kind = ev.type == XWII_EVENT_ACCEL ? WiimoteEvent::Kind::kAccel : WiimoteEvent::Kind::kMotionPlus;
     bool fallback = false;
     const double event_real = static_cast<double>(ev.time.tv_sec) + 1e-6 * static_cast<double>(ev.time.tv_usec);
-    e.t = realtime_event_to_monotonic(event_real, clock_now_s(CLOCK_REALTIME), clock_now_s(CLOCK_MONOTONIC), &fallback);
+    const double mono = clock_now_s(CLOCK_MONOTONIC);
+    e.t = realtime_event_to_monotonic(event_real, mono - monotonic_minus_realtime_s(), mono, &fallback);
     if (fallback) ++clock_fallbacks_;
     e.value = {ev.v.abs[0].x, ev.v.abs[0].y, ev.v.abs[0].z};
     if (const auto reading = pairer_.add(e)) {

@@ -268,7 +268,7 @@ ReadResult XwiimoteBoardSource::drain_xwii(std::vector<LiveSample>& out) {
     }
     if (ev.type != XWII_EVENT_BALANCE_BOARD || corners_from_evdev_) continue;
     const double t_event = static_cast<double>(ev.time.tv_sec) + 1e-6 * static_cast<double>(ev.time.tv_usec);
-    const double real = clock_now_s(CLOCK_REALTIME), mono = clock_now_s(CLOCK_MONOTONIC);
+    const double mono = clock_now_s(CLOCK_MONOTONIC), real = mono - monotonic_minus_realtime_s();
     BoardSample s;
     s.t = event_time_to_monotonic(t_event, real, mono);
     s.board = side_;
@@ -283,7 +283,10 @@ ReadResult XwiimoteBoardSource::drain_evdev(std::vector<LiveSample>& out) {
   if (dev_->evdev == nullptr) return ReadResult::kOk;
   auto feed = [&](const input_event& e) {
     double t = static_cast<double>(e.input_event_sec) + 1e-6 * static_cast<double>(e.input_event_usec);
-    if (!evdev_monotonic_) t = event_time_to_monotonic(t, clock_now_s(CLOCK_REALTIME), clock_now_s(CLOCK_MONOTONIC));
+    if (!evdev_monotonic_) {
+      const double mono = clock_now_s(CLOCK_MONOTONIC);
+      t = event_time_to_monotonic(t, mono - monotonic_minus_realtime_s(), mono);
+    }
     const auto end = buttons_.feed({t, e.type, e.code, e.value});
     if (!end) return;
     if (end->button) pending_buttons_.push_back(*end->button);

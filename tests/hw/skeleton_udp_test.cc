@@ -1,5 +1,6 @@
 #include "hw/skeleton_udp.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -106,6 +107,22 @@ TEST(SkeletonPacket, MalformedPacketsNameTheirReason) {
   EXPECT_NE(parse_skeleton_packet("{}\n{}").reason.find("more than one line"), std::string::npos);
 }
 
+// The offset that moves a CLOCK_REALTIME stamp onto CLOCK_MONOTONIC: a wall time read between two
+// monotonic reads maps between them. The median over 200 tries is held to 50 us (a single try may
+// be preempted on a loaded machine, which is what the function's own bracketing guards against).
+TEST(MonotonicMinusRealtime, MapsAWallTimeBetweenTheMonotonicReadsAroundIt) {
+  std::vector<double> errors;
+  for (int k = 0; k < 200; ++k) {
+    const double before = monotonic_now_s();
+    const double real = clock_now_s(CLOCK_REALTIME);
+    const double after = monotonic_now_s();
+    const double mapped = real + monotonic_minus_realtime_s();
+    errors.push_back(std::max({before - mapped, mapped - after, 0.0}));
+  }
+  std::nth_element(errors.begin(), errors.begin() + 100, errors.end());
+  EXPECT_LT(errors[100], 50e-6);
+}
+
 TEST(SenderClockMap, RecoversTheOffsetFromTheSmallestDelay) {
   // sender clock = monotonic - 1000 s; delays of 50 us .. 20 ms, one stall of 0.5 s
   std::mt19937 rng(11);
@@ -197,19 +214,24 @@ TEST(SkeletonUdpSource, AReaderLateToReadStillSeesWhenEachPacketCame) {
   SkeletonUdpSource source(options);
   SkeletonUdpSender sender(source.port());
   // 10 packets 20 ms apart, stamped on a sender clock 100 s ahead, read only after the last
-  std::vector<double> sent_at;
+  std::vector<double> sent_at, sent_by;
   for (int k = 0; k < 10; ++k) {
     sent_at.push_back(monotonic_now_s());
     sender.send(make_skeleton(sent_at.back() + 100.0, k));
+    sent_by.push_back(monotonic_now_s());
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  const double read_at = monotonic_now_s();
   const std::vector<SkeletonSample> got = read_samples(source, 10);
   ASSERT_EQ(got.size(), 10u);
   for (std::size_t k = 0; k < got.size(); ++k) {
-    // the kernel's arrival stamps keep each packet at its sending, not at the late read (which
-    // would put them all within a fraction of a millisecond of one another, 180 ms late at first)
-    EXPECT_GE(got[k].t, sent_at[k] - 1e-9);
-    EXPECT_LT(got[k].t - sent_at[k], 2e-3) << k;
+    // the kernel's arrival stamps keep each packet within its own send() call (a loopback packet
+    // arrives inside it), not at the late read, which comes at least 20 ms after the last send
+    // and 200 ms after the first. The window is the call's own: a bound of a fixed 2 ms after
+    // the call began failed once on a loaded machine (the sender's formatting is in the call).
+    EXPECT_GE(got[k].t, sent_at[k] - 1e-9) << k;
+    EXPECT_LE(got[k].t, sent_by[k] + 1e-4) << k;
+    EXPECT_LT(got[k].t, read_at - 0.015) << k;
   }
 }
 
