@@ -218,8 +218,10 @@ def scan_functions(text):
     return found
 
 
+TEST_MACRO = re.compile(
+    r"^(TEST|TEST_F|TEST_P|TYPED_TEST|TYPED_TEST_P)\s*\(")
 NAMESPACE_SCOPE_ALLOWED = re.compile(
-    r"^(TEST|TEST_F|TEST_P|TYPED_TEST|TYPED_TEST_P|TYPED_TEST_SUITE|INSTANTIATE_TEST_SUITE_P|"
+    r"^(TEST|TEST_F|TEST_P|TYPED_TEST|TYPED_TEST_P|TYPED_TEST_SUITE|TYPED_TEST_SUITE_P|INSTANTIATE_TEST_SUITE_P|"
     r"INSTANTIATE_TYPED_TEST_SUITE_P|REGISTER_TYPED_TEST_SUITE_P|GTEST_ALLOW_\w+)\s*\(|"
     r"^(using|namespace|static_assert)\b")
 
@@ -243,13 +245,15 @@ def scan_namespace_definitions(text):
             header += " "
         elif c == "{":
             h = re.sub(r"\s+", " ", header).strip()
-            m = re.match(r"^(inline )?namespace( [\w:]+)?$", h)
-            if m:
-                stack.append("named" if m.group(2) else "anonymous")
-            elif re.match(r'^extern ?"?"?$', h):
-                stack.append("extern")
+            if re.match(r"^(inline )?namespace\b[^=]*$", h):
+                # namespace {, namespace a::b {, namespace a::inline b {, namespace [[x]] n {
+                anonymous = re.match(r"^(inline )?namespace\s*(\[\[[^\]]*\]\]\s*)?$", h)
+                stack.append("anonymous" if anonymous else "named")
+            elif re.match(r'^extern\s*"\s*"$', h):
+                stack.append("extern")  # an extern "C" block: its contents are checked
             else:
-                if exposed() and not NAMESPACE_SCOPE_ALLOWED.match(h):
+                # a definition with a body: only the test macros may have one out here
+                if exposed() and not TEST_MACRO.match(h):
                     found.append((header_line or line, h))
                 j = matching_brace(code, i)
                 line += code[i:j + 1].count("\n")

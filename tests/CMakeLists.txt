@@ -66,8 +66,9 @@ target_precompile_headers(forcecap_test_pch PRIVATE ${test_pch_headers})
 
 # One test program per area and label (recon_tests, recon_slow_tests, sim_regression_tests, ...),
 # not one per file: each program links the whole library and is listed by gtest_discover_tests
-# once, and the hundred per-file programs' links and listings were 105 s of the release build's
-# job time and 251 s of the sanitizer build's (docs/benchmarks.md, "CI time"). ctest still runs
+# once, and the ninety per-file programs' links and listings were 105 s of the release build's
+# job time and 251 s of the sanitizer build's (ninja's logs of the fresh-clone run at d53a5d7;
+# docs/benchmarks.md, "CI time", item 7). ctest still runs
 # each test in its own process, under the test's own name and the labels of its file. What keeps
 # the files of one program apart:
 #   - a test file's helpers are in anonymous namespaces (scripts/check_house.py refuses any other
@@ -89,8 +90,12 @@ set(alloc_counter_source ${CMAKE_CURRENT_SOURCE_DIR}/recon/alloc_counter.cc)
 # first, the libraries' own calls keep their optimised copies. Measured in the sanitizer build
 # with every recon test in one program: Cascor.LearnsXorFarBetterThanLinear 17.7 s with the test
 # objects' -O0 copies, 3.6 s with the libraries first (5.1 s in its own program of before, which
-# had its own file's -O0 copies). Only the area's own libraries: hw's would load OpenCV's shared
-# libraries into every recon test's process (0.26 s at each start).
+# had its own file's -O0 copies). Only the area's own libraries: in the release build (gcc links
+# --as-needed) hw's would bring OpenCV's shared libraries into every recon test's process (0.26 s
+# at each start); the sanitizer build's clang links every listed library either way. The app
+# programs' forcecap_app objects (an object library) still follow the test objects. A program of
+# one solo file keeps the old order: pipeline_test's own Eigen copies, built with
+# EIGEN_RUNTIME_NO_MALLOC, must be the ones the libraries call for its malloc check to see them.
 set(whole_libraries_recon forcecap_recon forcecap_sim)
 set(whole_libraries_sim forcecap_recon forcecap_sim)
 set(whole_libraries_hw forcecap_recon forcecap_sim forcecap_hw)
@@ -98,11 +103,16 @@ set(whole_libraries_app forcecap_recon forcecap_sim forcecap_hw)
 function(forcecap_test_program exe area labels)
   add_executable(${exe} ${ARGN})
   forcecap_test_flags(${exe})
-  set(whole "LINKER:--whole-archive")
-  foreach(lib ${whole_libraries_${area}})
-    list(APPEND whole "$<TARGET_FILE:${lib}>")
-  endforeach()
-  target_link_options(${exe} PRIVATE ${whole} "LINKER:--no-whole-archive")
+  list(LENGTH ARGN file_count)
+  list(GET ARGN 0 first_file)
+  file(RELATIVE_PATH first_rel ${CMAKE_CURRENT_SOURCE_DIR} ${first_file})
+  if(NOT (file_count EQUAL 1 AND first_rel IN_LIST solo_test_files))
+    set(whole "LINKER:--whole-archive")
+    foreach(lib ${whole_libraries_${area}})
+      list(APPEND whole "$<TARGET_FILE:${lib}>")
+    endforeach()
+    target_link_options(${exe} PRIVATE ${whole} "LINKER:--no-whole-archive")
+  endif()
   foreach(src ${ARGN})
     file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
     if(rel IN_LIST test_pch_skip)

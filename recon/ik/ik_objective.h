@@ -50,6 +50,7 @@ struct IkTargets {
   Eigen::Vector3d linear_momentum = Eigen::Vector3d::Zero();   // kg m/s
   Eigen::Vector3d angular_momentum = Eigen::Vector3d::Zero();  // about the COM, kg m^2/s
   // m, in IkSite order; zeros until set (an Eigen vector's own default leaves its values unset)
+  static_assert(kIkSiteCount == 6, "one Zero() below per site");
   std::array<Eigen::Vector3d, kIkSiteCount> sites = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
                                                      Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
                                                      Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};

@@ -10,7 +10,9 @@
 //     not replaced).
 //   - AddressSanitizer build: the sanitizer owns malloc and a replacement would conflict with it,
 //     so an allocation hook counts instead (__sanitizer_install_malloc_and_free_hooks); ASan calls
-//     it for every allocation, those behind operator new included.
+//     it for every allocation, those behind operator new included. operator new and delete stay
+//     ASan's own, so its new/delete mismatch checks keep working in every program that links this
+//     file, and new_count() is allocation_count() there (an upper bound: the tests assert 0 of both).
 // operator new allocates through malloc, so allocation_count() includes new_count().
 #include "tests/recon/alloc_counter.h"
 
@@ -46,7 +48,7 @@ inline int install_sanitizer_hooks() {
   const int installed =
       __sanitizer_install_malloc_and_free_hooks(&on_sanitizer_malloc, &on_sanitizer_free);
   if (installed == 0) {
-    std::fputs("alloc_counter.h: __sanitizer_install_malloc_and_free_hooks failed\n", stderr);
+    std::fputs("alloc_counter.cc: __sanitizer_install_malloc_and_free_hooks failed\n", stderr);
     std::abort();
   }
   return installed;
@@ -133,25 +135,19 @@ void* pvalloc(std::size_t size) noexcept {
 
 #endif
 
+#ifndef FORCECAP_ALLOC_COUNTER_ASAN
+
 namespace forcecap::testing::detail {
 
-// operator new's memory: straight from glibc, counted here, or through ASan's malloc and its hook
+// operator new's memory: straight from glibc, counted here
 inline void* heap_alloc(std::size_t n) {
-#ifdef FORCECAP_ALLOC_COUNTER_ASAN
-  return std::malloc(n);
-#else
   count_heap_allocation();
   return __libc_malloc(n);
-#endif
 }
 
 inline void* heap_aligned_alloc(std::size_t alignment, std::size_t n) {
-#ifdef FORCECAP_ALLOC_COUNTER_ASAN
-  return std::aligned_alloc(alignment, n);
-#else
   count_heap_allocation();
   return __libc_memalign(alignment, n);
-#endif
 }
 
 inline void* counted_alloc(std::size_t n) {
@@ -222,3 +218,5 @@ void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
 void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+
+#endif  // !FORCECAP_ALLOC_COUNTER_ASAN

@@ -31,7 +31,15 @@ namespace forcecap::testing {
 // Heap allocations of any kind since the program started: C heap calls and operator new.
 inline long allocation_count() { return detail::heap_allocations.load(std::memory_order_relaxed); }
 
-// Global operator new calls since the program started (each is also in allocation_count()).
-inline long new_count() { return detail::new_calls.load(std::memory_order_relaxed); }
+// Global operator new calls since the program started (each is also in allocation_count()). Under
+// AddressSanitizer operator new is ASan's own and not counted apart: every heap allocation, an
+// upper bound.
+inline long new_count() {
+#ifdef FORCECAP_ALLOC_COUNTER_ASAN
+  return detail::heap_allocations.load(std::memory_order_relaxed);
+#else
+  return detail::new_calls.load(std::memory_order_relaxed);
+#endif
+}
 
 }  // namespace forcecap::testing

@@ -129,6 +129,10 @@ struct GapCase {
   int boards;  // bit 0 left, bit 1 right
 };
 
+// the parameter in the test's name by its fields: gtest's default prints the struct's bytes,
+// padding included, so the names ctest discovers would change with the memory they came from
+void PrintTo(const GapCase& g, std::ostream* os) { *os << "gap" << g.gap_s << "s_boards" << g.boards; }
+
 class BoardSilence : public ::testing::TestWithParam<GapCase> {};
 
 TEST_P(BoardSilence, HoldsFlagsAndReturnsWithoutAJump) {

@@ -64,15 +64,22 @@ mkdir -p "$bad/tests/recon"
   echo 'using Vec = int;'
   echo 'TEST(Suite, Name) { EXPECT_EQ(file_local(1), 1); }'
   echo '}  // namespace forcecap'
+  echo 'extern "C" {'
+  echo 'int c_helper(int x) { return x; }'
+  echo '}'
+  echo 'namespace forcecap::inline v1 {'
+  echo 'int versioned(int x) { return x; }'
+  echo '}'
 } > "$bad/tests/recon/helpers_test.cc"
 set +e
 out=$(python3 "$script" "$bad" 2>&1)
 set -e
-for what in "6: 'struct Shared'" "9: 'inline int shared_helper(int x)'" "10: 'const double kShared = 2.0'"; do
+for what in "6: 'struct Shared'" "9: 'inline int shared_helper(int x)'" "10: 'const double kShared = 2.0'" \
+    "15: 'int c_helper(int x)'" "18: 'int versioned(int x)'"; do
   grep -q "^tests/recon/helpers_test.cc:$what is defined outside an anonymous namespace" <<< "$out" ||
     fail "test helper $what not named: $out"
 done
-[ "$(grep -c '^tests/recon/helpers_test.cc' <<< "$out")" -eq 3 ] || fail "expected exactly 3 test-file findings: $out"
+[ "$(grep -c '^tests/recon/helpers_test.cc' <<< "$out")" -eq 5 ] || fail "expected exactly 5 test-file findings: $out"
 
 # --- a clean tree
 good="$tmp/good"

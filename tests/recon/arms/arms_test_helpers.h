@@ -1,6 +1,7 @@
 // Shared by the arm stage's tests (tests/recon/arms/{arms,move,wiimote,kinect}_test.cc): smooth
 // random arm motion, the ideal IMU of the humanoid's hand sites, training sequences and small
-// nets, and a closed-loop run of the tracker. Include in one translation unit per test executable.
+// nets, and a closed-loop run of the tracker. Its definitions are inline: several files of one
+// test program include it.
 #pragma once
 
 #include <algorithm>

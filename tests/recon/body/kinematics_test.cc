@@ -1,7 +1,6 @@
 #include "recon/body/kinematics.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>

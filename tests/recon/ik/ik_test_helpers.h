@@ -1,6 +1,6 @@
 // Shared by the IK tests (tests/recon/ik/ik_objective_test.cc, ik_test.cc): the humanoid's hinge
-// names and the Eq. 6 targets read from the body at a pose. Include in one translation unit per
-// test executable.
+// names and the Eq. 6 targets read from the body at a pose. Its definitions are inline: several
+// files of one test program include it.
 #pragma once
 
 #include <string>
