@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Keeps the house: no source file over 800 lines, no function over 120 lines, and every test
-file's own helpers in an anonymous namespace.
+"""Keeps the house: no source file over 800 lines, no function over 120 lines, every test file's
+own helpers in an anonymous namespace, under names no other test file of its area uses.
 
 Usage: check_house.py [ROOT]   (ROOT defaults to the repository this script is in)
 
@@ -13,8 +13,16 @@ Test files share a program with the other test files of their area (tests/CMakeL
 helper of theirs defined outside an anonymous namespace (a function, a class, a variable) could be
 merged by the linker with another file's helper of the same name, silently (an ODR violation).
 Outside anonymous namespaces a test file may hold only the tests themselves (TEST, TEST_F,
-TEST_P, TYPED_TEST, INSTANTIATE_TEST_SUITE_P, ...), using-declarations and directives, namespace
-aliases and static_asserts.
+TEST_P, TYPED_TEST, INSTANTIATE_TEST_SUITE_P, ...), using-declarations, namespace aliases and
+static_asserts.
+
+The unity build (FORCECAP_UNITY_BUILD) compiles several test files of an area (tests/recon,
+tests/sim, ...) as one source, where their anonymous namespaces are one namespace. So no two test
+files of an area may declare the same file-local name (a function, variable, class or enum: with
+the same signature it fails to compile, with another it silently overloads the other file's), a
+using-declaration counting as a declaration of its name unless both files name the same entity;
+and a test file may hold no using-directive at namespace scope (it would reach every file after
+it in the source). Operators and gtest's PrintTo overload on their argument types and are exempt.
 
 A file's length is its number of lines. A function's length is the number of lines from its
 opening brace to its closing brace. Functions are found by matching braces at namespace and class
@@ -282,9 +290,124 @@ def scan_namespace_definitions(text):
     return found
 
 
+def declared_name(header):
+    """The name a namespace-scope declaration declares (None for aliases, directives, tests); for
+    a using-declaration (using a::b;) the pair (name, entity)."""
+    h = strip_template(re.sub(r"\s+", " ", header)).strip()
+    m = re.match(r"^using (typename )?((::)?[\w:]*::)(\w+)$", h)
+    if m:
+        return m.group(4), m.group(2) + m.group(4)  # a using-declaration: the name and its entity
+    if NAMESPACE_SCOPE_ALLOWED.match(h) or re.match(r"^extern\b", h):
+        return None
+    m = re.match(r"^(struct|class|union|enum( class| struct)?)\s+(\[\[[^\]]*\]\]\s*)?(\w+)", h)
+    if m:
+        return m.group(4)
+    paren, eq = h.find("("), h.find("=")
+    if paren >= 0 and (eq < 0 or paren < eq):
+        m = re.search(r"(operator\s*\S+?|~?[A-Za-z_]\w*)\s*\($", h[:paren + 1])
+        if m and not m.group(1).startswith("operator"):
+            return m.group(1)  # operators and PrintTo overload on their argument types
+        return None
+    m = re.search(r"(\w+)\s*(\[[^\]]*\]\s*)*$", h if eq < 0 else h[:eq].rstrip())
+    return m.group(1) if m else None
+
+
+def scan_file_local_names(text):
+    """(line, name) of each entity declared in an anonymous namespace at namespace scope, and
+    (line, "using namespace X") of each using-directive at namespace scope."""
+    code = blank(text)
+    found = []
+    stack = []
+    header, header_line = "", None
+    line = 1
+    i, n = 0, len(code)
+
+    def record(h, at):
+        if re.match(r"^using namespace\b", h):
+            found.append((at, h))
+        elif "anonymous" in stack:
+            name = declared_name(h)
+            if name and name != "PrintTo":
+                found.append((at, name))
+        elif isinstance(declared_name(h), tuple):
+            found.append((at, declared_name(h)))  # a using-declaration in a named namespace
+
+    while i < n:
+        c = code[i]
+        if c == "\n":
+            line += 1
+            header += " "
+        elif c == "{":
+            h = re.sub(r"\s+", " ", header).strip()
+            if re.match(r"^(inline )?namespace\b[^=]*$", h):
+                anonymous = re.match(r"^(inline )?namespace\s*(\[\[[^\]]*\]\]\s*)?$", h)
+                stack.append("anonymous" if anonymous else "named")
+            elif re.match(r'^extern\s*"\s*"$', h):
+                stack.append("extern")
+            else:
+                if not TEST_MACRO.match(h):
+                    record(h, header_line or line)
+                j = matching_brace(code, i)
+                line += code[i:j + 1].count("\n")
+                i = j + 1
+                while i < n and code[i] in " \t\n;":
+                    line += code[i] == "\n"
+                    i += 1
+                header, header_line = "", None
+                continue
+            header, header_line = "", None
+        elif c == "}":
+            if stack:
+                stack.pop()
+            header, header_line = "", None
+        elif c == ";":
+            h = re.sub(r"\s+", " ", header).strip()
+            if h:
+                record(h, header_line or line)
+            header, header_line = "", None
+        else:
+            if header_line is None and not c.isspace():
+                header_line = line
+            header += c
+        i += 1
+    return found
+
+
+def check_unity_names(files):
+    """files: [(rel path, text)] of one test area. A name declared file-locally in two test files
+    of an area, or a using-directive at namespace scope: the area's test files are compiled
+    together in unity sources (tests/CMakeLists.txt), where every file's anonymous namespace is
+    one namespace, so the two would clash, or silently overload each other, and a
+    using-directive would reach the files after it."""
+    problems = []
+    first = {}  # name -> (file, the entity of a using-declaration or None)
+    for rel, text in files:
+        seen = set()
+        for at, name in scan_file_local_names(text):
+            entity = None
+            if isinstance(name, tuple):
+                name, entity = name
+            elif name.startswith("using namespace"):
+                problems.append(f"{rel}:{at}: '{name}' at namespace scope would reach the next test "
+                                f"files of a unity source (name what it uses: using a::b;)")
+                continue
+            if name in seen:
+                continue
+            seen.add(name)
+            if name not in first:
+                first[name] = (rel, entity)
+            elif entity is None or first[name][1] != entity:
+                # two using-declarations of one entity are one declaration; anything else clashes
+                problems.append(f"{rel}:{at}: '{name}' is also declared file-locally in "
+                                f"{first[name][0]} (one unity source can hold both files: give it a "
+                                f"name of its own)")
+    return problems
+
+
 def check_tests(root):
     problems = []
     base = os.path.join(root, "tests")
+    by_area = {}
     for dirpath, dirnames, filenames in os.walk(base):
         dirnames.sort()
         for name in sorted(filenames):
@@ -297,6 +420,10 @@ def check_tests(root):
             for at, what in scan_namespace_definitions(text):
                 problems.append(f"{rel}:{at}: '{what[:60]}' is defined outside an anonymous "
                                 f"namespace (a test file's helpers must be file-local)")
+            area = os.path.relpath(path, base).split(os.sep)[0]
+            by_area.setdefault(area, []).append((rel, text))
+    for area in sorted(by_area):
+        problems.extend(check_unity_names(by_area[area]))
     return problems
 
 
@@ -333,7 +460,7 @@ def main(argv):
         print(f"check_house: {len(problems)} violation(s)", file=sys.stderr)
         return 1
     print("check_house: every file within 800 lines, every function within 120, every test "
-          "file's helpers file-local")
+          "file's helpers file-local and named apart")
     return 0
 
 

@@ -83,6 +83,16 @@ target_precompile_headers(forcecap_test_pch PRIVATE ${test_pch_headers})
 #     would keep one of the two versions).
 set(solo_test_files recon/pipeline_test.cc)
 set(alloc_counter_source ${CMAKE_CURRENT_SOURCE_DIR}/recon/alloc_counter.cc)
+# With FORCECAP_UNITY_BUILD (scripts/build.sh) the test programs compile as unity sources too, of
+# FORCECAP_TEST_UNITY_BATCH test files each: the files of an area include the same headers and
+# instantiate the same Eigen and GoogleTest templates, and one source compiles them once
+# (docs/benchmarks.md, "CI time", item 8). In one unity source the files' anonymous namespaces
+# are one namespace, so scripts/check_house.py refuses a name that two test files of an area
+# declare file-locally (it would clash, or silently overload) and a using-directive at namespace
+# scope (it would reach the files after it). The heap counter (its malloc replacements) and the
+# files that skip the precompiled header compile alone.
+set(FORCECAP_TEST_UNITY_BATCH 8 CACHE STRING "test files per unity source")
+set_source_files_properties(${alloc_counter_source} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # A test program names the archives of its area's libraries first on its link line, whole, before
 # the test objects: a template or inline function that a test object and a library object both
 # instantiate (Eigen's products, std containers) is kept once, from the first object that has it,
@@ -116,7 +126,7 @@ function(forcecap_test_program exe area labels)
   foreach(src ${ARGN})
     file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
     if(rel IN_LIST test_pch_skip)
-      set_source_files_properties(${src} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+      set_source_files_properties(${src} PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
     endif()
   endforeach()
   target_precompile_headers(${exe} REUSE_FROM forcecap_test_pch)
@@ -125,6 +135,9 @@ function(forcecap_test_program exe area labels)
   endif()
   if(area STREQUAL "recon" OR area STREQUAL "sim")
     target_sources(${exe} PRIVATE ${alloc_counter_source})
+  endif()
+  if(FORCECAP_UNITY_BUILD)
+    set_target_properties(${exe} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${FORCECAP_TEST_UNITY_BATCH})
   endif()
   gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
 endfunction()

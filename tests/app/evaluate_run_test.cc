@@ -23,7 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path scratch(const std::string& name) {
+fs::path run_scratch(const std::string& name) {
   const fs::path dir = fs::path(FORCECAP_TEST_TMP) / "app_evaluate_run" / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -36,7 +36,7 @@ void touch(const fs::path& file, const std::string& text = "name: x\n") {
 }
 
 TEST(ScenarioFiles, FoldersAndFilesInArgumentOrder) {
-  const fs::path dir = scratch("files");
+  const fs::path dir = run_scratch("files");
   touch(dir / "suite" / "b.yaml");
   touch(dir / "suite" / "a.yaml");
   touch(dir / "suite" / "notes.txt");
@@ -59,7 +59,7 @@ TEST(ScenarioFiles, FoldersAndFilesInArgumentOrder) {
 }
 
 TEST(CheckClips, AMissingMocapFolderNamesTheSetting) {
-  const fs::path dir = scratch("clips");
+  const fs::path dir = run_scratch("clips");
   touch(dir / "mocap" / "set" / "here.bvh", "HIERARCHY\n");
   const std::string text =
       "name: s\nsubject: {height: 1.7, mass: 70, sex: male}\nmotion:\n"
@@ -94,7 +94,7 @@ TEST(CheckClips, AMissingMocapFolderNamesTheSetting) {
 }
 
 TEST(RunTask, ASimulationThatFailsIsAFailedRowPerMethod) {
-  const fs::path dir = scratch("run_task");
+  const fs::path dir = run_scratch("run_task");
   touch(dir / "broken.yaml",
         "name: broken\nsubject: {height: 1.7, mass: 70, sex: male}\ncalibration: 2\nmotion:\n"
         "  - {type: bvh, file: no_such_clip.bvh, map: no_such.map, duration: 2}\n");

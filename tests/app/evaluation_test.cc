@@ -15,7 +15,7 @@
 namespace forcecap::app {
 namespace {
 
-std::size_t count(const std::string& text, const std::string& needle) {
+std::size_t count_in(const std::string& text, const std::string& needle) {
   std::size_t n = 0;
   for (auto p = text.find(needle); p != std::string::npos; p = text.find(needle, p + needle.size())) ++n;
   return n;
@@ -157,9 +157,9 @@ TEST(EvaluationTables, ThreeTablesKeepTheirScenariosApart) {
   for (int i : {2, 3}) e[i].table = "real_heldout";
   e[4].table = "cv_train";
   const std::string text = tables_table(e);
-  EXPECT_EQ(count(text, "\neval "), 1u) << text;
-  EXPECT_EQ(count(text, "\nreal_heldout "), 1u) << text;
-  EXPECT_EQ(count(text, "\ncv_train "), 1u) << text;
+  EXPECT_EQ(count_in(text, "\neval "), 1u) << text;
+  EXPECT_EQ(count_in(text, "\nreal_heldout "), 1u) << text;
+  EXPECT_EQ(count_in(text, "\ncv_train "), 1u) << text;
   EXPECT_NE(text.find("4.00"), std::string::npos) << "eval's mean MPJPE\n" << text;
   EXPECT_NE(text.find("9.00"), std::string::npos) << "real_heldout's, the failed one left out\n" << text;
   const nlohmann::json j = evaluation_json(e);
@@ -174,9 +174,9 @@ TEST(EvaluationTables, ThreeTablesKeepTheirScenariosApart) {
   EXPECT_EQ(evaluations_from_json(j, "x.json")[2].table, "real_heldout");
   // the HTML: one row group per table (its title in the combined table and over its own table)
   const std::string html = tables_html(e);
-  for (const std::string& table : table_names()) EXPECT_EQ(count(html, table_title(table)), 2u) << table;
-  EXPECT_EQ(count(html, "<td class=\"over\">1</td>"), 1u) << "real_heldout's one failure, flagged";
-  EXPECT_EQ(count(html, "<td class=\"over\">1/2</td>"), 1u) << "and in its own table";
+  for (const std::string& table : table_names()) EXPECT_EQ(count_in(html, table_title(table)), 2u) << table;
+  EXPECT_EQ(count_in(html, "<td class=\"over\">1</td>"), 1u) << "real_heldout's one failure, flagged";
+  EXPECT_EQ(count_in(html, "<td class=\"over\">1/2</td>"), 1u) << "and in its own table";
   // without tables there is no "tables" key
   EXPECT_FALSE(evaluation_json({scored("x", "paper_ik", 1.0)}).contains("tables"));
 }

@@ -19,7 +19,8 @@ namespace forcecap {
 namespace {
 
 namespace fs = std::filesystem;
-using namespace import_test;
+using import_test::evemu_device;
+using import_test::evemu_events;
 
 constexpr double kCalibrationS = 1.5;
 
@@ -39,11 +40,11 @@ void write(const fs::path& file, const std::string& text) {
   std::ofstream(file, std::ios::binary) << text;
 }
 
-int run(const std::string& args, const fs::path& log) {
+int run_import(const std::string& args, const fs::path& log) {
   return std::system((std::string(FORCECAP_BINARY) + " " + args + " > " + log.string() + " 2>&1").c_str());
 }
 
-std::string read(const fs::path& file) {
+std::string read_import(const fs::path& file) {
   std::ifstream in(file);
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
@@ -89,10 +90,10 @@ TEST(Import, TwoEvemuBoardsImportAndReconstruct) {
   }
   const fs::path session_dir = dir / "session";
   const double mass = rig_session().meta.subject.mass;
-  ASSERT_EQ(run("import --left " + (dir / "left.evemu").string() + " --right " + (dir / "right.evemu").string() +
+  ASSERT_EQ(run_import("import --left " + (dir / "left.evemu").string() + " --right " + (dir / "right.evemu").string() +
                     " -o " + session_dir.string() + " --height 1.75 --mass " + std::to_string(mass),
-                dir / "import.log"), 0) << read(dir / "import.log");
-  const std::string log = read(dir / "import.log");
+                dir / "import.log"), 0) << read_import(dir / "import.log");
+  const std::string log = read_import(dir / "import.log");
   EXPECT_NE(log.find("calibration "), std::string::npos) << log;
   std::printf("%s", log.c_str());
   const Session s = read_session(session_dir);
@@ -123,8 +124,8 @@ TEST(Import, TwoEvemuBoardsImportAndReconstruct) {
       << s.meta.warnings[0];
   EXPECT_NE(log.find("warning: two recordings (" + (dir / "left.evemu").string()), std::string::npos) << log;
 
-  ASSERT_EQ(run("reconstruct " + session_dir.string() + " --method forcecap+no_hands", dir / "recon.log"), 0)
-      << read(dir / "recon.log");
+  ASSERT_EQ(run_import("reconstruct " + session_dir.string() + " --method forcecap+no_hands", dir / "recon.log"), 0)
+      << read_import(dir / "recon.log");
   const std::vector<PoseRecord> poses = read_session(session_dir).poses;
   ASSERT_GT(poses.size(), 500u);
   const auto [error, trivial] = com_errors(poses, shift);
@@ -152,13 +153,13 @@ TEST(Import, TwoEvemuFilesAreAlignedByTheirStartsAndWarned) {
   const fs::path out = dir / "session";
   char offset[32];
   std::snprintf(offset, sizeof offset, "%.6f", start);
-  ASSERT_EQ(run("import --left " + (dir / "l.evemu").string() + " --right " + (dir / "r.evemu").string() +
+  ASSERT_EQ(run_import("import --left " + (dir / "l.evemu").string() + " --right " + (dir / "r.evemu").string() +
                     " --right-start " + offset + " --calibration 0.4:1.4 --height 1.75 -o " + out.string(),
-                dir / "log"), 0) << read(dir / "log");
+                dir / "log"), 0) << read_import(dir / "log");
   const Session s = read_session(out);
   ASSERT_EQ(s.meta.warnings.size(), 1u);
   EXPECT_NE(s.meta.warnings[0].find("shifted by --right-start"), std::string::npos) << s.meta.warnings[0];
-  EXPECT_NE(read(dir / "log").find("warning: two recordings"), std::string::npos) << read(dir / "log");
+  EXPECT_NE(read_import(dir / "log").find("warning: two recordings"), std::string::npos) << read_import(dir / "log");
   // every right sample back at the rig's time (the session starts at the left file's first)
   std::size_t k = 0;
   for (const BoardSample& b : s.boards) {
@@ -169,8 +170,8 @@ TEST(Import, TwoEvemuFilesAreAlignedByTheirStartsAndWarned) {
   }
   EXPECT_EQ(k, right.size());
   // --right-start with one file is a usage error
-  EXPECT_NE(run("import " + (dir / "l.evemu").string() + " --right-start 1 -o " + (dir / "x").string(), dir / "log"), 0);
-  EXPECT_NE(read(dir / "log").find("--right-start needs --left and --right"), std::string::npos) << read(dir / "log");
+  EXPECT_NE(run_import("import " + (dir / "l.evemu").string() + " --right-start 1 -o " + (dir / "x").string(), dir / "log"), 0);
+  EXPECT_NE(read_import(dir / "log").find("--right-start needs --left and --right"), std::string::npos) << read_import(dir / "log");
 }
 
 // One board under both feet as a WBB tool's CSV (ms, kg, its own corner order): the rig's two
@@ -206,23 +207,23 @@ TEST(Import, OneBoardCsvImportsAndReconstructs) {
   }
   write(dir / "board.csv", csv);
   const fs::path session_dir = dir / "session";
-  ASSERT_EQ(run("import " + (dir / "board.csv").string() + " --units kg -o " + session_dir.string(),
-                dir / "import.log"), 0) << read(dir / "import.log");
-  const std::string log = read(dir / "import.log");
+  ASSERT_EQ(run_import("import " + (dir / "board.csv").string() + " --units kg -o " + session_dir.string(),
+                dir / "import.log"), 0) << read_import(dir / "import.log");
+  const std::string log = read_import(dir / "import.log");
   std::printf("%s", log.c_str());
   EXPECT_NE(log.find("warning: subject height not given"), std::string::npos) << log;
   const Session s = read_session(session_dir);
   EXPECT_EQ(s.meta.board_present, (std::array<bool, kNumBoards>{true, false}));
   EXPECT_NEAR(s.meta.subject.mass, rig_session().meta.subject.mass, 0.02 * rig_session().meta.subject.mass);
-  const std::string json = read(session_dir / "session.json");
+  const std::string json = read_import(session_dir / "session.json");
   EXPECT_EQ(json.find("physics"), std::string::npos);
   EXPECT_EQ(json.find("\"right\""), std::string::npos);
 
   // no --method: a session of boards alone runs forcecap+no_hands, and says so
-  ASSERT_EQ(run("reconstruct " + session_dir.string(), dir / "recon.log"), 0) << read(dir / "recon.log");
-  EXPECT_NE(read(dir / "recon.log").find("no Move hand samples in the session: method forcecap+no_hands"),
+  ASSERT_EQ(run_import("reconstruct " + session_dir.string(), dir / "recon.log"), 0) << read_import(dir / "recon.log");
+  EXPECT_NE(read_import(dir / "recon.log").find("no Move hand samples in the session: method forcecap+no_hands"),
             std::string::npos)
-      << read(dir / "recon.log");
+      << read_import(dir / "recon.log");
   const std::vector<PoseRecord> poses = read_session(session_dir).poses;
   ASSERT_GT(poses.size(), 500u);
   const auto [error, trivial] = com_errors(poses, rig.front().t);
@@ -237,9 +238,9 @@ TEST(Import, FailedImportLeavesNothingAndExistingSessionIsKept) {
   const fs::path dir = fresh("fail");
   write(dir / "bad.csv", "t,tr,br,tl,bl\n0,1,2,3,4\n0.1,1,2,oops,4\n");
   const fs::path out = dir / "session";
-  EXPECT_EQ(run("import " + (dir / "bad.csv").string() + " --units N -o " + out.string(), dir / "log"), 1 << 8);
-  EXPECT_NE(read(dir / "log").find("bad.csv:3: column 'tl': not a number: 'oops'"), std::string::npos)
-      << read(dir / "log");
+  EXPECT_EQ(run_import("import " + (dir / "bad.csv").string() + " --units N -o " + out.string(), dir / "log"), 1 << 8);
+  EXPECT_NE(read_import(dir / "log").find("bad.csv:3: column 'tl': not a number: 'oops'"), std::string::npos)
+      << read_import(dir / "log");
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(dir / "session.tmp"));
   // never still: refused with the reason, nothing written
@@ -249,33 +250,33 @@ TEST(Import, FailedImportLeavesNothingAndExistingSessionIsKept) {
     moving += std::to_string(0.02 * k) + "," + std::to_string(a) + ",200,200," + std::to_string(300 - a) + "\n";
   }
   write(dir / "moving.csv", moving);
-  EXPECT_EQ(run("import " + (dir / "moving.csv").string() + " --units N -o " + out.string(), dir / "log"), 1 << 8);
-  EXPECT_NE(read(dir / "log").find("moving.csv: no still window"), std::string::npos) << read(dir / "log");
+  EXPECT_EQ(run_import("import " + (dir / "moving.csv").string() + " --units N -o " + out.string(), dir / "log"), 1 << 8);
+  EXPECT_NE(read_import(dir / "log").find("moving.csv: no still window"), std::string::npos) << read_import(dir / "log");
   EXPECT_FALSE(fs::exists(out));
 
   fs::create_directories(out);
   write(out / "keep.txt", "mine");
   write(dir / "left.evemu", evemu_device() + evemu_events(of_board(0), 0));
-  EXPECT_EQ(run("import " + (dir / "left.evemu").string() + " -o " + out.string(), dir / "log"), 1 << 8);
-  EXPECT_NE(read(dir / "log").find("exists and is not empty (pass --force to replace it)"), std::string::npos);
-  EXPECT_EQ(read(out / "keep.txt"), "mine");
+  EXPECT_EQ(run_import("import " + (dir / "left.evemu").string() + " -o " + out.string(), dir / "log"), 1 << 8);
+  EXPECT_NE(read_import(dir / "log").find("exists and is not empty (pass --force to replace it)"), std::string::npos);
+  EXPECT_EQ(read_import(out / "keep.txt"), "mine");
   // --force with a file that fails: the old session is kept as it was
-  EXPECT_EQ(run("import " + (dir / "bad.csv").string() + " --units N --force -o " + out.string(), dir / "log"),
+  EXPECT_EQ(run_import("import " + (dir / "bad.csv").string() + " --units N --force -o " + out.string(), dir / "log"),
             1 << 8);
-  EXPECT_EQ(read(out / "keep.txt"), "mine");
+  EXPECT_EQ(read_import(out / "keep.txt"), "mine");
   // a directory of the user's named like the old temporary is never touched
   fs::create_directories(dir / "session.tmp");
   write(dir / "session.tmp" / "user.txt", "theirs");
   // --force with a trailing slash: DIR is replaced (not a place inside it)
-  EXPECT_EQ(run("import " + (dir / "left.evemu").string() + " -o " + out.string() + "/ --force", dir / "log"), 0)
-      << read(dir / "log");
+  EXPECT_EQ(run_import("import " + (dir / "left.evemu").string() + " -o " + out.string() + "/ --force", dir / "log"), 0)
+      << read_import(dir / "log");
   EXPECT_FALSE(fs::exists(out / "keep.txt"));
   EXPECT_TRUE(fs::exists(out / "session.json"));
   EXPECT_EQ(read_session(out).boards.size(), of_board(0).size());
-  EXPECT_EQ(read(dir / "session.tmp" / "user.txt"), "theirs");
+  EXPECT_EQ(read_import(dir / "session.tmp" / "user.txt"), "theirs");
   // a new DIR with a trailing slash
-  EXPECT_EQ(run("import " + (dir / "left.evemu").string() + " -o " + (dir / "new").string() + "/", dir / "log"), 0)
-      << read(dir / "log");
+  EXPECT_EQ(run_import("import " + (dir / "left.evemu").string() + " -o " + (dir / "new").string() + "/", dir / "log"), 0)
+      << read_import(dir / "log");
   EXPECT_TRUE(fs::exists(dir / "new" / "session.json"));
   // no temporary or old session left beside them
   for (const fs::directory_entry& e : fs::directory_iterator(dir))

@@ -23,13 +23,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::size_t count(const std::string& text, const std::string& needle) {
+std::size_t report_count(const std::string& text, const std::string& needle) {
   std::size_t n = 0;
   for (auto p = text.find(needle); p != std::string::npos; p = text.find(needle, p + needle.size())) ++n;
   return n;
 }
 
-std::string slurp(const fs::path& path) {
+std::string report_slurp(const fs::path& path) {
   std::ifstream f(path, std::ios::binary);
   std::stringstream s;
   s << f.rdbuf();
@@ -66,7 +66,7 @@ int decoded_frames(const std::string& bytes, const fs::path& file) {
   return n;
 }
 
-fs::path scratch(const std::string& name) {
+fs::path report_scratch(const std::string& name) {
   const fs::path dir = fs::path(FORCECAP_TEST_TMP) / "app_report" / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -165,7 +165,7 @@ TEST(EvaluationJson, HasEveryDesignKey) {
 }
 
 TEST(EvaluationJson, RoundTripsThroughTheFile) {
-  const fs::path dir = scratch("roundtrip");
+  const fs::path dir = report_scratch("roundtrip");
   std::vector<ScenarioEvaluation> in = {synthetic("squat", "fibonacci", 1.5), synthetic("lean", "fibonacci", 2.5)};
   in[0].physics.fell = true;
   in[0].physics.failure = "pelvis below 0.5 m";
@@ -174,7 +174,7 @@ TEST(EvaluationJson, RoundTripsThroughTheFile) {
   in[1].session = dir / "sessions" / "lean";
   in[1].boards = {BoardPose{0, 0.2, 0}, BoardPose{0, -0.2, 0}};
   write_evaluation_json(dir / "evaluation.json", in);
-  const std::string text = slurp(dir / "evaluation.json");
+  const std::string text = report_slurp(dir / "evaluation.json");
   EXPECT_NE(text.find("\"session\": \"sessions/lean\""), std::string::npos) << "stored relative";
 
   const auto out = read_evaluation_json(dir / "evaluation.json");
@@ -206,7 +206,7 @@ TEST(EvaluationJson, RoundTripsThroughTheFile) {
 }
 
 TEST(EvaluationJson, ErrorsNameTheFileAndKey) {
-  const fs::path dir = scratch("errors");
+  const fs::path dir = report_scratch("errors");
   auto message = [&](const std::string& name, const std::string& content) {
     std::ofstream(dir / name) << content;
     try {
@@ -268,7 +268,7 @@ TEST(EvaluationMerge, SortsShardsAndRejectsDuplicates) {
 // refuses: reading carries the method string without parsing it, so the old shard reads and merges
 // beside a new one, its rows under the name they were written with
 TEST(EvaluationMerge, ReadsAShardWhoseMethodIsTheOldPaperWord) {
-  const fs::path dir = scratch("old_method_word");
+  const fs::path dir = report_scratch("old_method_word");
   write_evaluation_json(dir / "old.json", {synthetic("squat", "paper", 1), synthetic("lean", "paper", 2)});
   write_evaluation_json(dir / "new.json", {synthetic("squat", "paper_ik", 1)});
   const auto merged =
@@ -324,14 +324,14 @@ TEST(EvaluationTables, CompareMarksTheBestOfEveryColumn) {
 TEST(EvaluationTables, MetricsTableHasARowPerScenarioAndMeanRows) {
   const std::vector<ScenarioEvaluation> one = {synthetic("squat", "fib", 1), synthetic("lean", "fib", 3)};
   const std::string table = metrics_table(one);
-  EXPECT_EQ(count(table, "\n"), 6u) << table;  // header, rule, 2 rows, rule, mean
+  EXPECT_EQ(report_count(table, "\n"), 6u) << table;  // header, rule, 2 rows, rule, mean
   EXPECT_NE(table.find("mean (2)"), std::string::npos) << table;
   EXPECT_NE(table.find("MPJPE cm"), std::string::npos);
   std::vector<ScenarioEvaluation> two = one;
   two.push_back(synthetic("squat", "gn", 2));
-  EXPECT_EQ(count(metrics_table(two), "mean ("), 2u);
+  EXPECT_EQ(report_count(metrics_table(two), "mean ("), 2u);
   // mpjpe 6 and 18 against a threshold of 7.5: one cell flagged
-  EXPECT_EQ(count(metrics_table_html(one), "class=\"over\""), 1u);
+  EXPECT_EQ(report_count(metrics_table_html(one), "class=\"over\""), 1u);
 }
 
 TEST(EvaluationTables, EveryScenarioThresholdNameFlagsItsColumn) {
@@ -339,9 +339,9 @@ TEST(EvaluationTables, EveryScenarioThresholdNameFlagsItsColumn) {
   ScenarioEvaluation e = synthetic("squat", "fib", 1);
   for (const auto& [name, value] : metric_map(e.metrics)) {
     e.thresholds = {{name, 0.5 * value}};
-    EXPECT_EQ(count(metrics_table_html({e}), "class=\"over\""), 1u) << name;
+    EXPECT_EQ(report_count(metrics_table_html({e}), "class=\"over\""), 1u) << name;
     e.thresholds = {{name, 2 * value}};
-    EXPECT_EQ(count(metrics_table_html({e}), "class=\"over\""), 0u) << name;
+    EXPECT_EQ(report_count(metrics_table_html({e}), "class=\"over\""), 0u) << name;
   }
 }
 
@@ -357,14 +357,14 @@ TEST(PlotSvg, OnePolylinePerFiniteRunAndBalancedTags) {
   o.x_label = "time (s)";
   o.y_label = "m";
   const std::string one = plot_svg({{"true", x, a, "#555", false}}, o);
-  EXPECT_EQ(count(one, "<polyline"), 1u);
+  EXPECT_EQ(report_count(one, "<polyline"), 1u);
   const std::string svg = plot_svg({{"true", x, a, "#555", false}, {"recon", x, b, "#e8741a", true}}, o);
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
   EXPECT_NE(svg.find("</svg>"), std::string::npos);
-  EXPECT_EQ(count(svg, "<polyline"), 3u) << "the NaN splits the second series";
-  EXPECT_EQ(count(svg, "<svg"), count(svg, "</svg>"));
-  EXPECT_EQ(count(svg, "<text"), count(svg, "</text>"));
-  EXPECT_EQ(count(svg, "<"), count(svg, ">"));
+  EXPECT_EQ(report_count(svg, "<polyline"), 3u) << "the NaN splits the second series";
+  EXPECT_EQ(report_count(svg, "<svg"), report_count(svg, "</svg>"));
+  EXPECT_EQ(report_count(svg, "<text"), report_count(svg, "</text>"));
+  EXPECT_EQ(report_count(svg, "<"), report_count(svg, ">"));
   EXPECT_NE(svg.find("COM &lt;x&gt; &amp; friends"), std::string::npos);
   EXPECT_EQ(svg.find("nan"), std::string::npos);
   EXPECT_THROW(plot_svg({{"bad", {1, 2}, {1}, "#000", false}}, o), std::invalid_argument);
@@ -449,7 +449,7 @@ TEST_F(SyntheticMotion, FrameSeriesAgreesWithScorePoses) {
 TEST_F(SyntheticMotion, ReportHasEveryPlotAndTheStills) {
   make(300, 0.3);
   ScenarioEvaluation metrics_only = synthetic("lean", "test", 2);
-  const fs::path dir = scratch("report");
+  const fs::path dir = report_scratch("report");
   ReportOptions options;
   options.extra_sections.emplace_back("Methods compared", compare_table_html(compare_rows({evaluation_})));
   options.still_width = 160;
@@ -457,18 +457,18 @@ TEST_F(SyntheticMotion, ReportHasEveryPlotAndTheStills) {
   options.clip_seconds = 1;  // 11 frames at 10 fps, inside the 3 s of motion
   const ReportResult r = write_report(dir, {evaluation_, metrics_only}, options);
   EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
-  const std::string html = slurp(dir / "index.html");
+  const std::string html = report_slurp(dir / "index.html");
   EXPECT_EQ(r.index.string(), (dir / "index.html").string());
   // 3 COM axes + 7 joints + COM error + MPJPE
   EXPECT_EQ(r.plots, 12);
-  EXPECT_EQ(count(html, "<svg"), 12u);
-  EXPECT_EQ(count(html, "</svg>"), 12u);
+  EXPECT_EQ(report_count(html, "<svg"), 12u);
+  EXPECT_EQ(report_count(html, "</svg>"), 12u);
   EXPECT_EQ(r.stills, 3);
-  EXPECT_EQ(count(html, "<img src=\"data:image/png;base64,"), 3u);
+  EXPECT_EQ(report_count(html, "<img src=\"data:image/png;base64,"), 3u);
   // the worst scenario's clip: the one with poses and truth, as an inline H.264 MP4
   EXPECT_EQ(r.clip_frames, 11);
-  EXPECT_EQ(count(html, "<video "), 1u);
-  EXPECT_EQ(count(html, "src=\"data:video/mp4;base64,"), 1u);
+  EXPECT_EQ(report_count(html, "<video "), 1u);
+  EXPECT_EQ(report_count(html, "src=\"data:video/mp4;base64,"), 1u);
   EXPECT_NE(html.find("11 frames at 10 fps"), std::string::npos);
   // a codec browsers play, by the clip's own container: H.264 in MP4 here (never mp4v)
   std::string mime;
@@ -490,10 +490,10 @@ TEST_F(SyntheticMotion, ReportClipIsAlwaysABrowserCodec) {
   options.stills = 0;
   options.clip_seconds = 0.5;  // 6 frames at 10 fps
   options.clip_codecs = {"mp4v", "VP80"};
-  const fs::path dir = scratch("report_webm");
+  const fs::path dir = report_scratch("report_webm");
   const ReportResult r = write_report(dir, {evaluation_}, options);
   EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
-  const std::string html = slurp(dir / "index.html");
+  const std::string html = report_slurp(dir / "index.html");
   std::string mime;
   const std::string clip = inline_clip(html, &mime);
   EXPECT_EQ(mime, "video/webm");
@@ -502,12 +502,12 @@ TEST_F(SyntheticMotion, ReportClipIsAlwaysABrowserCodec) {
   EXPECT_NE(html.find("codec VP80"), std::string::npos);
 
   options.clip_codecs = {"mp4v"};
-  const fs::path none = scratch("report_mp4v");
+  const fs::path none = report_scratch("report_mp4v");
   const ReportResult n = write_report(none, {evaluation_}, options);
   ASSERT_EQ(n.warnings.size(), 1u);
   EXPECT_NE(n.warnings[0].find("not played by browsers: mp4v"), std::string::npos) << n.warnings[0];
   EXPECT_EQ(n.clip_frames, 0);
-  EXPECT_EQ(slurp(none / "index.html").find("<video "), std::string::npos);
+  EXPECT_EQ(report_slurp(none / "index.html").find("<video "), std::string::npos);
   for (const auto& entry : fs::directory_iterator(none))  // no probe or clip file left behind
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
 }

@@ -17,24 +17,24 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path fresh(const std::string& name) {
+fs::path fresh_send_dir(const std::string& name) {
   const fs::path dir = fs::path(FORCECAP_TEST_TMP) / "skeleton_send" / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
 }
 
-int run(const std::string& args, const fs::path& log) {
+int run_send(const std::string& args, const fs::path& log) {
   return std::system((std::string(FORCECAP_BINARY) + " " + args + " > " + log.string() + " 2>&1").c_str());
 }
 
-std::string read(const fs::path& file) {
+std::string read_send(const fs::path& file) {
   std::ifstream in(file);
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 TEST(SkeletonSend, ReplaysASessionIntoTheReceiverAtRecordedSpeed) {
-  const fs::path dir = fresh("replay");
+  const fs::path dir = fresh_send_dir("replay");
   std::vector<SkeletonSample> recorded;
   for (int k = 0; k < 15; ++k) {
     SkeletonSample s;
@@ -50,9 +50,9 @@ TEST(SkeletonSend, ReplaysASessionIntoTheReceiverAtRecordedSpeed) {
   options.port = 0;
   SkeletonUdpSource source(options);
   // the sender runs to its end (0.47 s); its packets wait in the socket's buffer
-  ASSERT_EQ(run("skeleton-send " + dir.string() + " --port " + std::to_string(source.port()), dir / "log"), 0)
-      << read(dir / "log");
-  EXPECT_NE(read(dir / "log").find("sent 15 skeleton packets"), std::string::npos) << read(dir / "log");
+  ASSERT_EQ(run_send("skeleton-send " + dir.string() + " --port " + std::to_string(source.port()), dir / "log"), 0)
+      << read_send(dir / "log");
+  EXPECT_NE(read_send(dir / "log").find("sent 15 skeleton packets"), std::string::npos) << read_send(dir / "log");
   std::vector<LiveSample> out;
   source.read(out, 0.5);
   ASSERT_EQ(out.size(), recorded.size());
@@ -73,11 +73,11 @@ TEST(SkeletonSend, ReplaysASessionIntoTheReceiverAtRecordedSpeed) {
 }
 
 TEST(SkeletonSend, MissingFileAndBadOptionsAreErrors) {
-  const fs::path dir = fresh("errors");
-  EXPECT_EQ(run("skeleton-send " + (dir / "nothing.csv").string(), dir / "log"), 1 << 8);
-  EXPECT_NE(read(dir / "log").find("nothing.csv: cannot open"), std::string::npos) << read(dir / "log");
-  EXPECT_EQ(run("skeleton-send " + dir.string() + " --port 0", dir / "log2"), 2 << 8);
-  EXPECT_NE(read(dir / "log2").find("--port must be 1..65535"), std::string::npos) << read(dir / "log2");
+  const fs::path dir = fresh_send_dir("errors");
+  EXPECT_EQ(run_send("skeleton-send " + (dir / "nothing.csv").string(), dir / "log"), 1 << 8);
+  EXPECT_NE(read_send(dir / "log").find("nothing.csv: cannot open"), std::string::npos) << read_send(dir / "log");
+  EXPECT_EQ(run_send("skeleton-send " + dir.string() + " --port 0", dir / "log2"), 2 << 8);
+  EXPECT_NE(read_send(dir / "log2").find("--port must be 1..65535"), std::string::npos) << read_send(dir / "log2");
 }
 
 }  // namespace

@@ -16,11 +16,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-int run(const std::string& args, const fs::path& log) {
+int run_calibrate(const std::string& args, const fs::path& log) {
   return std::system((std::string(FORCECAP_BINARY) + " " + args + " > " + log.string() + " 2>&1").c_str());
 }
 
-std::string read(const fs::path& file) {
+std::string read_calibrate(const fs::path& file) {
   std::ifstream in(file);
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
@@ -35,8 +35,8 @@ TEST(WiimoteCalibrate, WritesTheCalibrationOfARecordedProcedure) {
   std::ofstream(dir / "raw.csv") << format_raw_imu_csv(raw);
   const std::string cmd = "wiimote-calibrate " + (dir / "raw.csv").string() + " -o " + (dir / "cal.json").string() +
                           " --rotation 1:90 --rotation 5:90 --rotation 6:180 --rotation 7:90";
-  ASSERT_EQ(run(cmd, dir / "log"), 0) << read(dir / "log");
-  const std::string log = read(dir / "log");
+  ASSERT_EQ(run_calibrate(cmd, dir / "log"), 0) << read_calibrate(dir / "log");
+  const std::string log = read_calibrate(dir / "log");
   EXPECT_NE(log.find("8 still periods"), std::string::npos) << log;
   EXPECT_NE(log.find("7 moves"), std::string::npos) << log;
   const WiimoteCalibration c = load_wiimote_calibration(dir / "cal.json");
@@ -45,13 +45,13 @@ TEST(WiimoteCalibrate, WritesTheCalibrationOfARecordedProcedure) {
   EXPECT_LT((c.accel_counts_per_g - dev.accel_scale).cwiseAbs().maxCoeff(), 0.5);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(c.gyro_rad_per_unit(k) / dev.gyro_scale(k), 1.0, 0.005) << k;
   // a move that does not exist is an error naming it
-  EXPECT_EQ(run("wiimote-calibrate " + (dir / "raw.csv").string() + " -o " + (dir / "c2.json").string() +
+  EXPECT_EQ(run_calibrate("wiimote-calibrate " + (dir / "raw.csv").string() + " -o " + (dir / "c2.json").string() +
                     " --rotation 9:90",
                 dir / "log2"),
             1 << 8);
-  EXPECT_NE(read(dir / "log2").find("move 9 does not exist"), std::string::npos) << read(dir / "log2");
+  EXPECT_NE(read_calibrate(dir / "log2").find("move 9 does not exist"), std::string::npos) << read_calibrate(dir / "log2");
   EXPECT_FALSE(fs::exists(dir / "c2.json"));
-  EXPECT_EQ(run("wiimote-calibrate " + (dir / "raw.csv").string() + " -o x.json --rotation 90", dir / "log3"), 2 << 8);
+  EXPECT_EQ(run_calibrate("wiimote-calibrate " + (dir / "raw.csv").string() + " -o x.json --rotation 90", dir / "log3"), 2 << 8);
 }
 
 }  // namespace

@@ -12,7 +12,9 @@
 namespace forcecap {
 namespace {
 
-using namespace import_test;
+using import_test::evemu_device;
+using import_test::evemu_event;
+using import_test::evemu_events;
 
 const Session& rig_session() {
   static const Session s = testing::weight_shift_session("evemu_rig", 1.0, 2.0, 0.05, 0.5, 21);

@@ -13,7 +13,7 @@
 namespace forcecap {
 namespace {
 
-const Session& rig_session() {
+const Session& csv_rig_session() {
   static const Session s = testing::weight_shift_session("csv_rig", 1.0, 2.0, 0.05, 0.5, 22);
   return s;
 }
@@ -43,7 +43,7 @@ TEST(ImportCsv, RigLoadsReadBackWithinTheLogsResolution) {
   o.units = LoadUnit::kKilograms;
   o.corners = parse_corner_order("BL,tl,TR,br");
   EXPECT_EQ(*o.corners, order);
-  const std::vector<BoardSample>& rig = rig_session().boards;
+  const std::vector<BoardSample>& rig = csv_rig_session().boards;
   const CsvImport c = parse_board_csv(tool_csv(rig, order), "tool.csv", o);
   EXPECT_TRUE(c.warnings.empty());
   ASSERT_EQ(c.samples.size(), rig.size());

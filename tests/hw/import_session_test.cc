@@ -16,7 +16,7 @@ namespace {
 constexpr double kCalibrationS = 1.5;
 
 // A rig session: a T-pose of kCalibrationS, then a weight shift (the COP moves, the total hardly).
-const Session& rig_session() {
+const Session& import_rig_session() {
   static const Session s =
       testing::weight_shift_session("detect_rig", kCalibrationS, 3.0, 0.06, 0.5, 23);
   return s;
@@ -49,7 +49,7 @@ std::vector<BoardSample> with_step_on(const std::vector<BoardSample>& rig, doubl
 }
 
 double true_weight_n() {
-  const Session& s = rig_session();
+  const Session& s = import_rig_session();
   double total = 0;
   int n = 0;
   for (const BoardSample& b : s.boards) {
@@ -64,7 +64,7 @@ double true_weight_n() {
 // empty period, not in the ramp, not in the weight shift), and the board's mass is the rig's.
 TEST(ImportSession, FindsTheStepOnAndTheStillWindow) {
   const double empty_s = 2.0, ramp_s = 0.6;
-  const std::vector<BoardSample> samples = with_step_on(rig_session().boards, empty_s, ramp_s);
+  const std::vector<BoardSample> samples = with_step_on(import_rig_session().boards, empty_s, ramp_s);
   const CalibrationWindow w = detect_calibration(samples, {true, true});
   EXPECT_TRUE(w.step_on_seen);
   EXPECT_GT(w.step_on_s, empty_s);
@@ -83,7 +83,7 @@ TEST(ImportSession, FindsTheStepOnAndTheStillWindow) {
 // Without the T-pose the weight shift is never still: no window, and the error says what to do.
 TEST(ImportSession, NoStillWindowIsAnErrorThatSuggestsTheOption) {
   std::vector<BoardSample> moving;
-  for (const BoardSample& s : rig_session().boards)
+  for (const BoardSample& s : import_rig_session().boards)
     if (s.t > kCalibrationS + 0.3) moving.push_back(s);
   try {
     detect_calibration(moving, {true, true});
@@ -91,7 +91,7 @@ TEST(ImportSession, NoStillWindowIsAnErrorThatSuggestsTheOption) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("--calibration START:END"), std::string::npos) << e.what();
   }
-  std::vector<BoardSample> empty = with_step_on(rig_session().boards, 1.0, 0.1);
+  std::vector<BoardSample> empty = with_step_on(import_rig_session().boards, 1.0, 0.1);
   empty.resize(40);
   EXPECT_THROW(detect_calibration(empty, {true, true}), std::runtime_error);
 }
@@ -99,7 +99,7 @@ TEST(ImportSession, NoStillWindowIsAnErrorThatSuggestsTheOption) {
 // The session: times from 0, the detected period, the board's mass; a given mass off by more
 // than 3 % is a warning kept in the session, one within 3 % is not; no height is a warning.
 TEST(ImportSession, MassFromTheBoardAndDisagreementWarned) {
-  std::vector<BoardSample> samples = with_step_on(rig_session().boards, 1.0, 0.5);
+  std::vector<BoardSample> samples = with_step_on(import_rig_session().boards, 1.0, 0.5);
   for (BoardSample& s : samples) s.t += 1000.0;
   ImportSettings settings;
   settings.present = {true, true};
@@ -134,7 +134,7 @@ TEST(ImportSession, MassFromTheBoardAndDisagreementWarned) {
 // through per board) would size the 50 Hz detection grid by its span: refused with the reason
 // before any allocation (the grid over 1e9 s would be 5e10 doubles: std::bad_alloc).
 TEST(ImportSession, ASpanOverADayIsRefusedBeforeAllocating) {
-  std::vector<BoardSample> samples = with_step_on(rig_session().boards, 1.0, 0.5);
+  std::vector<BoardSample> samples = with_step_on(import_rig_session().boards, 1.0, 0.5);
   for (BoardSample& s : samples)
     if (s.board == 1) s.t += 1.7e9;  // the right board on an epoch clock
   ImportSettings settings;

@@ -28,13 +28,14 @@ namespace forcecap {
 namespace {
 
 namespace fs = std::filesystem;
-using namespace import_test;
+using import_test::evemu_device;
+using import_test::evemu_events;
 
-constexpr double kCalibrationS = 1.5;
+constexpr double kLiveCalibrationS = 1.5;
 constexpr std::uint32_t kBoardFlags = kPoseNoLeftBoard | kPoseNoRightBoard | kPoseBoardGap;
 
 const Session& rig() {
-  static const Session s = testing::weight_shift_session("live_rig", kCalibrationS, 4.0, 0.1, 0.4, 41);
+  static const Session s = testing::weight_shift_session("live_rig", kLiveCalibrationS, 4.0, 0.1, 0.4, 41);
   return s;
 }
 
@@ -50,7 +51,7 @@ fs::path fresh(const std::string& name) {
   return dir;
 }
 
-std::vector<BoardSample> of_board(const std::vector<BoardSample>& all, int board) {
+std::vector<BoardSample> live_of_board(const std::vector<BoardSample>& all, int board) {
   std::vector<BoardSample> out;
   for (const BoardSample& s : all)
     if (s.board == board) out.push_back(s);
@@ -78,7 +79,7 @@ std::vector<Recording> evemu_recordings(const fs::path& dir, const std::vector<B
                                         std::size_t truncate_right_at = 0) {
   std::vector<Recording> recs;
   for (int b = 0; b < kNumBoards; ++b) {
-    std::string text = evemu_device() + evemu_events(of_board(boards, b), b);
+    std::string text = evemu_device() + evemu_events(live_of_board(boards, b), b);
     // a recording cut mid-line, as a killed evemu-record leaves it
     if (b == 1 && truncate_right_at > 0) text.resize(text.find('\n', truncate_right_at) - 7);
     const fs::path file = dir / (b == 0 ? "left.evemu" : "right.evemu");
@@ -110,7 +111,7 @@ void expect_same_poses(const std::vector<PoseRecord>& live, const std::vector<Po
 void expect_recorded(const fs::path& dir, const std::vector<BoardSample>& emitted) {
   const Session s = read_session(dir);
   for (int b = 0; b < kNumBoards; ++b) {
-    const std::vector<BoardSample> want = of_board(emitted, b), got = of_board(s.boards, b);
+    const std::vector<BoardSample> want = live_of_board(emitted, b), got = live_of_board(s.boards, b);
     ASSERT_EQ(got.size(), want.size()) << "board " << b;
     for (std::size_t i = 0; i < want.size(); ++i) {
       ASSERT_EQ(got[i].t, want[i].t) << "board " << b << " sample " << i;
@@ -227,7 +228,7 @@ TEST(LiveSession, TwoEvemuBoardsEqualTheDirectPathBitForBit) {
   const Session rec = read_session(dir / "rec");
   ASSERT_TRUE(rec.meta.calibration_end_s.has_value());
   // the window lies inside the rig's T-pose
-  EXPECT_LE(*rec.meta.calibration_end_s, rig().boards.front().t + kCalibrationS + 0.01);
+  EXPECT_LE(*rec.meta.calibration_end_s, rig().boards.front().t + kLiveCalibrationS + 0.01);
   const ReconstructResult direct = reconstruct_session(rec, models(), evemu_options("").reconstruct);
   ASSERT_GT(direct.poses.size(), 500u);
   expect_same_poses(live.poses, direct.poses);
@@ -242,17 +243,17 @@ TEST(LiveSession, DroppedSamplesAndTruncatedRecordingMatchTheDirectPath) {
   std::vector<BoardSample> kept;
   for (const BoardSample& s : rig().boards)
     if (rng() % 10 != 0) kept.push_back(s);
-  const std::string full = evemu_device() + evemu_events(of_board(kept, 1), 1);
+  const std::string full = evemu_device() + evemu_events(live_of_board(kept, 1), 1);
   const std::vector<Recording> recs = evemu_recordings(dir, kept, full.size() * 3 / 4);
   const std::vector<BoardSample> emitted = boards_of(recs);
-  ASSERT_LT(of_board(emitted, 1).size(), of_board(kept, 1).size() * 9 / 10);
+  ASSERT_LT(live_of_board(emitted, 1).size(), live_of_board(kept, 1).size() * 9 / 10);
   const LiveResult live = replay(recs, evemu_options(dir / "rec"), LiveClock::fast_replay());
   expect_recorded(dir / "rec", emitted);
   const Session rec = read_session(dir / "rec");
   const ReconstructResult direct = reconstruct_session(rec, models(), evemu_options("").reconstruct);
   expect_same_poses(live.poses, direct.poses);
   // after the right board's end its frames are flagged (it is silent), the left board's are not
-  const double right_end = of_board(emitted, 1).back().t;
+  const double right_end = live_of_board(emitted, 1).back().t;
   long flagged_after = 0, left_flagged = 0;
   for (const PoseRecord& p : live.poses) {
     if (p.t > right_end + 0.3) flagged_after += (p.flags & kPoseNoRightBoard) != 0;
@@ -387,7 +388,7 @@ TEST(LiveSession, BoardVanishingForTwoSecondsIsFlaggedNotedAndRecovered) {
 // the stall.
 TEST(LiveSession, StalledConsumerLosesNothingRecorded) {
   const fs::path dir = fresh("stall");
-  static const Session long_rig = testing::weight_shift_session("live_rig_long", kCalibrationS, 7.0, 0.1, 0.4, 43);
+  static const Session long_rig = testing::weight_shift_session("live_rig_long", kLiveCalibrationS, 7.0, 0.1, 0.4, 43);
   const std::vector<Recording> recs = evemu_recordings(dir, long_rig.boards);
   const std::vector<BoardSample> emitted = boards_of(recs);
   const double t0 = first_time(recs);

@@ -22,7 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string tmp_dir(const std::string& name) {
+std::string webcam_tmp_dir(const std::string& name) {
   const fs::path d = fs::path(FORCECAP_TEST_TMP) / name;
   fs::remove_all(d);
   fs::create_directories(d);
@@ -40,7 +40,7 @@ WebcamHandsConfig config() {
 }
 
 TEST(WebcamHands, ReplayFolderGivesTimedHandsAndSkipsABrokenFrame) {
-  const std::string dir = tmp_dir("camera_replay_frames");
+  const std::string dir = webcam_tmp_dir("camera_replay_frames");
   for (int i = 0; i < 6; ++i) {
     const std::string name = dir + "/frame" + std::to_string(100 + i) + ".png";
     if (i == 3) {
@@ -73,7 +73,7 @@ TEST(WebcamHands, ReplayFolderGivesTimedHandsAndSkipsABrokenFrame) {
 }
 
 TEST(WebcamHands, ReplayVideoFile) {
-  const std::string path = tmp_dir("camera_replay_video") + "/hands.avi";
+  const std::string path = webcam_tmp_dir("camera_replay_video") + "/hands.avi";
   {
     // OpenCV's own MJPEG writer: present in every build, whatever else videoio has
     cv::VideoWriter w(path, cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0,
@@ -102,13 +102,13 @@ TEST(WebcamHands, ReplayVideoFile) {
 
 TEST(WebcamHands, ReplayRefusesWhatItCannotPlay) {
   EXPECT_THROW(ReplayHands(std::string(FORCECAP_TEST_TMP) + "/no_such_video.avi", config()), std::runtime_error);
-  const std::string empty = tmp_dir("camera_replay_empty");
+  const std::string empty = webcam_tmp_dir("camera_replay_empty");
   EXPECT_THROW(ReplayHands(empty, config(), 30), std::runtime_error);
-  const std::string one = tmp_dir("camera_replay_nofps");
+  const std::string one = webcam_tmp_dir("camera_replay_nofps");
   cv::imwrite(one + "/a.png", test::background(test::webcam_640()));
   EXPECT_THROW(ReplayHands(one, config(), 0), std::runtime_error);
   // a frame of another size than the intrinsics' is a set-up error, named
-  const std::string small = tmp_dir("camera_replay_small");
+  const std::string small = webcam_tmp_dir("camera_replay_small");
   cv::imwrite(small + "/a.png", cv::Mat(240, 320, CV_8UC3, cv::Scalar(90, 90, 90)));
   ReplayHands replay(small, config(), 30);
   std::vector<LiveSample> out;
@@ -134,7 +134,7 @@ TEST(WebcamHands, MissingDeviceIsDisconnectedAndNamed) {
   EXPECT_LT(monotonic_now_s() - t0, 0.5);
   EXPECT_TRUE(out.empty());
   // a node that exists but is no capture device
-  const std::string fake = tmp_dir("camera_fake_dev") + "/video9";
+  const std::string fake = webcam_tmp_dir("camera_fake_dev") + "/video9";
   std::ofstream(fake) << "x";
   WebcamHands bad(fake, config());
   EXPECT_EQ(bad.read(out, 0.0), ReadResult::kDisconnected);

@@ -11,7 +11,7 @@
 namespace forcecap {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+constexpr double kPiCalibration = 3.14159265358979323846;
 
 // a still Wiimote's raw accelerometer mean: gravity direction `up` in device axes (unit), the
 // true offset and scale, and the noise left on a mean of a still period
@@ -104,7 +104,7 @@ TEST(WiimoteCalibration, FlatStillPeriodGivesTheHorizontalOffsetsOnly) {
 // a recording at 100 Hz: still 2 s, a 90 deg rotation about `axis` over 1.5 s (raised cosine rate
 // profile), still 2 s; gyro in units of `true_scale` rad/s, plus bias and noise
 std::vector<RawImuReading> rotation_recording(int axis, double true_scale, const Eigen::Vector3d& bias,
-                                              std::mt19937& rng, double angle = kPi / 2) {
+                                              std::mt19937& rng, double angle = kPiCalibration / 2) {
   std::normal_distribution<double> accel_noise(0.0, 1.0), gyro_noise(0.0, 20.0);
   std::vector<RawImuReading> out;
   const double t_rot = 1.5;
@@ -113,11 +113,11 @@ std::vector<RawImuReading> rotation_recording(int axis, double true_scale, const
     r.t = 0.01 * i;
     double rate = 0;  // rad/s
     const double tr = r.t - 2.0;
-    if (tr > 0 && tr < t_rot) rate = angle / t_rot * (1 - std::cos(2 * kPi * tr / t_rot));
+    if (tr > 0 && tr < t_rot) rate = angle / t_rot * (1 - std::cos(2 * kPiCalibration * tr / t_rot));
     r.gyro = bias + Eigen::Vector3d(gyro_noise(rng), gyro_noise(rng), gyro_noise(rng));
     r.gyro(axis) += rate / true_scale;
     r.accel = Eigen::Vector3d(accel_noise(rng), accel_noise(rng), 100 + accel_noise(rng));
-    if (rate > 0) r.accel += Eigen::Vector3d(15, -10, 5) * std::sin(2 * kPi * tr / t_rot);
+    if (rate > 0) r.accel += Eigen::Vector3d(15, -10, 5) * std::sin(2 * kPiCalibration * tr / t_rot);
     out.push_back(r);
   }
   return out;
@@ -137,14 +137,14 @@ TEST(WiimoteCalibration, StillPeriodsBiasAndScaleFromAKnownRotation) {
   EXPECT_LE(rec[still[1].begin].t, 4.0);
   const Eigen::Vector3d b = gyro_bias_from_still(rec, still);
   EXPECT_LT((b - bias).cwiseAbs().maxCoeff(), 5.0);  // units; the noise is 20 units a sample
-  const double scale = gyro_scale_from_rotation(rec, still[0].end - 1, still[1].begin + 1, 1, kPi / 2, b);
+  const double scale = gyro_scale_from_rotation(rec, still[0].end - 1, still[1].begin + 1, 1, kPiCalibration / 2, b);
   EXPECT_NEAR(scale / true_scale, 1.0, 0.005);
   // the documented scale is 12 % off here: the measurement beats it
   EXPECT_GT(std::abs(kDefaultGyroRadPerUnit / true_scale - 1), 0.1);
   // about the wrong axis, or over a still stretch: refused
-  EXPECT_THROW(gyro_scale_from_rotation(rec, still[0].end - 1, still[1].begin + 1, 0, kPi / 2, b),
+  EXPECT_THROW(gyro_scale_from_rotation(rec, still[0].end - 1, still[1].begin + 1, 0, kPiCalibration / 2, b),
                std::invalid_argument);
-  EXPECT_THROW(gyro_scale_from_rotation(rec, still[0].begin, still[0].end, 1, kPi / 2, b), std::invalid_argument);
+  EXPECT_THROW(gyro_scale_from_rotation(rec, still[0].begin, still[0].end, 1, kPiCalibration / 2, b), std::invalid_argument);
 }
 
 TEST(WiimoteCalibration, FileRoundTripAndErrorsNameTheFile) {

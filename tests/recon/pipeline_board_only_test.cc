@@ -95,7 +95,7 @@ struct Result {
   double max_trunk_tilt_deg = 0;
 };
 
-Result run(const Rig& r, const char* method) {
+Result run_board_only(const Rig& r, const char* method) {
   ReconstructOptions options;
   options.pipeline = parse_method(method);
   const ReconstructResult rec = reconstruct_session(r.session, models(), options);
@@ -157,9 +157,9 @@ TEST(BoardOnlyPose, WithinOneAndAHalfTimesTheMoveHandsMpjpe) {
     const Rig& r = rig(i);
     SCOPED_TRACE(r.scenario.name);
     ASSERT_FALSE(r.session.meta.physics.fell) << r.session.meta.physics.failure;
-    const Result move = run(r, "forcecap");
-    const Result board = run(r, "forcecap+no_hands");
-    const Result before = run(r, "forcecap+no_hands+no_board_pose");
+    const Result move = run_board_only(r, "forcecap");
+    const Result board = run_board_only(r, "forcecap+no_hands");
+    const Result before = run_board_only(r, "forcecap+no_hands+no_board_pose");
     const double trivial = trivial_mpjpe_cm(r, "forcecap+no_hands");
     std::printf("%s MPJPE cm: Move %.3f, no_hands %.3f (ratio %.3f), no_hands without the board-only "
                 "pose %.3f (ratio %.3f), trivial %.3f\n",

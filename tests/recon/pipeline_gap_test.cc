@@ -16,15 +16,15 @@
 namespace forcecap {
 namespace {
 
-struct Fixture {
+struct GapFixture {
   Session session;
   TrainedModels models;
   double fastest_t = 0;  // time of the fastest load change on the left board, s
 };
 
-const Fixture& fixture() {
-  static const std::unique_ptr<Fixture> f = [] {
-    auto out = std::make_unique<Fixture>();
+const GapFixture& gap_fixture() {
+  static const std::unique_ptr<GapFixture> f = [] {
+    auto out = std::make_unique<GapFixture>();
     out->session =
         testing::weight_shift_session("pipeline_gap_test_weight_shift", 3.0, 4.0, 0.3, 0.6, 21);
     out->models = testing::small_models(out->session);
@@ -53,7 +53,7 @@ const Fixture& fixture() {
 std::vector<double> heights(const Session& s, const PipelineOptions& o) {
   ReconstructOptions options;
   options.pipeline = o;
-  const ReconstructResult r = reconstruct_session(s, fixture().models, options);
+  const ReconstructResult r = reconstruct_session(s, gap_fixture().models, options);
   std::vector<double> z;
   for (const PoseRecord& p : r.poses) z.push_back(p.com.z());
   return z;
@@ -79,7 +79,7 @@ std::vector<double> frame_times(const Session& s, const PipelineOptions& o) {
   ReconstructOptions options;
   options.pipeline = o;
   std::vector<double> t;
-  for (const PoseRecord& p : reconstruct_session(s, fixture().models, options).poses) t.push_back(p.t);
+  for (const PoseRecord& p : reconstruct_session(s, gap_fixture().models, options).poses) t.push_back(p.t);
   return t;
 }
 
@@ -91,7 +91,7 @@ double max_gap(const std::vector<double>& a, const std::vector<double>& b) {
 }
 
 TEST(PipelineGap, ReportingGapDuringAWeightShiftLeavesTheHeight) {
-  const Fixture& f = fixture();
+  const GapFixture& f = gap_fixture();
   // the left board silent for 0.3 s around its fastest load change
   Session gap = f.session;
   std::vector<BoardSample> kept;
@@ -122,7 +122,7 @@ TEST(PipelineGap, ReportingGapDuringAWeightShiftLeavesTheHeight) {
 }
 
 TEST(PipelineGap, WeightOnTheFloorIsFlaggedAndTheHeightHeld) {
-  const Fixture& f = fixture();
+  const GapFixture& f = gap_fixture();
   // from 4.0 s to 5.0 s 45 % of every corner's load goes to the floor beside the boards
   Session floor = f.session;
   for (BoardSample& b : floor.boards) {

@@ -57,7 +57,7 @@ MotionSegment segment(const char* type, double duration, std::map<std::string, d
 // test scores it: ctest runs every test in a process of its own, so a test simulates only its own
 // motion (all four in each process were three quarters of the file's time, two minutes of the
 // sanitizer stage).
-const TrainedModels& models() {
+const TrainedModels& height_models() {
   static const TrainedModels m = load_trained_models(data_dir() / "models" / "trained");
   return m;
 }
@@ -96,7 +96,7 @@ HeightScore score(const std::string& motion, const char* method) {
   const Session& session = motion_session(motion);
   ReconstructOptions options;
   options.pipeline = parse_method(method);
-  const ReconstructResult r = reconstruct_session(session, models(), options);
+  const ReconstructResult r = reconstruct_session(session, height_models(), options);
   const double standing = r.poses.front().com.z();
   HeightScore s;
   double sq = 0, standing_sq = 0, lo = 1e9, hi = -1e9;

@@ -77,7 +77,7 @@ TEST(PaperPublished, SetsEveryOptionOfThePaper) {
 }
 
 // the poses at or after t0 s
-std::vector<PoseRecord> after(const std::vector<PoseRecord>& poses, double t0) {
+std::vector<PoseRecord> published_after(const std::vector<PoseRecord>& poses, double t0) {
   std::vector<PoseRecord> out;
   for (const PoseRecord& p : poses)
     if (p.t >= t0) out.push_back(p);
@@ -114,7 +114,7 @@ TEST(PaperPublished, RunsASimulatedSessionAndBeatsTheHeldTPose) {
   }
   const BodyModel body(make_humanoid(session.meta.subject));
   const BodyModel truth_body(simulated_humanoid(scenario));
-  const std::vector<PoseRecord> scored = after(r.poses, kCalibrationS);
+  const std::vector<PoseRecord> scored = published_after(r.poses, kCalibrationS);
   ASSERT_GT(scored.size(), 300u);
   std::vector<PoseRecord> held = scored;
   for (PoseRecord& p : held) p.qpos = r.poses.front().qpos;

@@ -27,7 +27,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // the poses at or after t0 s
-std::vector<PoseRecord> after(const std::vector<PoseRecord>& poses, double t0) {
+std::vector<PoseRecord> regression_after(const std::vector<PoseRecord>& poses, double t0) {
   std::vector<PoseRecord> out;
   for (const PoseRecord& p : poses)
     if (p.t >= t0) out.push_back(p);
@@ -133,7 +133,7 @@ TEST(PipelineRegressionTest, CiSuiteWithinThresholds) {
     const BodyModel body(make_humanoid(session.meta.subject));
     const BodyModel truth_body(simulated_humanoid(scenario));  // the varied person's own joints
     // scored after the calibration, as forcecap evaluate scores (the T-pose flatters short clips)
-    const std::vector<PoseRecord> scored = after(r.poses, scenario.calibration_s);
+    const std::vector<PoseRecord> scored = regression_after(r.poses, scenario.calibration_s);
     ASSERT_FALSE(scored.empty());
     const std::map<std::string, double> scores =
         metric_map(score_poses(truth_body, body, session.truth, scored));

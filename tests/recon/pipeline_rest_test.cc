@@ -16,17 +16,17 @@
 namespace forcecap {
 namespace {
 
-constexpr double kCalibrationS = 3.0;
+constexpr double kRestCalibrationS = 3.0;
 
-struct Fixture {
+struct RestFixture {
   Session session;
   TrainedModels models;
 };
 
-const Fixture& fixture() {
-  static const std::unique_ptr<Fixture> f = [] {
-    auto out = std::make_unique<Fixture>();
-    out->session = testing::weight_shift_session("pipeline_rest_test_weight_shift", kCalibrationS,
+const RestFixture& rest_fixture() {
+  static const std::unique_ptr<RestFixture> f = [] {
+    auto out = std::make_unique<RestFixture>();
+    out->session = testing::weight_shift_session("pipeline_rest_test_weight_shift", kRestCalibrationS,
                                                  6.0, 0.25, 0.4, 33);
     out->models = testing::small_models(out->session);
     return out;
@@ -44,7 +44,7 @@ struct HeightError {
 
 // The vertical COM error against the truth over the frames from 1 s after the calibration on.
 HeightError height_error(const char* method) {
-  const Fixture& f = fixture();
+  const RestFixture& f = rest_fixture();
   ReconstructOptions options;
   options.pipeline = parse_method(method);
   const ReconstructResult r = reconstruct_session(f.session, f.models, options);
@@ -54,7 +54,7 @@ HeightError height_error(const char* method) {
   int n = 0;
   std::size_t j = 0;
   for (const PoseRecord& p : r.poses) {
-    if (p.t < kCalibrationS + 1.0) continue;
+    if (p.t < kRestCalibrationS + 1.0) continue;
     while (j + 1 < truth.size() && truth[j + 1].t <= p.t + 1e-9) ++j;
     const double d = p.com.z() - truth[j].com.z();
     sum += d;

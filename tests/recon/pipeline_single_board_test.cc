@@ -23,7 +23,7 @@
 namespace forcecap {
 namespace {
 
-constexpr double kCalibrationS = 3.0;
+constexpr double kSingleCalibrationS = 3.0;
 constexpr double kStandS = 3.0;     // quiet standing after the calibration
 constexpr double kLeanS = 10.0;     // one slow lean out and back
 constexpr double kSmoothS = 0.5;    // centred moving average before the peaks are taken
@@ -53,15 +53,15 @@ motion:
   - {type: quiet_stand, duration: 2}
 )";
 
-struct Fixture {
+struct SingleBoardFixture {
   Scenario scenario;
   Session session;
   TrainedModels models;
 };
 
-const Fixture& fixture() {
-  static const std::unique_ptr<Fixture> f = [] {
-    auto out = std::make_unique<Fixture>();
+const SingleBoardFixture& single_board_fixture() {
+  static const std::unique_ptr<SingleBoardFixture> f = [] {
+    auto out = std::make_unique<SingleBoardFixture>();
     out->scenario = parse_scenario(kScenario, "single_board_slow_lean.yaml");
     out->session = simulate_scenario(out->scenario);
     out->models = load_trained_models(data_dir() / "models" / "trained");
@@ -85,7 +85,7 @@ struct Track {
   }
 };
 
-Track truth_com(const Session& s) {
+Track single_truth_com(const Session& s) {
   Track out;
   for (const TruthRecord& r : s.truth) {
     out.t.push_back(r.t);
@@ -117,7 +117,7 @@ Track cop_track(const Session& s) {
 
 // the largest displacement along the lean's direction from where the segment began, m
 double excursion(const Track& track, int segment) {
-  const double start = kCalibrationS + kStandS + segment * kLeanS;
+  const double start = kSingleCalibrationS + kStandS + segment * kLeanS;
   const Eigen::Vector2d dir = leans()[static_cast<std::size_t>(segment)].dir;
   const Eigen::Vector2d ref = track.at(start).head<2>();
   double best = 0;
@@ -128,9 +128,9 @@ double excursion(const Track& track, int segment) {
 // the largest height error in the still windows: the quiet standing after the calibration (once
 // the arms are down from the T-pose) and the last 1.5 s, m
 double standing_height_error(const Track& truth, const Track& estimate) {
-  const double end = fixture().scenario.duration();
+  const double end = single_board_fixture().scenario.duration();
   double worst = 0;
-  for (const auto& [a, b] : {std::pair{kCalibrationS + 1.5, kCalibrationS + kStandS}, std::pair{end - 1.5, end - 0.1}}) {
+  for (const auto& [a, b] : {std::pair{kSingleCalibrationS + 1.5, kSingleCalibrationS + kStandS}, std::pair{end - 1.5, end - 0.1}}) {
     for (double t = a; t <= b; t += 0.01) {
       const std::size_t i = static_cast<std::size_t>(std::lower_bound(estimate.t.begin(), estimate.t.end(), t) -
                                                      estimate.t.begin());
@@ -149,13 +149,13 @@ struct LeanScore {
   double height_error = 0;       // m
 };
 
-LeanScore score(const char* method) {
-  const Fixture& f = fixture();
+LeanScore score_single_board(const char* method) {
+  const SingleBoardFixture& f = single_board_fixture();
   ReconstructOptions options;
   options.pipeline = parse_method(method);
   const ReconstructResult r = reconstruct_session(f.session, f.models, options);
   EXPECT_TRUE(r.calibration.single_board) << method;
-  const Track truth = truth_com(f.session), estimate = estimated_com(r), cop = cop_track(f.session);
+  const Track truth = single_truth_com(f.session), estimate = estimated_com(r), cop = cop_track(f.session);
   LeanScore s;
   std::printf("%-32s", method);
   for (int k = 0; k < static_cast<int>(leans().size()); ++k) {
@@ -172,14 +172,14 @@ LeanScore score(const char* method) {
 
 // the rig: both feet on the one board, their loads its reading, no stream for the parked board
 TEST(PipelineSingleBoard, RigStandsBothFeetOnTheOneBoard) {
-  const Fixture& f = fixture();
+  const SingleBoardFixture& f = single_board_fixture();
   ASSERT_TRUE(f.scenario.single_board);
   EXPECT_FALSE(f.session.meta.physics.fell) << f.session.meta.physics.failure;
   ASSERT_FALSE(f.session.boards.empty());
   for (const BoardSample& b : f.session.boards) ASSERT_EQ(b.board, 0) << b.t;
   const double weight = f.scenario.subject.mass * 9.81;
   for (const TruthRecord& r : f.session.truth) {
-    if (r.t < 1.0 || r.t > kCalibrationS + kStandS) continue;
+    if (r.t < 1.0 || r.t > kSingleCalibrationS + kStandS) continue;
     // the varied body's soles 0.2 m apart across the board, each carrying a share
     EXPECT_NEAR((r.lfoot - r.rfoot).head<2>().norm(), 0.2, 0.002) << r.t;
     EXPECT_GT(r.lfoot.y(), r.rfoot.y()) << r.t;
@@ -191,7 +191,7 @@ TEST(PipelineSingleBoard, RigStandsBothFeetOnTheOneBoard) {
 
 // the truth leans as asked: each excursion 3.5-5.5 cm, so that the ratios below are of a motion
 TEST(PipelineSingleBoard, SlowLeansMoveTheTrueCom) {
-  const Track truth = truth_com(fixture().session);
+  const Track truth = single_truth_com(single_board_fixture().session);
   for (int k = 0; k < static_cast<int>(leans().size()); ++k) {
     const double e = excursion(truth, k);
     EXPECT_GT(e, 0.035) << leans()[static_cast<std::size_t>(k)].name;
@@ -214,7 +214,7 @@ void expect_follows_the_lean(const LeanScore& s, const char* method) {
   EXPECT_LT(s.height_error, 0.0115) << method;
 }
 
-TEST(PipelineSingleBoard, DefaultComFollowsSlowLeans) { expect_follows_the_lean(score("forcecap"), "forcecap"); }
+TEST(PipelineSingleBoard, DefaultComFollowsSlowLeans) { expect_follows_the_lean(score_single_board("forcecap"), "forcecap"); }
 
 // Board only: the horizontal COM as with the hands. The standing height is not within the issue's
 // 1 cm: before the board-only pose the IK kept the calibration's T-pose arms and the height's rest
@@ -225,7 +225,7 @@ TEST(PipelineSingleBoard, DefaultComFollowsSlowLeans) { expect_follows_the_lean(
 // scenarios/train. The ankle lean of the board-only pose leaves it unchanged (the output COM is the
 // vertical filter's).
 TEST(PipelineSingleBoard, BoardOnlyComFollowsSlowLeans) {
-  const LeanScore s = score("forcecap+no_hands");
+  const LeanScore s = score_single_board("forcecap+no_hands");
   for (std::size_t k = 0; k < leans().size(); ++k) EXPECT_NEAR(s.to_truth[k], 1.0, 0.1) << leans()[k].name;
   EXPECT_LT(s.height_error, 0.022);
 }
@@ -235,10 +235,10 @@ TEST(PipelineSingleBoard, BoardOnlyComFollowsSlowLeans) {
 // in this lean. The ridge as fitted and the paper's nets are printed beside it for the record
 // (docs/algorithms.md, "Static gain").
 TEST(PipelineSingleBoard, ZmpFilterFollowsTheCop) {
-  const LeanScore s = score("forcecap+physics_com");
+  const LeanScore s = score_single_board("forcecap+physics_com");
   for (std::size_t k = 0; k < leans().size(); ++k) EXPECT_NEAR(s.to_cop[k], 1.0, 0.05) << leans()[k].name;
-  score("forcecap+ridge_as_fitted");
-  score("forcecap+nets_com");
+  score_single_board("forcecap+ridge_as_fitted");
+  score_single_board("forcecap+nets_com");
 }
 
 }  // namespace

@@ -34,15 +34,15 @@ constexpr double kAngularMomentumMinTruth = 0.7;
 constexpr double kAngularMomentumShareOfZero = 0.7;
 
 // the simulated session, trained models and calibration shared by every test
-struct Fixture {
+struct PipelineFixture {
   Session session;
   TrainedModels models;
   Calibration calibration;
 };
 
-const Fixture& fixture() {
-  static const std::unique_ptr<Fixture> f = [] {
-    auto out = std::make_unique<Fixture>();
+const PipelineFixture& pipeline_fixture() {
+  static const std::unique_ptr<PipelineFixture> f = [] {
+    auto out = std::make_unique<PipelineFixture>();
     // small nets and a pose space from the session itself: enough to run every stage
     out->session =
         testing::weight_shift_session("pipeline_test_weight_shift", 3.0, 3.0, 0.3, 0.4, 11);
@@ -237,7 +237,7 @@ Session every_device_session(const char* name, std::uint64_t seed) {
 // every COM estimator's and IK's method and every hand source (the Move hands, the Wiimote IMU
 // with the shipped arm nets, the Kinect skeleton), on a session with every device
 TEST(PipelineTest, MovedModelGivesTheSamePoses) {
-  const Fixture& f = fixture();
+  const PipelineFixture& f = pipeline_fixture();
   const Session session = every_device_session("pipeline_test_moved_model", 12);
   ASSERT_FALSE(session.imu.empty());
   ASSERT_FALSE(session.skeleton.empty());
@@ -282,7 +282,7 @@ TEST(PipelineTest, MovedModelGivesTheSamePoses) {
 // (malloc inside MuJoCo or nlopt would count): paper_ik with its default (damped
 // least-squares) footskate cleanup, Gauss-Newton with and without it, the nets and the fusion COM
 TEST(PipelineTest, StepAllocatesNothing) {
-  const Fixture& f = fixture();
+  const PipelineFixture& f = pipeline_fixture();
   for (const char* method : {"paper_ik", "paper_ik+no_cleanup", "gauss_newton",
                              "physics_com+no_cleanup+gauss_newton", "fusion_com+no_cleanup",
                              "nets_com+no_cleanup"}) {
@@ -316,7 +316,7 @@ TEST(PipelineTest, StepAllocatesNothing) {
 // arm nets and by the gyro-gravity baseline, the Kinect skeleton, and the Move hands with both
 // other devices streaming alongside; on a session with every device on, replayed twice
 TEST(PipelineTest, StepAllocatesNothingWithEveryHandSource) {
-  const Fixture& f = fixture();
+  const PipelineFixture& f = pipeline_fixture();
   const Session session = every_device_session("pipeline_test_every_device", 13);
   ASSERT_FALSE(session.hands.empty());
   ASSERT_FALSE(session.imu.empty());
@@ -357,7 +357,7 @@ TEST(PipelineTest, StepAllocatesNothingWithEveryHandSource) {
 
 // the default method without com_ridge.json: a clear error naming the file and the way out
 TEST(PipelineTest, MissingRidgeIsAClearError) {
-  const Fixture& f = fixture();
+  const PipelineFixture& f = pipeline_fixture();
   try {
     const PipelineModel model(f.session.meta.subject, f.calibration, f.models.com_nets,
                               f.models.pose_space, std::nullopt, parse_method("paper_ik"),
@@ -374,10 +374,10 @@ TEST(PipelineTest, MissingRidgeIsAClearError) {
 }
 
 TEST(PipelineTest, SessionWithoutBoardsIsAClearError) {
-  Session s = fixture().session;
+  Session s = pipeline_fixture().session;
   s.boards.clear();
   try {
-    reconstruct_session(s, fixture().models, ReconstructOptions{});
+    reconstruct_session(s, pipeline_fixture().models, ReconstructOptions{});
     FAIL() << "no error";
   } catch (const ReconstructError& e) {
     EXPECT_NE(std::string(e.what()).find("no balance-board samples"), std::string::npos) << e.what();
@@ -385,14 +385,14 @@ TEST(PipelineTest, SessionWithoutBoardsIsAClearError) {
 }
 
 TEST(PipelineTest, BoardSilentMidSessionIsFlagged) {
-  Session s = fixture().session;
+  Session s = pipeline_fixture().session;
   std::vector<BoardSample> kept;
   for (const BoardSample& b : s.boards)
     if (!(b.board == 0 && b.t > 4.0)) kept.push_back(b);
   s.boards = kept;
   ReconstructOptions options;
   options.pipeline = parse_method("paper_ik+no_cleanup");
-  const ReconstructResult r = reconstruct_session(s, fixture().models, options);
+  const ReconstructResult r = reconstruct_session(s, pipeline_fixture().models, options);
   expect_finite(r.poses);
   int flagged = 0, late = 0;
   for (const PoseRecord& p : r.poses) {
@@ -409,7 +409,7 @@ TEST(PipelineTest, BoardSilentMidSessionIsFlagged) {
 }
 
 TEST(PipelineTest, NanSamplesAreFlagged) {
-  Session s = fixture().session;
+  Session s = pipeline_fixture().session;
   std::vector<double> bad_times;
   long bad_boards = 0;
   for (std::size_t i = 400; i < s.boards.size(); i += 97) {
@@ -421,7 +421,7 @@ TEST(PipelineTest, NanSamplesAreFlagged) {
   bad_times.push_back(s.hands[300].t);
   ReconstructOptions options;
   options.pipeline = parse_method("paper_ik+no_cleanup");
-  const ReconstructResult r = reconstruct_session(s, fixture().models, options);
+  const ReconstructResult r = reconstruct_session(s, pipeline_fixture().models, options);
   expect_finite(r.poses);
   const double dt = 1.0 / options.pipeline.rate_hz;
   for (double t : bad_times) {
@@ -437,7 +437,7 @@ TEST(PipelineTest, NanSamplesAreFlagged) {
 
 // the whole load on the left board (the right one reports zero): the balance-study set-up
 TEST(PipelineTest, OneBoardUnderBothFeetRuns) {
-  Session s = fixture().session;
+  Session s = pipeline_fixture().session;
   std::vector<BoardSample> merged;
   for (BoardSample b : s.boards) {
     if (b.board == 0) {
@@ -450,7 +450,7 @@ TEST(PipelineTest, OneBoardUnderBothFeetRuns) {
   s.boards = merged;
   ReconstructOptions options;
   options.pipeline = parse_method("physics_com+no_cleanup");
-  const ReconstructResult r = reconstruct_session(s, fixture().models, options);
+  const ReconstructResult r = reconstruct_session(s, pipeline_fixture().models, options);
   EXPECT_TRUE(r.calibration.single_board);
   expect_finite(r.poses);
   ASSERT_FALSE(r.poses.empty());

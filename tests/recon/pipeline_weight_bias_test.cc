@@ -19,24 +19,24 @@
 namespace forcecap {
 namespace {
 
-constexpr double kCalibrationS = 3.0;
-constexpr double kStandS = 30.0;
+constexpr double kBiasCalibrationS = 3.0;
+constexpr double kBiasStandS = 30.0;
 
-struct Fixture {
+struct BiasFixture {
   Session session;
   TrainedModels models;
   Calibration calibration;
 };
 
-const Fixture& fixture() {
-  static const std::unique_ptr<Fixture> f = [] {
-    auto out = std::make_unique<Fixture>();
+const BiasFixture& bias_fixture() {
+  static const std::unique_ptr<BiasFixture> f = [] {
+    auto out = std::make_unique<BiasFixture>();
     Scenario scenario;
     scenario.name = "pipeline_weight_bias_quiet_stand";
-    scenario.calibration_s = kCalibrationS;
+    scenario.calibration_s = kBiasCalibrationS;
     MotionSegment stand;
     stand.type = "quiet_stand";
-    stand.duration = kStandS;
+    stand.duration = kBiasStandS;
     stand.params["sway_cm"] = 1.0;
     scenario.motion.push_back(stand);
     scenario.seed = 41;
@@ -55,7 +55,7 @@ struct VerticalError {
 };
 
 VerticalError vertical_error(double weight_error, bool bias_state, const char* method, double from_s) {
-  const Fixture& f = fixture();
+  const BiasFixture& f = bias_fixture();
   Calibration cal = f.calibration;
   cal.weight_n *= 1 + weight_error;
   cal.mass_kg *= 1 + weight_error;
@@ -85,7 +85,7 @@ VerticalError vertical_error(double weight_error, bool bias_state, const char* m
 TEST(PipelineWeightBias, CalibrationWeightErrorIsEstimatedAway) {
   // after 10 s of standing (the bias state converges in about 1 s, the leaks then take the height
   // back with their 2 s time constant)
-  const double from = kCalibrationS + 10.0;
+  const double from = kBiasCalibrationS + 10.0;
   for (const char* method : {"forcecap+no_hands", "forcecap"}) {
     const VerticalError exact = vertical_error(0.0, true, method, from);
     for (double error : {0.01, 0.03}) {

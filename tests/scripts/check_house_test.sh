@@ -4,7 +4,9 @@
 # scan must not mistake for long functions (brace-initialised members, lambdas, long tables, a
 # function of exactly 120 lines, a long function under tests/, a test file whose helpers are all
 # file-local) must pass. A test file with a helper outside an anonymous namespace must fail, naming
-# each such helper and nothing else of the file.
+# each such helper and nothing else of the file; so must a file-local name that two test files of
+# one area declare, and a using-directive at namespace scope in a test file (both would break or
+# silently change a unity source of the area's test files).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 script="$here/../../scripts/check_house.py"
@@ -81,6 +83,45 @@ for what in "6: 'struct Shared'" "9: 'inline int shared_helper(int x)'" "10: 'co
 done
 [ "$(grep -c '^tests/recon/helpers_test.cc' <<< "$out")" -eq 5 ] || fail "expected exactly 5 test-file findings: $out"
 
+# --- test files of one area: a file-local name declared by two of them, a using-directive
+mkdir -p "$bad/tests/sim" "$bad/tests/hw"
+{
+  echo '#include <vector>'
+  echo 'namespace forcecap {'
+  echo 'namespace {'
+  echo 'constexpr double kStep = 0.1;'
+  echo 'int helper(int x) { return x; }'
+  echo 'int tool() { return 1; }'
+  echo 'using std::vector;'
+  echo '}  // namespace'
+  echo '}  // namespace forcecap'
+} > "$bad/tests/sim/a_test.cc"
+{
+  echo '#include <vector>'
+  echo 'namespace forcecap {'
+  echo 'namespace {'
+  echo 'constexpr double kStep = 0.2;'
+  echo 'double helper(double x) { return x; }'
+  echo 'using other::tool;'
+  echo 'using std::vector;'
+  echo 'using namespace other;'
+  echo 'struct OwnName {};'
+  echo '}  // namespace'
+  echo '}  // namespace forcecap'
+} > "$bad/tests/sim/b_test.cc"
+cp "$bad/tests/sim/a_test.cc" "$bad/tests/hw/a_test.cc"  # another area: no clash
+set +e
+out=$(python3 "$script" "$bad" 2>&1)
+set -e
+for what in "4: 'kStep' is also declared file-locally in tests/sim/a_test.cc" \
+    "5: 'helper' is also declared file-locally in tests/sim/a_test.cc" \
+    "6: 'tool' is also declared file-locally in tests/sim/a_test.cc" \
+    "8: 'using namespace other' at namespace scope would reach the next test files"; do
+  grep -q "^tests/sim/b_test.cc:$what" <<< "$out" || fail "unity clash $what not named: $out"
+done
+[ "$(grep -c '^tests/sim/\|^tests/hw/' <<< "$out")" -eq 4 ] ||
+  fail "expected exactly 4 unity findings (the same using-declaration twice, another area's names, a name of its own pass): $out"
+
 # --- a clean tree
 good="$tmp/good"
 mkdir -p "$good/recon" "$good/app" "$good/bench" "$good/recon/tests"
@@ -134,7 +175,7 @@ mkdir -p "$good/tests/app"
   echo 'struct Fixture : ::testing::Test { int x = 1; };'
   echo 'const char* kText = "} namespace {";'
   echo '}  // namespace'
-  echo 'using namespace std::string_literals;'
+  echo 'using std::vector;'
   echo 'static_assert(sizeof(int) >= 2);'
   echo 'TEST_F(Fixture, Name) { EXPECT_EQ(x, 1); }'
   echo 'TEST(Plain, Name) {'

@@ -12,7 +12,7 @@
 namespace forcecap {
 namespace {
 
-const std::array<BoardPose, kNumBoards> kBoards{{{0.0, 0.17, M_PI / 2}, {0.0, -0.17, -M_PI / 2}}};
+const std::array<BoardPose, kNumBoards> kVariationBoards{{{0.0, 0.17, M_PI / 2}, {0.0, -0.17, -M_PI / 2}}};
 
 BodyVariationConfig on() {
   BodyVariationConfig c;
@@ -39,7 +39,7 @@ Eigen::VectorXd standing(const BodyModel& body) {
 TEST(BodyVariation, VariedBodyKeepsTotalMassAndStature) {
   const Subject subject{1.68, 61.0, Sex::kFemale};
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
-    const BodyVariation v = draw_body_variation(on(), seed, kBoards);
+    const BodyVariation v = draw_body_variation(on(), seed, kVariationBoards);
     const Humanoid h = varied_humanoid(subject, on(), v);
     double mass = 0;
     for (const Segment& s : h.segments) mass += s.mass;
@@ -65,7 +65,7 @@ TEST(BodyVariation, VariedBodyKeepsTotalMassAndStature) {
 TEST(BodyVariation, VariedBodyDiffersFromTheNominalOne) {
   const Subject subject{1.75, 70.0, Sex::kMale};
   const Humanoid nominal = make_humanoid(subject);
-  const Humanoid varied = varied_humanoid(subject, on(), draw_body_variation(on(), 3, kBoards));
+  const Humanoid varied = varied_humanoid(subject, on(), draw_body_variation(on(), 3, kVariationBoards));
   ASSERT_EQ(nominal.segments.size(), varied.segments.size());
   double largest_mass = 0, largest_length = 0;
   for (std::size_t i = 0; i < nominal.segments.size(); ++i) {
@@ -84,12 +84,12 @@ TEST(BodyVariation, OffIsTheNominalBodyAndBoards) {
   const Subject subject{1.9, 95.0, Sex::kMale};
   BodyVariationConfig off;
   off.enabled = false;
-  const BodyVariation v = draw_body_variation(off, 5, kBoards);
+  const BodyVariation v = draw_body_variation(off, 5, kVariationBoards);
   EXPECT_EQ(varied_humanoid(subject, off, v).body_xml, make_humanoid(subject).body_xml);
   for (int b = 0; b < kNumBoards; ++b) {
-    EXPECT_EQ(v.boards[b].x, kBoards[b].x);
-    EXPECT_EQ(v.boards[b].y, kBoards[b].y);
-    EXPECT_EQ(v.boards[b].yaw, kBoards[b].yaw);
+    EXPECT_EQ(v.boards[b].x, kVariationBoards[b].x);
+    EXPECT_EQ(v.boards[b].y, kVariationBoards[b].y);
+    EXPECT_EQ(v.boards[b].yaw, kVariationBoards[b].yaw);
     EXPECT_TRUE(v.move_offset[b].isZero(0));
   }
   // the identity variation changes no mass and (up to the rescale's rounding) no length
@@ -102,9 +102,9 @@ TEST(BodyVariation, OffIsTheNominalBodyAndBoards) {
 }
 
 TEST(BodyVariation, SameSeedSameDrawOtherSeedAnother) {
-  const BodyVariation a = draw_body_variation(on(), 42, kBoards);
-  const BodyVariation b = draw_body_variation(on(), 42, kBoards);
-  const BodyVariation c = draw_body_variation(on(), 43, kBoards);
+  const BodyVariation a = draw_body_variation(on(), 42, kVariationBoards);
+  const BodyVariation b = draw_body_variation(on(), 42, kVariationBoards);
+  const BodyVariation c = draw_body_variation(on(), 43, kVariationBoards);
   const Subject subject;
   EXPECT_EQ(varied_humanoid(subject, on(), a).body_xml, varied_humanoid(subject, on(), b).body_xml);
   EXPECT_NE(varied_humanoid(subject, on(), a).body_xml, varied_humanoid(subject, on(), c).body_xml);
@@ -118,7 +118,7 @@ TEST(BodyVariation, DrawsStayWithinBoundsWithTheConfiguredSpread) {
   const int n = 4000;
   std::vector<double> length, mass, com, foot, hand, board_xy, board_yaw;
   for (int seed = 0; seed < n; ++seed) {
-    const BodyVariation v = draw_body_variation(c, static_cast<std::uint64_t>(seed), kBoards);
+    const BodyVariation v = draw_body_variation(c, static_cast<std::uint64_t>(seed), kVariationBoards);
     for (int i = 0; i < kNumSegmentTypes; ++i) {
       const SegmentVariation& s = v.body.segment[i];
       (std::string(segment_type_names()[i]) == "foot" ? foot : length).push_back(s.length - 1);
@@ -131,9 +131,9 @@ TEST(BodyVariation, DrawsStayWithinBoundsWithTheConfiguredSpread) {
       for (int a = 0; a < 3; ++a) hand.push_back(o(a));
     }
     for (int b = 0; b < kNumBoards; ++b) {
-      board_xy.push_back(v.boards[b].x - kBoards[b].x);
-      board_xy.push_back(v.boards[b].y - kBoards[b].y);
-      board_yaw.push_back((v.boards[b].yaw - kBoards[b].yaw) * 180 / M_PI);
+      board_xy.push_back(v.boards[b].x - kVariationBoards[b].x);
+      board_xy.push_back(v.boards[b].y - kVariationBoards[b].y);
+      board_yaw.push_back((v.boards[b].yaw - kVariationBoards[b].yaw) * 180 / M_PI);
     }
     EXPECT_FALSE(board_plates_overlap(v.boards[0], v.boards[1]));
   }
@@ -167,10 +167,10 @@ TEST(BodyVariation, DrawsStayWithinBoundsWithTheConfiguredSpread) {
 TEST(BodyVariation, BadSizesAndFactorsAreErrors) {
   BodyVariationConfig c = on();
   c.mass = -0.1;
-  EXPECT_THROW(draw_body_variation(c, 1, kBoards), std::invalid_argument);
+  EXPECT_THROW(draw_body_variation(c, 1, kVariationBoards), std::invalid_argument);
   c = on();
   c.com = std::nan("");
-  EXPECT_THROW(draw_body_variation(c, 1, kBoards), std::invalid_argument);
+  EXPECT_THROW(draw_body_variation(c, 1, kVariationBoards), std::invalid_argument);
   // boards that cannot be kept apart by any draw
   c = on();
   const std::array<BoardPose, kNumBoards> touching{{{0.0, 0.158, M_PI / 2}, {0.0, -0.158, -M_PI / 2}}};

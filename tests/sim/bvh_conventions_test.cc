@@ -36,7 +36,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
-const std::filesystem::path kSource = FORCECAP_SOURCE_DATA_DIR;
+const std::filesystem::path kConventionsSource = FORCECAP_SOURCE_DATA_DIR;
 
 using V = Eigen::Vector3d;
 using M = Eigen::Matrix3d;
@@ -116,7 +116,7 @@ std::vector<Bone> cc_skeleton() {
 }
 
 // a pose: the hips' position (world, m) and joint rotations relative to the parent in world axes
-struct Pose {
+struct ConventionsPose {
   V root = V(0, 0, 0.95);
   std::map<std::string, M> rotation;
 };
@@ -125,14 +125,14 @@ struct Pose {
 // humanoid's ranges (3-DOF joints up to 20 deg about random axes, elbows flexed 10..110 deg,
 // knees 10..80 deg, ankles -15..15 deg about the lateral axis), the hips turning and tilting.
 // `names` gives the BVH joint of each humanoid group.
-std::vector<Pose> known_motion(const std::map<std::string, std::string>& names, int n,
+std::vector<ConventionsPose> known_motion(const std::map<std::string, std::string>& names, int n,
                                double heading, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const auto axis = [&] { return V(u(rng), u(rng), u(rng) + 1e-3); };
-  std::vector<Pose> poses;
+  std::vector<ConventionsPose> poses;
   for (int i = 0; i < n; ++i) {
-    Pose p;
+    ConventionsPose p;
     p.root = V(0.02 * i, 0.01 * u(rng), 0.93 + 0.02 * u(rng));
     p.rotation[names.at("root")] = rot(V::UnitZ(), heading + (i == 0 ? 0.0 : 15 * u(rng)));
     if (i == 0) {
@@ -169,7 +169,7 @@ using FrameRule = std::function<M(const V& bone_dir_file, std::mt19937_64& rng)>
 // Writes the motion as a Y-up BVH in `unit` metres per file unit: each joint's frame is
 // rule(direction of its first child bone), every rotation channel holds B_p^T R_j B_j and every
 // offset B_p^T o_j (file axes); `six` gives every joint six channels, else the joints get three.
-std::string write_bvh(const std::vector<Bone>& bones, const std::vector<Pose>& poses,
+std::string write_bvh(const std::vector<Bone>& bones, const std::vector<ConventionsPose>& poses,
                       const FrameRule& rule, bool six, double unit, double frame_time,
                       std::uint64_t seed) {
   M c;  // file -> world: y up, file z forward
@@ -214,7 +214,7 @@ std::string write_bvh(const std::vector<Bone>& bones, const std::vector<Pose>& p
   out << "HIERARCHY\n";
   write(bones.front(), 0);
   out << "MOTION\nFrames: " << poses.size() << "\nFrame Time: " << frame_time << "\n";
-  for (const Pose& pose : poses) {
+  for (const ConventionsPose& pose : poses) {
     for (const Bone* b : order) {
       const auto it = pose.rotation.find(b->name);
       const M r = it == pose.rotation.end() ? M::Identity() : it->second;
@@ -322,8 +322,8 @@ std::map<std::string, std::string> names_of(const JointMap& map) {
 class BvhConventions : public ::testing::Test {
  protected:
   void SetUp() override {
-    bandai_map_ = load_joint_map(kSource / "models/bvh/bandai2.map");
-    cc_map_ = load_joint_map(kSource / "models/bvh/cc_base.map");
+    bandai_map_ = load_joint_map(kConventionsSource / "models/bvh/bandai2.map");
+    cc_map_ = load_joint_map(kConventionsSource / "models/bvh/cc_base.map");
   }
   // the Maya-style clip: 40 frames at 30 fps, facing 37 deg from the file's forward axis
   BvhClip maya_clip() const {
@@ -336,7 +336,7 @@ class BvhConventions : public ::testing::Test {
     auto poses = known_motion(names_of(cc_map_), 60, -120, 31);
     std::mt19937_64 rng(32);
     std::uniform_real_distribution<double> u(-60, 60);
-    for (Pose& p : poses) {
+    for (ConventionsPose& p : poses) {
       for (const char* t : {"CC_Base_L_UpperarmTwist01", "CC_Base_R_ThighTwist01",
                             "CC_Base_L_KneeShareBone", "CC_Base_R_ElbowShareBone"}) {
         p.rotation[t] = rot(V(u(rng), u(rng), 1), u(rng));

@@ -26,13 +26,13 @@
 namespace forcecap {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+constexpr double kPiBvh = 3.14159265358979323846;
+constexpr double kDegBvh = kPiBvh / 180.0;
 
-const std::filesystem::path kSource = FORCECAP_SOURCE_DATA_DIR;
+const std::filesystem::path kBvhSource = FORCECAP_SOURCE_DATA_DIR;
 
 // one bone of a test skeleton, offsets in the world frame (x forward, y left, z up), metres
-struct Bone {
+struct TestBone {
   std::string name;
   std::string parent;
   Eigen::Vector3d offset;
@@ -40,7 +40,7 @@ struct Bone {
 };
 
 struct Layout {
-  std::vector<Bone> bones;
+  std::vector<TestBone> bones;
   std::string root_channels;   // e.g. "Xposition Yposition Zposition Zrotation Yrotation Xrotation"
   std::string joint_channels;  // channels of every other joint
 };
@@ -117,7 +117,7 @@ Layout game22() {
 }
 
 // a pose: root position (world, m) and joint rotations relative to the parent (world axes)
-struct Pose {
+struct BvhPose {
   Eigen::Vector3d root = Eigen::Vector3d(0, 0, 0.95);
   std::map<std::string, Eigen::Matrix3d> rotation;
 };
@@ -141,21 +141,21 @@ std::vector<std::string> split(const std::string& s) {
 }
 
 // writes a BVH clip of the layout: `up_axis` 1 or 2, `unit` metres per file unit
-std::string write_bvh(const Layout& layout, const std::vector<Pose>& poses, int up_axis,
+std::string write_test_bvh(const Layout& layout, const std::vector<BvhPose>& poses, int up_axis,
                       double unit, double frame_time) {
   const Eigen::Matrix3d c = file_to_world(up_axis);
   std::ostringstream out;
   out.precision(12);
-  std::vector<const Bone*> order;  // joints with channels, in file order
+  std::vector<const TestBone*> order;  // joints with channels, in file order
   const auto children = [&](const std::string& name) {
-    std::vector<const Bone*> v;
-    for (const Bone& b : layout.bones) {
+    std::vector<const TestBone*> v;
+    for (const TestBone& b : layout.bones) {
       if (b.parent == name && !name.empty()) v.push_back(&b);
     }
     return v;
   };
   // hierarchy, tab-indented
-  std::function<void(const Bone&, int)> write = [&](const Bone& b, int depth) {
+  std::function<void(const TestBone&, int)> write = [&](const TestBone& b, int depth) {
     const std::string pad(static_cast<size_t>(depth), '\t');
     const Eigen::Vector3d o = c.transpose() * b.offset / unit;
     if (b.end) {
@@ -168,7 +168,7 @@ std::string write_bvh(const Layout& layout, const std::vector<Pose>& poses, int 
         << pad << "\tOFFSET " << o.x() << " " << o.y() << " " << o.z() << "\n"
         << pad << "\tCHANNELS " << split(ch).size() << " " << ch << "\n";
     order.push_back(&b);
-    for (const Bone* child : children(b.name)) write(*child, depth + 1);
+    for (const TestBone* child : children(b.name)) write(*child, depth + 1);
     out << pad << "}\n";
   };
   out << "HIERARCHY\n";
@@ -176,8 +176,8 @@ std::string write_bvh(const Layout& layout, const std::vector<Pose>& poses, int 
   out << "MOTION\nFrames: " << poses.size() << "\nFrame Time: " << frame_time << "\n";
 
   // frames: positions in file axes and units, Euler angles in channel order
-  for (const Pose& pose : poses) {
-    for (const Bone* b : order) {
+  for (const BvhPose& pose : poses) {
+    for (const TestBone* b : order) {
       const auto it = pose.rotation.find(b->name);
       const Eigen::Matrix3d r_world = it == pose.rotation.end() ? Eigen::Matrix3d::Identity()
                                                                 : it->second;
@@ -190,7 +190,7 @@ std::string write_bvh(const Layout& layout, const std::vector<Pose>& poses, int 
       for (const std::string& name : ch) {
         if (name.find("rotation") != std::string::npos) axes.push_back(name[0] - 'X');
       }
-      const Eigen::Vector3d euler = r.eulerAngles(axes[0], axes[1], axes[2]) / kDeg;
+      const Eigen::Vector3d euler = r.eulerAngles(axes[0], axes[1], axes[2]) / kDegBvh;
       size_t k = 0;
       for (const std::string& name : ch) {
         if (name.find("position") != std::string::npos) {
@@ -212,8 +212,8 @@ std::string read_text(const std::filesystem::path& p) {
   return s.str();
 }
 
-Eigen::Matrix3d rot(const Eigen::Vector3d& axis, double deg) {
-  return Eigen::AngleAxisd(deg * kDeg, axis.normalized()).toRotationMatrix();
+Eigen::Matrix3d axis_rot(const Eigen::Vector3d& axis, double deg) {
+  return Eigen::AngleAxisd(deg * kDegBvh, axis.normalized()).toRotationMatrix();
 }
 
 // the humanoid's kinematics at a qpos, by MuJoCo
@@ -281,7 +281,7 @@ std::vector<SegmentPair> segment_pairs(const JointMap& map, const BvhClip& clip)
 double max_direction_error(const BvhClip& clip, const JointMap& map, const Humanoid& humanoid,
                            const std::vector<Eigen::VectorXd>& qpos, double heading_deg) {
   Kinematics kin(humanoid);
-  const Eigen::Matrix3d c = rot(Eigen::Vector3d::UnitZ(), -heading_deg) *
+  const Eigen::Matrix3d c = axis_rot(Eigen::Vector3d::UnitZ(), -heading_deg) *
                             file_to_world(map.up_axis);
   double worst = 0;
   // a foot's BVH bone ends at the toe joint, its humanoid segment at the sole's toe: the segment
@@ -311,7 +311,7 @@ double max_direction_error(const BvhClip& clip, const JointMap& map, const Human
       if (rest_foot.count(s.from) > 0) {
         b = c * g[jf].linear() * file_to_world(map.up_axis).transpose() * rest_foot[s.from];
       }
-      const double err = std::acos(std::clamp(h.dot(b), -1.0, 1.0)) / kDeg;
+      const double err = std::acos(std::clamp(h.dot(b), -1.0, 1.0)) / kDegBvh;
       EXPECT_LT(err, 1e-3) << "frame " << f << " segment " << s.from << "->" << s.to;
       worst = std::max(worst, err);
     }
@@ -320,29 +320,29 @@ double max_direction_error(const BvhClip& clip, const JointMap& map, const Human
 }
 
 // random poses within the humanoid's ranges; the first frame's root yaw is `heading_deg`
-std::vector<Pose> random_poses(const JointMap& map, int n, double heading_deg, std::uint64_t seed) {
+std::vector<BvhPose> random_poses(const JointMap& map, int n, double heading_deg, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const auto axis = [&] { return Eigen::Vector3d(u(rng), u(rng), u(rng) + 1e-3); };
-  std::vector<Pose> poses;
+  std::vector<BvhPose> poses;
   for (int i = 0; i < n; ++i) {
-    Pose p;
+    BvhPose p;
     p.root = Eigen::Vector3d(0.3 * i, 0.1 * u(rng), 0.9 + 0.03 * u(rng));
-    p.rotation["Hips"] = rot(Eigen::Vector3d::UnitZ(), heading_deg + 10 * i) *
-                         (i == 0 ? Eigen::Matrix3d::Identity() : rot(axis(), 10 * u(rng)));
+    p.rotation["Hips"] = axis_rot(Eigen::Vector3d::UnitZ(), heading_deg + 10 * i) *
+                         (i == 0 ? Eigen::Matrix3d::Identity() : axis_rot(axis(), 10 * u(rng)));
     for (const char* g : {"lumbar", "thoracic", "neck"}) {
-      p.rotation[map.find(g)->bvh] = rot(axis(), 10 * u(rng));
+      p.rotation[map.find(g)->bvh] = axis_rot(axis(), 10 * u(rng));
     }
     for (const char* g : {"lshoulder", "rshoulder", "lhip", "rhip"}) {
-      p.rotation[map.find(g)->bvh] = rot(axis(), 15 * u(rng));
+      p.rotation[map.find(g)->bvh] = axis_rot(axis(), 15 * u(rng));
     }
     const double elbow = 60 + 50 * u(rng);
-    p.rotation[map.find("lelbow")->bvh] = rot(Eigen::Vector3d::UnitZ(), -elbow);
-    p.rotation[map.find("relbow")->bvh] = rot(Eigen::Vector3d::UnitZ(), elbow * 0.8);
-    p.rotation[map.find("lknee")->bvh] = rot(Eigen::Vector3d::UnitY(), 50 + 40 * u(rng));
-    p.rotation[map.find("rknee")->bvh] = rot(Eigen::Vector3d::UnitY(), 50 + 40 * u(rng));
-    p.rotation[map.find("lankle")->bvh] = rot(Eigen::Vector3d::UnitY(), 15 * u(rng));
-    p.rotation[map.find("rankle")->bvh] = rot(Eigen::Vector3d::UnitY(), 15 * u(rng));
+    p.rotation[map.find("lelbow")->bvh] = axis_rot(Eigen::Vector3d::UnitZ(), -elbow);
+    p.rotation[map.find("relbow")->bvh] = axis_rot(Eigen::Vector3d::UnitZ(), elbow * 0.8);
+    p.rotation[map.find("lknee")->bvh] = axis_rot(Eigen::Vector3d::UnitY(), 50 + 40 * u(rng));
+    p.rotation[map.find("rknee")->bvh] = axis_rot(Eigen::Vector3d::UnitY(), 50 + 40 * u(rng));
+    p.rotation[map.find("lankle")->bvh] = axis_rot(Eigen::Vector3d::UnitY(), 15 * u(rng));
+    p.rotation[map.find("rankle")->bvh] = axis_rot(Eigen::Vector3d::UnitY(), 15 * u(rng));
     poses.push_back(p);
   }
   return poses;
@@ -351,8 +351,8 @@ std::vector<Pose> random_poses(const JointMap& map, int n, double heading_deg, s
 class BvhTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    cmu_map_ = load_joint_map(kSource / "models/bvh/cmu31.map");
-    game_map_ = load_joint_map(kSource / "models/bvh/game22.map");
+    cmu_map_ = load_joint_map(kBvhSource / "models/bvh/cmu31.map");
+    game_map_ = load_joint_map(kBvhSource / "models/bvh/game22.map");
   }
   Humanoid humanoid_ = make_humanoid(Subject{1.75, 70.0, Sex::kMale});
   JointMap cmu_map_;
@@ -360,9 +360,9 @@ class BvhTest : public ::testing::Test {
 };
 
 TEST_F(BvhTest, ParsesCmuLayoutCountsOffsetsAndUnits) {
-  const std::vector<Pose> poses = random_poses(cmu_map_, 4, 0, 1);
+  const std::vector<BvhPose> poses = random_poses(cmu_map_, 4, 0, 1);
   const BvhClip clip =
-      parse_bvh(write_bvh(cmu31(), poses, 1, 0.0254, 1.0 / 120), "cmu.bvh");
+      parse_bvh(write_test_bvh(cmu31(), poses, 1, 0.0254, 1.0 / 120), "cmu.bvh");
   int joints = 0;
   int ends = 0;
   for (const BvhJoint& j : clip.joints) (j.end_site ? ends : joints)++;
@@ -387,7 +387,7 @@ TEST_F(BvhTest, ParsesCmuLayoutCountsOffsetsAndUnits) {
 
   // the parser's forward kinematics equals the poses' own, chained in world axes
   const std::vector<Eigen::Isometry3d> g = clip.global_poses(2);
-  const Pose& p = poses[2];
+  const BvhPose& p = poses[2];
   const Eigen::Matrix3d r_hips = p.rotation.at("Hips");
   const Eigen::Matrix3d r_spine = r_hips * p.rotation.at("LowerBack");
   const Eigen::Vector3d spine = p.root + r_hips * Eigen::Vector3d(0, 0, 0.02) +
@@ -398,8 +398,8 @@ TEST_F(BvhTest, ParsesCmuLayoutCountsOffsetsAndUnits) {
 }
 
 TEST_F(BvhTest, ParsesGameLayoutWithPositionChannelsOnEveryJoint) {
-  const std::vector<Pose> poses = random_poses(game_map_, 3, 0, 2);
-  const BvhClip clip = parse_bvh(write_bvh(game22(), poses, 2, 1.0, 1.0 / 30), "game.bvh");
+  const std::vector<BvhPose> poses = random_poses(game_map_, 3, 0, 2);
+  const BvhClip clip = parse_bvh(write_test_bvh(game22(), poses, 2, 1.0, 1.0 / 30), "game.bvh");
   int joints = 0;
   for (const BvhJoint& j : clip.joints) joints += j.end_site ? 0 : 1;
   EXPECT_EQ(joints, 22);
@@ -414,22 +414,22 @@ TEST_F(BvhTest, ParsesGameLayoutWithPositionChannelsOnEveryJoint) {
 
 TEST_F(BvhTest, KnownRotationsGiveTheSameSegmentDirections) {
   // elbow flexed 60 deg, shoulder abducted 45 deg from hanging, hip flexed 30 deg, heading 30 deg
-  Pose p;
-  p.rotation["Hips"] = rot(Eigen::Vector3d::UnitZ(), 30);
-  p.rotation["LeftArm"] = rot(Eigen::Vector3d::UnitX(), -45);
-  p.rotation["LeftForeArm"] = rot(Eigen::Vector3d::UnitZ(), -60);
-  p.rotation["RightUpLeg"] = rot(Eigen::Vector3d::UnitY(), -30);
-  p.rotation["RightArm"] = rot(Eigen::Vector3d::UnitX(), 90);
-  const BvhClip clip = parse_bvh(write_bvh(cmu31(), {p, p}, 1, 0.0254, 1.0 / 120), "known.bvh");
+  BvhPose p;
+  p.rotation["Hips"] = axis_rot(Eigen::Vector3d::UnitZ(), 30);
+  p.rotation["LeftArm"] = axis_rot(Eigen::Vector3d::UnitX(), -45);
+  p.rotation["LeftForeArm"] = axis_rot(Eigen::Vector3d::UnitZ(), -60);
+  p.rotation["RightUpLeg"] = axis_rot(Eigen::Vector3d::UnitY(), -30);
+  p.rotation["RightArm"] = axis_rot(Eigen::Vector3d::UnitX(), 90);
+  const BvhClip clip = parse_bvh(write_test_bvh(cmu31(), {p, p}, 1, 0.0254, 1.0 / 120), "known.bvh");
   const std::vector<Eigen::VectorXd> q = retarget_bvh(clip, cmu_map_, humanoid_, clip.frame_time);
   ASSERT_EQ(q.size(), 2u);
   Kinematics kin(humanoid_);
   const Eigen::VectorXd& q0 = q[0];
-  EXPECT_NEAR(q0[kin.qpos("lelbow")], -60 * kDeg, 1e-6);
-  EXPECT_NEAR(q0[kin.qpos("lshoulder_x")], 45 * kDeg, 1e-6);
+  EXPECT_NEAR(q0[kin.qpos("lelbow")], -60 * kDegBvh, 1e-6);
+  EXPECT_NEAR(q0[kin.qpos("lshoulder_x")], 45 * kDegBvh, 1e-6);
   EXPECT_NEAR(q0[kin.qpos("lshoulder_y")], 0, 1e-6);
   EXPECT_NEAR(q0[kin.qpos("lshoulder_z")], 0, 1e-6);
-  EXPECT_NEAR(q0[kin.qpos("rhip_y")], -30 * kDeg, 1e-6);
+  EXPECT_NEAR(q0[kin.qpos("rhip_y")], -30 * kDegBvh, 1e-6);
   EXPECT_NEAR(q0[kin.qpos("rshoulder_x")], 0, 1e-6);  // right arm brought down to the side
   EXPECT_NEAR(q0[kin.qpos("lknee")], 0, 1e-9);
   // heading turned to +x, start at the origin, identity root orientation
@@ -446,12 +446,12 @@ TEST_F(BvhTest, KnownRotationsGiveTheSameSegmentDirections) {
 }
 
 TEST_F(BvhTest, RandomPosesGiveTheSameSegmentDirectionsInBothLayouts) {
-  const std::vector<Pose> cmu_poses = random_poses(cmu_map_, 12, -70, 3);
-  const BvhClip cmu = parse_bvh(write_bvh(cmu31(), cmu_poses, 1, 0.0254, 1.0 / 120), "cmu.bvh");
+  const std::vector<BvhPose> cmu_poses = random_poses(cmu_map_, 12, -70, 3);
+  const BvhClip cmu = parse_bvh(write_test_bvh(cmu31(), cmu_poses, 1, 0.0254, 1.0 / 120), "cmu.bvh");
   const double e1 = max_direction_error(
       cmu, cmu_map_, humanoid_, retarget_bvh(cmu, cmu_map_, humanoid_, cmu.frame_time), -70);
-  const std::vector<Pose> game_poses = random_poses(game_map_, 12, 140, 4);
-  const BvhClip game = parse_bvh(write_bvh(game22(), game_poses, 2, 1.0, 1.0 / 30), "game.bvh");
+  const std::vector<BvhPose> game_poses = random_poses(game_map_, 12, 140, 4);
+  const BvhClip game = parse_bvh(write_test_bvh(game22(), game_poses, 2, 1.0, 1.0 / 30), "game.bvh");
   const double e2 = max_direction_error(
       game, game_map_, humanoid_, retarget_bvh(game, game_map_, humanoid_, game.frame_time), 140);
   std::printf("random poses: largest segment direction error cmu %.2e deg, game %.2e deg\n", e1,
@@ -459,13 +459,13 @@ TEST_F(BvhTest, RandomPosesGiveTheSameSegmentDirectionsInBothLayouts) {
 }
 
 TEST_F(BvhTest, ClampsToLimitsAndLeavesUnmappedJointsAtZero) {
-  Pose p;
-  p.rotation["LeftLeg"] = rot(Eigen::Vector3d::UnitY(), -40);       // knee hyperextended
-  p.rotation["RightForeArm"] = rot(Eigen::Vector3d::UnitZ(), -30);  // elbow bent backwards
-  p.rotation["Neck"] = rot(Eigen::Vector3d::UnitX(), 30);
-  p.rotation["Neck1"] = rot(Eigen::Vector3d::UnitY(), 20);
-  const BvhClip clip = parse_bvh(write_bvh(cmu31(), {p}, 1, 0.0254, 1.0 / 120), "clamp.bvh");
-  std::string text = read_text(kSource / "models/bvh/cmu31.map");
+  BvhPose p;
+  p.rotation["LeftLeg"] = axis_rot(Eigen::Vector3d::UnitY(), -40);       // knee hyperextended
+  p.rotation["RightForeArm"] = axis_rot(Eigen::Vector3d::UnitZ(), -30);  // elbow bent backwards
+  p.rotation["Neck"] = axis_rot(Eigen::Vector3d::UnitX(), 30);
+  p.rotation["Neck1"] = axis_rot(Eigen::Vector3d::UnitY(), 20);
+  const BvhClip clip = parse_bvh(write_test_bvh(cmu31(), {p}, 1, 0.0254, 1.0 / 120), "clamp.bvh");
+  std::string text = read_text(kBvhSource / "models/bvh/cmu31.map");
   text.replace(text.find("neck       Neck"), 15, "");
   const JointMap map = parse_joint_map(text, "no_neck.map");
   // the check would refuse the clamped knee (40 deg off its bone); turned off, it reports it
@@ -486,7 +486,7 @@ TEST_F(BvhTest, ClampsToLimitsAndLeavesUnmappedJointsAtZero) {
   const auto knee = std::find_if(info.segments.begin(), info.segments.end(),
                                  [](const SegmentCheck& c) { return c.group == "lknee"; });
   ASSERT_NE(knee, info.segments.end());
-  EXPECT_NEAR(knee->worst_deg, 40.0 + limit("lknee", false) / kDeg, 1e-6);
+  EXPECT_NEAR(knee->worst_deg, 40.0 + limit("lknee", false) / kDegBvh, 1e-6);
   EXPECT_EQ(knee->bvh, "LeftLeg");
   // the limits as compiled from the MJCF's 12 written digits
   EXPECT_NEAR(q[0][kin.qpos("lknee")], limit("lknee", false), 1e-10);
@@ -503,21 +503,21 @@ TEST_F(BvhTest, ClampsToLimitsAndLeavesUnmappedJointsAtZero) {
 
 TEST_F(BvhTest, RootMappedBelowAMovingReferenceJoint) {
   // the same motion with the hips under a rotated, translated "Reference" root joint
-  const std::vector<Pose> poses = random_poses(cmu_map_, 6, 20, 7);
+  const std::vector<BvhPose> poses = random_poses(cmu_map_, 6, 20, 7);
   Layout layout = cmu31();
   const Eigen::Vector3d hips_offset(0, 0, 0.1);
   layout.bones.front().parent = "Reference";
   layout.bones.front().offset = hips_offset;
-  layout.bones.insert(layout.bones.begin(), Bone{"Reference", "", Eigen::Vector3d::Zero()});
-  std::vector<Pose> moved = poses;
-  const Eigen::Matrix3d r = rot(Eigen::Vector3d(0.2, 0.1, 1.0), 40);
-  for (Pose& p : moved) {
+  layout.bones.insert(layout.bones.begin(), TestBone{"Reference", "", Eigen::Vector3d::Zero()});
+  std::vector<BvhPose> moved = poses;
+  const Eigen::Matrix3d r = axis_rot(Eigen::Vector3d(0.2, 0.1, 1.0), 40);
+  for (BvhPose& p : moved) {
     p.rotation["Reference"] = r;
     p.rotation["Hips"] = r.transpose() * p.rotation["Hips"];
     p.root = p.root - r * hips_offset;
   }
-  const BvhClip plain = parse_bvh(write_bvh(cmu31(), poses, 1, 0.0254, 1.0 / 120), "plain.bvh");
-  const BvhClip nested = parse_bvh(write_bvh(layout, moved, 1, 0.0254, 1.0 / 120), "ref.bvh");
+  const BvhClip plain = parse_bvh(write_test_bvh(cmu31(), poses, 1, 0.0254, 1.0 / 120), "plain.bvh");
+  const BvhClip nested = parse_bvh(write_test_bvh(layout, moved, 1, 0.0254, 1.0 / 120), "ref.bvh");
   const auto a = retarget_bvh(plain, cmu_map_, humanoid_, 0.01);
   const auto b = retarget_bvh(nested, cmu_map_, humanoid_, 0.01);
   ASSERT_EQ(a.size(), b.size());
@@ -533,13 +533,13 @@ TEST_F(BvhTest, RootMappedBelowAMovingReferenceJoint) {
 }
 
 TEST_F(BvhTest, YUpAndZUpVersionsGiveTheSameQpos) {
-  const std::vector<Pose> poses = random_poses(cmu_map_, 10, 25, 5);
-  const BvhClip y_up = parse_bvh(write_bvh(cmu31(), poses, 1, 0.0254, 1.0 / 120), "y.bvh");
+  const std::vector<BvhPose> poses = random_poses(cmu_map_, 10, 25, 5);
+  const BvhClip y_up = parse_bvh(write_test_bvh(cmu31(), poses, 1, 0.0254, 1.0 / 120), "y.bvh");
   Layout z_layout = cmu31();
   z_layout.root_channels = "Xposition Yposition Zposition Yrotation Xrotation Zrotation";
   z_layout.joint_channels = "Xposition Yposition Zposition Xrotation Zrotation Yrotation";
-  const BvhClip z_up = parse_bvh(write_bvh(z_layout, poses, 2, 1.0, 1.0 / 120), "z.bvh");
-  std::string z_text = read_text(kSource / "models/bvh/cmu31.map");
+  const BvhClip z_up = parse_bvh(write_test_bvh(z_layout, poses, 2, 1.0, 1.0 / 120), "z.bvh");
+  std::string z_text = read_text(kBvhSource / "models/bvh/cmu31.map");
   z_text.replace(z_text.find("up: y"), 5, "up: z");
   const JointMap z_map = parse_joint_map(z_text, "z.map");
   const auto qy = retarget_bvh(y_up, cmu_map_, humanoid_, 0.01);
@@ -558,16 +558,16 @@ TEST_F(BvhTest, YUpAndZUpVersionsGiveTheSameQpos) {
 
 TEST_F(BvhTest, ResamplingPreservesASmoothSignal) {
   // knee flexion 40 + 30 sin(2 pi 0.7 t) deg at 120 fps for 2 s, resampled to 100 Hz
-  const auto knee = [](double t) { return 40 + 30 * std::sin(2 * kPi * 0.7 * t); };
-  std::vector<Pose> poses;
+  const auto knee = [](double t) { return 40 + 30 * std::sin(2 * kPiBvh * 0.7 * t); };
+  std::vector<BvhPose> poses;
   for (int i = 0; i <= 240; ++i) {
-    Pose p;
+    BvhPose p;
     p.root = Eigen::Vector3d(0.2 * i / 240.0, 0, 0.9);
-    p.rotation["LeftLeg"] = rot(Eigen::Vector3d::UnitY(), knee(i / 120.0));
-    p.rotation["Hips"] = rot(Eigen::Vector3d::UnitZ(), 20 * std::sin(2 * kPi * 0.5 * i / 120.0));
+    p.rotation["LeftLeg"] = axis_rot(Eigen::Vector3d::UnitY(), knee(i / 120.0));
+    p.rotation["Hips"] = axis_rot(Eigen::Vector3d::UnitZ(), 20 * std::sin(2 * kPiBvh * 0.5 * i / 120.0));
     poses.push_back(p);
   }
-  const BvhClip clip = parse_bvh(write_bvh(cmu31(), poses, 1, 0.0254, 1.0 / 120), "sine.bvh");
+  const BvhClip clip = parse_bvh(write_test_bvh(cmu31(), poses, 1, 0.0254, 1.0 / 120), "sine.bvh");
   const auto q = retarget_bvh(clip, cmu_map_, humanoid_, 0.01);
   ASSERT_EQ(q.size(), 201u);
   Kinematics kin(humanoid_);
@@ -576,11 +576,11 @@ TEST_F(BvhTest, ResamplingPreservesASmoothSignal) {
   double worst_yaw = 0;
   for (size_t i = 0; i < q.size(); ++i) {
     const double t = 0.01 * static_cast<double>(i);
-    worst_knee = std::max(worst_knee, std::abs(q[i][k] / kDeg - knee(t)));
+    worst_knee = std::max(worst_knee, std::abs(q[i][k] / kDegBvh - knee(t)));
     const Eigen::Quaterniond r(q[i][3], q[i][4], q[i][5], q[i][6]);
     const Eigen::Vector3d fwd = r * Eigen::Vector3d::UnitX();
-    const double yaw = std::atan2(fwd.y(), fwd.x()) / kDeg;
-    worst_yaw = std::max(worst_yaw, std::abs(yaw - 20 * std::sin(2 * kPi * 0.5 * t)));
+    const double yaw = std::atan2(fwd.y(), fwd.x()) / kDegBvh;
+    worst_yaw = std::max(worst_yaw, std::abs(yaw - 20 * std::sin(2 * kPiBvh * 0.5 * t)));
   }
   std::printf("resampling 120 -> 100 Hz: knee error %.2e deg, root yaw error %.2e deg\n",
               worst_knee, worst_yaw);
@@ -646,9 +646,9 @@ TEST(BvhParse, SmallClipWithCrlfAndTabs) {
   EXPECT_EQ(a.frames(2, 8), 12.0);
   // rotation order Z X Y as written: R = Rz Rx Ry
   const Eigen::Quaterniond q = a.local_rotation(2, 1);
-  const Eigen::Matrix3d expected = rot(Eigen::Vector3d::UnitZ(), 8) *
-                                   rot(Eigen::Vector3d::UnitX(), 10) *
-                                   rot(Eigen::Vector3d::UnitY(), 12);
+  const Eigen::Matrix3d expected = axis_rot(Eigen::Vector3d::UnitZ(), 8) *
+                                   axis_rot(Eigen::Vector3d::UnitX(), 10) *
+                                   axis_rot(Eigen::Vector3d::UnitY(), 12);
   EXPECT_LT((q.toRotationMatrix() - expected).norm(), 1e-12);
 }
 
@@ -791,7 +791,7 @@ TEST_F(BvhTest, LoadsFromFiles) {
   const std::filesystem::path dir = FORCECAP_TEST_TMP;
   std::filesystem::create_directories(dir);
   const std::filesystem::path file = dir / "bvh_test_game.bvh";
-  std::ofstream(file) << write_bvh(game22(), random_poses(game_map_, 2, 0, 6), 2, 1.0, 1.0 / 30);
+  std::ofstream(file) << write_test_bvh(game22(), random_poses(game_map_, 2, 0, 6), 2, 1.0, 1.0 / 30);
   const BvhClip clip = load_bvh(file);
   EXPECT_EQ(clip.num_frames(), 2);
   EXPECT_EQ(clip.file, file.string());

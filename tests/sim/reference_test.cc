@@ -327,7 +327,7 @@ using reference::Pose;
 using reference::PoseSolver;
 using reference::Stage;
 
-constexpr double kDeg = M_PI / 180.0;
+constexpr double kRefDeg = M_PI / 180.0;
 
 // heading of a site's x axis about +z, and how far its z axis is from vertical
 double site_yaw(const BodyData& data, int site) {
@@ -368,9 +368,9 @@ TEST(PoseSolver, PelvisTurned40AndTiltedOverPlantedFeetIsReached) {
       const double yaw = asked(0);
       const Eigen::Vector2d tilt(asked(1), asked(2));
       Pose p = f.stage.neutral();
-      p.pelvis_rpy = Eigen::Vector3d(tilt.x(), tilt.y(), yaw) * kDeg;
-      f.stage.add(p, "lumbar_x", -0.55 * tilt.x() * kDeg);
-      f.stage.add(p, "thoracic_x", -0.45 * tilt.x() * kDeg);
+      p.pelvis_rpy = Eigen::Vector3d(tilt.x(), tilt.y(), yaw) * kRefDeg;
+      f.stage.add(p, "lumbar_x", -0.55 * tilt.x() * kRefDeg);
+      f.stage.add(p, "thoracic_x", -0.45 * tilt.x() * kRefDeg);
       Eigen::VectorXd q = f.solver.initial();
       const double error = f.solver.solve(p, q);
       const std::string what = "yaw " + std::to_string(yaw) + ", roll " + std::to_string(tilt.x()) + ", pitch " +
@@ -396,8 +396,8 @@ TEST(PoseSolver, PelvisTurned40AndTiltedOverPlantedFeetIsReached) {
 TEST(PoseSolver, FeetTurnToTheirHeadings) {
   SolverFixture f(scenario("  - {type: quiet_stand, duration: 2}\n"));
   Pose p = f.stage.neutral();
-  p.foot_yaw = {25 * kDeg, -30 * kDeg};
-  p.pelvis_rpy.z() = -5 * kDeg;
+  p.foot_yaw = {25 * kRefDeg, -30 * kRefDeg};
+  p.pelvis_rpy.z() = -5 * kRefDeg;
   Eigen::VectorXd q = f.solver.initial();
   EXPECT_LT(f.solver.solve(p, q), reference::kFootTolerance) << f.solver.explain(p, q);
   set_state(f.model, f.data, q);
@@ -437,15 +437,15 @@ TEST(PoseSolver, FootHeadingIsBoundedByThePlate) {
   };
   for (int b = 0; b < 2; ++b) {
     const std::array<double, 2>& range = f.stage.foot_yaw_range(b);
-    std::printf("board %d: foot heading %.1f .. %.1f deg, margin facing +x %.4f m\n", b, range[0] / kDeg,
-                range[1] / kDeg, worst_margin(b, 0));
+    std::printf("board %d: foot heading %.1f .. %.1f deg, margin facing +x %.4f m\n", b, range[0] / kRefDeg,
+                range[1] / kRefDeg, worst_margin(b, 0));
     ASSERT_GT(worst_margin(b, 0), 0.01) << "the test needs a foot that fits facing +x";
-    ASSERT_GT(range[1], 5 * kDeg);
-    ASSERT_LT(range[1], 80 * kDeg) << "the plate does not bound this foot: the test needs a tighter fit";
+    ASSERT_GT(range[1], 5 * kRefDeg);
+    ASSERT_LT(range[1], 80 * kRefDeg) << "the plate does not bound this foot: the test needs a tighter fit";
     EXPECT_NEAR(range[0], -range[1], 1e-12);  // the plate is symmetric
     for (const double a : range) {
       EXPECT_GE(worst_margin(b, a), 0.01 - 1e-9);
-      EXPECT_LT(worst_margin(b, a + (a > 0 ? 1 : -1) * kDeg), 0.01);
+      EXPECT_LT(worst_margin(b, a + (a > 0 ? 1 : -1) * kRefDeg), 0.01);
     }
     // the clamp is the identity well inside, ends on the bounds and never leaves the range
     EXPECT_EQ(f.stage.bound_foot_yaw(b, 0.0), 0.0);
@@ -466,7 +466,7 @@ TEST(PoseSolver, FootHeadingIsBoundedByThePlate) {
 TEST(PoseSolver, ExplainsAPelvisYawOutOfReach) {
   SolverFixture f(scenario("  - {type: quiet_stand, duration: 2}\n"));
   Pose p = f.stage.neutral();
-  p.pelvis_rpy.z() = 80 * kDeg;
+  p.pelvis_rpy.z() = 80 * kRefDeg;
   Eigen::VectorXd q = f.solver.initial();
   ASSERT_GT(f.solver.solve(p, q), reference::kFootTolerance);
   const std::string why = f.solver.explain(p, q);
@@ -480,9 +480,9 @@ TEST(PoseSolver, ExplainsAHipAngleOutOfReach) {
   Pose p = f.stage.neutral();
   // the pelvis turned 40 degrees and tilted 30 to the side over both feet, the spine keeping the
   // trunk upright: the high side's hip would adduct past its 30 degrees
-  p.pelvis_rpy = Eigen::Vector3d(30, 0, 40) * kDeg;
-  f.stage.add(p, "lumbar_x", -0.55 * 30 * kDeg);
-  f.stage.add(p, "thoracic_x", -0.45 * 30 * kDeg);
+  p.pelvis_rpy = Eigen::Vector3d(30, 0, 40) * kRefDeg;
+  f.stage.add(p, "lumbar_x", -0.55 * 30 * kRefDeg);
+  f.stage.add(p, "thoracic_x", -0.45 * 30 * kRefDeg);
   Eigen::VectorXd q = f.solver.initial();
   ASSERT_GT(f.solver.solve(p, q), reference::kFootTolerance);
   const std::string why = f.solver.explain(p, q);
@@ -569,7 +569,7 @@ Scenario clip_scenario(const std::string& name, double seconds, const std::funct
         r = it->second;
       }
       // every joint of this skeleton rotates Z, X, Y as written: R = Rz Rx Ry
-      const Eigen::Vector3d zxy = r.toRotationMatrix().eulerAngles(2, 0, 1) / kDeg;
+      const Eigen::Vector3d zxy = r.toRotationMatrix().eulerAngles(2, 0, 1) / kRefDeg;
       for (std::size_t i = 0; i < joint.channels.size(); ++i) {
         double v = 0;
         switch (joint.channels[i]) {
@@ -607,9 +607,9 @@ ClipFrame pelvis_over_planted_feet(double yaw_deg, double bend_deg, double tilt_
   ClipFrame c;
   const double w = ramp(t);
   // file axes: y up, and this skeleton faces +z with its left hip at +x
-  c.root = Eigen::AngleAxisd(w * yaw_deg * kDeg, Eigen::Vector3d::UnitY()) *
-           Eigen::AngleAxisd(w * bend_deg * kDeg, Eigen::Vector3d::UnitX()) *
-           Eigen::AngleAxisd(-w * tilt_deg * kDeg, Eigen::Vector3d::UnitZ());
+  c.root = Eigen::AngleAxisd(w * yaw_deg * kRefDeg, Eigen::Vector3d::UnitY()) *
+           Eigen::AngleAxisd(w * bend_deg * kRefDeg, Eigen::Vector3d::UnitX()) *
+           Eigen::AngleAxisd(-w * tilt_deg * kRefDeg, Eigen::Vector3d::UnitZ());
   c.local["LeftUpLeg"] = c.root.inverse();
   c.local["RightUpLeg"] = c.root.inverse();
   return c;
@@ -641,31 +641,31 @@ TEST(ReferenceBvh, PelvisTurnsAndBendsOverPlantedFeet) {
   const Eigen::VectorXd& q = f.ref.qpos.back();
   const Eigen::Vector3d x = Eigen::Quaterniond(q(3), q(4), q(5), q(6)) * Eigen::Vector3d::UnitX();
   std::printf("pelvis yaw %.2f deg, bend %.2f deg; feet within %.3f mm, heading %.3f deg\n",
-              pelvis_yaw(q) / kDeg, -std::asin(x.z()) / kDeg, worst * 1000, worst_heading / kDeg);
-  EXPECT_NEAR(std::abs(pelvis_yaw(q)), 40 * kDeg, 1 * kDeg);
-  EXPECT_NEAR(-std::asin(x.z()), 30 * kDeg, 1 * kDeg);
+              pelvis_yaw(q) / kRefDeg, -std::asin(x.z()) / kRefDeg, worst * 1000, worst_heading / kRefDeg);
+  EXPECT_NEAR(std::abs(pelvis_yaw(q)), 40 * kRefDeg, 1 * kRefDeg);
+  EXPECT_NEAR(-std::asin(x.z()), 30 * kRefDeg, 1 * kRefDeg);
   EXPECT_LT(worst, 1e-3);
-  EXPECT_LT(worst_heading, 1 * kDeg);
+  EXPECT_LT(worst_heading, 1 * kRefDeg);
 }
 
 TEST(ReferenceBvh, FeetTurnOnTheBoardsWithTheClip) {
   // the whole body pivots 30 degrees, feet included
   const Scenario s = clip_scenario("pivot", 2.0, [](double t) {
     ClipFrame c;
-    c.root = Eigen::AngleAxisd(ramp(t) * 30 * kDeg, Eigen::Vector3d::UnitY());
+    c.root = Eigen::AngleAxisd(ramp(t) * 30 * kRefDeg, Eigen::Vector3d::UnitY());
     return c;
   });
   Fixture f(s);
   const int feet[2] = {f.model.site("lfoot"), f.model.site("rfoot")};
   set_state(f.model, f.data, f.ref.qpos.back());
   const double turn = pelvis_yaw(f.ref.qpos.back());
-  EXPECT_NEAR(std::abs(turn), 30 * kDeg, 1 * kDeg);
+  EXPECT_NEAR(std::abs(turn), 30 * kRefDeg, 1 * kRefDeg);
   for (int b = 0; b < 2; ++b) {
     const BoardPose& board = s.boards[static_cast<std::size_t>(b)];
     EXPECT_LT((site_position(f.model, f.data, feet[b]) - Eigen::Vector3d(board.x, board.y, kBoardSurfaceHeight)).norm(),
               1e-3);
     // the feet turn with the body: the same heading as the pelvis
-    EXPECT_NEAR(site_yaw(f.data, feet[b]), turn, 1 * kDeg) << b;
+    EXPECT_NEAR(site_yaw(f.data, feet[b]), turn, 1 * kRefDeg) << b;
     EXPECT_LT(site_tilt(f.data, feet[b]), 1e-3);
   }
 }

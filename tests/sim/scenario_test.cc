@@ -125,70 +125,70 @@ struct Malformed {
   const char* reason;  // a substring of the reason
 };
 
-const std::string kHead = "name: bad\nsubject: {height: 1.75, mass: 70, sex: male}\n";
+const std::string kScenarioHead = "name: bad\nsubject: {height: 1.75, mass: 70, sex: male}\n";
 const std::string kMotion = "motion: [{type: quiet_stand, duration: 2}]\n";
 
 TEST(Scenario, MalformedInputNamesLineAndReason) {
   const std::vector<Malformed> cases = {
-      {"yaml syntax", kHead + "motion: [{type: squat, duration: 2}\n", 4, "YAML syntax"},
-      {"bad indentation", kHead + "  seed: 3\n" + kMotion, 3, "YAML syntax"},
-      {"unknown top key", kHead + "seeed: 3\n" + kMotion, 3, "unknown key 'seeed'"},
+      {"yaml syntax", kScenarioHead + "motion: [{type: squat, duration: 2}\n", 4, "YAML syntax"},
+      {"bad indentation", kScenarioHead + "  seed: 3\n" + kMotion, 3, "YAML syntax"},
+      {"unknown top key", kScenarioHead + "seeed: 3\n" + kMotion, 3, "unknown key 'seeed'"},
       {"unknown subject key", "name: a\nsubject: {height: 1.75, mass: 70, sex: male, age: 3}\n" + kMotion,
        2, "unknown key 'age'"},
-      {"unknown device key", kHead + "devices:\n  move: {enabled: true, noise: 0.1}\n" + kMotion, 4,
+      {"unknown device key", kScenarioHead + "devices:\n  move: {enabled: true, noise: 0.1}\n" + kMotion, 4,
        "unknown key 'noise'"},
-      {"unknown device", kHead + "devices:\n  lidar: {}\n" + kMotion, 4, "unknown key 'lidar'"},
-      {"unknown segment param", kHead + "motion:\n  - {type: squat, duration: 4, dept: 0.2}\n", 4,
+      {"unknown device", kScenarioHead + "devices:\n  lidar: {}\n" + kMotion, 4, "unknown key 'lidar'"},
+      {"unknown segment param", kScenarioHead + "motion:\n  - {type: squat, duration: 4, dept: 0.2}\n", 4,
        "unknown key 'dept'"},
-      {"param of another primitive", kHead + "motion:\n  - {type: squat, duration: 4, side: left}\n",
+      {"param of another primitive", kScenarioHead + "motion:\n  - {type: squat, duration: 4, side: left}\n",
        4, "unknown key 'side'"},
-      {"unknown motion type", kHead + "motion:\n  - {type: jump, duration: 4}\n", 4,
+      {"unknown motion type", kScenarioHead + "motion:\n  - {type: jump, duration: 4}\n", 4,
        "unknown motion type 'jump'"},
-      {"duplicate key", kHead + "seed: 1\nseed: 2\n" + kMotion, 4, "duplicate key 'seed'"},
+      {"duplicate key", kScenarioHead + "seed: 1\nseed: 2\n" + kMotion, 4, "duplicate key 'seed'"},
       {"wrong type number", "name: a\nsubject: {height: tall, mass: 70, sex: male}\n" + kMotion, 2,
        "subject.height"},
-      {"wrong type map", kHead + "camera: [1, 2, 3]\n" + kMotion, 3, "camera: expected a mapping"},
-      {"wrong type bool", kHead + "devices:\n  imu: {enabled: maybe}\n" + kMotion, 4,
+      {"wrong type map", kScenarioHead + "camera: [1, 2, 3]\n" + kMotion, 3, "camera: expected a mapping"},
+      {"wrong type bool", kScenarioHead + "devices:\n  imu: {enabled: maybe}\n" + kMotion, 4,
        "expected true or false"},
-      {"wrong type list", kHead + "motion: {type: squat}\n", 3, "non-empty list"},
-      {"bad seed", kHead + "seed: -4\n" + kMotion, 3, "seed"},
-      {"bad word", kHead + "motion:\n  - {type: lean, duration: 4, direction: up}\n", 4,
+      {"wrong type list", kScenarioHead + "motion: {type: squat}\n", 3, "non-empty list"},
+      {"bad seed", kScenarioHead + "seed: -4\n" + kMotion, 3, "seed"},
+      {"bad word", kScenarioHead + "motion:\n  - {type: lean, duration: 4, direction: up}\n", 4,
        "expected one of forward, back, left, right"},
       {"height out of range", "name: a\nsubject: {height: 2.5, mass: 70, sex: male}\n" + kMotion, 2,
        "outside [1.2, 2.2]"},
       {"mass out of range", "name: a\n\nsubject:\n  height: 1.7\n  mass: 20\n  sex: male\n" + kMotion,
        5, "subject.mass"},
-      {"timestep too large", kHead + "timestep: 0.005\n" + kMotion, 3, "timestep"},
-      {"negative noise", kHead + "devices:\n  move: {noise_m: -0.1}\n" + kMotion, 4, "noise_m"},
-      {"zero duration", kHead + "motion:\n  - {type: squat, duration: 0}\n", 4, "duration"},
-      {"duration below minimum", kHead + "motion:\n  - {type: one_leg_stand, duration: 2}\n", 4,
+      {"timestep too large", kScenarioHead + "timestep: 0.005\n" + kMotion, 3, "timestep"},
+      {"negative noise", kScenarioHead + "devices:\n  move: {noise_m: -0.1}\n" + kMotion, 4, "noise_m"},
+      {"zero duration", kScenarioHead + "motion:\n  - {type: squat, duration: 0}\n", 4, "duration"},
+      {"duration below minimum", kScenarioHead + "motion:\n  - {type: one_leg_stand, duration: 2}\n", 4,
        "at least"},
-      {"param out of range", kHead + "motion:\n  - {type: squat, duration: 4, depth: 0.9}\n", 4,
+      {"param out of range", kScenarioHead + "motion:\n  - {type: squat, duration: 4, depth: 0.9}\n", 4,
        "depth"},
-      {"nan", kHead + "calibration: .nan\n" + kMotion, 3, "finite"},
+      {"nan", kScenarioHead + "calibration: .nan\n" + kMotion, 3, "finite"},
       {"missing name", "subject: {height: 1.75, mass: 70, sex: male}\n" + kMotion, 1,
        "missing required key 'name'"},
       {"missing mass", "name: a\nsubject: {height: 1.75, sex: male}\n" + kMotion, 2,
        "missing required key 'mass'"},
-      {"missing duration", kHead + "motion:\n  - {type: squat}\n", 4,
+      {"missing duration", kScenarioHead + "motion:\n  - {type: squat}\n", 4,
        "missing required key 'duration'"},
-      {"missing bvh file", kHead + "motion:\n  - {type: bvh, duration: 2, map: m.yaml}\n", 4,
+      {"missing bvh file", kScenarioHead + "motion:\n  - {type: bvh, duration: 2, map: m.yaml}\n", 4,
        "missing required key 'file'"},
       {"overlapping boards",
-       kHead + "boards:\n  left: {x: 0, y: 0.15, yaw: 0}\n  right: {x: 0, y: -0.15, yaw: 0}\n" + kMotion,
+       kScenarioHead + "boards:\n  left: {x: 0, y: 0.15, yaw: 0}\n  right: {x: 0, y: -0.15, yaw: 0}\n" + kMotion,
        4, "overlap"},
       {"swapped boards",
-       kHead + "boards:\n  left: {x: 0, y: -0.2, yaw: 90}\n  right: {x: 0, y: 0.2, yaw: 90}\n" + kMotion,
+       kScenarioHead + "boards:\n  left: {x: 0, y: -0.2, yaw: 90}\n  right: {x: 0, y: 0.2, yaw: 90}\n" + kMotion,
        4, "left board"},
       {"single board beside two",
-       kHead + "boards:\n  single: {x: 0, y: 0}\n  left: {x: 0, y: 0.17, yaw: 90}\n" + kMotion, 5,
+       kScenarioHead + "boards:\n  single: {x: 0, y: 0}\n  left: {x: 0, y: 0.17, yaw: 90}\n" + kMotion, 5,
        "unknown key 'left'"},
-      {"single board feet too far apart", kHead + "boards:\n  single: {x: 0, y: 0, feet: 0.4}\n" + kMotion, 4,
+      {"single board feet too far apart", kScenarioHead + "boards:\n  single: {x: 0, y: 0, feet: 0.4}\n" + kMotion, 4,
        "boards.single.feet"},
-      {"single board without y", kHead + "boards:\n  single: {x: 0}\n" + kMotion, 4,
+      {"single board without y", kScenarioHead + "boards:\n  single: {x: 0}\n" + kMotion, 4,
        "missing required key 'y'"},
       {"not a mapping", "- 1\n- 2\n", 1, "must be a mapping"},
-      {"threshold not a number", kHead + kMotion + "thresholds: {mpjpe_cm: big}\n", 4, "mpjpe_cm"},
+      {"threshold not a number", kScenarioHead + kMotion + "thresholds: {mpjpe_cm: big}\n", 4, "mpjpe_cm"},
   };
   for (const Malformed& c : cases) {
     try {
@@ -206,7 +206,7 @@ TEST(Scenario, MalformedInputNamesLineAndReason) {
 // one board under both feet: that board first, the other parked out of reach, the feet on the
 // board's left-right axis
 TEST(Scenario, SingleBoardParses) {
-  const Scenario s = parse_scenario(kHead + "boards:\n  single: {x: 0.02, y: -0.01, yaw: 0, feet: 0.24}\n" + kMotion,
+  const Scenario s = parse_scenario(kScenarioHead + "boards:\n  single: {x: 0.02, y: -0.01, yaw: 0, feet: 0.24}\n" + kMotion,
                                     "single.yaml");
   EXPECT_TRUE(s.single_board);
   EXPECT_DOUBLE_EQ(s.single_board_foot_separation_m, 0.24);
@@ -221,17 +221,17 @@ TEST(Scenario, SingleBoardParses) {
   EXPECT_NEAR(r.y(), -0.01 - 0.12, 1e-12);
   EXPECT_NEAR(l.z(), kBoardSurfaceHeight, 1e-12);
   // two boards: the board centres, as before
-  const Scenario two = parse_scenario(kHead + kMotion, "two.yaml");
+  const Scenario two = parse_scenario(kScenarioHead + kMotion, "two.yaml");
   EXPECT_FALSE(two.single_board);
   EXPECT_NEAR(stance_foot(two, two.boards, 1).y(), two.boards[1].y, 1e-12);
   EXPECT_NEAR(stance_foot(two, two.boards, 0).x(), two.boards[0].x, 1e-12);
   // the default separation is the reconstruction's assumed stance (CalibrationParams)
-  const Scenario d = parse_scenario(kHead + "boards:\n  single: {x: 0, y: 0}\n" + kMotion, "d.yaml");
+  const Scenario d = parse_scenario(kScenarioHead + "boards:\n  single: {x: 0, y: 0}\n" + kMotion, "d.yaml");
   EXPECT_DOUBLE_EQ(d.single_board_foot_separation_m, 0.20);
 }
 
 TEST(Scenario, VariationIsOnByDefaultAndParses) {
-  const std::string minimal = kHead + kMotion;
+  const std::string minimal = kScenarioHead + kMotion;
   const Scenario defaults = parse_scenario(minimal, "m.yaml");
   EXPECT_TRUE(defaults.variation.enabled);
   EXPECT_EQ(defaults.variation.enabled, Scenario{}.variation.enabled);
@@ -240,12 +240,12 @@ TEST(Scenario, VariationIsOnByDefaultAndParses) {
   EXPECT_DOUBLE_EQ(defaults.variation.board_position, 0.01);
   EXPECT_DOUBLE_EQ(defaults.variation.board_yaw_deg, 2.0);
 
-  EXPECT_FALSE(parse_scenario(kHead + "variation: off\n" + kMotion, "m.yaml").variation.enabled);
-  EXPECT_FALSE(parse_scenario(kHead + "variation: false\n" + kMotion, "m.yaml").variation.enabled);
-  EXPECT_TRUE(parse_scenario(kHead + "variation: on\n" + kMotion, "m.yaml").variation.enabled);
+  EXPECT_FALSE(parse_scenario(kScenarioHead + "variation: off\n" + kMotion, "m.yaml").variation.enabled);
+  EXPECT_FALSE(parse_scenario(kScenarioHead + "variation: false\n" + kMotion, "m.yaml").variation.enabled);
+  EXPECT_TRUE(parse_scenario(kScenarioHead + "variation: on\n" + kMotion, "m.yaml").variation.enabled);
 
   const Scenario sized = parse_scenario(
-      kHead + "variation: {segment_length: 0.03, mass: 0.1, com: 0.02, foot_length: 0.04,\n"
+      kScenarioHead + "variation: {segment_length: 0.03, mass: 0.1, com: 0.02, foot_length: 0.04,\n"
               "            hand_offset: 0.01, board_position: 0.005, board_yaw: 1}\n" + kMotion,
       "m.yaml");
   const BodyVariationConfig& v = sized.variation;
@@ -258,21 +258,21 @@ TEST(Scenario, VariationIsOnByDefaultAndParses) {
   EXPECT_DOUBLE_EQ(v.board_position, 0.005);
   EXPECT_DOUBLE_EQ(v.board_yaw_deg, 1.0);
   // a size left out keeps its default
-  const Scenario partial = parse_scenario(kHead + "variation: {mass: 0}\n" + kMotion, "m.yaml");
+  const Scenario partial = parse_scenario(kScenarioHead + "variation: {mass: 0}\n" + kMotion, "m.yaml");
   EXPECT_DOUBLE_EQ(partial.variation.mass, 0.0);
   EXPECT_DOUBLE_EQ(partial.variation.segment_length, 0.05);
 }
 
 TEST(Scenario, BadVariationNamesLineAndReason) {
   const std::vector<Malformed> cases = {
-      {"not a switch", kHead + "variation: maybe\n" + kMotion, 3, "variation: expected off, on"},
-      {"empty", kHead + "variation:\n" + kMotion, 3, "got nothing"},
-      {"unknown size", kHead + "variation:\n  height: 0.01\n" + kMotion, 4, "unknown key 'height'"},
-      {"negative", kHead + "variation:\n  mass: -0.1\n" + kMotion, 4, "variation.mass"},
-      {"too large", kHead + "variation: {segment_length: 0.5}\n" + kMotion, 3,
+      {"not a switch", kScenarioHead + "variation: maybe\n" + kMotion, 3, "variation: expected off, on"},
+      {"empty", kScenarioHead + "variation:\n" + kMotion, 3, "got nothing"},
+      {"unknown size", kScenarioHead + "variation:\n  height: 0.01\n" + kMotion, 4, "unknown key 'height'"},
+      {"negative", kScenarioHead + "variation:\n  mass: -0.1\n" + kMotion, 4, "variation.mass"},
+      {"too large", kScenarioHead + "variation: {segment_length: 0.5}\n" + kMotion, 3,
        "variation.segment_length (fraction): 0.5 is outside [0, 0.15]"},
-      {"yaw too large", kHead + "\nvariation:\n  board_yaw: 10\n" + kMotion, 5, "variation.board_yaw (deg)"},
-      {"not a number", kHead + "variation: {com: wide}\n" + kMotion, 3, "variation.com"},
+      {"yaw too large", kScenarioHead + "\nvariation:\n  board_yaw: 10\n" + kMotion, 5, "variation.board_yaw (deg)"},
+      {"not a number", kScenarioHead + "variation: {com: wide}\n" + kMotion, 3, "variation.com"},
   };
   for (const Malformed& c : cases) {
     try {
@@ -288,7 +288,7 @@ TEST(Scenario, BadVariationNamesLineAndReason) {
 
 TEST(Scenario, SensorModelFieldsAndFrictionParse) {
   const Scenario s = parse_scenario(
-      kHead + "friction: 0.6\n"
+      kScenarioHead + "friction: 0.6\n"
               "devices:\n"
               "  boards: {base_jitter_s: 0.001, gap_tail_exponent: 1.5, suppress_unchanged: false}\n"
               "  imu: {accel_counts_per_g: 200, gyro_slow_range_dps: 300, gyro_fast_range_dps: 1800}\n"
@@ -310,7 +310,7 @@ TEST(Scenario, SensorModelFieldsAndFrictionParse) {
   EXPECT_DOUBLE_EQ(s.sensors.kinect.limb_radius_m, 0.06);
   EXPECT_DOUBLE_EQ(s.sensors.kinect.overlap_merge_depth_m, 0.2);
   // the defaults are sensor_config.h's
-  const Scenario d = parse_scenario(kHead + kMotion, "defaults.yaml");
+  const Scenario d = parse_scenario(kScenarioHead + kMotion, "defaults.yaml");
   EXPECT_DOUBLE_EQ(d.friction, Scenario().friction);
   EXPECT_DOUBLE_EQ(d.sensors.boards.gap_tail_exponent, BoardNoiseConfig().gap_tail_exponent);
   EXPECT_TRUE(d.sensors.boards.suppress_unchanged);
@@ -320,34 +320,34 @@ TEST(Scenario, SensorModelFieldsAndFrictionParse) {
 
 TEST(Scenario, SensorModelConstraintsAreErrors) {
   const std::vector<Malformed> cases = {
-      {"jitter above half the median", kHead + "devices:\n  boards: {base_jitter_s: 0.006}\n" + kMotion, 4,
+      {"jitter above half the median", kScenarioHead + "devices:\n  boards: {base_jitter_s: 0.006}\n" + kMotion, 4,
        "base_jitter_s must be below half"},
-      {"tail exponent 1", kHead + "devices:\n  boards: {gap_tail_exponent: 1}\n" + kMotion, 4,
+      {"tail exponent 1", kScenarioHead + "devices:\n  boards: {gap_tail_exponent: 1}\n" + kMotion, 4,
        "gap_tail_exponent must be > 1"},
-      {"tail exponent out of range", kHead + "devices:\n  boards: {gap_tail_exponent: 0.5}\n" + kMotion, 4,
+      {"tail exponent out of range", kScenarioHead + "devices:\n  boards: {gap_tail_exponent: 0.5}\n" + kMotion, 4,
        "gap_tail_exponent"},
       {"gaps no longer than twice the median",
-       kHead + "devices:\n  boards: {median_interval_s: 0.01, mean_interval_s: 0.015, max_gap_s: 0.02}\n" +
+       kScenarioHead + "devices:\n  boards: {median_interval_s: 0.01, mean_interval_s: 0.015, max_gap_s: 0.02}\n" +
            kMotion,
        4, "max_gap_s must exceed twice median_interval_s"},
       {"mean beyond the gaps",
-       kHead + "devices:\n  boards: {median_interval_s: 0.01, mean_interval_s: 0.2, max_gap_s: 0.25}\n" +
+       kScenarioHead + "devices:\n  boards: {median_interval_s: 0.01, mean_interval_s: 0.2, max_gap_s: 0.25}\n" +
            kMotion,
        4, "no timing model fits"},
-      {"suppress not a bool", kHead + "devices:\n  boards: {suppress_unchanged: often}\n" + kMotion, 4,
+      {"suppress not a bool", kScenarioHead + "devices:\n  boards: {suppress_unchanged: often}\n" + kMotion, 4,
        "expected true or false"},
-      {"zero accel counts", kHead + "devices:\n  imu: {accel_counts_per_g: 0}\n" + kMotion, 4,
+      {"zero accel counts", kScenarioHead + "devices:\n  imu: {accel_counts_per_g: 0}\n" + kMotion, 4,
        "accel_counts_per_g"},
-      {"fast range below slow", kHead + "devices:\n  imu: {gyro_slow_range_dps: 500, gyro_fast_range_dps: 400}\n" +
+      {"fast range below slow", kScenarioHead + "devices:\n  imu: {gyro_slow_range_dps: 500, gyro_fast_range_dps: 400}\n" +
            kMotion,
        4, "gyro_fast_range_dps must be at least"},
-      {"crouch fraction 1", kHead + "devices:\n  kinect: {crouch_drop_fraction: 1}\n" + kMotion, 4,
+      {"crouch fraction 1", kScenarioHead + "devices:\n  kinect: {crouch_drop_fraction: 1}\n" + kMotion, 4,
        "crouch_drop_fraction must be strictly between"},
-      {"crouch pull above 1", kHead + "devices:\n  kinect: {crouch_pull: 1.5}\n" + kMotion, 4, "crouch_pull"},
-      {"zero focal length", kHead + "devices:\n  kinect: {focal_px: 0}\n" + kMotion, 4, "focal_px"},
-      {"negative merge depth", kHead + "devices:\n  kinect: {overlap_merge_depth_m: -0.1}\n" + kMotion, 4,
+      {"crouch pull above 1", kScenarioHead + "devices:\n  kinect: {crouch_pull: 1.5}\n" + kMotion, 4, "crouch_pull"},
+      {"zero focal length", kScenarioHead + "devices:\n  kinect: {focal_px: 0}\n" + kMotion, 4, "focal_px"},
+      {"negative merge depth", kScenarioHead + "devices:\n  kinect: {overlap_merge_depth_m: -0.1}\n" + kMotion, 4,
        "overlap_merge_depth_m"},
-      {"friction out of range", kHead + "friction: 0\n" + kMotion, 3, "friction"},
+      {"friction out of range", kScenarioHead + "friction: 0\n" + kMotion, 3, "friction"},
   };
   for (const Malformed& c : cases) {
     try {
@@ -470,7 +470,7 @@ TEST(Scenario, BvhDurationThatCutsOrOutlastsTheClipSaysSo) {
 
 TEST(Scenario, BvhSegmentWithoutDurationNeedsItsClip) {
   try {
-    parse_scenario(std::string(kHead) + "motion:\n  - {type: bvh, file: no_such.bvh, map: m.map}\n", "bad.yaml");
+    parse_scenario(std::string(kScenarioHead) + "motion:\n  - {type: bvh, file: no_such.bvh, map: m.map}\n", "bad.yaml");
     ADD_FAILURE() << "a bvh segment with neither a duration nor a readable clip was accepted";
   } catch (const ScenarioError& e) {
     EXPECT_EQ(e.line(), 4) << e.what();
@@ -478,7 +478,7 @@ TEST(Scenario, BvhSegmentWithoutDurationNeedsItsClip) {
     EXPECT_NE(e.reason().find("no_such.bvh"), std::string::npos) << e.what();
   }
   // with a duration the parse leaves the missing clip to make_reference, which names it
-  EXPECT_NO_THROW(parse_scenario(std::string(kHead) + "motion:\n  - {type: bvh, duration: 2, file: no_such.bvh, "
+  EXPECT_NO_THROW(parse_scenario(std::string(kScenarioHead) + "motion:\n  - {type: bvh, duration: 2, file: no_such.bvh, "
                                  "map: m.map}\n", "bad.yaml"));
 }
 

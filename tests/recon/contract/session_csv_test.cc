@@ -15,7 +15,11 @@ namespace forcecap {
 namespace {
 
 namespace fs = std::filesystem;
-using namespace contract_test;
+using contract_test::error_of;
+using contract_test::fresh_dir;
+using contract_test::full_session;
+using contract_test::slurp;
+using contract_test::spit;
 
 TEST(SessionCsv, HeadersAreTheDocumentedColumns) {
   const fs::path dir = fresh_dir("headers");

@@ -15,7 +15,10 @@ namespace forcecap {
 namespace {
 
 namespace fs = std::filesystem;
-using namespace contract_test;
+using contract_test::error_of;
+using contract_test::expect_same_meta;
+using contract_test::fresh_dir;
+using contract_test::full_meta;
 
 TEST(SessionJson, NonFiniteMetadataRoundTrips) {
   const fs::path dir = fresh_dir("meta_nonfinite");

@@ -22,7 +22,14 @@ namespace forcecap {
 namespace {
 
 namespace fs = std::filesystem;
-using namespace contract_test;
+using contract_test::error_of;
+using contract_test::expect_same_files;
+using contract_test::expect_same_meta;
+using contract_test::expect_same_streams;
+using contract_test::fresh_dir;
+using contract_test::full_session;
+using contract_test::slurp;
+using contract_test::spit;
 
 // ---------------------------------------------------------------------------------------------
 // round trip

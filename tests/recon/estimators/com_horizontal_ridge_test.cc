@@ -17,8 +17,8 @@
 namespace forcecap {
 namespace {
 
-constexpr double kG = 9.81;
-constexpr double kComZ = 0.95;
+constexpr double kGRidge = 9.81;
+constexpr double kComZRidge = 0.95;
 constexpr double kWeight = 700.0;
 
 ComRidgeInput still_input(const Eigen::Vector2d& cop) {
@@ -311,13 +311,13 @@ SwayRun sway(const std::array<double, 2>& freq_hz, std::uint64_t seed) {
       c += Eigen::Vector2d(amp * s, 2 * amp * sy);
       acc -= w * w * Eigen::Vector2d(amp * s, 2 * amp * sy);
     }
-    const Eigen::Vector2d p = c - kComZ / kG * acc + Eigen::Vector2d(noise(rng), noise(rng));
+    const Eigen::Vector2d p = c - kComZRidge / kGRidge * acc + Eigen::Vector2d(noise(rng), noise(rng));
     // the load splits between the boards by the lateral COP (0.34 m apart)
     const double left = std::clamp(0.5 + p.y() / 0.34, 0.0, 1.0) * kWeight;
     ComHorizontalPhysicsInput pin;
     pin.cop = {Eigen::Vector3d(p.x(), p.y(), kBoardSurfaceHeight), Eigen::Vector3d(p.x(), p.y(), kBoardSurfaceHeight)};
     pin.fz = {left, kWeight - left};
-    pin.com_z = kComZ;
+    pin.com_z = kComZRidge;
     zmp.step(pin);
     ComRidgeInput in;
     in.cop = p;

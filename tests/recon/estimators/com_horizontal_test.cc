@@ -33,7 +33,7 @@ ComHorizontalModel model_of(HorizontalComMethod method, std::optional<ComRidge> 
 }
 
 // frame k of a slow sway of the COP in x
-ComHorizontalInput input_at(int k, const FrameLoads& loads) {
+ComHorizontalInput cop_input_at(int k, const FrameLoads& loads) {
   ComHorizontalInput in;
   const double x = 0.02 * std::sin(2 * M_PI * 0.3 * k * kDt);
   in.loads = &loads;
@@ -55,7 +55,7 @@ TEST(ComHorizontal, PhysicsIsTheZmpFilterAndRidgeTakesItsState) {
   Eigen::Vector2d prev = Eigen::Vector2d::Zero(), v = Eigen::Vector2d::Zero();
   const long before = testing::allocation_count();
   for (int k = 0; k < 300; ++k) {
-    const ComHorizontalInput in = input_at(k, loads);
+    const ComHorizontalInput in = cop_input_at(k, loads);
     physics.step(p, in);
     ridge.step(r, in);
     ComHorizontalPhysicsInput pin;

@@ -30,13 +30,13 @@ float real(const std::string& b, std::size_t at) {
   return f;
 }
 
-const std::string& file_bytes() {
+const std::string& c3d_file_bytes() {
   static const std::string bytes = write_c3d(make_c3d(exported_session().data), "session.c3d");
   return bytes;
 }
 
 TEST(C3d, HeaderWordsAreTheGuides) {
-  const std::string& b = file_bytes();
+  const std::string& b = c3d_file_bytes();
   const std::size_t frames = exported_session().data.frames.size();
   ASSERT_EQ(b.size() % kC3dBlock, 0u);
   EXPECT_EQ(static_cast<std::uint8_t>(b[0]), 2);      // parameters start in block 2
@@ -92,7 +92,7 @@ std::vector<Record> walk(const std::string& b) {
 }
 
 TEST(C3d, ParameterRecordsFollowTheGuidesLayout) {
-  const std::string& b = file_bytes();
+  const std::string& b = c3d_file_bytes();
   // the first record: the POINT group, 5 characters, id -1, offset 3 (itself and a 0 description)
   EXPECT_EQ(static_cast<std::int8_t>(b[516]), 5);
   EXPECT_EQ(static_cast<std::int8_t>(b[517]), -1);
@@ -134,7 +134,7 @@ TEST(C3d, ParameterRecordsFollowTheGuidesLayout) {
 
 TEST(C3d, RoundTripThroughTheReader) {
   const C3dFile written = make_c3d(exported_session().data);
-  const C3dFile read = read_c3d(file_bytes(), "session.c3d");
+  const C3dFile read = read_c3d(c3d_file_bytes(), "session.c3d");
   EXPECT_EQ(read.point_labels, written.point_labels);
   EXPECT_EQ(read.analog_labels, written.analog_labels);
   EXPECT_EQ(read.analog_units, written.analog_units);
@@ -191,7 +191,7 @@ double worst_type2_cop_mm(const ExportData& data, const C3dFile& c, int* checked
 
 TEST(C3d, TypeTwoPlateCopIsTheSessionsCop) {
   int checked = 0;
-  const double worst_mm = worst_type2_cop_mm(exported_session().data, read_c3d(file_bytes(), "session.c3d"), &checked);
+  const double worst_mm = worst_type2_cop_mm(exported_session().data, read_c3d(c3d_file_bytes(), "session.c3d"), &checked);
   std::printf("type-2 COP vs the session's: worst %.2e mm over %d board frames\n", worst_mm, checked);
   EXPECT_GT(checked, 700);
   EXPECT_LT(worst_mm, 0.1);
@@ -220,7 +220,7 @@ TEST(C3d, TypeTwoPlateCopOffCentreOnTurnedBoards) {
 }
 
 TEST(C3d, ReaderRefusesWhatItCannotRead) {
-  std::string b = file_bytes();
+  std::string b = c3d_file_bytes();
   auto expect_error = [](const std::string& bytes, const std::string& needle) {
     try {
       read_c3d(bytes, "x.c3d");
@@ -256,7 +256,7 @@ TEST(C3d, ReaderRefusesWhatItCannotRead) {
 // Damaged files: every byte of the header and parameter section set to random values, one at a
 // time and in bursts; the reader reads the file or refuses it with a C3dError, never anything else.
 TEST(C3d, DamagedFilesAreReadOrRefused) {
-  const std::string& good = file_bytes();
+  const std::string& good = c3d_file_bytes();
   std::mt19937 rng(1515);
   std::uniform_int_distribution<int> byte(0, 255);
   const std::size_t data = static_cast<std::size_t>(kC3dBlock) * static_cast<std::size_t>(word(good, 9) - 1);

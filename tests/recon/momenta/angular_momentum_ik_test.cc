@@ -23,8 +23,8 @@
 namespace forcecap {
 namespace {
 
-constexpr double kCalibrationS = 2.0;
-constexpr double kDt = 0.01;
+constexpr double kAmIkCalibrationS = 2.0;
+constexpr double kAmIkDt = 0.01;
 
 struct Swing {
   Scenario scenario;
@@ -35,7 +35,7 @@ const Swing& swing() {
   static const Swing s = [] {
     Swing out;
     out.scenario.name = "angular_momentum_ik_test_arm_swing";
-    out.scenario.calibration_s = kCalibrationS;
+    out.scenario.calibration_s = kAmIkCalibrationS;
     MotionSegment m;
     m.type = "arm_swing";
     m.duration = 4.0;
@@ -73,13 +73,13 @@ Metrics ik_with_true_targets(double l_weight, double saturation, bool hands = tr
   const IkModel model(body, models.pose_space, options);
   IkSolver solver(model);
   std::size_t i = 0;
-  solver.reset(model, nearest(s.session.truth, kCalibrationS, &i).qpos);
+  solver.reset(model, nearest(s.session.truth, kAmIkCalibrationS, &i).qpos);
   std::vector<PoseRecord> poses;
-  for (double t = kCalibrationS + kDt; t < s.session.truth.back().t - kDt; t += kDt) {
+  for (double t = kAmIkCalibrationS + kAmIkDt; t < s.session.truth.back().t - kAmIkDt; t += kAmIkDt) {
     const TruthRecord& tr = nearest(s.session.truth, t, &i);
     set_state(truth_body, truth_data, tr.qpos);
     IkTargets targets;
-    targets.dt = kDt;
+    targets.dt = kAmIkDt;
     targets.com = com(truth_body, truth_data);
     targets.linear_momentum = tr.p;
     targets.angular_momentum = tr.l;

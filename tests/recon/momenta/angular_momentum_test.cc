@@ -12,7 +12,7 @@ namespace {
 
 constexpr double kMass = 70.0;
 
-AngularMomentumInput still_input() {
+AngularMomentumInput still_board_input() {
   AngularMomentumInput in;
   in.com = {0.0, 0.0, 1.0};
   in.cop = {Eigen::Vector3d(0.0, 0.1, 0.053), Eigen::Vector3d(0.0, -0.1, 0.053)};
@@ -77,7 +77,7 @@ TEST(AngularMomentum, DecayBringsLToZeroAtRest) {
   off_params.decay = false;
   AngularMomentum off(off_params, kMass);
   // a push: the COPs 3 cm behind the COM for 0.3 s, then quiet standing with the COP under it
-  AngularMomentumInput push = still_input();
+  AngularMomentumInput push = still_board_input();
   push.cop[0].x() = push.cop[1].x() = -0.03;
   for (int k = 0; k < 30; ++k) {
     am.step(push);
@@ -85,7 +85,7 @@ TEST(AngularMomentum, DecayBringsLToZeroAtRest) {
   }
   const double l0 = am.state().l.norm();
   EXPECT_NEAR(l0, 0.3 * 0.03 * 2 * 343.35, 1e-9);  // |L| = t * x_offset * total load
-  const AngularMomentumInput rest = still_input();
+  const AngularMomentumInput rest = still_board_input();
   int frames_to_1pct = -1;
   for (int k = 0; k < 100; ++k) {
     am.step(rest);
@@ -156,7 +156,7 @@ TEST(AngularMomentum, MatchesTheIntegralOfTheExactTorque) {
 }
 
 TEST(AngularMomentum, UnloadedBoardTakesNoForce) {
-  AngularMomentumInput in = still_input();
+  AngularMomentumInput in = still_board_input();
   in.fz = {686.7, 0.5};
   in.cop[1] = Eigen::Vector3d(9, 9, 9);  // garbage COP of an empty board is ignored
   in.com_acc = {0.5, 0, 0};
@@ -168,7 +168,7 @@ TEST(AngularMomentum, UnloadedBoardTakesNoForce) {
 
 TEST(AngularMomentum, NoAllocationPerFrame) {
   AngularMomentum am({}, kMass);
-  AngularMomentumInput in = still_input();
+  AngularMomentumInput in = still_board_input();
   const long before = testing::allocation_count();
   for (int k = 0; k < 10000; ++k) {
     in.com.x() = 0.01 * std::sin(k * 0.01);

@@ -16,9 +16,9 @@
 namespace forcecap {
 namespace {
 
-constexpr double kG = 9.81;
-constexpr double kMass = 70.0;
-constexpr double kDt = 0.01;
+constexpr double kGNet = 9.81;
+constexpr double kNetMass = 70.0;
+constexpr double kNetDt = 0.01;
 
 // a synthetic recording: the true COM and the COP it implies (world x, y) per frame
 struct Sway {
@@ -62,10 +62,10 @@ Sway make_sway(std::uint64_t seed, double duration) {
   const double z0 = 0.95, x0 = 0.02, ramp = 2.0;
 
   Sway s;
-  s.seq.body_weight_n = kMass * kG;
-  const int frames = static_cast<int>(duration / kDt);
+  s.seq.body_weight_n = kNetMass * kGNet;
+  const int frames = static_cast<int>(duration / kNetDt);
   for (int k = 0; k < frames; ++k) {
-    const double t = k * kDt;
+    const double t = k * kNetDt;
     // quintic smoothstep envelope and its derivatives
     const double tau = std::min(t / ramp, 1.0);
     const double e = tau < 1 ? tau * tau * tau * (10 - 15 * tau + 6 * tau * tau) : 1.0;
@@ -82,8 +82,8 @@ Sway make_sway(std::uint64_t seed, double duration) {
     c[0] += x0;
     c[2] += z0;
     // zmp on the board surface and the vertical force
-    const double fz = kMass * (kG + ddc[2]);
-    const Eigen::Vector2d p(c[0] - c[2] * ddc[0] / (kG + ddc[2]), c[1] - c[2] * ddc[1] / (kG + ddc[2]));
+    const double fz = kNetMass * (kGNet + ddc[2]);
+    const Eigen::Vector2d p(c[0] - c[2] * ddc[0] / (kGNet + ddc[2]), c[1] - c[2] * ddc[1] / (kGNet + ddc[2]));
     const double alpha = (p.y() - right.y) / (left.y - right.y);
     FrameLoads loads{};
     const BoardPose* poses[2] = {&left, &right};
@@ -184,9 +184,9 @@ TEST(ComHorizontalNet, StreamingStepFeedsEachNetTheOtherAxis) {
   co.max_hidden = 0;
   ComHorizontalNets nets;
   nets.net[0] = nets.net[1] = train_cascor(x, y, co);
-  ComHorizontalEstimator est(nets, kMass * kG);
+  ComHorizontalEstimator est(nets, kNetMass * kGNet);
   FrameLoads loads{};
-  loads.fill(kMass * kG / kComNetLoads);
+  loads.fill(kNetMass * kGNet / kComNetLoads);
   est.reset(Eigen::Vector2d(0.10, 0.30), loads);
   const Eigen::Vector2d next = est.step(loads);
   EXPECT_NEAR(next.x(), 0.10 + 0.30, 1e-6);

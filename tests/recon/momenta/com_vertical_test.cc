@@ -11,8 +11,8 @@
 namespace forcecap {
 namespace {
 
-constexpr double kMass = 70.0;
-constexpr double kG = 9.81;
+constexpr double kVerticalMass = 70.0;
+constexpr double kGVertical = 9.81;
 constexpr double kC0 = 1.0;
 
 // the filter without leaks, off-board hold, innovation gate or weight bias: Eq. 2 and the paper's
@@ -34,7 +34,7 @@ double bounce_rmse(const ComVerticalParams& p, double amp, double w, std::uint64
                    double* max_err, double* constant_rmse = nullptr) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> noise(0.0, 0.8);
-  ComVertical f(p, kMass, kC0);
+  ComVertical f(p, kVerticalMass, kC0);
   const double h = p.dt;
   double se = 0, sum_truth = 0, sq_truth = 0;
   *max_err = 0;
@@ -43,7 +43,7 @@ double bounce_rmse(const ComVerticalParams& p, double amp, double w, std::uint64
     const double t0 = k * h, t1 = t0 + h;
     // mean of c'' over [t0, t1] = (c'(t1) - c'(t0)) / h, c' = -A w sin(w t)
     const double mean_acc = (-amp * w * std::sin(w * t1) + amp * w * std::sin(w * t0)) / h;
-    f.step(kMass * (kG + mean_acc) + noise(rng));
+    f.step(kVerticalMass * (kGVertical + mean_acc) + noise(rng));
     const double truth = kC0 - amp * (1 - std::cos(w * t1));
     const double err = f.state().c - truth;
     se += err * err;
@@ -82,10 +82,10 @@ TEST(ComVertical, TracksAnAnalyticBounce) {
 double bias_drift(bool decay, double bias_n) {
   ComVerticalParams p = pure();
   p.decay = decay;
-  ComVertical f(p, kMass, kC0);
+  ComVertical f(p, kVerticalMass, kC0);
   std::mt19937_64 rng(5);
   std::normal_distribution<double> noise(0.0, 0.8);
-  for (int k = 0; k < 1000; ++k) f.step(kMass * kG + bias_n + noise(rng));
+  for (int k = 0; k < 1000; ++k) f.step(kVerticalMass * kGVertical + bias_n + noise(rng));
   return std::abs(f.state().c - kC0);
 }
 
@@ -93,7 +93,7 @@ TEST(ComVertical, DecayBoundsTheDriftOfAForceBias) {
   // a 2 N bias (0.029 m/s^2, inside the still band): without decay 0.5 a t^2 = 1.43 m in 10 s
   const double on = bias_drift(true, 2.0), off = bias_drift(false, 2.0);
   std::printf("2 N bias, 10 s: drift %.2f mm with decay, %.0f mm without\n", on * 1e3, off * 1e3);
-  EXPECT_NEAR(off, 0.5 * (2.0 / kMass) * 10.0 * 10.0, 0.05);
+  EXPECT_NEAR(off, 0.5 * (2.0 / kVerticalMass) * 10.0 * 10.0, 0.05);
   // with decay the velocity is reset every frame, so the height creeps by about bias / m * dt^2 / 2
   // per frame, 1.5 mm, plus the frames the noise lifts |a| over the still band
   EXPECT_LT(on, 0.008);
@@ -101,12 +101,12 @@ TEST(ComVertical, DecayBoundsTheDriftOfAForceBias) {
 }
 
 TEST(ComVertical, StaysPutAtRest) {
-  ComVertical f({}, kMass, kC0);
+  ComVertical f({}, kVerticalMass, kC0);
   std::mt19937_64 rng(9);
   std::normal_distribution<double> noise(0.0, 0.8);
   double worst = 0;
   for (int k = 0; k < 6000; ++k) {
-    f.step(kMass * kG + noise(rng));
+    f.step(kVerticalMass * kGVertical + noise(rng));
     worst = std::max(worst, std::abs(f.state().c - kC0));
   }
   std::printf("60 s at rest: worst height error %.3f mm\n", worst * 1e3);
@@ -117,36 +117,36 @@ TEST(ComVertical, StaysPutAtRest) {
 
 TEST(ComVertical, FreeFallIsExactWithoutDecay) {
   // no board force: c'' = -g exactly, and the filter reproduces c0 - g t^2 / 2
-  ComVertical f(pure(), kMass, kC0);
+  ComVertical f(pure(), kVerticalMass, kC0);
   for (int k = 0; k < 30; ++k) f.step(0.0);
   const double t = 0.30;
-  EXPECT_NEAR(f.state().c, kC0 - 0.5 * kG * t * t, 1e-12);
-  EXPECT_NEAR(f.state().v, -kG * t, 1e-12);
+  EXPECT_NEAR(f.state().c, kC0 - 0.5 * kGVertical * t * t, 1e-12);
+  EXPECT_NEAR(f.state().v, -kGVertical * t, 1e-12);
   EXPECT_FALSE(f.state().decaying);
 }
 
 TEST(ComVertical, HeightBoundsStopTheIntegralWithoutSpeedBeyondThem) {
   // free fall from c0 toward a floor 0.1 m below: exact until the bound, then held with v = 0
-  ComVertical fall(pure(), kMass, kC0);
+  ComVertical fall(pure(), kVerticalMass, kC0);
   fall.set_height_bounds(kC0 - 0.1, kC0 + 1.0);
   for (int k = 0; k < 10; ++k) fall.step(0.0);
-  EXPECT_NEAR(fall.state().c, kC0 - 0.5 * kG * 0.1 * 0.1, 1e-12);  // 4.9 cm: still inside
+  EXPECT_NEAR(fall.state().c, kC0 - 0.5 * kGVertical * 0.1 * 0.1, 1e-12);  // 4.9 cm: still inside
   for (int k = 0; k < 20; ++k) fall.step(0.0);
   EXPECT_DOUBLE_EQ(fall.state().c, kC0 - 0.1);
   EXPECT_DOUBLE_EQ(fall.state().v, 0.0);
   // a push upward (1.5 times the weight) against a ceiling 2 cm up: held there, and it leaves the
   // ceiling at once when the push turns into a pull
-  ComVertical push(pure(), kMass, kC0);
+  ComVertical push(pure(), kVerticalMass, kC0);
   push.set_height_bounds(kC0 - 1.0, kC0 + 0.02);
-  for (int k = 0; k < 50; ++k) push.step(1.5 * kMass * kG);
+  for (int k = 0; k < 50; ++k) push.step(1.5 * kVerticalMass * kGVertical);
   EXPECT_DOUBLE_EQ(push.state().c, kC0 + 0.02);
   EXPECT_DOUBLE_EQ(push.state().v, 0.0);
-  push.step(0.5 * kMass * kG);
-  EXPECT_NEAR(push.state().c, kC0 + 0.02 - 0.5 * 0.5 * kG * 0.01 * 0.01, 1e-12);
+  push.step(0.5 * kVerticalMass * kGVertical);
+  EXPECT_NEAR(push.state().c, kC0 + 0.02 - 0.5 * 0.5 * kGVertical * 0.01 * 0.01, 1e-12);
   // reset clears the bounds
   push.reset(kC0);
   for (int k = 0; k < 30; ++k) push.step(0.0);
-  EXPECT_NEAR(push.state().c, kC0 - 0.5 * kG * 0.3 * 0.3, 1e-12);
+  EXPECT_NEAR(push.state().c, kC0 - 0.5 * kGVertical * 0.3 * 0.3, 1e-12);
 }
 
 TEST(ComVertical, LeaksBoundTheDriftOfABiasAtTheirSteadyState) {
@@ -156,9 +156,9 @@ TEST(ComVertical, LeaksBoundTheDriftOfABiasAtTheirSteadyState) {
   ComVerticalParams p;
   p.decay = false;
   p.weight_bias = false;
-  ComVertical f(p, kMass, kC0);
-  const double bias_n = 2.0, b = bias_n / kMass;
-  for (int k = 0; k < 6000; ++k) f.step(kMass * kG + bias_n);
+  ComVertical f(p, kVerticalMass, kC0);
+  const double bias_n = 2.0, b = bias_n / kVerticalMass;
+  for (int k = 0; k < 6000; ++k) f.step(kVerticalMass * kGVertical + bias_n);
   const double expect = b * p.velocity_leak_s * p.height_leak_s;
   std::printf("2 N bias, 60 s, leaks %.1f s / %.1f s: offset %.2f mm, steady state %.2f mm\n",
               p.velocity_leak_s, p.height_leak_s, (f.state().c - kC0) * 1e3, expect * 1e3);
@@ -173,12 +173,12 @@ TEST(ComVertical, LeaksBoundTheDriftOfABiasAtTheirSteadyState) {
 double weight_error_offset(double error, bool bias_state, double* worst_late, double* bias = nullptr) {
   ComVerticalParams p;
   p.weight_bias = bias_state;
-  ComVertical f(p, kMass, kC0);
+  ComVertical f(p, kVerticalMass, kC0);
   std::mt19937_64 rng(11);
   std::normal_distribution<double> noise(0.0, 0.8);
   *worst_late = 0;
   for (int k = 0; k < 9000; ++k) {
-    f.step(kMass * kG * (1 - error) + noise(rng));
+    f.step(kVerticalMass * kGVertical * (1 - error) + noise(rng));
     if (k >= 3000) *worst_late = std::max(*worst_late, std::abs(f.state().c - kC0));
   }
   if (bias != nullptr) *bias = f.state().bias;
@@ -192,15 +192,15 @@ TEST(ComVertical, WeightBiasStateRemovesACalibrationWeightError) {
     const double without = weight_error_offset(error, false, &worst_without);
     // without the state the leaks' steady state b tau_v tau_h, b = error g (the stillness band
     // of 0.05 m/s^2 is under 0.1 m/s^2 = 1 % of g: the zero-velocity rule never fires)
-    const double steady = error * kG * 1.0 * 2.0;
+    const double steady = error * kGVertical * 1.0 * 2.0;
     std::printf("weight %.0f %% off, 90 s still: height %.1f mm with the bias state (b %.4f m/s^2, "
                 "truth %.4f), %.1f mm without (steady state %.1f mm); worst after 30 s %.2f / %.1f mm\n",
-                error * 100, with * 1e3, bias, -error * kG, without * 1e3, -steady * 1e3,
+                error * 100, with * 1e3, bias, -error * kGVertical, without * 1e3, -steady * 1e3,
                 worst_with * 1e3, worst_without * 1e3);
     EXPECT_NEAR(without, -steady, 0.03 * steady);
     // the bias is the weight error's acceleration, and the height stays within 2 mm of the start
     // after 30 s (measured 0.02 mm for 1 % and 3 %)
-    EXPECT_NEAR(bias, -error * kG, 0.005);
+    EXPECT_NEAR(bias, -error * kGVertical, 0.005);
     EXPECT_LT(worst_with, 0.002);
     EXPECT_GT(worst_without, 50 * worst_with);
   }
@@ -209,13 +209,13 @@ TEST(ComVertical, WeightBiasStateRemovesACalibrationWeightError) {
 TEST(ComVertical, WeightBiasIsNotLearntInMotionOrAGap) {
   // a bounce (1 m/s^2 peak, never steady) and a held total through a reporting gap leave the bias
   // at its start; the same total standing still moves it
-  ComVertical f({}, kMass, kC0);
-  for (int k = 0; k < 300; ++k) f.step(kMass * (kG + std::sin(k * 0.05)));
+  ComVertical f({}, kVerticalMass, kC0);
+  for (int k = 0; k < 300; ++k) f.step(kVerticalMass * (kGVertical + std::sin(k * 0.05)));
   EXPECT_FALSE(f.state().steady);
   EXPECT_DOUBLE_EQ(f.state().bias, 0.0);
-  for (int k = 1; k <= 100; ++k) f.step(kMass * kG * 0.98, k);
+  for (int k = 1; k <= 100; ++k) f.step(kVerticalMass * kGVertical * 0.98, k);
   EXPECT_DOUBLE_EQ(f.state().bias, 0.0);
-  for (int k = 0; k < 100; ++k) f.step(kMass * kG * 0.98);
+  for (int k = 0; k < 100; ++k) f.step(kVerticalMass * kGVertical * 0.98);
   EXPECT_TRUE(f.state().steady);
   EXPECT_LT(f.state().bias, -0.1);
 }
@@ -226,10 +226,10 @@ TEST(ComVertical, LongGapHoldsTheHeightAndEndsWithoutABlend) {
   // the height with zero velocity, and the gap's end is not blended (the blend of a short gap
   // would add the 10 % over the whole gap, 0.98 m/s^2 for 2 s)
   ComVerticalParams p = pure();
-  ComVerticalModel model(p, kMass);
+  ComVerticalModel model(p, kVerticalMass);
   ComVerticalData d;
   model.reset(d, kC0);
-  const double half = kMass * kG / 2;
+  const double half = kVerticalMass * kGVertical / 2;
   std::array<double, kNumBoards> fz = {half * 1.05, half * 1.05};
   for (int k = 0; k < 20; ++k) model.step_boards(d, fz, {0.0, 0.0}, k == 0);
   double held = 0;
@@ -251,21 +251,21 @@ TEST(ComVertical, LongGapHoldsTheHeightAndEndsWithoutABlend) {
   EXPECT_FALSE(d.gap_held);
   // one frame of the new load's 0.98 m/s^2 after the hold, nothing of the gap's
   EXPECT_NEAR(d.state.c, held, 1e-3);
-  EXPECT_NEAR(d.state.v, 0.1 * kG * p.dt, 1e-9);
+  EXPECT_NEAR(d.state.v, 0.1 * kGVertical * p.dt, 1e-9);
 }
 
 TEST(ComVertical, ZeroVelocityUpdateLeavesTheHeight) {
   // 0.2 s at 1 m/s^2 up, then zero acceleration: the body coasts at 0.2 m/s, the stillness rule
   // fires 0.05 s later and stops the velocity, but the height must not jump in that frame (a full
   // Kalman update would move it by cov(c, v) / var(v) * v)
-  ComVertical f(pure(), kMass, kC0);
-  for (int k = 0; k < 20; ++k) f.step(kMass * (kG + 1.0));
+  ComVertical f(pure(), kVerticalMass, kC0);
+  for (int k = 0; k < 20; ++k) f.step(kVerticalMass * (kGVertical + 1.0));
   const double v_coast = f.state().v;
   EXPECT_NEAR(v_coast, 0.2, 1e-9);
   double prev = f.state().c;
   bool fired = false;
   for (int k = 0; k < 20 && !fired; ++k) {
-    f.step(kMass * kG);
+    f.step(kVerticalMass * kGVertical);
     fired = f.state().decaying;
     // each frame moves the height by at most the coasting speed times the frame
     EXPECT_LE(std::abs(f.state().c - prev), v_coast * 0.01 + 1e-12) << k;
@@ -282,12 +282,12 @@ TEST(ComVertical, GateRefusesAStillnessAtSpeedButNotADrift) {
   ComVerticalParams p = pure();
   p.zero_velocity_gate = 3;
   for (const double accel : {1.0, 0.01}) {
-    ComVertical f(p, kMass, kC0);
-    for (int k = 0; k < 20; ++k) f.step(kMass * (kG + accel));
+    ComVertical f(p, kVerticalMass, kC0);
+    for (int k = 0; k < 20; ++k) f.step(kVerticalMass * (kGVertical + accel));
     const double v_coast = f.state().v;
     bool fired = false, gated = false;
     for (int k = 0; k < 20; ++k) {
-      f.step(kMass * kG);
+      f.step(kVerticalMass * kGVertical);
       fired = fired || f.state().decaying;
       gated = gated || f.state().gated;
     }
@@ -307,17 +307,17 @@ TEST(ComVertical, GateRefusesAStillnessAtSpeedButNotADrift) {
 TEST(ComVertical, ReportingGapIsNoStillness) {
   // a body coasting at 0.2 m/s whose boards fall silent: the held total gives zero acceleration,
   // which must neither start nor continue a stillness while the gap lasts
-  ComVertical f(pure(), kMass, kC0);
-  for (int k = 0; k < 20; ++k) f.step(kMass * (kG + 1.0));
+  ComVertical f(pure(), kVerticalMass, kC0);
+  for (int k = 0; k < 20; ++k) f.step(kVerticalMass * (kGVertical + 1.0));
   for (int k = 1; k <= 30; ++k) {
-    f.step(kMass * kG, k);
+    f.step(kVerticalMass * kGVertical, k);
     EXPECT_FALSE(f.state().decaying) << k;
   }
   EXPECT_NEAR(f.state().v, 0.2, 1e-9);
   // once the boards report again, the still input is a stillness after the hold time
   bool fired = false;
   for (int k = 0; k < 10; ++k) {
-    f.step(kMass * kG, 0);
+    f.step(kVerticalMass * kGVertical, 0);
     fired = fired || f.state().decaying;
   }
   EXPECT_TRUE(fired);
@@ -329,13 +329,13 @@ TEST(ComVertical, LateCorrectionEqualsTheTrueStream) {
   // ends (no decay, no leaks: both are linear in the inputs)
   ComVerticalParams p = pure();
   p.decay = false;
-  ComVertical truth(p, kMass, kC0), held(p, kMass, kC0);
-  auto force = [](int k) { return k < 100 ? kMass * kG : kMass * kG + 3.0 * (k - 99); };
+  ComVertical truth(p, kVerticalMass, kC0), held(p, kVerticalMass, kC0);
+  auto force = [](int k) { return k < 100 ? kVerticalMass * kGVertical : kVerticalMass * kGVertical + 3.0 * (k - 99); };
   for (int k = 0; k < 120; ++k) {
     truth.step(force(k));
     held.step(k < 100 ? force(k) : force(99));
   }
-  for (int k = 100; k < 120; ++k) held.correct((force(k) - force(99)) / kMass, 119 - k);
+  for (int k = 100; k < 120; ++k) held.correct((force(k) - force(99)) / kVerticalMass, 119 - k);
   EXPECT_NEAR(held.state().v, truth.state().v, 1e-12);
   EXPECT_NEAR(held.state().c, truth.state().c, 1e-12);
   EXPECT_GT(std::abs(truth.state().c - kC0), 1e-3);
@@ -344,17 +344,17 @@ TEST(ComVertical, LateCorrectionEqualsTheTrueStream) {
 TEST(ComVertical, HoldsTheHeightWhileWeightIsOffTheBoards) {
   // 2 s standing, 1.5 s with 40 % of the weight on the floor beside the boards, 2 s back on
   ComVerticalParams p;
-  ComVertical f(p, kMass, kC0);
+  ComVertical f(p, kVerticalMass, kC0);
   ComVerticalParams no_hold = p;
   no_hold.off_boards_hold = false;
-  ComVertical g(no_hold, kMass, kC0);
+  ComVertical g(no_hold, kVerticalMass, kC0);
   std::mt19937_64 rng(3);
   std::normal_distribution<double> noise(0.0, 0.8);
   double worst = 0, worst_g = 0;
   bool flagged = false;
   for (int k = 0; k < 550; ++k) {
     const bool off = k >= 200 && k < 350;
-    const double fz = kMass * kG * (off ? 0.6 : 1.0) + noise(rng);
+    const double fz = kVerticalMass * kGVertical * (off ? 0.6 : 1.0) + noise(rng);
     f.step(fz);
     g.step(fz);
     // from the rewind on (the 0.2 s before the detection fall as Eq. 2 says)
@@ -379,16 +379,16 @@ TEST(ComVertical, RejectsBadSettings) {
   EXPECT_THROW(ComVertical({}, 0.0, 1.0), std::invalid_argument);
   ComVerticalParams p;
   p.dt = 0;
-  EXPECT_THROW(ComVertical(p, kMass, 1.0), std::invalid_argument);
+  EXPECT_THROW(ComVertical(p, kVerticalMass, 1.0), std::invalid_argument);
   ComVerticalParams q;
   q.off_boards_s = kComVerticalHistory * q.dt;
-  EXPECT_THROW(ComVertical(q, kMass, 1.0), std::invalid_argument);
+  EXPECT_THROW(ComVertical(q, kVerticalMass, 1.0), std::invalid_argument);
 }
 
 TEST(ComVertical, NoAllocationPerFrame) {
-  ComVertical f({}, kMass, kC0);
+  ComVertical f({}, kVerticalMass, kC0);
   const long before = testing::allocation_count();
-  for (int k = 0; k < 10000; ++k) f.step(kMass * kG + std::sin(k * 0.01) * 50);
+  for (int k = 0; k < 10000; ++k) f.step(kVerticalMass * kGVertical + std::sin(k * 0.01) * 50);
   EXPECT_EQ(testing::allocation_count() - before, 0);
 }
 
