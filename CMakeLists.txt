@@ -44,7 +44,7 @@ set(FORCECAP_SOURCE_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 set(FORCECAP_INSTALL_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/forcecap")
 
 # Unity builds of the libraries and the command's objects (scripts/build.sh turns them on for both
-# of the CI's builds): the files of one library include the same Eigen, MuJoCo and nlohmann/json
+# of the CI's builds; the test programs' own, tests/CMakeLists.txt): the files of one library include the same Eigen, MuJoCo and nlohmann/json
 # headers and instantiate the same templates, which a unity source of FORCECAP_UNITY_BATCH files
 # parses and compiles once (docs/benchmarks.md, "CI time"). Off by default: a change to one file
 # recompiles its whole batch. A file whose file-local helpers share a name with another file's
@@ -54,7 +54,7 @@ set(FORCECAP_INSTALL_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/forcecap")
 # new file's file-local helpers need names no other file of its library uses, or the file joins
 # the list: the same name with the same signature fails to compile, with another signature it
 # compiles and may call the other file's helper.
-option(FORCECAP_UNITY_BUILD "unity builds of the libraries (scripts/build.sh turns it on)" OFF)
+option(FORCECAP_UNITY_BUILD "unity builds of the libraries and the test programs (scripts/build.sh turns it on)" OFF)
 set(FORCECAP_UNITY_BATCH 8 CACHE STRING "files per unity source")
 set(forcecap_unity_skip
   # session_detail's `using namespace`; at, columns_of (c3d_read.cc, training.cc)

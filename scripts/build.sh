@@ -7,10 +7,11 @@
 #             compile takes a fifth to a third less CPU and the objects a quarter of the space
 #             of -g (docs/benchmarks.md, "CI time")
 # Both link with lld (scripts/install-deps.sh installs it): a test program's link under the
-# sanitizers takes a third of the CPU of GNU ld's, and there are a hundred of them. Both build the
-# libraries and the command's objects as unity sources (FORCECAP_UNITY_BUILD, CMakeLists.txt): a
-# clean build compiles the shared Eigen, MuJoCo and JSON code once per eight files, not once per
-# file (docs/benchmarks.md, "CI time"); an incremental build by hand may leave it off.
+# sanitizers takes a third of the CPU of GNU ld's. Both build the libraries, the command's objects
+# and the test programs as unity sources (FORCECAP_UNITY_BUILD, CMakeLists.txt and
+# tests/CMakeLists.txt): a clean build compiles the shared Eigen, MuJoCo, GoogleTest and JSON code
+# once per eight files, not once per file (docs/benchmarks.md, "CI time", items 6 and 8); an
+# incremental build by hand may leave it off.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kind=${1:-release}

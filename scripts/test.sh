@@ -23,7 +23,8 @@ stage() {
   stage_cpu=$cpu
 }
 bash scripts/install-deps.sh
-# the house: no source file over 800 lines, no function over 120 (scripts/check_house.py)
+# the house: no source file over 800 lines, no function over 120, test files' helpers file-local
+# and named apart within their area (scripts/check_house.py)
 python3 scripts/check_house.py
 bash scripts/build.sh release
 stage "install, house check and release build"

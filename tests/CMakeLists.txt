@@ -11,7 +11,11 @@ set(asan_slow_files
   pipeline_weight_bias_test
   pipeline_single_board_test
   pipeline_board_only_test
-  live_session_test)
+  live_session_test
+  # four motions through the rig, 12 s in all in release, 91 s under the sanitizers (the fresh
+  # clone at 56d0ba7); the same pipeline with its height bounds runs there in pipeline_test,
+  # pipeline_gap_test and pipeline_rest_test
+  pipeline_height_test)
 
 # Test programs compile at a lower optimisation than the code they test (the libraries keep the
 # configuration's): a test body calls into the libraries and does little arithmetic of its own,

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "recon/contract/session.h"
+#include "tests/scoped_env.h"
 
 namespace forcecap {
 namespace {
@@ -84,14 +85,15 @@ TEST(BoardPairing, FileIsWrittenAtomicallyAndAnAbsentFileIsEmpty) {
     EXPECT_EQ(e.file(), path.string());
   }
   // the default follows XDG_CONFIG_HOME, else HOME
-  const char* old_xdg = std::getenv("XDG_CONFIG_HOME");
-  const std::string keep = old_xdg ? old_xdg : "";
-  ::setenv("XDG_CONFIG_HOME", dir.c_str(), 1);
-  EXPECT_EQ(default_board_pairing_path(), path);
-  ::unsetenv("XDG_CONFIG_HOME");
-  EXPECT_EQ(default_board_pairing_path().filename(), "boards.json");
-  EXPECT_EQ(default_board_pairing_path().parent_path().filename(), "forcecap");
-  if (old_xdg) ::setenv("XDG_CONFIG_HOME", keep.c_str(), 1);
+  {
+    const ScopedEnv xdg("XDG_CONFIG_HOME", dir.string());
+    EXPECT_EQ(default_board_pairing_path(), path);
+  }
+  {
+    const ScopedEnv no_xdg("XDG_CONFIG_HOME", std::nullopt);
+    EXPECT_EQ(default_board_pairing_path().filename(), "boards.json");
+    EXPECT_EQ(default_board_pairing_path().parent_path().filename(), "forcecap");
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -30,6 +30,19 @@ std::vector<std::string>& warnings() {
 }
 void record_warning(const char* msg) { warnings().emplace_back(msg); }
 
+// records MuJoCo's warnings into warnings() for one scope, from empty, and unhooks at its end
+// (an ASSERT's early return too), so no later test of the program reports into this one's list
+class RecordMujocoWarnings {
+ public:
+  RecordMujocoWarnings() {
+    warnings().clear();
+    mju_user_warning = record_warning;
+  }
+  RecordMujocoWarnings(const RecordMujocoWarnings&) = delete;
+  RecordMujocoWarnings& operator=(const RecordMujocoWarnings&) = delete;
+  ~RecordMujocoWarnings() { mju_user_warning = nullptr; }
+};
+
 // compiles an MJCF string through a virtual file system; the compiler message goes to error
 mjModel* load(const std::string& xml, std::string& error) {
   auto vfs = std::make_unique<mjVFS>();
@@ -187,8 +200,7 @@ TEST(Humanoid, InertiaFromRadiiOfGyration) {
 }
 
 TEST(Humanoid, CompilesWithoutWarningsAndSimulatesStably) {
-  warnings().clear();
-  mju_user_warning = record_warning;
+  const RecordMujocoWarnings recording;
   for (const Subject& s : subjects()) {
     const Humanoid h = make_humanoid(s);
     const Compiled c(h);
@@ -213,13 +225,11 @@ TEST(Humanoid, CompilesWithoutWarningsAndSimulatesStably) {
     EXPECT_TRUE(std::isfinite(e1));
     EXPECT_LT(e1, e0) << s.height;
   }
-  mju_user_warning = nullptr;
   EXPECT_TRUE(warnings().empty()) << warnings().front();
 }
 
 TEST(Humanoid, PassiveFallOnAFloorNeverGainsEnergy) {
-  warnings().clear();
-  mju_user_warning = record_warning;
+  const RecordMujocoWarnings recording;
   const Humanoid h = make_humanoid({1.75, 70.0, Sex::kMale});
   for (const double timestep : {0.001, 0.002}) {
     // the standalone body on a plane, gravity on, no actuators: it must collapse without gaining
@@ -257,7 +267,6 @@ TEST(Humanoid, PassiveFallOnAFloorNeverGainsEnergy) {
     mj_deleteData(d);
     mj_deleteModel(m);
   }
-  mju_user_warning = nullptr;
   EXPECT_TRUE(warnings().empty()) << warnings().front();
 }
 
