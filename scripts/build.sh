@@ -7,7 +7,11 @@
 #             compile takes a fifth to a third less CPU and the objects a quarter of the space
 #             of -g (docs/benchmarks.md, "CI time")
 # Both link with lld (scripts/install-deps.sh installs it): a test program's link under the
-# sanitizers takes a third of the CPU of GNU ld's. Both build the libraries, the command's objects
+# sanitizers takes a third of the CPU of GNU ld's. Both link programs with --as-needed: Debian's
+# gcc passes it already, clang does not, and without it every sanitizer test process loaded all
+# 256 shared libraries of the link (OpenCV's and theirs, for a recon test that calls none), 0.45 s
+# of CPU at each of the stage's 544 process starts against 0.05 s with the 13 it uses
+# (docs/benchmarks.md, "CI time", item 9). Both build the libraries, the command's objects
 # and the test programs as unity sources (FORCECAP_UNITY_BUILD, CMakeLists.txt and
 # tests/CMakeLists.txt): a clean build compiles the shared Eigen, MuJoCo, GoogleTest and JSON code
 # once per eight files, not once per file (docs/benchmarks.md, "CI time", items 6 and 8); an
@@ -22,6 +26,7 @@ case "$kind" in
             -DFORCECAP_BUILD_BENCH=OFF) ;;
   *) echo "build.sh: unknown configuration '$kind' (release, sanitize)" >&2; exit 2 ;;
 esac
-flags+=(-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=lld -DCMAKE_SHARED_LINKER_FLAGS=-fuse-ld=lld -DFORCECAP_UNITY_BUILD=ON)
+flags+=("-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=lld -Wl,--as-needed" -DCMAKE_SHARED_LINKER_FLAGS=-fuse-ld=lld
+        -DFORCECAP_UNITY_BUILD=ON)
 cmake -S . -B "$dir" -G Ninja "${flags[@]}" > /dev/null
 cmake --build "$dir" -j "$(nproc)"

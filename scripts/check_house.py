@@ -17,12 +17,18 @@ TEST_P, TYPED_TEST, INSTANTIATE_TEST_SUITE_P, ...), using-declarations, namespac
 static_asserts.
 
 The unity build (FORCECAP_UNITY_BUILD) compiles several test files of an area (tests/recon,
-tests/sim, ...) as one source, where their anonymous namespaces are one namespace. So no two test
-files of an area may declare the same file-local name (a function, variable, class or enum: with
-the same signature it fails to compile, with another it silently overloads the other file's), a
-using-declaration counting as a declaration of its name unless both files name the same entity;
-and a test file may hold no using-directive at namespace scope (it would reach every file after
-it in the source). Operators and gtest's PrintTo overload on their argument types and are exempt.
+tests/sim, ...) as one source, where their anonymous namespaces are one namespace and what one
+file declares reaches the files after it. So, within an area (stricter than needed: a unity
+source holds the files of one test program), no two test files may declare the same file-local
+name (a function with another signature would silently overload the other file's, with the same
+one it fails to compile), nor one that a test header of the area or of tests/ declares (an
+earlier file of the source may include the header: a file-local name would hide it or overload
+it), a using-declaration counting as a declaration of its name unless both name the same entity;
+and a test file may hold no using-directive at namespace scope and no #define (both reach every
+file after it; the file compiled alone, SOLO_TEST_FILES, may define). Operators and gtest's
+PrintTo overload on their argument types and are exempt. What the scan does not see (an unscoped
+enum's enumerators, a second declarator of one declaration, alias declarations) can only clash as
+a compile error in the unity build, never silently.
 
 A file's length is its number of lines. A function's length is the number of lines from its
 opening brace to its closing brace. Functions are found by matching braces at namespace and class
@@ -291,110 +297,144 @@ def scan_namespace_definitions(text):
 
 
 def declared_name(header):
-    """The name a namespace-scope declaration declares (None for aliases, directives, tests); for
-    a using-declaration (using a::b;) the pair (name, entity)."""
+    """The name a namespace-scope declaration declares (None for aliases, directives, tests, an
+    unnamed enum or class, a member defined out of its class); for a using-declaration
+    (using a::b;) the pair (name, the entity as written)."""
     h = strip_template(re.sub(r"\s+", " ", header)).strip()
+    if not re.match(r"^[A-Za-z_:\[]", h):
+        return None  # the rest of an expression (a macro argument list's second brace initializer)
     m = re.match(r"^using (typename )?((::)?[\w:]*::)(\w+)$", h)
     if m:
-        return m.group(4), m.group(2) + m.group(4)  # a using-declaration: the name and its entity
+        return m.group(4), m.group(2) + m.group(4)
     if NAMESPACE_SCOPE_ALLOWED.match(h) or re.match(r"^extern\b", h):
         return None
-    m = re.match(r"^(struct|class|union|enum( class| struct)?)\s+(\[\[[^\]]*\]\]\s*)?(\w+)", h)
+    m = re.match(r"^(struct|class|union|enum( class| struct)?)\b\s*(\[\[[^\]]*\]\]\s*)?(\w*)", h)
     if m:
-        return m.group(4)
+        return m.group(4) or None
     paren, eq = h.find("("), h.find("=")
     if paren >= 0 and (eq < 0 or paren < eq):
-        m = re.search(r"(operator\s*\S+?|~?[A-Za-z_]\w*)\s*\($", h[:paren + 1])
-        if m and not m.group(1).startswith("operator"):
-            return m.group(1)  # operators and PrintTo overload on their argument types
+        m = re.search(r"(::\s*)?(operator\s*\S+?|~?[A-Za-z_]\w*)\s*\($", h[:paren + 1])
+        if m and not m.group(1) and not m.group(2).startswith("operator"):
+            return m.group(2)  # operators and PrintTo overload on their argument types
         return None
     m = re.search(r"(\w+)\s*(\[[^\]]*\]\s*)*$", h if eq < 0 else h[:eq].rstrip())
     return m.group(1) if m else None
 
 
-def scan_file_local_names(text):
-    """(line, name) of each entity declared in an anonymous namespace at namespace scope, and
-    (line, "using namespace X") of each using-directive at namespace scope."""
+def scan_file_local_names(text, header=False):
+    """(line, name, entity) of each declaration at namespace scope that a unity source can bring
+    together with another file's: in a test file, what its anonymous namespaces declare (entity
+    None) and its using-declarations (entity: the qualified name they refer to, resolved from
+    the enclosing named namespaces), plus (line, "using namespace X", None) for each
+    using-directive; in a test header (header=True), every namespace-scope declaration, with its
+    qualified name as the entity."""
     code = blank(text)
     found = []
-    stack = []
-    header, header_line = "", None
+    stack = []  # for each open namespace-like brace: its name, "" for an anonymous one
+    head, head_line = "", None
     line = 1
     i, n = 0, len(code)
 
+    def named_path():
+        return "::".join(x for x in stack if x and x != "extern")
+
     def record(h, at):
         if re.match(r"^using namespace\b", h):
-            found.append((at, h))
-        elif "anonymous" in stack:
-            name = declared_name(h)
-            if name and name != "PrintTo":
-                found.append((at, name))
-        elif isinstance(declared_name(h), tuple):
-            found.append((at, declared_name(h)))  # a using-declaration in a named namespace
+            found.append((at, h, None))
+            return
+        name = declared_name(h)
+        if isinstance(name, tuple):
+            name, written = name
+            entity = written[2:] if written.startswith("::") else \
+                (named_path() + "::" + written if named_path() else written)
+            found.append((at, name, entity))
+        elif name and name != "PrintTo":
+            if header:
+                found.append((at, name, (named_path() + "::" if named_path() else "") + name))
+            elif "" in stack:
+                found.append((at, name, None))
 
     while i < n:
         c = code[i]
         if c == "\n":
             line += 1
-            header += " "
+            head += " "
         elif c == "{":
-            h = re.sub(r"\s+", " ", header).strip()
+            h = re.sub(r"\s+", " ", head).strip()
             if re.match(r"^(inline )?namespace\b[^=]*$", h):
-                anonymous = re.match(r"^(inline )?namespace\s*(\[\[[^\]]*\]\]\s*)?$", h)
-                stack.append("anonymous" if anonymous else "named")
+                m = re.match(r"^(inline )?namespace\s*(\[\[[^\]]*\]\]\s*)?([\w:]*)", h)
+                stack.append(re.sub(r"\binline\s+", "", m.group(3)))
             elif re.match(r'^extern\s*"\s*"$', h):
                 stack.append("extern")
             else:
                 if not TEST_MACRO.match(h):
-                    record(h, header_line or line)
+                    record(h, head_line or line)
                 j = matching_brace(code, i)
                 line += code[i:j + 1].count("\n")
                 i = j + 1
                 while i < n and code[i] in " \t\n;":
                     line += code[i] == "\n"
                     i += 1
-                header, header_line = "", None
+                head, head_line = "", None
                 continue
-            header, header_line = "", None
+            head, head_line = "", None
         elif c == "}":
             if stack:
                 stack.pop()
-            header, header_line = "", None
+            head, head_line = "", None
         elif c == ";":
-            h = re.sub(r"\s+", " ", header).strip()
+            h = re.sub(r"\s+", " ", head).strip()
             if h:
-                record(h, header_line or line)
-            header, header_line = "", None
+                record(h, head_line or line)
+            head, head_line = "", None
         else:
-            if header_line is None and not c.isspace():
-                header_line = line
-            header += c
+            if head_line is None and not c.isspace():
+                head_line = line
+            head += c
         i += 1
     return found
 
 
-def check_unity_names(files):
-    """files: [(rel path, text)] of one test area. A name declared file-locally in two test files
-    of an area, or a using-directive at namespace scope: the area's test files are compiled
-    together in unity sources (tests/CMakeLists.txt), where every file's anonymous namespace is
-    one namespace, so the two would clash, or silently overload each other, and a
-    using-directive would reach the files after it."""
+# a test file compiled alone, never in a unity source (tests/CMakeLists.txt, solo_test_files): it
+# defines EIGEN_RUNTIME_NO_MALLOC before Eigen is first included
+SOLO_TEST_FILES = {"tests/recon/pipeline_test.cc"}
+
+
+def check_unity_names(files, headers):
+    """files: [(rel path, text)] of one test area's *_test.cc, headers: the test headers they may
+    include. The area's test files are compiled together in unity sources (tests/CMakeLists.txt),
+    where every file's anonymous namespace is one namespace and what a file defines reaches the
+    files after it. Refused: a file-local name two test files declare (the same signature fails
+    to compile, another silently overloads), one a test header declares (the header, included by
+    an earlier file of the source, would be hidden by it or overloaded), unless both are
+    using-declarations of the same entity or the header's own; a using-directive at namespace
+    scope; a #define (it reaches the next files), except in a file compiled alone."""
     problems = []
-    first = {}  # name -> (file, the entity of a using-declaration or None)
+    declared = {}  # name -> entity -> the first test header declaring it
+    for rel, text in headers:
+        for _, name, entity in scan_file_local_names(text, header=True):
+            declared.setdefault(name, {}).setdefault(entity, rel)
+    first = {}  # name -> (test file, the entity of a using-declaration or None)
     for rel, text in files:
+        if rel not in SOLO_TEST_FILES:
+            for k, line_text in enumerate(text.splitlines(), 1):
+                if re.match(r"^\s*#\s*define\b", line_text):
+                    problems.append(f"{rel}:{k}: a #define in a test file reaches the next test files "
+                                    f"of a unity source (a constant or a function instead)")
         seen = set()
-        for at, name in scan_file_local_names(text):
-            entity = None
-            if isinstance(name, tuple):
-                name, entity = name
-            elif name.startswith("using namespace"):
+        for at, name, entity in scan_file_local_names(text):
+            if name.startswith("using namespace"):
                 problems.append(f"{rel}:{at}: '{name}' at namespace scope would reach the next test "
                                 f"files of a unity source (name what it uses: using a::b;)")
                 continue
             if name in seen:
                 continue
             seen.add(name)
-            if name not in first:
+            if name in declared and (entity is None or entity not in declared[name]):
+                problems.append(f"{rel}:{at}: '{name}' is also declared in "
+                                f"{sorted(declared[name].values())[0]} (an earlier test file of a "
+                                f"unity source may include it: give it a name of its own)")
+            elif name not in first:
                 first[name] = (rel, entity)
             elif entity is None or first[name][1] != entity:
                 # two using-declarations of one entity are one declaration; anything else clashes
@@ -423,7 +463,16 @@ def check_tests(root):
             area = os.path.relpath(path, base).split(os.sep)[0]
             by_area.setdefault(area, []).append((rel, text))
     for area in sorted(by_area):
-        problems.extend(check_unity_names(by_area[area]))
+        headers = []
+        for dirpath, dirnames, filenames in os.walk(base):
+            dirnames.sort()
+            inside = os.path.relpath(dirpath, base).split(os.sep)[0]
+            for name in sorted(filenames):
+                if name.endswith(".h") and (dirpath == base or inside == area):
+                    path = os.path.join(dirpath, name)
+                    with open(path, encoding="utf-8", errors="replace") as f:
+                        headers.append((os.path.relpath(path, root), f.read()))
+        problems.extend(check_unity_names(by_area[area], headers))
     return problems
 
 

@@ -1,9 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Test files whose every test simulates or reconstructs whole sessions through several methods
-# (a rig session and small models built in each test's own process): 5 to 60 s each in the
-# release build, ten times that under AddressSanitizer. Their tests carry the one label
+# Test files whose every test simulates and reconstructs whole rig sessions (most with small
+# models trained in each test's own process): 2 to 60 s each in the release build, eight to ten
+# times that under AddressSanitizer. Their tests carry the one label
 # unit_asan_slow (gtest_discover_tests takes a single label value): `ctest -L unit` matches it (a
 # regular expression), the sanitizer stage's `-LE asan_slow` leaves it out (see asan_slow_tests).
 set(asan_slow_files
@@ -12,9 +12,10 @@ set(asan_slow_files
   pipeline_single_board_test
   pipeline_board_only_test
   live_session_test
-  # four motions through the rig, 12 s in all in release, 91 s under the sanitizers (the fresh
-  # clone at 56d0ba7); the same pipeline with its height bounds runs there in pipeline_test,
-  # pipeline_gap_test and pipeline_rest_test
+  # four motions through the rig with the Move hands, 12 s in all in release, 91 s under the
+  # sanitizers (the fresh clone at 56d0ba7). The height prior and bounds still run there, in
+  # pipeline_test (paper_ik carries them) and PipelineGap.WeightOnTheFloorIsFlaggedAndTheHeightHeld;
+  # what no longer does is a bound engaged by hands overhead or a squat with the arms up
   pipeline_height_test)
 
 # Test programs compile at a lower optimisation than the code they test (the libraries keep the
@@ -91,10 +92,12 @@ set(alloc_counter_source ${CMAKE_CURRENT_SOURCE_DIR}/recon/alloc_counter.cc)
 # FORCECAP_TEST_UNITY_BATCH test files each: the files of an area include the same headers and
 # instantiate the same Eigen and GoogleTest templates, and one source compiles them once
 # (docs/benchmarks.md, "CI time", item 8). In one unity source the files' anonymous namespaces
-# are one namespace, so scripts/check_house.py refuses a name that two test files of an area
-# declare file-locally (it would clash, or silently overload) and a using-directive at namespace
-# scope (it would reach the files after it). The heap counter (its malloc replacements) and the
-# files that skip the precompiled header compile alone.
+# are one namespace and what a file declares reaches the files after it, so scripts/check_house.py
+# refuses a file-local name that two test files of an area, or a test file and a test header,
+# declare (it would clash, or silently overload or hide), a using-directive at namespace scope and
+# a #define in a test file. The heap counter (its malloc replacements) and the files that skip the
+# precompiled header compile alone. Both CI builds are unity builds, so a test file that misses an
+# include an earlier file of its batch has compiles there; the default build (unity off) finds it.
 set(FORCECAP_TEST_UNITY_BATCH 8 CACHE STRING "test files per unity source")
 set_source_files_properties(${alloc_counter_source} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # A test program names the archives of its area's libraries first on its link line, whole, before
@@ -104,10 +107,11 @@ set_source_files_properties(${alloc_counter_source} PROPERTIES SKIP_UNITY_BUILD_
 # first, the libraries' own calls keep their optimised copies. Measured in the sanitizer build
 # with every recon test in one program: Cascor.LearnsXorFarBetterThanLinear 17.7 s with the test
 # objects' -O0 copies, 3.6 s with the libraries first (5.1 s in its own program of before, which
-# had its own file's -O0 copies). Only the area's own libraries: in the release build (gcc links
-# --as-needed) hw's would bring OpenCV's shared libraries into every recon test's process (0.26 s
-# at each start); the sanitizer build's clang links every listed library either way. The app
-# programs' forcecap_app objects (an object library) still follow the test objects. A program of
+# had its own file's -O0 copies). Only the area's own libraries: hw's would bring OpenCV's shared
+# libraries into every recon test's process (0.26 s at each start; both builds link with
+# --as-needed, scripts/build.sh, so a library no object calls is not loaded). The app
+# programs' forcecap_app objects (an object library, the link's first inputs) come after those
+# archives and before the test objects, so they keep their own copies too. A program of
 # one solo file keeps the old order: pipeline_test's own Eigen copies, built with
 # EIGEN_RUNTIME_NO_MALLOC, must be the ones the libraries call for its malloc check to see them.
 set(whole_libraries_recon forcecap_recon forcecap_sim)

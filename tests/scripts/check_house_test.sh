@@ -5,8 +5,9 @@
 # function of exactly 120 lines, a long function under tests/, a test file whose helpers are all
 # file-local) must pass. A test file with a helper outside an anonymous namespace must fail, naming
 # each such helper and nothing else of the file; so must a file-local name that two test files of
-# one area declare, and a using-directive at namespace scope in a test file (both would break or
-# silently change a unity source of the area's test files).
+# one area declare or that a test header of the area declares, a using-directive at namespace
+# scope and a #define in a test file (each would break or silently change a unity source of the
+# area's test files).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 script="$here/../../scripts/check_house.py"
@@ -110,17 +111,39 @@ mkdir -p "$bad/tests/sim" "$bad/tests/hw"
   echo '}  // namespace forcecap'
 } > "$bad/tests/sim/b_test.cc"
 cp "$bad/tests/sim/a_test.cc" "$bad/tests/hw/a_test.cc"  # another area: no clash
+{
+  echo '#pragma once'
+  echo 'namespace forcecap::sim_test {'
+  echo 'inline constexpr double kShared = 1.0;'
+  echo 'inline int shared_helper(int x) { return x; }'
+  echo '}  // namespace forcecap::sim_test'
+} > "$bad/tests/sim/sim_test_util.h"
+{
+  echo '#include "tests/sim/sim_test_util.h"'
+  echo '#define SQUARE(x) ((x) * (x))'
+  echo 'namespace forcecap {'
+  echo 'namespace {'
+  echo 'constexpr double kShared = 2.0;'
+  echo 'using sim_test::shared_helper;'
+  echo 'enum { kUnnamedEnumIsNoName = 1 };'
+  echo 'struct Row { double area() const; };'
+  echo 'double Row::area() const { return 1.0; }'
+  echo '}  // namespace'
+  echo '}  // namespace forcecap'
+} > "$bad/tests/sim/c_test.cc"
 set +e
 out=$(python3 "$script" "$bad" 2>&1)
 set -e
-for what in "4: 'kStep' is also declared file-locally in tests/sim/a_test.cc" \
-    "5: 'helper' is also declared file-locally in tests/sim/a_test.cc" \
-    "6: 'tool' is also declared file-locally in tests/sim/a_test.cc" \
-    "8: 'using namespace other' at namespace scope would reach the next test files"; do
-  grep -q "^tests/sim/b_test.cc:$what" <<< "$out" || fail "unity clash $what not named: $out"
+for what in "b_test.cc:4: 'kStep' is also declared file-locally in tests/sim/a_test.cc" \
+    "b_test.cc:5: 'helper' is also declared file-locally in tests/sim/a_test.cc" \
+    "b_test.cc:6: 'tool' is also declared file-locally in tests/sim/a_test.cc" \
+    "b_test.cc:8: 'using namespace other' at namespace scope would reach the next test files" \
+    "c_test.cc:2: a #define in a test file reaches the next test files" \
+    "c_test.cc:5: 'kShared' is also declared in tests/sim/sim_test_util.h"; do
+  grep -q "^tests/sim/$what" <<< "$out" || fail "unity clash $what not named: $out"
 done
-[ "$(grep -c '^tests/sim/\|^tests/hw/' <<< "$out")" -eq 4 ] ||
-  fail "expected exactly 4 unity findings (the same using-declaration twice, another area's names, a name of its own pass): $out"
+[ "$(grep -c '^tests/sim/\|^tests/hw/' <<< "$out")" -eq 6 ] ||
+  fail "expected exactly 6 unity findings (the same using-declaration twice, a header's own name by a using-declaration, another area's names, an unnamed enum, a member defined out of its class, a name of its own pass): $out"
 
 # --- a clean tree
 good="$tmp/good"

@@ -10,7 +10,7 @@
 namespace forcecap {
 namespace {
 
-constexpr double kG = 9.81;
+constexpr double kGPhysics = 9.81;
 constexpr double kComZ = 0.95;
 
 // each board's COP is the total COP (a common COP: the split does not matter to the estimator)
@@ -43,7 +43,7 @@ SwayErrors sway_rmse(const ComHorizontalPhysicsParams& p, double amp, double fre
     const Eigen::Vector2d c(amp * std::sin(w * t), amp / 2 * std::sin(w * t + 1));
     // c - c_z / g * c'' with c'' = -w^2 c
     const Eigen::Vector2d cop =
-        c * (1 + kComZ * w * w / kG) + Eigen::Vector2d(noise(rng), noise(rng));
+        c * (1 + kComZ * w * w / kGPhysics) + Eigen::Vector2d(noise(rng), noise(rng));
     f.step(input_at(cop));
     if (t > 10.0) {
       e.filter += (f.state().c - c).squaredNorm() / 2;

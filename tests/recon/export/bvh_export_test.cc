@@ -15,7 +15,7 @@
 namespace forcecap {
 namespace {
 
-constexpr double kDeg = 180.0 / std::numbers::pi;
+constexpr double kDegExport = 180.0 / std::numbers::pi;
 
 // random poses: every hinge uniform over its range, the root anywhere in a 2 m box with any
 // orientation (so that the root's Euler angles cover the whole sphere, gimbal region included)
@@ -50,7 +50,7 @@ Eigen::Matrix3d xmat(const mjData* d, int body) {
 }
 
 double angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
-  return kDeg * Eigen::AngleAxisd(a.transpose() * b).angle();
+  return kDegExport * Eigen::AngleAxisd(a.transpose() * b).angle();
 }
 
 TEST(BvhExport, RandomPosesReadBackByTheProjectsParser) {
@@ -99,7 +99,7 @@ TEST(BvhExport, RandomPosesReadBackByTheProjectsParser) {
         const int jnt = m->body_jntadr[b] + k;
         if (m->jnt_type[jnt] != mjJNT_HINGE) continue;
         const int axis = m->jnt_axis[3 * jnt] > 0.5 ? 0 : m->jnt_axis[3 * jnt + 1] > 0.5 ? 1 : 2;
-        hinges[axis] = (axis == 1 ? -1 : 1) * kDeg * q[m->jnt_qposadr[jnt]];
+        hinges[axis] = (axis == 1 ? -1 : 1) * kDegExport * q[m->jnt_qposadr[jnt]];
       }
       for (int axis = 0; axis < 3; ++axis) {
         const BvhChannel want = axis == 0 ? BvhChannel::kXrotation : axis == 1 ? BvhChannel::kZrotation : BvhChannel::kYrotation;
@@ -247,7 +247,7 @@ TEST(BvhExport, TheTwoXzyTriplesAreOneRotation) {
   std::mt19937_64 rng(16);
   std::uniform_real_distribution<double> u(-400, 400);
   auto xzy = [](const Eigen::Vector3d& deg) {
-    const Eigen::Vector3d r = deg / kDeg;
+    const Eigen::Vector3d r = deg / kDegExport;
     return (Eigen::AngleAxisd(r[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(r[1], Eigen::Vector3d::UnitZ()) *
             Eigen::AngleAxisd(r[2], Eigen::Vector3d::UnitY())).toRotationMatrix();
   };
@@ -279,15 +279,15 @@ TEST(BvhExport, ChannelsStayContinuousThroughABendPast90AndATurnPast180) {
     // pitch 0 -> 120 -> -120 -> 0 in 1 degree steps
     const double pitch = f <= 120 ? i : f <= 360 ? 240 - i : i - 480;
     const double roll = 20 + 10 * std::sin(i / 40), yaw = 100 + 0.625 * i;
-    const Eigen::Matrix3d bvh = (Eigen::AngleAxisd(roll / kDeg, Eigen::Vector3d::UnitX()) *
-                                 Eigen::AngleAxisd(pitch / kDeg, Eigen::Vector3d::UnitZ()) *
-                                 Eigen::AngleAxisd(yaw / kDeg, Eigen::Vector3d::UnitY())).toRotationMatrix();
+    const Eigen::Matrix3d bvh = (Eigen::AngleAxisd(roll / kDegExport, Eigen::Vector3d::UnitX()) *
+                                 Eigen::AngleAxisd(pitch / kDegExport, Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(yaw / kDegExport, Eigen::Vector3d::UnitY())).toRotationMatrix();
     const Eigen::Quaterniond q(c.transpose() * bvh * c);
     Eigen::VectorXd& qpos = data.frames[f].pose.qpos;
     qpos.head<3>() = Eigen::Vector3d(0, 0, 1);
     qpos.segment<4>(3) << q.w(), q.x(), q.y(), q.z();
     qpos.tail(qpos.size() - 7).setZero();
-    qpos[hinge] = std::remainder(150 + 0.25 * i, 360.0) / kDeg;  // 150 .. 270 degrees, wrapped
+    qpos[hinge] = std::remainder(150 + 0.25 * i, 360.0) / kDegExport;  // 150 .. 270 degrees, wrapped
   }
   const BvhClip clip = parse_bvh(format_bvh(data), "bend.bvh");
   const BodyModel body(data.humanoid);

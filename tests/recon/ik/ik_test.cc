@@ -29,7 +29,7 @@ namespace {
 using Eigen::VectorXd;
 constexpr int kParams = 6;
 using Params = std::array<double, kParams>;
-constexpr double kFrameDt = 1.0 / 60.0;
+constexpr double kIkFrameDt = 1.0 / 60.0;
 // on random leg problems the damped least-squares cleanup's cost is at most nlopt SLSQP's times
 // (1 + kCleanupCostTolerance) on at least kCleanupAgreeFraction of them. Measured on 200: the rest
 // are local minima of this non-convex problem where one solver or the other stops (nlopt also
@@ -154,7 +154,7 @@ class IkTest : public ::testing::Test {
     for (int i = 0; i < pairs; ++i) {
       const Pair pair = random_pair(model, pair_rng);
       ik.reset(ik_model, pair.previous);
-      const VectorXd& q = ik.solve(ik_model, targets_of(model, pair.truth, pair.previous, kFrameDt));
+      const VectorXd& q = ik.solve(ik_model, targets_of(model, pair.truth, pair.previous, kIkFrameDt));
       worst = std::max(worst, mpjpe(model, q, pair.truth));
       start = std::max(start, mpjpe(model, pair.previous, pair.truth));
     }
@@ -214,7 +214,7 @@ TEST_F(IkTest, FootskateCleanupPinsTheFeet) {
     std::mt19937_64 pair_rng(5);
     for (int i = 0; i < 5; ++i) {
       const Pair pair = random_pair(model, pair_rng);
-      IkTargets t = targets_of(model, pair.truth, pair.previous, kFrameDt);
+      IkTargets t = targets_of(model, pair.truth, pair.previous, kIkFrameDt);
       // the feet are pinned 1.5 cm away from where the pose has them
       for (const int s : {kLeftHeel, kLeftToe, kRightHeel, kRightToe}) t.sites[s].x() += 0.015;
       ik.reset(ik_model, pair.previous);
@@ -303,7 +303,7 @@ LegProblem random_leg_problem(const BodyModel& model, std::mt19937_64& rng, int 
     pair.truth(l.qpos[3]) = l.lower[3] - 0.15;
     pair.truth(l.qpos[4]) = l.upper[4] + 0.15;
   }
-  LegProblem p{pair.truth, targets_of(model, pair.truth, pair.previous, kFrameDt)};
+  LegProblem p{pair.truth, targets_of(model, pair.truth, pair.previous, kIkFrameDt)};
   for (int side = 0; side < 2; ++side) {
     const LegLimits l = leg_limits(model, side);
     for (int j = 0; j < 6; ++j) p.main(l.qpos[j]) += 0.05 * u(rng);
@@ -449,10 +449,10 @@ TEST_F(IkTest, WithoutAngularMomentumTheOtherTermsHold) {
   std::mt19937_64 pair_rng(11);
   for (int i = 0; i < 5; ++i) {
     const Pair pair = random_pair(model, pair_rng);
-    const IkTargets t = targets_of(model, pair.truth, pair.previous, kFrameDt);
+    const IkTargets t = targets_of(model, pair.truth, pair.previous, kIkFrameDt);
     ik.reset(ik_model, pair.previous);
     const VectorXd& q = ik.solve(ik_model, t);
-    const IkTargets got = targets_of(model, q, pair.previous, kFrameDt);
+    const IkTargets got = targets_of(model, q, pair.previous, kIkFrameDt);
     double sites = 0;
     for (int s = 0; s < kIkSiteCount; ++s) sites = std::max(sites, (got.sites[s] - t.sites[s]).norm());
     const double c = (got.com - t.com).norm();
@@ -479,7 +479,7 @@ TEST_F(IkTest, TracksASequence) {
     IkSolver ik(ik_model);
     const double z = model.humanoid().standing_root_height;
     auto truth_at = [&](int frame) {
-      const double t = frame * kFrameDt;
+      const double t = frame * kIkFrameDt;
       const Params p = {0.25 + 0.2 * std::sin(3 * t), 0.1 + 0.2 * std::sin(2 * t + 1),
                         1.0 + 0.8 * std::sin(4 * t), 1.0 + 0.8 * std::cos(3.5 * t),
                         0.1 * std::sin(2.5 * t), 0.3 * std::sin(1.5 * t)};
@@ -492,7 +492,7 @@ TEST_F(IkTest, TracksASequence) {
     const int frames = 120;
     for (int f = 1; f <= frames; ++f) {
       const VectorXd truth = truth_at(f);
-      const double e = mpjpe(model, ik.solve(ik_model, targets_of(model, truth, truth_at(f - 1), kFrameDt)), truth);
+      const double e = mpjpe(model, ik.solve(ik_model, targets_of(model, truth, truth_at(f - 1), kIkFrameDt)), truth);
       sum += e;
       worst = std::max(worst, e);
       held += mpjpe(model, truth_at(0), truth);  // the trivial answer: the first pose held
@@ -517,7 +517,7 @@ std::pair<long, long> solve_allocations(const BodyModel& model, const PoseSpace&
   IkSolver ik(ik_model);
   std::mt19937_64 pair_rng(3);
   const Pair pair = random_pair(model, pair_rng);
-  IkTargets t = targets_of(model, pair.truth, pair.previous, kFrameDt);
+  IkTargets t = targets_of(model, pair.truth, pair.previous, kIkFrameDt);
   for (const int s : {kLeftHeel, kLeftToe, kRightHeel, kRightToe}) t.sites[s].x() += 0.01;
   ik.reset(ik_model, pair.previous);
   ik.solve(ik_model, t);
@@ -556,7 +556,7 @@ TEST_F(IkTest, PerFrameSolveAllocatesNothing) {
 TEST_F(IkTest, GaussNewtonStartsFromThePreviousPoseProjectedOntoTheSpace) {
   std::mt19937_64 pair_rng(21);
   const Pair pair = random_pair(model, pair_rng);
-  const IkTargets t = targets_of(model, pair.truth, pair.previous, kFrameDt);
+  const IkTargets t = targets_of(model, pair.truth, pair.previous, kIkFrameDt);
   VectorXd start = pair.previous;
   start(model.qpos_index("lelbow")) += 0.3;  // off the space: the family ties the elbow to the shoulder
   start(model.qpos_index("rknee")) += 0.2;
