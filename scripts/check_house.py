@@ -240,18 +240,16 @@ NAMESPACE_SCOPE_ALLOWED = re.compile(
     r"^(using|namespace|static_assert)\b")
 
 
-def scan_namespace_definitions(text):
-    """(line, text) of each declaration at named-namespace scope, outside every anonymous one."""
+def namespace_scope_statements(text):
+    """(line, text, namespaces, has_body) of each statement at namespace scope: a declaration
+    ending in ';' or a definition with a body ({...}, skipped whole). namespaces: the open
+    namespace-like braces around it, each its name ("a::b" for namespace a::inline b), "" for an
+    anonymous namespace, "extern" for an extern "C" block."""
     code = blank(text)
-    found = []
-    stack = []  # "anonymous", "named" or "extern" for each open namespace-like brace
+    stack = []
     header, header_line = "", None
     line = 1
     i, n = 0, len(code)
-
-    def exposed():
-        return "anonymous" not in stack
-
     while i < n:
         c = code[i]
         if c == "\n":
@@ -261,14 +259,12 @@ def scan_namespace_definitions(text):
             h = re.sub(r"\s+", " ", header).strip()
             if re.match(r"^(inline )?namespace\b[^=]*$", h):
                 # namespace {, namespace a::b {, namespace a::inline b {, namespace [[x]] n {
-                anonymous = re.match(r"^(inline )?namespace\s*(\[\[[^\]]*\]\]\s*)?$", h)
-                stack.append("anonymous" if anonymous else "named")
+                rest = re.sub(r"^(inline )?namespace\s*(\[\[[^\]]*\]\]\s*)?", "", h)
+                stack.append(re.sub(r"\binline\b|\s+", "", rest))
             elif re.match(r'^extern\s*"\s*"$', h):
-                stack.append("extern")  # an extern "C" block: its contents are checked
+                stack.append("extern")  # an extern "C" block: its contents are read
             else:
-                # a definition with a body: only the test macros may have one out here
-                if exposed() and not TEST_MACRO.match(h):
-                    found.append((header_line or line, h))
+                yield header_line or line, h, list(stack), True
                 j = matching_brace(code, i)
                 line += code[i:j + 1].count("\n")
                 i = j + 1
@@ -285,14 +281,26 @@ def scan_namespace_definitions(text):
             header, header_line = "", None
         elif c == ";":
             h = re.sub(r"\s+", " ", header).strip()
-            if h and exposed() and not NAMESPACE_SCOPE_ALLOWED.match(h):
-                found.append((header_line or line, h))
+            if h:
+                yield header_line or line, h, list(stack), False
             header, header_line = "", None
         else:
             if header_line is None and not c.isspace():
                 header_line = line
             header += c
         i += 1
+
+
+def scan_namespace_definitions(text):
+    """(line, text) of each declaration at named-namespace scope, outside every anonymous one."""
+    found = []
+    for at, h, namespaces, has_body in namespace_scope_statements(text):
+        if "" in namespaces:
+            continue
+        # a definition with a body: only the test macros may have one out here
+        allowed = TEST_MACRO if has_body else NAMESPACE_SCOPE_ALLOWED
+        if not allowed.match(h):
+            found.append((at, h))
     return found
 
 
@@ -328,70 +336,25 @@ def scan_file_local_names(text, header=False):
     the enclosing named namespaces), plus (line, "using namespace X", None) for each
     using-directive; in a test header (header=True), every namespace-scope declaration, with its
     qualified name as the entity."""
-    code = blank(text)
     found = []
-    stack = []  # for each open namespace-like brace: its name, "" for an anonymous one
-    head, head_line = "", None
-    line = 1
-    i, n = 0, len(code)
-
-    def named_path():
-        return "::".join(x for x in stack if x and x != "extern")
-
-    def record(h, at):
+    for at, h, namespaces, has_body in namespace_scope_statements(text):
+        if has_body and TEST_MACRO.match(h):
+            continue
         if re.match(r"^using namespace\b", h):
             found.append((at, h, None))
-            return
+            continue
+        path = "::".join(x for x in namespaces if x and x != "extern")
         name = declared_name(h)
         if isinstance(name, tuple):
             name, written = name
             entity = written[2:] if written.startswith("::") else \
-                (named_path() + "::" + written if named_path() else written)
+                (path + "::" + written if path else written)
             found.append((at, name, entity))
         elif name and name != "PrintTo":
             if header:
-                found.append((at, name, (named_path() + "::" if named_path() else "") + name))
-            elif "" in stack:
+                found.append((at, name, (path + "::" if path else "") + name))
+            elif "" in namespaces:
                 found.append((at, name, None))
-
-    while i < n:
-        c = code[i]
-        if c == "\n":
-            line += 1
-            head += " "
-        elif c == "{":
-            h = re.sub(r"\s+", " ", head).strip()
-            if re.match(r"^(inline )?namespace\b[^=]*$", h):
-                m = re.match(r"^(inline )?namespace\s*(\[\[[^\]]*\]\]\s*)?([\w:]*)", h)
-                stack.append(re.sub(r"\binline\s+", "", m.group(3)))
-            elif re.match(r'^extern\s*"\s*"$', h):
-                stack.append("extern")
-            else:
-                if not TEST_MACRO.match(h):
-                    record(h, head_line or line)
-                j = matching_brace(code, i)
-                line += code[i:j + 1].count("\n")
-                i = j + 1
-                while i < n and code[i] in " \t\n;":
-                    line += code[i] == "\n"
-                    i += 1
-                head, head_line = "", None
-                continue
-            head, head_line = "", None
-        elif c == "}":
-            if stack:
-                stack.pop()
-            head, head_line = "", None
-        elif c == ";":
-            h = re.sub(r"\s+", " ", head).strip()
-            if h:
-                record(h, head_line or line)
-            head, head_line = "", None
-        else:
-            if head_line is None and not c.isspace():
-                head_line = line
-            head += c
-        i += 1
     return found
 
 
