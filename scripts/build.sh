@@ -8,10 +8,10 @@
 #             of -g (docs/benchmarks.md, "CI time")
 # Both link with lld (scripts/install-deps.sh installs it): a test program's link under the
 # sanitizers takes a third of the CPU of GNU ld's. Both link programs with --as-needed: Debian's
-# gcc passes it already, clang does not, and without it every sanitizer test process loaded all
-# 256 shared libraries of the link (OpenCV's and theirs, for a recon test that calls none), 0.45 s
-# of CPU at each of the stage's 544 process starts against 0.05 s with the 13 it uses
-# (docs/benchmarks.md, "CI time", item 9). Both build the libraries, the command's objects
+# gcc passes it already (without sanitizers), clang does not, and without it a sanitizer recon
+# test process loaded all 256 shared libraries of its link (OpenCV's and theirs, which no recon
+# test calls): 0.45 s of CPU at each start against 0.05 s with the 13 it uses; ctest starts one
+# process per test (docs/benchmarks.md, "CI time", item 9). Both build the libraries, the command's objects
 # and the test programs as unity sources (FORCECAP_UNITY_BUILD, CMakeLists.txt and
 # tests/CMakeLists.txt): a clean build compiles the shared Eigen, MuJoCo, GoogleTest and JSON code
 # once per eight files, not once per file (docs/benchmarks.md, "CI time", items 6 and 8); an

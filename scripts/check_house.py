@@ -20,15 +20,18 @@ The unity build (FORCECAP_UNITY_BUILD) compiles several test files of an area (t
 tests/sim, ...) as one source, where their anonymous namespaces are one namespace and what one
 file declares reaches the files after it. So, within an area (stricter than needed: a unity
 source holds the files of one test program), no two test files may declare the same file-local
-name (a function with another signature would silently overload the other file's, with the same
-one it fails to compile), nor one that a test header of the area or of tests/ declares (an
-earlier file of the source may include the header: a file-local name would hide it or overload
-it), a using-declaration counting as a declaration of its name unless both name the same entity;
-and a test file may hold no using-directive at namespace scope and no #define (both reach every
-file after it; the file compiled alone, SOLO_TEST_FILES, may define). Operators and gtest's
-PrintTo overload on their argument types and are exempt. What the scan does not see (an unscoped
-enum's enumerators, a second declarator of one declaration, alias declarations) can only clash as
-a compile error in the unity build, never silently.
+name (a function, a variable, each declarator of a declaration, a class, an enum and an unscoped
+enum's enumerators, an alias: a function with another signature would silently overload the
+other file's, the rest fails to compile), nor one that a test header of the area or of tests/
+declares in any namespace (stricter than needed for a header's sub-namespace: an earlier file of
+the source may include the header, and a file-local name would hide or overload its name), a
+using-declaration counting as a declaration of its name unless both name the same entity (looked
+up from the enclosing namespaces outward); and a test file may hold no using-directive at
+namespace scope and no #define or #pragma but #pragma once (they reach every file after it; the
+files tests/CMakeLists.txt compiles alone, solo_test_files, may). Operators and gtest's PrintTo
+overload on their argument types and are exempt. Not read: headers a test file includes from
+another area or from the libraries, and a named namespace nested in an anonymous one (its names
+are taken as the anonymous one's).
 
 A file's length is its number of lines. A function's length is the number of lines from its
 opening brace to its closing brace. Functions are found by matching braces at namespace and class
@@ -47,8 +50,9 @@ CLASS_KEYWORDS = re.compile(r"\b(class|struct|union|enum)\b")
 AFTER_PARAMS = {"const", "noexcept", "override", "final", "mutable", "volatile", "try"}
 
 
-def blank(text):
-    """text with comments, literals and preprocessor lines replaced by spaces (newlines kept)."""
+def blank(text, directives=None):
+    """text with comments, literals and preprocessor lines replaced by spaces (newlines kept);
+    each preprocessor line's (line number, text) is appended to directives when it is a list."""
     out = []
     i, n = 0, len(text)
     line_start = True
@@ -56,6 +60,11 @@ def blank(text):
         c = text[i]
         if line_start and c == "#":
             # a preprocessor line, with its backslash continuations
+            if directives is not None:
+                end = i
+                while end < n and not (text[end] == "\n" and text[end - 1] != "\\"):
+                    end += 1
+                directives.append((text.count("\n", 0, i) + 1, text[i:end]))
             while i < n and not (text[i] == "\n" and text[i - 1] != "\\"):
                 out.append("\n" if text[i] == "\n" else " ")
                 i += 1
@@ -241,10 +250,10 @@ NAMESPACE_SCOPE_ALLOWED = re.compile(
 
 
 def namespace_scope_statements(text):
-    """(line, text, namespaces, has_body) of each statement at namespace scope: a declaration
-    ending in ';' or a definition with a body ({...}, skipped whole). namespaces: the open
-    namespace-like braces around it, each its name ("a::b" for namespace a::inline b), "" for an
-    anonymous namespace, "extern" for an extern "C" block."""
+    """(line, text, namespaces, body) of each statement at namespace scope: a declaration ending
+    in ';' (body None) or a definition with a body (body: the text between its braces, blanked).
+    namespaces: the open namespace-like braces around it, each its name ("a::b" for namespace
+    a::inline b), "" for an anonymous namespace, "extern" for an extern "C" block."""
     code = blank(text)
     stack = []
     header, header_line = "", None
@@ -264,8 +273,8 @@ def namespace_scope_statements(text):
             elif re.match(r'^extern\s*"\s*"$', h):
                 stack.append("extern")  # an extern "C" block: its contents are read
             else:
-                yield header_line or line, h, list(stack), True
                 j = matching_brace(code, i)
+                yield header_line or line, h, list(stack), code[i + 1:j]
                 line += code[i:j + 1].count("\n")
                 i = j + 1
                 # the rest of the statement (struct S {...} s; a brace initializer's ';')
@@ -282,7 +291,7 @@ def namespace_scope_statements(text):
         elif c == ";":
             h = re.sub(r"\s+", " ", header).strip()
             if h:
-                yield header_line or line, h, list(stack), False
+                yield header_line or line, h, list(stack), None
             header, header_line = "", None
         else:
             if header_line is None and not c.isspace():
@@ -294,39 +303,72 @@ def namespace_scope_statements(text):
 def scan_namespace_definitions(text):
     """(line, text) of each declaration at named-namespace scope, outside every anonymous one."""
     found = []
-    for at, h, namespaces, has_body in namespace_scope_statements(text):
+    for at, h, namespaces, body in namespace_scope_statements(text):
         if "" in namespaces:
             continue
         # a definition with a body: only the test macros may have one out here
-        allowed = TEST_MACRO if has_body else NAMESPACE_SCOPE_ALLOWED
+        allowed = TEST_MACRO if body is not None else NAMESPACE_SCOPE_ALLOWED
         if not allowed.match(h):
             found.append((at, h))
     return found
 
 
-def declared_name(header):
-    """The name a namespace-scope declaration declares (None for aliases, directives, tests, an
-    unnamed enum or class, a member defined out of its class); for a using-declaration
-    (using a::b;) the pair (name, the entity as written)."""
+def split_top_level(text, sep=","):
+    """text split at each sep outside (), [], {} and <> (a template argument list)."""
+    parts, depth, start = [], 0, 0
+    for k, ch in enumerate(text):
+        if ch in "([{<":
+            depth += 1
+        elif ch in ")]}>" and depth > 0:
+            depth -= 1
+        elif ch == sep and depth == 0:
+            parts.append(text[start:k])
+            start = k + 1
+    parts.append(text[start:])
+    return parts
+
+
+def declared_names(header, body=""):
+    """The names a namespace-scope statement declares: [] for directives, tests, an out-of-class
+    member, a function's parameters; every declarator of a variable declaration (int a = 1, b;),
+    an alias declaration's name (using X = ...), an enum's name and, for an unscoped enum, its
+    enumerators (from body, the text between its braces); for a using-declaration (using a::b;)
+    [(name, the entity as written)]."""
     h = strip_template(re.sub(r"\s+", " ", header)).strip()
     if not re.match(r"^[A-Za-z_:\[]", h):
-        return None  # the rest of an expression (a macro argument list's second brace initializer)
+        return []  # the rest of an expression (a macro argument list's second brace initializer)
     m = re.match(r"^using (typename )?((::)?[\w:]*::)(\w+)$", h)
     if m:
-        return m.group(4), m.group(2) + m.group(4)
+        return [(m.group(4), m.group(2) + m.group(4))]
+    m = re.match(r"^using (\w+)\s*=", h)
+    if m:
+        return [m.group(1)]
     if NAMESPACE_SCOPE_ALLOWED.match(h) or re.match(r"^extern\b", h):
-        return None
+        return []
     m = re.match(r"^(struct|class|union|enum( class| struct)?)\b\s*(\[\[[^\]]*\]\]\s*)?(\w*)", h)
     if m:
-        return m.group(4) or None
-    paren, eq = h.find("("), h.find("=")
-    if paren >= 0 and (eq < 0 or paren < eq):
-        m = re.search(r"(::\s*)?(operator\s*\S+?|~?[A-Za-z_]\w*)\s*\($", h[:paren + 1])
-        if m and not m.group(1) and not m.group(2).startswith("operator"):
-            return m.group(2)  # operators and PrintTo overload on their argument types
-        return None
-    m = re.search(r"(\w+)\s*(\[[^\]]*\]\s*)*$", h if eq < 0 else h[:eq].rstrip())
-    return m.group(1) if m else None
+        names = [m.group(4)] if m.group(4) and "::" not in h[:m.end() + 2] else []
+        if m.group(1) == "enum":  # an unscoped enum's enumerators are names of the namespace
+            for item in split_top_level(body):
+                e = re.match(r"\s*([A-Za-z_]\w*)", item)
+                if e:
+                    names.append(e.group(1))
+        return names
+    names = []
+    for k, part in enumerate(split_top_level(h)):
+        part = part.strip()
+        paren, eq = part.find("("), part.find("=")
+        if paren >= 0 and (eq < 0 or paren < eq):
+            m = re.search(r"(::\s*)?(operator\s*\S+?|~?[A-Za-z_]\w*)\s*\($", part[:paren + 1])
+            if m and not m.group(1) and not m.group(2).startswith("operator"):
+                names.append(m.group(2))  # operators and PrintTo overload on their argument types
+            if k == 0 and not names:
+                return []
+            continue
+        m = re.search(r"(::\s*)?(\w+)\s*(\[[^\]]*\]\s*)*$", part if eq < 0 else part[:eq].rstrip())
+        if m and not m.group(1):
+            names.append(m.group(2))  # an out-of-class static member (A::k = 1) is not one
+    return names
 
 
 def scan_file_local_names(text, header=False):
@@ -337,33 +379,48 @@ def scan_file_local_names(text, header=False):
     using-directive; in a test header (header=True), every namespace-scope declaration, with its
     qualified name as the entity."""
     found = []
-    for at, h, namespaces, has_body in namespace_scope_statements(text):
-        if has_body and TEST_MACRO.match(h):
+    for at, h, namespaces, body in namespace_scope_statements(text):
+        if body is not None and TEST_MACRO.match(h):
             continue
         if re.match(r"^using namespace\b", h):
             found.append((at, h, None))
             continue
-        path = "::".join(x for x in namespaces if x and x != "extern")
-        name = declared_name(h)
-        if isinstance(name, tuple):
-            name, written = name
-            entity = written[2:] if written.startswith("::") else \
-                (path + "::" + written if path else written)
-            found.append((at, name, entity))
-        elif name and name != "PrintTo":
-            if header:
-                found.append((at, name, (path + "::" if path else "") + name))
-            elif "" in namespaces:
-                found.append((at, name, None))
+        path = [x for x in namespaces if x and x != "extern"]
+        for name in declared_names(h, body or ""):
+            if isinstance(name, tuple):
+                name, written = name
+                found.append((at, name, resolutions(written, path)))
+            elif name != "PrintTo":
+                if header:
+                    found.append((at, name, frozenset(["::".join(path + [name])])))
+                elif "" in namespaces:
+                    found.append((at, name, None))
     return found
 
 
-# a test file compiled alone, never in a unity source (tests/CMakeLists.txt, solo_test_files): it
-# defines EIGEN_RUNTIME_NO_MALLOC before Eigen is first included
-SOLO_TEST_FILES = {"tests/recon/pipeline_test.cc"}
+def resolutions(written, path):
+    """What a using-declaration's qualified name (a::b) can refer to from inside the named
+    namespaces path (["forcecap", "app"]): looked up from the innermost enclosing namespace
+    outward, so any of forcecap::app::a::b, forcecap::a::b, a::b (or ::a::b, absolute)."""
+    if written.startswith("::"):
+        return frozenset([written[2:]])
+    flat = [part for name in path for part in name.split("::")]
+    scopes = ["::".join(flat[:k]) for k in range(len(flat), -1, -1)]
+    return frozenset((scope + "::" if scope else "") + written for scope in scopes)
 
 
-def check_unity_names(files, headers):
+def solo_test_files(root):
+    """The test files tests/CMakeLists.txt compiles alone, never in a unity source (its
+    solo_test_files list: pipeline_test.cc defines EIGEN_RUNTIME_NO_MALLOC before Eigen)."""
+    path = os.path.join(root, "tests", "CMakeLists.txt")
+    if not os.path.exists(path):
+        return set()
+    with open(path, encoding="utf-8") as f:
+        m = re.search(r"set\(solo_test_files\s+([^)]*)\)", f.read())
+    return {"tests/" + name for name in m.group(1).split()} if m else set()
+
+
+def check_unity_names(files, headers, solo=frozenset()):
     """files: [(rel path, text)] of one test area's *_test.cc, headers: the test headers they may
     include. The area's test files are compiled together in unity sources (tests/CMakeLists.txt),
     where every file's anonymous namespace is one namespace and what a file defines reaches the
@@ -373,16 +430,20 @@ def check_unity_names(files, headers):
     using-declarations of the same entity or the header's own; a using-directive at namespace
     scope; a #define (it reaches the next files), except in a file compiled alone."""
     problems = []
-    declared = {}  # name -> entity -> the first test header declaring it
+    declared = {}  # name -> qualified name -> the first test header declaring it
     for rel, text in headers:
         for _, name, entity in scan_file_local_names(text, header=True):
-            declared.setdefault(name, {}).setdefault(entity, rel)
+            declared.setdefault(name, {}).setdefault(next(iter(entity)), rel)
     first = {}  # name -> (test file, the entity of a using-declaration or None)
     for rel, text in files:
-        if rel not in SOLO_TEST_FILES:
-            for k, line_text in enumerate(text.splitlines(), 1):
-                if re.match(r"^\s*#\s*define\b", line_text):
-                    problems.append(f"{rel}:{k}: a #define in a test file reaches the next test files "
+        if rel not in solo:
+            directives = []
+            blank(text, directives)
+            for k, directive in directives:
+                if re.match(r"^#\s*(define|pragma)\b", directive) and \
+                        not re.match(r"^#\s*pragma\s+once\b", directive):
+                    what = directive.split()[0] if directive.split()[0] != "#" else "#" + directive.split()[1]
+                    problems.append(f"{rel}:{k}: a {what} in a test file reaches the next test files "
                                     f"of a unity source (a constant or a function instead)")
         seen = set()
         for at, name, entity in scan_file_local_names(text):
@@ -393,13 +454,13 @@ def check_unity_names(files, headers):
             if name in seen:
                 continue
             seen.add(name)
-            if name in declared and (entity is None or entity not in declared[name]):
+            if name in declared and (entity is None or not entity & declared[name].keys()):
                 problems.append(f"{rel}:{at}: '{name}' is also declared in "
                                 f"{sorted(declared[name].values())[0]} (an earlier test file of a "
                                 f"unity source may include it: give it a name of its own)")
             elif name not in first:
                 first[name] = (rel, entity)
-            elif entity is None or first[name][1] != entity:
+            elif entity is None or first[name][1] is None or not entity & first[name][1]:
                 # two using-declarations of one entity are one declaration; anything else clashes
                 problems.append(f"{rel}:{at}: '{name}' is also declared file-locally in "
                                 f"{first[name][0]} (one unity source can hold both files: give it a "
@@ -435,7 +496,7 @@ def check_tests(root):
                     path = os.path.join(dirpath, name)
                     with open(path, encoding="utf-8", errors="replace") as f:
                         headers.append((os.path.relpath(path, root), f.read()))
-        problems.extend(check_unity_names(by_area[area], headers))
+        problems.extend(check_unity_names(by_area[area], headers, solo_test_files(root)))
     return problems
 
 

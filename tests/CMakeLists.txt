@@ -55,7 +55,10 @@ set(test_pch_skip recon/pipeline_test.cc hw/xwiimote_board_test.cc app/camera_te
   app/skeleton_send_test.cc)
 function(forcecap_test_flags exe)
   target_compile_options(${exe} PRIVATE ${FORCECAP_WARNINGS} ${test_optimization})
-  target_link_libraries(${exe} PRIVATE forcecap_sim forcecap_hw GTest::gtest GTest::gtest_main)
+  target_link_libraries(${exe} PRIVATE forcecap_sim GTest::gtest GTest::gtest_main)
+  # the OpenCV headers of hw's interface, in every test program and the header alike (a
+  # precompiled header is reused only with the flags it was made with)
+  target_include_directories(${exe} SYSTEM PRIVATE $<TARGET_PROPERTY:forcecap_hw,INTERFACE_INCLUDE_DIRECTORIES>)
   target_compile_definitions(${exe} PRIVATE
     FORCECAP_SOURCE_DATA_DIR="${FORCECAP_SOURCE_DATA_DIR}"
     FORCECAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
@@ -95,7 +98,7 @@ set(alloc_counter_source ${CMAKE_CURRENT_SOURCE_DIR}/recon/alloc_counter.cc)
 # are one namespace and what a file declares reaches the files after it, so scripts/check_house.py
 # refuses a file-local name that two test files of an area, or a test file and a test header,
 # declare (it would clash, or silently overload or hide), a using-directive at namespace scope and
-# a #define in a test file. The heap counter (its malloc replacements) and the files that skip the
+# a #define or #pragma in a test file (scripts/check_house.py reads solo_test_files from here). The heap counter (its malloc replacements) and the files that skip the
 # precompiled header compile alone. Both CI builds are unity builds, so a test file that misses an
 # include an earlier file of its batch has compiles there; the default build (unity off) finds it.
 set(FORCECAP_TEST_UNITY_BATCH 8 CACHE STRING "test files per unity source")
@@ -138,6 +141,11 @@ function(forcecap_test_program exe area labels)
     endif()
   endforeach()
   target_precompile_headers(${exe} REUSE_FROM forcecap_test_pch)
+  # hw only where its code is called: in a recon or sim program its objects were pulled in by a
+  # libgtest symbol they also define, and with them OpenCV's 250 shared libraries at every start
+  if(area STREQUAL "hw" OR area STREQUAL "app")
+    target_link_libraries(${exe} PRIVATE forcecap_hw)
+  endif()
   if(area STREQUAL "app")
     target_link_libraries(${exe} PRIVATE forcecap_app)
   endif()

@@ -131,6 +131,28 @@ cp "$bad/tests/sim/a_test.cc" "$bad/tests/hw/a_test.cc"  # another area: no clas
   echo '}  // namespace'
   echo '}  // namespace forcecap'
 } > "$bad/tests/sim/c_test.cc"
+{
+  echo 'namespace forcecap {'
+  echo 'namespace {'
+  echo 'enum { kUnnamed = 2 };'
+  echo 'struct Table { double area() const; };'
+  echo 'double Table::area() const { return 2.0; }'
+  echo 'using forcecap::sim_test::shared_helper;'
+  echo 'int kOne = 1, kStep = 3;'
+  echo 'using Vec = double;'
+  echo 'enum Mode { kUnnamedEnumIsNoName };'
+  echo 'INSTANTIATE_TEST_SUITE_P(Each, Fixture, ::testing::Values(Case{1}, Case{2}));'
+  echo '}  // namespace'
+  echo '}  // namespace forcecap'
+} > "$bad/tests/sim/d_test.cc"
+{
+  echo 'namespace forcecap {'
+  echo 'namespace {'
+  echo 'using Vec = float;'
+  echo 'INSTANTIATE_TEST_SUITE_P(Each, Fixture, ::testing::Values(Case{1}, Case{2}));'
+  echo '}  // namespace'
+  echo '}  // namespace forcecap'
+} > "$bad/tests/sim/e_test.cc"
 set +e
 out=$(python3 "$script" "$bad" 2>&1)
 set -e
@@ -139,11 +161,14 @@ for what in "b_test.cc:4: 'kStep' is also declared file-locally in tests/sim/a_t
     "b_test.cc:6: 'tool' is also declared file-locally in tests/sim/a_test.cc" \
     "b_test.cc:8: 'using namespace other' at namespace scope would reach the next test files" \
     "c_test.cc:2: a #define in a test file reaches the next test files" \
-    "c_test.cc:5: 'kShared' is also declared in tests/sim/sim_test_util.h"; do
+    "c_test.cc:5: 'kShared' is also declared in tests/sim/sim_test_util.h" \
+    "d_test.cc:7: 'kStep' is also declared file-locally in tests/sim/a_test.cc" \
+    "d_test.cc:9: 'kUnnamedEnumIsNoName' is also declared file-locally in tests/sim/c_test.cc" \
+    "e_test.cc:3: 'Vec' is also declared file-locally in tests/sim/d_test.cc"; do
   grep -q "^tests/sim/$what" <<< "$out" || fail "unity clash $what not named: $out"
 done
-[ "$(grep -c '^tests/sim/\|^tests/hw/' <<< "$out")" -eq 6 ] ||
-  fail "expected exactly 6 unity findings (the same using-declaration twice, a header's own name by a using-declaration, another area's names, an unnamed enum, a member defined out of its class, a name of its own pass): $out"
+[ "$(grep -c '^tests/sim/\|^tests/hw/' <<< "$out")" -eq 9 ] ||
+  fail "expected exactly 9 unity findings (the same using-declaration twice or written in full, a header's own name by a using-declaration, another area's names, two unnamed enums, members defined out of their classes, a macro's brace arguments, a name of its own pass): $out"
 
 # --- a clean tree
 good="$tmp/good"
