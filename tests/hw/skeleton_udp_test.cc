@@ -208,9 +208,30 @@ TEST(SkeletonUdpSource, ReceivesOverLocalhostCountsAndDropsMalformedPackets) {
   }
 }
 
+// Whether the kernel stamps datagrams on arrival yet. It turns its receive timestamps on for the
+// whole system when a first socket asks (SO_TIMESTAMPNS) from a deferred work item; until that has
+// run, a datagram carries no stamp and recvmsg stamps it with the time it is read (seen in a
+// fresh-clone run: all ten packets of the test below at the read time, 0.2 s late). A probe sent
+// 20 ms before its read tells which: stamped on arrival, it is more than 10 ms older than the read.
+bool arrival_stamps_on(SkeletonUdpSource& probe_source, SkeletonUdpSender& probe_sender) {
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    probe_sender.send(make_skeleton(monotonic_now_s() + 100.0, attempt));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const double read_at = monotonic_now_s();
+    const std::vector<SkeletonSample> got = read_samples(probe_source, 1);
+    if (got.size() == 1 && got[0].t < read_at - 0.010) return true;
+  }
+  return false;
+}
+
 TEST(SkeletonUdpSource, AReaderLateToReadStillSeesWhenEachPacketCame) {
   SkeletonUdpOptions options;
   options.port = 0;
+  // kept open through the test, so that the kernel's stamping stays on
+  SkeletonUdpSource probe_source(options);
+  SkeletonUdpSender probe_sender(probe_source.port());
+  ASSERT_TRUE(arrival_stamps_on(probe_source, probe_sender))
+      << "the kernel did not stamp a datagram on arrival within 100 tries";
   SkeletonUdpSource source(options);
   SkeletonUdpSender sender(source.port());
   // 10 packets 20 ms apart, stamped on a sender clock 100 s ahead, read only after the last
