@@ -60,14 +60,12 @@ def blank(text, directives=None):
         c = text[i]
         if line_start and c == "#":
             # a preprocessor line, with its backslash continuations
-            if directives is not None:
-                end = i
-                while end < n and not (text[end] == "\n" and text[end - 1] != "\\"):
-                    end += 1
-                directives.append((text.count("\n", 0, i) + 1, text[i:end]))
+            start = i
             while i < n and not (text[i] == "\n" and text[i - 1] != "\\"):
                 out.append("\n" if text[i] == "\n" else " ")
                 i += 1
+            if directives is not None:
+                directives.append((text.count("\n", 0, start) + 1, text[start:i]))
             continue
         if c == "/" and text.startswith("//", i):
             while i < n and text[i] != "\n":
@@ -440,11 +438,10 @@ def check_unity_names(files, headers, solo=frozenset()):
             directives = []
             blank(text, directives)
             for k, directive in directives:
-                if re.match(r"^#\s*(define|pragma)\b", directive) and \
-                        not re.match(r"^#\s*pragma\s+once\b", directive):
-                    what = directive.split()[0] if directive.split()[0] != "#" else "#" + directive.split()[1]
-                    problems.append(f"{rel}:{k}: a {what} in a test file reaches the next test files "
-                                    f"of a unity source (a constant or a function instead)")
+                m = re.match(r"^#\s*(define|pragma)\b(?!\s+once\b)", directive)
+                if m:
+                    problems.append(f"{rel}:{k}: a #{m.group(1)} in a test file reaches the next test "
+                                    f"files of a unity source (a constant or a function instead)")
         seen = set()
         for at, name, entity in scan_file_local_names(text):
             if name.startswith("using namespace"):
@@ -471,32 +468,28 @@ def check_unity_names(files, headers, solo=frozenset()):
 def check_tests(root):
     problems = []
     base = os.path.join(root, "tests")
-    by_area = {}
+    by_area, headers_of = {}, {}  # area -> its test files / its headers ("" for tests/ itself)
     for dirpath, dirnames, filenames in os.walk(base):
         dirnames.sort()
         for name in sorted(filenames):
-            if not name.endswith("_test.cc"):
+            if not name.endswith(("_test.cc", ".h")):
                 continue
             path = os.path.join(dirpath, name)
             rel = os.path.relpath(path, root)
             with open(path, encoding="utf-8", errors="replace") as f:
                 text = f.read()
+            area = "" if dirpath == base else os.path.relpath(dirpath, base).split(os.sep)[0]
+            if name.endswith(".h"):
+                headers_of.setdefault(area, []).append((rel, text))
+                continue
             for at, what in scan_namespace_definitions(text):
                 problems.append(f"{rel}:{at}: '{what[:60]}' is defined outside an anonymous "
                                 f"namespace (a test file's helpers must be file-local)")
-            area = os.path.relpath(path, base).split(os.sep)[0]
             by_area.setdefault(area, []).append((rel, text))
+    solo = solo_test_files(root)
     for area in sorted(by_area):
-        headers = []
-        for dirpath, dirnames, filenames in os.walk(base):
-            dirnames.sort()
-            inside = os.path.relpath(dirpath, base).split(os.sep)[0]
-            for name in sorted(filenames):
-                if name.endswith(".h") and (dirpath == base or inside == area):
-                    path = os.path.join(dirpath, name)
-                    with open(path, encoding="utf-8", errors="replace") as f:
-                        headers.append((os.path.relpath(path, root), f.read()))
-        problems.extend(check_unity_names(by_area[area], headers, solo_test_files(root)))
+        headers = headers_of.get("", []) + headers_of.get(area, [])
+        problems.extend(check_unity_names(by_area[area], headers, solo))
     return problems
 
 
