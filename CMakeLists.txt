@@ -33,9 +33,11 @@ if(FORCECAP_FUZZ)
   if(NOT FORCECAP_SANITIZE OR NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "FORCECAP_FUZZ needs clang and FORCECAP_SANITIZE=ON")
   endif()
-  # coverage instrumentation for the code the fuzzers reach (the libraries and the fuzz targets),
-  # not for the test programs: on a test object it costs a fifth of the compile time at -O1 and
-  # two thirds at -O0, and no test uses it (docs/benchmarks.md, "CI time")
+  # coverage instrumentation for the code the fuzzers fuzz: the fuzz targets and the parsers'
+  # sources (forcecap_fuzzed_sources below), not the rest of the libraries nor the test programs.
+  # Its counters and comparison hooks run in every instrumented function, in the sanitizer tests
+  # too: on the whole libraries they made a recon test under the sanitizers up to twice as slow,
+  # and the library objects a tenth slower to compile (docs/benchmarks.md, "CI time", item 10)
   set(FORCECAP_FUZZ_FLAGS -fsanitize=fuzzer-no-link)
 endif()
 
@@ -93,7 +95,7 @@ function(forcecap_library name dir)
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cc")
   add_library(${name} ${srcs})
   forcecap_unity(${name})
-  target_compile_options(${name} PRIVATE ${FORCECAP_WARNINGS} ${FORCECAP_FUZZ_FLAGS})
+  target_compile_options(${name} PRIVATE ${FORCECAP_WARNINGS})
   target_include_directories(${name} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/forcecap>)
@@ -123,6 +125,27 @@ forcecap_library(forcecap_hw hw)
 target_link_libraries(forcecap_hw PUBLIC forcecap_recon opencv_core opencv_imgproc opencv_calib3d
   PRIVATE PkgConfig::EVEMU PkgConfig::XWIIMOTE PkgConfig::LIBEVDEV opencv_imgcodecs opencv_videoio
   Threads::Threads)
+
+# The parsers the fuzzers in tests/fuzz feed (each target's parser, its reader and writer, and the
+# CSV reader and range checks that the session, evemu and CSV parsers share): with
+# FORCECAP_FUZZ these alone of the libraries' sources carry the coverage instrumentation, so the
+# fuzzers are guided by the edges of the code they test. A source with its own compile options
+# is compiled outside the unity sources (CMake leaves such files alone); a listed file that no
+# longer exists stops the configuration.
+set(forcecap_fuzzed_sources
+  recon/contract/session.cc recon/contract/session_csv.cc recon/contract/session_json.cc  # session
+  recon/contract/csv.cc recon/contract/samples.cc  # the CSV reader and the samples' range checks
+  recon/export/c3d.cc recon/export/c3d_read.cc                                             # c3d
+  sim/bvh.cc sim/scenario.cc                                                               # bvh, scenario
+  hw/board_units.cc hw/evdev_frames.cc hw/evemu_board.cc hw/import_csv.cc hw/skeleton_udp.cc)
+if(FORCECAP_FUZZ)
+  foreach(src ${forcecap_fuzzed_sources})
+    if(NOT EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${src}")
+      message(FATAL_ERROR "forcecap_fuzzed_sources: no file ${src}")
+    endif()
+    set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${FORCECAP_FUZZ_FLAGS}")
+  endforeach()
+endif()
 
 # the subcommands, report and rendering: an object library so that tests/app links the same objects
 find_library(OSMESA_LIBRARY OSMesa REQUIRED)

@@ -33,6 +33,10 @@ overload on their argument types and are exempt. Not read: headers a test file i
 another area or from the libraries, and a named namespace nested in an anonymous one (its names
 are taken as the anonymous one's).
 
+The sanitizer build gives the fuzzers' coverage instrumentation only to the library sources in
+CMakeLists.txt's forcecap_fuzzed_sources, so a project header a fuzz target (tests/fuzz/*_fuzz.cc)
+includes must have its .cc, where one exists, in that list.
+
 A file's length is its number of lines. A function's length is the number of lines from its
 opening brace to its closing brace. Functions are found by matching braces at namespace and class
 scope after comments, string and character literals and preprocessor lines are blanked out; a
@@ -493,8 +497,44 @@ def check_tests(root):
     return problems
 
 
+def fuzzed_sources(root):
+    """The library sources CMakeLists.txt compiles with the fuzzers' coverage (its
+    forcecap_fuzzed_sources list), or None when the file has no such list."""
+    path = os.path.join(root, "CMakeLists.txt")
+    if not os.path.exists(path):
+        return None
+    with open(path, encoding="utf-8") as f:
+        m = re.search(r"set\(forcecap_fuzzed_sources\s+([^)]*)\)", f.read())
+    return set(re.sub(r"#[^\n]*", "", m.group(1)).split()) if m else None
+
+
+def check_fuzzed_sources(root):
+    """Each project header a fuzz target includes (tests/fuzz/*_fuzz.cc, "recon/...",
+    "sim/...", "hw/...", "app/..."), whose .cc exists, must be in forcecap_fuzzed_sources: the
+    fuzzers are guided by the coverage of the sources listed there alone."""
+    base = os.path.join(root, "tests", "fuzz")
+    listed = fuzzed_sources(root)
+    if listed is None or not os.path.isdir(base):
+        return []
+    problems = []
+    for name in sorted(os.listdir(base)):
+        if not name.endswith("_fuzz.cc"):
+            continue
+        with open(os.path.join(base, name), encoding="utf-8", errors="replace") as f:
+            for at, line in enumerate(f, 1):
+                m = re.match(r'\s*#\s*include\s+"((?:recon|sim|hw|app)/[^"]+)\.h"', line)
+                if not m:
+                    continue
+                source = m.group(1) + ".cc"
+                if os.path.exists(os.path.join(root, source)) and source not in listed:
+                    problems.append(f"tests/fuzz/{name}:{at}: {source} is not in "
+                                    f"forcecap_fuzzed_sources (CMakeLists.txt): the fuzzer would "
+                                    f"get no coverage from it")
+    return problems
+
+
 def check(root):
-    problems = check_tests(root)
+    problems = check_tests(root) + check_fuzzed_sources(root)
     for area in AREAS:
         base = os.path.join(root, area)
         for dirpath, dirnames, filenames in os.walk(base):
@@ -526,7 +566,7 @@ def main(argv):
         print(f"check_house: {len(problems)} violation(s)", file=sys.stderr)
         return 1
     print("check_house: every file within 800 lines, every function within 120, every test "
-          "file's helpers file-local and named apart")
+          "file's helpers file-local and named apart, every fuzzed parser instrumented")
     return 0
 
 

@@ -1,4 +1,6 @@
-# libFuzzer targets: tests/fuzz/<name>_fuzz.cc with a seed corpus in tests/fuzz/corpus/<name>/
+# libFuzzer targets: tests/fuzz/<name>_fuzz.cc with a seed corpus in tests/fuzz/corpus/<name>/.
+# The coverage that guides a target comes from its own object and from the library sources listed
+# in forcecap_fuzzed_sources (CMakeLists.txt): a new target's parser sources join that list.
 file(GLOB fuzzers CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_fuzz.cc")
 foreach(src ${fuzzers})
   get_filename_component(stem ${src} NAME_WE)

@@ -7,7 +7,8 @@
 # each such helper and nothing else of the file; so must a file-local name that two test files of
 # one area declare or that a test header of the area declares, a using-directive at namespace
 # scope and a #define in a test file (each would break or silently change a unity source of the
-# area's test files).
+# area's test files); so must a fuzz target including a project header whose .cc is not in
+# CMakeLists.txt's forcecap_fuzzed_sources (a header without a .cc needs none).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 script="$here/../../scripts/check_house.py"
@@ -233,5 +234,21 @@ mkdir -p "$good/tests/app"
   echo 'INSTANTIATE_TEST_SUITE_P(Each, Fixture, ::testing::Values(1, 2));'
   echo '}  // namespace forcecap::app'
 } > "$good/tests/app/clean_test.cc"
+mkdir -p "$good/tests/fuzz"
+echo 'int parse_mode(const char* text);' > "$good/app/parse_mode.h"
+echo '#include "app/parse_mode.h"' > "$good/app/parse_mode.cc"
+printf '#include "app/mode.h"\n#include "app/parse_mode.h"\n' > "$good/tests/fuzz/mode_fuzz.cc"
+printf 'set(forcecap_fuzzed_sources\n  app/parse_mode.cc  # mode\n  app/other.cc)\n' > "$good/CMakeLists.txt"
 python3 "$script" "$good" > "$tmp/good.out" 2>&1 || fail "a clean tree failed: $(cat "$tmp/good.out")"
+
+# --- a fuzz target whose parser is not instrumented
+printf 'set(forcecap_fuzzed_sources\n  app/other.cc  # app/parse_mode.cc in a comment only\n)\n' > "$good/CMakeLists.txt"
+set +e
+out=$(python3 "$script" "$good" 2>&1)
+rc=$?
+set -e
+[ "$rc" -ne 0 ] || fail "a fuzz target with an uninstrumented parser passed"
+grep -q "^tests/fuzz/mode_fuzz.cc:2: app/parse_mode.cc is not in forcecap_fuzzed_sources" <<< "$out" ||
+  fail "uninstrumented parser not named with file and line: $out"
+[ "$(grep -c 'forcecap_fuzzed_sources' <<< "$out")" -eq 1 ] || fail "expected exactly 1 fuzz finding: $out"
 echo "check_house_test: passed"
