@@ -36,8 +36,8 @@ if(FORCECAP_FUZZ)
   # coverage instrumentation for the code the fuzzers fuzz: the fuzz targets and the parsers'
   # sources (forcecap_fuzzed_sources below), not the rest of the libraries nor the test programs.
   # Its counters and comparison hooks run in every instrumented function, in the sanitizer tests
-  # too: on the whole libraries they made a recon test under the sanitizers up to twice as slow,
-  # and the library objects a tenth slower to compile (docs/benchmarks.md, "CI time", item 10)
+  # too: on the whole libraries they made a recon test under the sanitizers up to twice as slow
+  # (docs/benchmarks.md, "CI time", item 10)
   set(FORCECAP_FUZZ_FLAGS -fsanitize=fuzzer-no-link)
 endif()
 
@@ -126,15 +126,19 @@ target_link_libraries(forcecap_hw PUBLIC forcecap_recon opencv_core opencv_imgpr
   PRIVATE PkgConfig::EVEMU PkgConfig::XWIIMOTE PkgConfig::LIBEVDEV opencv_imgcodecs opencv_videoio
   Threads::Threads)
 
-# The parsers the fuzzers in tests/fuzz feed (each target's parser, its reader and writer, and the
-# CSV reader and range checks that the session, evemu and CSV parsers share): with
-# FORCECAP_FUZZ these alone of the libraries' sources carry the coverage instrumentation, so the
-# fuzzers are guided by the edges of the code they test. A source with its own compile options
-# is compiled outside the unity sources (CMake leaves such files alone); a listed file that no
-# longer exists stops the configuration.
+# The parsers the fuzzers in tests/fuzz feed (each target's parser, its reader and writer, the CSV
+# reader that the session, evemu and CSV parsers share, and the skeleton joints' names the
+# skeleton stream's columns are read by): with FORCECAP_FUZZ these alone of the libraries'
+# sources carry the coverage instrumentation, so the fuzzers are guided by the edges of the code
+# they test. Not listed, though a parser calls them: the body model (recon/body/humanoid.cc), the
+# board timing a scenario's boards solve for (sim/sensor_models.cc), the clip paths and board
+# poses (recon/contract/data_paths.cc, board_geometry.cc); they run under the sanitizers on every
+# fuzz input all the same. A source with its own compile options is compiled outside the unity
+# sources (CMake leaves such files alone). scripts/check_house.py refuses a listed file that does
+# not exist, and a fuzz target that includes a project header whose own .cc is not listed.
 set(forcecap_fuzzed_sources
   recon/contract/session.cc recon/contract/session_csv.cc recon/contract/session_json.cc  # session
-  recon/contract/csv.cc recon/contract/samples.cc  # the CSV reader and the samples' range checks
+  recon/contract/csv.cc recon/contract/samples.cc  # the CSV reader, the skeleton joints' names
   recon/export/c3d.cc recon/export/c3d_read.cc                                             # c3d
   sim/bvh.cc sim/scenario.cc                                                               # bvh, scenario
   hw/board_units.cc hw/evdev_frames.cc hw/evemu_board.cc hw/import_csv.cc hw/skeleton_udp.cc)
@@ -143,7 +147,7 @@ if(FORCECAP_FUZZ)
     if(NOT EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${src}")
       message(FATAL_ERROR "forcecap_fuzzed_sources: no file ${src}")
     endif()
-    set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${FORCECAP_FUZZ_FLAGS}")
+    set_property(SOURCE ${src} APPEND PROPERTY COMPILE_OPTIONS ${FORCECAP_FUZZ_FLAGS})
   endforeach()
 endif()
 

@@ -35,7 +35,8 @@ are taken as the anonymous one's).
 
 The sanitizer build gives the fuzzers' coverage instrumentation only to the library sources in
 CMakeLists.txt's forcecap_fuzzed_sources, so a project header a fuzz target (tests/fuzz/*_fuzz.cc)
-includes must have its .cc, where one exists, in that list.
+includes must have its own .cc, where one exists, in that list; every file the list names must
+exist, and the list must exist while there are fuzz targets.
 
 A file's length is its number of lines. A function's length is the number of lines from its
 opening brace to its closing brace. Functions are found by matching braces at namespace and class
@@ -499,27 +500,32 @@ def check_tests(root):
 
 def fuzzed_sources(root):
     """The library sources CMakeLists.txt compiles with the fuzzers' coverage (its
-    forcecap_fuzzed_sources list), or None when the file has no such list."""
+    forcecap_fuzzed_sources list, comments dropped first), or None when it has no such list."""
     path = os.path.join(root, "CMakeLists.txt")
     if not os.path.exists(path):
         return None
     with open(path, encoding="utf-8") as f:
-        m = re.search(r"set\(forcecap_fuzzed_sources\s+([^)]*)\)", f.read())
-    return set(re.sub(r"#[^\n]*", "", m.group(1)).split()) if m else None
+        text = re.sub(r"#[^\n]*", "", f.read())
+    m = re.search(r"set\(forcecap_fuzzed_sources\s+([^)]*)\)", text)
+    return set(m.group(1).split()) if m else None
 
 
 def check_fuzzed_sources(root):
-    """Each project header a fuzz target includes (tests/fuzz/*_fuzz.cc, "recon/...",
-    "sim/...", "hw/...", "app/..."), whose .cc exists, must be in forcecap_fuzzed_sources: the
-    fuzzers are guided by the coverage of the sources listed there alone."""
+    """The fuzz targets (tests/fuzz/*_fuzz.cc) against CMakeLists.txt's forcecap_fuzzed_sources:
+    the list must exist while there are fuzz targets, every file it names must exist, and each
+    project header a target includes ("recon/...", "sim/...", "hw/...", "app/...") must have its
+    own .cc, where one exists, in it. Only that .cc is checked: the other files a parser lives in
+    (a header's functions defined in a second file, the code they call) are the list's own
+    reading."""
     base = os.path.join(root, "tests", "fuzz")
+    targets = sorted(n for n in os.listdir(base) if n.endswith("_fuzz.cc")) if os.path.isdir(base) else []
     listed = fuzzed_sources(root)
-    if listed is None or not os.path.isdir(base):
-        return []
-    problems = []
-    for name in sorted(os.listdir(base)):
-        if not name.endswith("_fuzz.cc"):
-            continue
+    if listed is None:
+        return [f"CMakeLists.txt:1: no forcecap_fuzzed_sources list, and tests/fuzz has "
+                f"{len(targets)} fuzz targets"] if targets else []
+    problems = [f"CMakeLists.txt:1: forcecap_fuzzed_sources names {source}, which does not exist"
+                for source in sorted(listed) if not os.path.exists(os.path.join(root, source))]
+    for name in targets:
         with open(os.path.join(base, name), encoding="utf-8", errors="replace") as f:
             for at, line in enumerate(f, 1):
                 m = re.match(r'\s*#\s*include\s+"((?:recon|sim|hw|app)/[^"]+)\.h"', line)
@@ -527,9 +533,9 @@ def check_fuzzed_sources(root):
                     continue
                 source = m.group(1) + ".cc"
                 if os.path.exists(os.path.join(root, source)) and source not in listed:
-                    problems.append(f"tests/fuzz/{name}:{at}: {source} is not in "
-                                    f"forcecap_fuzzed_sources (CMakeLists.txt): the fuzzer would "
-                                    f"get no coverage from it")
+                    problems.append(f"tests/fuzz/{name}:{at}: {source}, the included header's own "
+                                    f"source, is not in forcecap_fuzzed_sources (CMakeLists.txt): "
+                                    f"the fuzzer gets no coverage from it")
     return problems
 
 
@@ -566,7 +572,7 @@ def main(argv):
         print(f"check_house: {len(problems)} violation(s)", file=sys.stderr)
         return 1
     print("check_house: every file within 800 lines, every function within 120, every test "
-          "file's helpers file-local and named apart, every fuzzed parser instrumented")
+          "file's helpers file-local and named apart, every fuzz target's headers' sources instrumented")
     return 0
 
 

@@ -7,8 +7,9 @@
 # each such helper and nothing else of the file; so must a file-local name that two test files of
 # one area declare or that a test header of the area declares, a using-directive at namespace
 # scope and a #define in a test file (each would break or silently change a unity source of the
-# area's test files); so must a fuzz target including a project header whose .cc is not in
-# CMakeLists.txt's forcecap_fuzzed_sources (a header without a .cc needs none).
+# area's test files); so must a fuzz target including a project header whose own .cc is not in
+# CMakeLists.txt's forcecap_fuzzed_sources (a header without a .cc needs none), a listed file that
+# does not exist, and fuzz targets with no such list.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 script="$here/../../scripts/check_house.py"
@@ -238,7 +239,8 @@ mkdir -p "$good/tests/fuzz"
 echo 'int parse_mode(const char* text);' > "$good/app/parse_mode.h"
 echo '#include "app/parse_mode.h"' > "$good/app/parse_mode.cc"
 printf '#include "app/mode.h"\n#include "app/parse_mode.h"\n' > "$good/tests/fuzz/mode_fuzz.cc"
-printf 'set(forcecap_fuzzed_sources\n  app/parse_mode.cc  # mode\n  app/other.cc)\n' > "$good/CMakeLists.txt"
+printf 'set(forcecap_fuzzed_sources\n  app/parse_mode.cc  # mode (a comment with a parenthesis)\n  app/mode_extra.cc)\n' > "$good/CMakeLists.txt"
+echo 'int mode_extra();' > "$good/app/mode_extra.cc"
 python3 "$script" "$good" > "$tmp/good.out" 2>&1 || fail "a clean tree failed: $(cat "$tmp/good.out")"
 
 # --- a fuzz target whose parser is not instrumented
@@ -248,7 +250,18 @@ out=$(python3 "$script" "$good" 2>&1)
 rc=$?
 set -e
 [ "$rc" -ne 0 ] || fail "a fuzz target with an uninstrumented parser passed"
-grep -q "^tests/fuzz/mode_fuzz.cc:2: app/parse_mode.cc is not in forcecap_fuzzed_sources" <<< "$out" ||
+grep -q "^tests/fuzz/mode_fuzz.cc:2: app/parse_mode.cc, the included header's own source, is not in forcecap_fuzzed_sources" <<< "$out" ||
   fail "uninstrumented parser not named with file and line: $out"
-[ "$(grep -c 'forcecap_fuzzed_sources' <<< "$out")" -eq 1 ] || fail "expected exactly 1 fuzz finding: $out"
+grep -q "^CMakeLists.txt:1: forcecap_fuzzed_sources names app/other.cc, which does not exist" <<< "$out" ||
+  fail "a listed file that does not exist not named: $out"
+[ "$(grep -c 'forcecap_fuzzed_sources' <<< "$out")" -eq 2 ] || fail "expected exactly 2 fuzz findings: $out"
+# --- fuzz targets and no list at all
+echo 'project(fixture)' > "$good/CMakeLists.txt"
+set +e
+out=$(python3 "$script" "$good" 2>&1)
+rc=$?
+set -e
+[ "$rc" -ne 0 ] || fail "fuzz targets without a forcecap_fuzzed_sources list passed"
+grep -q "^CMakeLists.txt:1: no forcecap_fuzzed_sources list, and tests/fuzz has 1 fuzz targets" <<< "$out" ||
+  fail "a missing list not named: $out"
 echo "check_house_test: passed"
