@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 #include <thread>
@@ -245,15 +246,31 @@ TEST(SkeletonUdpSource, AReaderLateToReadStillSeesWhenEachPacketCame) {
   const double read_at = monotonic_now_s();
   const std::vector<SkeletonSample> got = read_samples(source, 10);
   ASSERT_EQ(got.size(), 10u);
+  // The kernel stamps a datagram on CLOCK_REALTIME, and the receiver maps the stamp to
+  // CLOCK_MONOTONIC with the two clocks' offset at the read, so an adjustment of the wall clock
+  // between the packets' arrival and the read shifts every mapped stamp by as much. In the
+  // fresh-clone run at 1ed9a2e all ten came out before their own send() calls began (gtest's
+  // six digits hid by how much). The test therefore bounds each stamp relative to the first
+  // packet's: the time between them must lie within the time between their send() calls (a
+  // loopback packet arrives inside its call), widened by 1 ms, a twentieth of the 20 ms between
+  // packets. A late reader's stamps (all at the read) or another packet's would fail that. The
+  // late read itself comes at least 20 ms after the last send and 200 ms after the first; the
+  // stamps must lie 15 ms before it.
+  constexpr double kSlackS = 0.001;
   for (std::size_t k = 0; k < got.size(); ++k) {
-    // the kernel's arrival stamps keep each packet within its own send() call (a loopback packet
-    // arrives inside it), not at the late read, which comes at least 20 ms after the last send
-    // and 200 ms after the first. The window is the call's own: a bound of a fixed 2 ms after
-    // the call began failed once on a loaded machine (the sender's formatting is in the call).
-    EXPECT_GE(got[k].t, sent_at[k] - 1e-9) << k;
-    EXPECT_LE(got[k].t, sent_by[k] + 1e-4) << k;
-    EXPECT_LT(got[k].t, read_at - 0.015) << k;
+    const double since_first = got[k].t - got[0].t;
+    EXPECT_GE(since_first, sent_at[k] - sent_by[0] - kSlackS)
+        << "packet " << k << ": " << 1e3 * since_first << " ms after the first; sends began "
+        << 1e3 * (sent_at[k] - sent_at[0]) << " ms apart";
+    EXPECT_LE(since_first, sent_by[k] - sent_at[0] + kSlackS)
+        << "packet " << k << ": " << 1e3 * since_first << " ms after the first; sends began "
+        << 1e3 * (sent_at[k] - sent_at[0]) << " ms apart";
+    EXPECT_LT(got[k].t, read_at - 0.015)
+        << "packet " << k << ": stamped " << 1e3 * (read_at - got[k].t) << " ms before the read";
   }
+  // where the stamps lie against the send() calls themselves, for a failure's diagnosis
+  std::printf("first packet stamped %.1f us after its send() began (the call took %.1f us)\n",
+              1e6 * (got[0].t - sent_at[0]), 1e6 * (sent_by[0] - sent_at[0]));
 }
 
 TEST(SkeletonUdpSource, AppliesTheTransformAndFollowsASenderRestart) {
