@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <random>
 #include <string>
 #include <thread>
@@ -235,42 +234,43 @@ TEST(SkeletonUdpSource, AReaderLateToReadStillSeesWhenEachPacketCame) {
       << "the kernel did not stamp a datagram on arrival within 100 tries";
   SkeletonUdpSource source(options);
   SkeletonUdpSender sender(source.port());
-  // 10 packets 20 ms apart, stamped on a sender clock 100 s ahead, read only after the last
+  // 10 packets 10 + 5 k ms apart, read only after the last. Their sender times are 1 s apart, so
+  // each packet's offset (arrival - sender time) is the smallest yet and the sender-clock map
+  // passes its arrival stamp through: got[k].t is packet k's arrival. The uneven spacing tells
+  // the packets apart, so a stamp of the wrong packet fails as well as one taken at the read.
+  const double offset_before = monotonic_minus_realtime_s();
   std::vector<double> sent_at, sent_by;
   for (int k = 0; k < 10; ++k) {
     sent_at.push_back(monotonic_now_s());
-    sender.send(make_skeleton(sent_at.back() + 100.0, k));
+    sender.send(make_skeleton(100.0 + k, k));
     sent_by.push_back(monotonic_now_s());
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10 + 5 * k));
   }
   const double read_at = monotonic_now_s();
   const std::vector<SkeletonSample> got = read_samples(source, 10);
+  const double offset_after = monotonic_minus_realtime_s();
   ASSERT_EQ(got.size(), 10u);
-  // The kernel stamps a datagram on CLOCK_REALTIME, and the receiver maps the stamp to
-  // CLOCK_MONOTONIC with the two clocks' offset at the read, so an adjustment of the wall clock
-  // between the packets' arrival and the read shifts every mapped stamp by as much. In the
-  // fresh-clone run at 1ed9a2e all ten came out before their own send() calls began (gtest's
-  // six digits hid by how much). The test therefore bounds each stamp relative to the first
-  // packet's: the time between them must lie within the time between their send() calls (a
-  // loopback packet arrives inside its call), widened by 1 ms, a twentieth of the 20 ms between
-  // packets. A late reader's stamps (all at the read) or another packet's would fail that. The
-  // late read itself comes at least 20 ms after the last send and 200 ms after the first; the
-  // stamps must lie 15 ms before it.
-  constexpr double kSlackS = 0.001;
+  // The kernel stamps on CLOCK_REALTIME and the receiver maps the stamp to CLOCK_MONOTONIC with
+  // the clocks' offset at the read, so a step of the wall clock between arrival and read would
+  // move the stamps by as much. (The fresh-clone run at 1ed9a2e, with the previous form of this
+  // test, saw the first packet stamped before its send() call began; the cause was not found.)
+  // The bounds widen by the offset's measured move, plus 2 us: a CLOCK_REALTIME time near 1.8e9 s
+  // rounds to 0.24 us as a double, and the offset's estimate is half its bracket.
+  const double moved = offset_after - offset_before;
+  const double slack = std::abs(moved) + 2e-6;
   for (std::size_t k = 0; k < got.size(); ++k) {
-    const double since_first = got[k].t - got[0].t;
-    EXPECT_GE(since_first, sent_at[k] - sent_by[0] - kSlackS)
-        << "packet " << k << ": " << 1e3 * since_first << " ms after the first; sends began "
-        << 1e3 * (sent_at[k] - sent_at[0]) << " ms apart";
-    EXPECT_LE(since_first, sent_by[k] - sent_at[0] + kSlackS)
-        << "packet " << k << ": " << 1e3 * since_first << " ms after the first; sends began "
-        << 1e3 * (sent_at[k] - sent_at[0]) << " ms apart";
+    // a loopback packet arrives inside its send() call, not at the late read, which comes at
+    // least 55 ms after the last send and 0.3 s after the first. The window is the call's own
+    // (the sender's formatting is in it), with 0.1 ms for the kernel's path after it.
+    EXPECT_GE(got[k].t, sent_at[k] - slack)
+        << "packet " << k << ": stamped " << 1e6 * (got[k].t - sent_at[k])
+        << " us after its send() began; the clocks' offset moved " << 1e6 * moved << " us";
+    EXPECT_LE(got[k].t, sent_by[k] + 1e-4 + slack)
+        << "packet " << k << ": stamped " << 1e6 * (got[k].t - sent_by[k])
+        << " us after its send() returned; the clocks' offset moved " << 1e6 * moved << " us";
     EXPECT_LT(got[k].t, read_at - 0.015)
         << "packet " << k << ": stamped " << 1e3 * (read_at - got[k].t) << " ms before the read";
   }
-  // where the stamps lie against the send() calls themselves, for a failure's diagnosis
-  std::printf("first packet stamped %.1f us after its send() began (the call took %.1f us)\n",
-              1e6 * (got[0].t - sent_at[0]), 1e6 * (sent_by[0] - sent_at[0]));
 }
 
 TEST(SkeletonUdpSource, AppliesTheTransformAndFollowsASenderRestart) {
