@@ -412,15 +412,23 @@ def resolutions(written, path):
     return frozenset((scope + "::" if scope else "") + written for scope in scopes)
 
 
+def cmake_list(root, cmake_file, name):
+    """The words of a set(name ...) list in root/cmake_file, comments dropped first; None when the
+    file or the list is missing."""
+    path = os.path.join(root, cmake_file)
+    if not os.path.exists(path):
+        return None
+    with open(path, encoding="utf-8") as f:
+        text = re.sub(r"#[^\n]*", "", f.read())
+    m = re.search(r"set\(" + re.escape(name) + r"\s+([^)]*)\)", text)
+    return set(m.group(1).split()) if m else None
+
+
 def solo_test_files(root):
     """The test files tests/CMakeLists.txt compiles alone, never in a unity source (its
     solo_test_files list: pipeline_test.cc defines EIGEN_RUNTIME_NO_MALLOC before Eigen)."""
-    path = os.path.join(root, "tests", "CMakeLists.txt")
-    if not os.path.exists(path):
-        return set()
-    with open(path, encoding="utf-8") as f:
-        m = re.search(r"set\(solo_test_files\s+([^)]*)\)", f.read())
-    return {"tests/" + name for name in m.group(1).split()} if m else set()
+    names = cmake_list(root, os.path.join("tests", "CMakeLists.txt"), "solo_test_files") or ()
+    return {"tests/" + name for name in names}
 
 
 def check_unity_names(files, headers, solo=frozenset()):
@@ -498,18 +506,6 @@ def check_tests(root):
     return problems
 
 
-def fuzzed_sources(root):
-    """The library sources CMakeLists.txt compiles with the fuzzers' coverage (its
-    forcecap_fuzzed_sources list, comments dropped first), or None when it has no such list."""
-    path = os.path.join(root, "CMakeLists.txt")
-    if not os.path.exists(path):
-        return None
-    with open(path, encoding="utf-8") as f:
-        text = re.sub(r"#[^\n]*", "", f.read())
-    m = re.search(r"set\(forcecap_fuzzed_sources\s+([^)]*)\)", text)
-    return set(m.group(1).split()) if m else None
-
-
 def check_fuzzed_sources(root):
     """The fuzz targets (tests/fuzz/*_fuzz.cc) against CMakeLists.txt's forcecap_fuzzed_sources:
     the list must exist while there are fuzz targets, every file it names must exist, and each
@@ -519,7 +515,7 @@ def check_fuzzed_sources(root):
     reading."""
     base = os.path.join(root, "tests", "fuzz")
     targets = sorted(n for n in os.listdir(base) if n.endswith("_fuzz.cc")) if os.path.isdir(base) else []
-    listed = fuzzed_sources(root)
+    listed = cmake_list(root, "CMakeLists.txt", "forcecap_fuzzed_sources")
     if listed is None:
         return [f"CMakeLists.txt:1: no forcecap_fuzzed_sources list, and tests/fuzz has "
                 f"{len(targets)} fuzz targets"] if targets else []

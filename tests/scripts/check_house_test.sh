@@ -16,6 +16,15 @@ script="$here/../../scripts/check_house.py"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "check_house_test: $*"; exit 1; }
+# must_fail TREE WHAT: runs the check on TREE, which must fail (else "WHAT passed"); its output in $out
+must_fail() {
+  local rc
+  set +e
+  out=$(python3 "$script" "$1" 2>&1)
+  rc=$?
+  set -e
+  [ "$rc" -ne 0 ] || fail "$2 passed"
+}
 
 # body_lines N: N lines of statements
 body_lines() { for ((i = 0; i < $1; ++i)); do echo "  x += $i;  // { not a brace \"}\""; done; }
@@ -42,11 +51,7 @@ mkdir -p "$bad/recon/ik" "$bad/sim"
   echo '}();'
 } > "$bad/recon/ik/long_lambda.cc"
 { for ((i = 0; i < 810; ++i)); do echo "// line $i"; done; } > "$bad/sim/long_file.h"
-set +e
-out=$(python3 "$script" "$bad" 2>&1)
-rc=$?
-set -e
-[ "$rc" -ne 0 ] || fail "a tree with a long function and a long file passed"
+must_fail "$bad" "a tree with a long function and a long file"
 grep -q "^recon/ik/long_function.cc:4: function 'too_long' is 133 lines" <<< "$out" ||
   fail "long function not named with file and line: $out"
 grep -q "^sim/long_file.h:801: file has 810 lines" <<< "$out" || fail "long file not named: $out"
@@ -76,9 +81,7 @@ mkdir -p "$bad/tests/recon"
   echo 'int versioned(int x) { return x; }'
   echo '}'
 } > "$bad/tests/recon/helpers_test.cc"
-set +e
-out=$(python3 "$script" "$bad" 2>&1)
-set -e
+must_fail "$bad" "a test file with helpers outside an anonymous namespace"
 for what in "6: 'struct Shared'" "9: 'inline int shared_helper(int x)'" "10: 'const double kShared = 2.0'" \
     "15: 'int c_helper(int x)'" "18: 'int versioned(int x)'"; do
   grep -q "^tests/recon/helpers_test.cc:$what is defined outside an anonymous namespace" <<< "$out" ||
@@ -155,9 +158,7 @@ cp "$bad/tests/sim/a_test.cc" "$bad/tests/hw/a_test.cc"  # another area: no clas
   echo '}  // namespace'
   echo '}  // namespace forcecap'
 } > "$bad/tests/sim/e_test.cc"
-set +e
-out=$(python3 "$script" "$bad" 2>&1)
-set -e
+must_fail "$bad" "test files with clashing file-local names"
 for what in "b_test.cc:4: 'kStep' is also declared file-locally in tests/sim/a_test.cc" \
     "b_test.cc:5: 'helper' is also declared file-locally in tests/sim/a_test.cc" \
     "b_test.cc:6: 'tool' is also declared file-locally in tests/sim/a_test.cc" \
@@ -245,11 +246,7 @@ python3 "$script" "$good" > "$tmp/good.out" 2>&1 || fail "a clean tree failed: $
 
 # --- a fuzz target whose parser is not instrumented
 printf 'set(forcecap_fuzzed_sources\n  app/other.cc  # app/parse_mode.cc in a comment only\n)\n' > "$good/CMakeLists.txt"
-set +e
-out=$(python3 "$script" "$good" 2>&1)
-rc=$?
-set -e
-[ "$rc" -ne 0 ] || fail "a fuzz target with an uninstrumented parser passed"
+must_fail "$good" "a fuzz target with an uninstrumented parser"
 grep -q "^tests/fuzz/mode_fuzz.cc:2: app/parse_mode.cc, the included header's own source, is not in forcecap_fuzzed_sources" <<< "$out" ||
   fail "uninstrumented parser not named with file and line: $out"
 grep -q "^CMakeLists.txt:1: forcecap_fuzzed_sources names app/other.cc, which does not exist" <<< "$out" ||
@@ -257,11 +254,7 @@ grep -q "^CMakeLists.txt:1: forcecap_fuzzed_sources names app/other.cc, which do
 [ "$(grep -c 'forcecap_fuzzed_sources' <<< "$out")" -eq 2 ] || fail "expected exactly 2 fuzz findings: $out"
 # --- fuzz targets and no list at all
 echo 'project(fixture)' > "$good/CMakeLists.txt"
-set +e
-out=$(python3 "$script" "$good" 2>&1)
-rc=$?
-set -e
-[ "$rc" -ne 0 ] || fail "fuzz targets without a forcecap_fuzzed_sources list passed"
+must_fail "$good" "fuzz targets without a forcecap_fuzzed_sources list"
 grep -q "^CMakeLists.txt:1: no forcecap_fuzzed_sources list, and tests/fuzz has 1 fuzz targets" <<< "$out" ||
   fail "a missing list not named: $out"
 echo "check_house_test: passed"
