@@ -64,8 +64,8 @@ void apply_paper_published(PipelineOptions* o) {
   o->footskate_cleanup = true;
 }
 
-const std::array<MethodWord, 22>& method_words() {
-  static const std::array<MethodWord, 22> words = {{
+const std::array<MethodWord, 23>& method_words() {
+  static const std::array<MethodWord, 23> words = {{
       {"paper_ik",
        "the paper's Fibonacci IK over the PCA pose space with forcecap's COM estimators (ridge "
        "horizontal COM, height prior and bounds, weight bias, arms' rest height); Move hands, "
@@ -119,6 +119,8 @@ const std::array<MethodWord, 22>& method_words() {
        [](PipelineOptions* o) { o->height_bounds = false; }},
       {"no_weight_bias", "vertical COM without forcecap's weight bias state (the calibrated weight trusted)",
        [](PipelineOptions* o) { o->vertical.weight_bias = false; }},
+      {"empty_board_gaps", "vertical COM: an empty board's silence is a reporting gap, as a loaded board's",
+       [](PipelineOptions* o) { o->vertical.empty_board_fraction = 0; }},
       {"tpose_rest", "vertical COM leak toward the T-pose height instead of the arms' standing height",
        [](PipelineOptions* o) { o->arm_rest_height = false; }},
       {"paper_published",
@@ -448,6 +450,9 @@ void Pipeline::compute(const FrameInput& in) {
     return;
   }
   const TaredFrame tared = tare_frame(model_.calibration(), frame_);
+  // a long reporting gap of a board that carries load (an empty board's silence is none)
+  if (model_.vertical().gap_age(tared.fz, frame_.age) > model_.options().vertical.long_gap_s)
+    flags |= kPoseBoardGap;
   step_vertical(tared);
   if (vertical_.state.off_boards) flags |= kPoseOffBoards;
   step_horizontal(tared);
@@ -476,8 +481,6 @@ std::uint32_t Pipeline::resample(const FrameInput& in) {
       frame_.age[b] = 0;
     }
   }
-  const double longest = std::max(frame_.age[0], frame_.age[1]);
-  if (longest > model_.options().vertical.long_gap_s) flags |= kPoseBoardGap;
   return flags;
 }
 
