@@ -169,8 +169,10 @@ double SenderClockMap::map(double sender_t, double arrival_t) {
 }
 
 void SenderClockMap::reset() {
+  // the sender's new clock starts a new offset; the mapped times still never decrease (two packets
+  // microseconds apart, one on each side of a restart, could otherwise swap by the arrival
+  // stamps' conversion to CLOCK_MONOTONIC, which is measured afresh for every datagram)
   recent_.clear();
-  last_mapped_ = -1e300;
 }
 
 void transform_skeleton(const SkeletonTransform& transform, SkeletonSample& sample) {

@@ -55,13 +55,14 @@ std::string format_skeleton_packet(const SkeletonSample& sample);
 // after its arrival. The arrival time is the kernel's stamp (SO_TIMESTAMPNS), so a receiver late
 // to read (a stalled consumer) still maps each packet to when it came. A sender clock that jumps
 // forward is taken up at once (the difference drops); a drift is followed as old packets leave the
-// window. The mapped times never decrease. A sender restart (its clock going back) is the
-// caller's to detect: reset().
+// window. The mapped times never decrease, across reset() too. A sender restart (its clock going
+// back) is the caller's to detect: reset() forgets the offset.
 class SenderClockMap {
  public:
   explicit SenderClockMap(double window_s = 10.0);
   // Adds a packet's sender time and arrival time (monotonic s); returns its monotonic time.
   double map(double sender_t, double arrival_t);
+  // A new sender clock: the offset is measured afresh; no mapped time goes before the last one.
   void reset();
 
  private:

@@ -146,6 +146,20 @@ TEST(SenderClockMap, RecoversTheOffsetFromTheSmallestDelay) {
   EXPECT_LT(worst_after_1s, 2e-3);
 }
 
+TEST(SenderClockMap, ARestartNeverMapsBeforeTheLastTime) {
+  // the last packet before a sender restart and the first after it arrive 10 us apart, and the
+  // second's arrival stamp came out 5 us before the first's (each stamp's conversion to
+  // CLOCK_MONOTONIC is measured on its own): the source's times still do not go back
+  SenderClockMap map(10.0);
+  const double before = map.map(100.0, 20.0);
+  EXPECT_DOUBLE_EQ(before, 20.0);
+  map.reset();
+  const double after = map.map(3.0, 20.0 - 5e-6);
+  EXPECT_GE(after, before);
+  // the new clock's offset is the new packet's own: a later packet 1 s on maps 1 s on
+  EXPECT_NEAR(map.map(4.0, 21.0), 21.0 - 5e-6, 1e-9);
+}
+
 // reads until `want` samples arrived or 2 s passed
 std::vector<SkeletonSample> read_samples(SkeletonUdpSource& source, std::size_t want) {
   std::vector<LiveSample> out;
