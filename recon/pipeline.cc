@@ -40,8 +40,9 @@ void apply_paper_published(PipelineOptions* o) {
   o->vertical.zero_velocity_gate = 0;
   o->vertical.off_boards_hold = false;
   o->vertical.weight_bias = false;
-  // kept: the reporting-gap correction (vertical.board_gap_s) and the long-gap hold
-  // (vertical.long_gap_s), the board stream's conditioning
+  // kept: the reporting-gap correction (vertical.board_gap_s), the long-gap hold
+  // (vertical.long_gap_s) and the empty-board rule (vertical.empty_board_fraction), the board
+  // stream's conditioning
   // (the rig's boards report on change; the paper's streamed)
   // angular momentum: Eq. 3 with m c'' of the reconstructed COM, the drift rule, no high-pass
   o->angular_momentum = true;
@@ -481,6 +482,11 @@ std::uint32_t Pipeline::resample(const FrameInput& in) {
       frame_.age[b] = 0;
     }
   }
+  // before the calibration no weight says which board is empty: every board's silence counts
+  // (after it, compute() leaves the empty boards out: ComVerticalModel::gap_age)
+  if (!model_.calibrated() &&
+      std::max(frame_.age[0], frame_.age[1]) > model_.options().vertical.long_gap_s)
+    flags |= kPoseBoardGap;
   return flags;
 }
 

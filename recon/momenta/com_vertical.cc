@@ -243,22 +243,33 @@ void ComVerticalModel::step_boards(ComVerticalData& d, const std::array<double, 
                                    const std::array<double, kNumBoards>& age, bool first_frame) const {
   // An empty board's silence (a lifted foot): its held load is its load, so it is no gap. The
   // frame in which it reports again still holds the stale load; the next frame spreads the change
-  // it found over the silence, as a gap's blend. Frames that a gap of a loaded board also covers
-  // are left to that gap's blend, which sees the same change in its totals.
+  // it found over the silence, as a gap's blend, unless the silence outlasted long_gap_s (as a
+  // lost link's end, the change is taken from the report on: a board that reports on change and
+  // stays silent that long held its load). Frames that a gap of a loaded board also covers are
+  // left to that gap's blend, which sees the same change in its totals; frames in which the height
+  // was held (off the boards, a lost link) are not blended: the count starts again after them.
   std::array<double, kNumBoards> load = fz;
   std::array<bool, kNumBoards> quiet{};
+  const bool holding = d.state.off_boards || d.gap_held;
+  const int longest_blend = static_cast<int>(std::lround(params_.long_gap_s / params_.dt));
   for (int b = 0; b < kNumBoards; ++b) {
     if (d.quiet_returned[b]) {
       const int n = d.quiet_frames[b];
+      const double change = fz[b] - d.quiet_load[b];
       const int covered = d.gap_frames;  // the newest frames, in the loaded board's gap
-      for (int j = 1; j <= n; ++j) {
-        const int ago = n - j;
-        if (ago < covered) continue;
-        correct(d, (fz[b] - d.quiet_load[b]) * j / (n + 1) / mass_, ago);
+      if (!holding && n <= longest_blend) {
+        for (int j = 1; j <= n; ++j) {
+          const int ago = n - j;
+          if (ago < covered) continue;
+          correct(d, change * j / (n + 1) / mass_, ago);
+        }
       }
+      // a loaded board's gap that starts in this frame holds this frame's total, fresh load and all
+      if (covered == 0) d.fz_before_gap += change;
       d.quiet_frames[b] = 0;
       d.quiet_returned[b] = false;
     }
+    if (holding) d.quiet_frames[b] = 0;
     const bool silent_now = !first_frame && age[b] > params_.board_gap_s;
     if (silent_now && (d.quiet_frames[b] > 0 || empty_board(fz[b]))) {
       if (d.quiet_frames[b] == 0) d.quiet_load[b] = fz[b];

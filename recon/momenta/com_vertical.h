@@ -79,7 +79,8 @@ struct ComVerticalParams {
   // forcecap's addition: a board whose held load is under this fraction of the weight (the foot
   // lifted off it) has no load to shed, so its silence is no reporting gap. Its held load counts
   // as live, the other board's fresh load carries Eq. 2, and a change found when it reports again
-  // is spread over its silence as the linear blend of a gap. 0: every silent board is a gap.
+  // is spread over its silence as the linear blend of a gap (a silence longer than long_gap_s is
+  // not blended, as a lost link's end is not). 0: every silent board is a gap.
   double empty_board_fraction = 0.05;
   // forcecap's weight bias state (not the paper's): a calibrated weight that is off by a fraction
   // e puts a constant e g into Eq. 2's acceleration, above the stillness band from e = 0.5 %
@@ -198,7 +199,8 @@ class ComVerticalModel {
 
   // Whether a board with this held load, N, counts as empty: its silence is no reporting gap.
   bool empty_board(double fz_board) const {
-    return fz_board < params_.empty_board_fraction * mass_ * params_.g;
+    return params_.empty_board_fraction > 0 &&
+           fz_board < params_.empty_board_fraction * mass_ * params_.g;
   }
   // The longest time since a report among the boards that are not empty, s (the reporting gap's
   // age; the pipeline flags kPoseBoardGap beyond long_gap_s).

@@ -281,7 +281,7 @@ struct EmptyBoardRules {
 
 TEST(ComVertical, AnEmptyBoardsSilenceIsNoGap) {
   // one foot lifted: the left board carries the body, the right board 0.3 N and reports nothing
-  // for 1.5 s (a board whose reading does not change sends no report). The filter must integrate
+  // for 2 s (a board whose reading does not change sends no report). The filter must integrate
   // the left board's fresh load exactly as if the right board had kept reporting its 0.3 N; with
   // the empty-board rule off, the right board's silence is a reporting gap, the total before it is
   // held and, past long_gap_s, the height too (the trivial answer this beats)
@@ -342,6 +342,42 @@ TEST(ComVertical, AFootDownDuringAnEmptyBoardsSilenceIsBlendedOverIt) {
   // the ramp moved the truth (so the blend did something) and the gap rule misses it
   EXPECT_GT(std::abs(truth.state.c - kC0), 1e-3);
   EXPECT_GT(std::abs(held.state.c - truth.state.c), 1e-4);
+}
+
+TEST(ComVertical, WithTheRuleOffEverySilentBoardIsAGap) {
+  // an empty board's tared load is below zero about half the time (the tare is the mean of the
+  // empty period): with the rule off (empty_board_fraction 0) its silence is a gap all the same
+  ComVerticalParams p = EmptyBoardRules::linear(false);
+  const ComVerticalModel model(p, kVerticalMass);
+  EXPECT_FALSE(model.empty_board(-0.5));
+  EXPECT_FALSE(model.empty_board(0.0));
+  EXPECT_EQ(model.gap_age({kVerticalMass * kGVertical, -0.5}, {0.0, 0.7}), 0.7);
+  ComVerticalData d;
+  model.reset(d, kC0);
+  for (int k = 0; k < 10; ++k) model.step_boards(d, {kVerticalMass * kGVertical, -0.5}, {0.0, k * 0.01}, k == 0);
+  EXPECT_GT(d.gap_frames, 0);
+  // and with the rule on, the same board is empty
+  const ComVerticalModel on(EmptyBoardRules::linear(true), kVerticalMass);
+  EXPECT_TRUE(on.empty_board(-0.5));
+  EXPECT_EQ(on.gap_age({kVerticalMass * kGVertical, -0.5}, {0.0, 0.7}), 0.0);
+}
+
+TEST(ComVertical, AnEmptyBoardsLongSilenceEndsWithoutABlend) {
+  // the right board empty and silent for 2 s, then reporting 50 N (a foot put down at the end of
+  // the silence, as a board that reports on change says): past long_gap_s the change is taken from
+  // the report on, not spread back over the 2 s (which would put about 0.7 m/s and 0.6 m into one
+  // frame, the jumps a lost link's blend made on the real board)
+  EmptyBoardRules r;
+  const double weight = kVerticalMass * kGVertical;
+  for (int k = 0; k < 20; ++k) r.model.step_boards(r.a, {weight, 0.3}, {0.0, 0.0}, k == 0);
+  for (int k = 1; k <= 200; ++k) r.model.step_boards(r.a, {weight, 0.3}, {0.0, k * r.p.dt}, false);
+  const double c_before = r.a.state.c, v_before = r.a.state.v;
+  r.model.step_boards(r.a, {weight - 50.0, 0.3}, {0.0, 0.001}, false);  // still holds the stale load
+  r.model.step_boards(r.a, {weight - 50.0, 50.3}, {0.0, 0.002}, false);
+  // the report frame's stale total (50 N short) and the fresh frame's (the 0.3 N the right board
+  // has carried all along), nothing of the silence
+  EXPECT_NEAR(r.a.state.v, v_before + (-50.0 + 0.3 + 0.3) / kVerticalMass * r.p.dt, 1e-12);
+  EXPECT_NEAR(r.a.state.c, c_before, 1e-3);
 }
 
 TEST(ComVertical, ZeroVelocityUpdateLeavesTheHeight) {
