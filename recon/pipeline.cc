@@ -40,9 +40,8 @@ void apply_paper_published(PipelineOptions* o) {
   o->vertical.zero_velocity_gate = 0;
   o->vertical.off_boards_hold = false;
   o->vertical.weight_bias = false;
-  // kept: the reporting-gap correction (vertical.board_gap_s), the long-gap hold
-  // (vertical.long_gap_s) and the empty-board rule (vertical.empty_board_fraction), the board
-  // stream's conditioning
+  // kept: the reporting-gap correction (vertical.board_gap_s) and the long-gap hold
+  // (vertical.long_gap_s), the board stream's conditioning
   // (the rig's boards report on change; the paper's streamed)
   // angular momentum: Eq. 3 with m c'' of the reconstructed COM, the drift rule, no high-pass
   o->angular_momentum = true;
@@ -65,8 +64,8 @@ void apply_paper_published(PipelineOptions* o) {
   o->footskate_cleanup = true;
 }
 
-const std::array<MethodWord, 23>& method_words() {
-  static const std::array<MethodWord, 23> words = {{
+const std::array<MethodWord, 22>& method_words() {
+  static const std::array<MethodWord, 22> words = {{
       {"paper_ik",
        "the paper's Fibonacci IK over the PCA pose space with forcecap's COM estimators (ridge "
        "horizontal COM, height prior and bounds, weight bias, arms' rest height); Move hands, "
@@ -120,8 +119,6 @@ const std::array<MethodWord, 23>& method_words() {
        [](PipelineOptions* o) { o->height_bounds = false; }},
       {"no_weight_bias", "vertical COM without forcecap's weight bias state (the calibrated weight trusted)",
        [](PipelineOptions* o) { o->vertical.weight_bias = false; }},
-      {"empty_board_gaps", "vertical COM: an empty board's silence is a reporting gap, as a loaded board's",
-       [](PipelineOptions* o) { o->vertical.empty_board_fraction = 0; }},
       {"tpose_rest", "vertical COM leak toward the T-pose height instead of the arms' standing height",
        [](PipelineOptions* o) { o->arm_rest_height = false; }},
       {"paper_published",
@@ -451,9 +448,6 @@ void Pipeline::compute(const FrameInput& in) {
     return;
   }
   const TaredFrame tared = tare_frame(model_.calibration(), frame_);
-  // a long reporting gap of a board that carries load (an empty board's silence is none)
-  if (model_.vertical().gap_age(tared.fz, frame_.age) > model_.options().vertical.long_gap_s)
-    flags |= kPoseBoardGap;
   step_vertical(tared);
   if (vertical_.state.off_boards) flags |= kPoseOffBoards;
   step_horizontal(tared);
@@ -482,11 +476,8 @@ std::uint32_t Pipeline::resample(const FrameInput& in) {
       frame_.age[b] = 0;
     }
   }
-  // before the calibration no weight says which board is empty: every board's silence counts
-  // (after it, compute() leaves the empty boards out: ComVerticalModel::gap_age)
-  if (!model_.calibrated() &&
-      std::max(frame_.age[0], frame_.age[1]) > model_.options().vertical.long_gap_s)
-    flags |= kPoseBoardGap;
+  const double longest = std::max(frame_.age[0], frame_.age[1]);
+  if (longest > model_.options().vertical.long_gap_s) flags |= kPoseBoardGap;
   return flags;
 }
 

@@ -259,8 +259,7 @@ class Pipeline {
   // with NaN, infinite or out-of-range values are dropped and flag the frame kPoseBadSample; a
   // board silent for longer than the resampler's stale time flags kPoseNoLeftBoard /
   // kPoseNoRightBoard (its last load is held), longer than vertical.long_gap_s kPoseBoardGap (the
-  // COM held, then blended back over gap_return_s) unless the board is empty
-  // (vertical.empty_board_fraction). Throws std::invalid_argument for a frame time not after the previous one.
+  // COM held, then blended back over gap_return_s). Throws std::invalid_argument for a frame time not after the previous one.
   const PoseRecord& step(const FrameInput& input);
 
   // The last frame's pose.

@@ -11,7 +11,6 @@ set(asan_slow_files
   pipeline_weight_bias_test
   pipeline_single_board_test
   pipeline_board_only_test
-  pipeline_empty_board_test
   live_session_test
   # four motions through the rig with the Move hands, 12 s in all in release, 91 s under the
   # sanitizers (the fresh clone at 56d0ba7). The height prior and bounds still run there, in

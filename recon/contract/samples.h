@@ -103,9 +103,8 @@ enum PoseFlag : std::uint32_t {
   kPoseBadSample = 1u << 3,
   kPoseNotCalibrated = 1u << 4,  // no calibration: the T-pose is output
   kPoseOffBoards = 1u << 5,     // part of the weight rests off the boards: vertical COM held
-  // A board of the set-up that carries load has been silent for longer than
-  // ComVerticalParams::long_gap_s (0.5 s): the COM is held until the board reports again. An
-  // empty board's silence (empty_board_fraction: a lifted foot) is none.
+  // A board of the set-up has been silent for longer than ComVerticalParams::long_gap_s (0.5 s):
+  // the vertical COM is held until the board reports again.
   kPoseBoardGap = 1u << 6,
 };
 

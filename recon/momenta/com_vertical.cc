@@ -19,10 +19,6 @@ ComVerticalModel::ComVerticalModel(const ComVerticalParams& params, double mass_
       !(params_.long_gap_s > 0)) {
     throw std::invalid_argument("ComVertical: dt, board_gap_s, long_gap_s and every SD must be positive");
   }
-  if (!(params_.empty_board_fraction >= 0) || !(params_.empty_board_fraction < 0.5)) {
-    throw std::invalid_argument("ComVertical: empty_board_fraction must be in [0, 0.5), got " +
-                                std::to_string(params_.empty_board_fraction));
-  }
   if (!(params_.off_boards_s >= 0) || params_.off_boards_s / params_.dt > kComVerticalHistory - 2 ||
       !(params_.on_boards_s >= 0) || !(params_.steady_s > 0) ||
       params_.steady_s / params_.dt > kComVerticalHistory - 1) {
@@ -65,9 +61,6 @@ void ComVerticalModel::reset(ComVerticalData& d, double c0) const {
   d.gap_frames = 0;
   d.was_silent = false;
   d.gap_held = false;
-  d.quiet_load.fill(0);
-  d.quiet_frames.fill(0);
-  d.quiet_returned.fill(false);
 }
 
 void ComVerticalModel::push_history(ComVerticalData& d) const {
@@ -241,58 +234,15 @@ void ComVerticalModel::step(ComVerticalData& d, double fz_total, int gap_frames)
 
 void ComVerticalModel::step_boards(ComVerticalData& d, const std::array<double, kNumBoards>& fz,
                                    const std::array<double, kNumBoards>& age, bool first_frame) const {
-  // An empty board's silence (a lifted foot): its held load is its load, so it is no gap. The
-  // frame in which it reports again still holds the stale load; the next frame spreads the change
-  // it found over the silence, as a gap's blend, unless the silence outlasted long_gap_s (as a
-  // lost link's end, the change is taken from the report on: a board that reports on change and
-  // stays silent that long held its load). Frames that a gap of a loaded board also covers are
-  // left to that gap's blend, which sees the same change in its totals; frames in which the height
-  // was held (off the boards, a lost link) are not blended: the count starts again after them.
-  std::array<double, kNumBoards> load = fz;
-  std::array<bool, kNumBoards> quiet{};
-  const bool holding = d.state.off_boards || d.gap_held;
-  const int longest_blend = static_cast<int>(std::lround(params_.long_gap_s / params_.dt));
-  for (int b = 0; b < kNumBoards; ++b) {
-    if (d.quiet_returned[b]) {
-      const int n = d.quiet_frames[b];
-      const double change = fz[b] - d.quiet_load[b];
-      const int covered = d.gap_frames;  // the newest frames, in the loaded board's gap
-      if (!holding && n <= longest_blend) {
-        for (int j = 1; j <= n; ++j) {
-          const int ago = n - j;
-          if (ago < covered) continue;
-          correct(d, change * j / (n + 1) / mass_, ago);
-        }
-      }
-      // a loaded board's gap that starts in this frame holds this frame's total, fresh load and all
-      if (covered == 0) d.fz_before_gap += change;
-      d.quiet_frames[b] = 0;
-      d.quiet_returned[b] = false;
-    }
-    if (holding) d.quiet_frames[b] = 0;
-    const bool silent_now = !first_frame && age[b] > params_.board_gap_s;
-    if (silent_now && (d.quiet_frames[b] > 0 || empty_board(fz[b]))) {
-      if (d.quiet_frames[b] == 0) d.quiet_load[b] = fz[b];
-      ++d.quiet_frames[b];
-      quiet[b] = true;
-    } else if (d.quiet_frames[b] > 0) {
-      // reported again: this frame still holds the stale load
-      ++d.quiet_frames[b];
-      d.quiet_returned[b] = true;
-      quiet[b] = true;
-    }
-    if (quiet[b]) load[b] = d.quiet_load[b];
-  }
   bool silent = false;
-  for (int b = 0; b < kNumBoards; ++b) silent = silent || (!quiet[b] && age[b] > params_.board_gap_s);
-  // the frame in which the board reports again still holds the stale load until the report
+  for (int b = 0; b < kNumBoards; ++b) silent = silent || age[b] > params_.board_gap_s;
+  // the frame in which the board reports again still holds its stale load until the report
   const bool in_gap = silent || d.was_silent;
   d.was_silent = silent;
   double longest = 0;
-  for (int b = 0; b < kNumBoards; ++b)
-    if (!quiet[b]) longest = std::max(longest, age[b]);
+  for (int b = 0; b < kNumBoards; ++b) longest = std::max(longest, age[b]);
   if (first_frame || !in_gap) {
-    const double fz_after = load[0] + load[1];
+    const double fz_after = fz[0] + fz[1];
     // a gap just ended: its frames took the total before it; blend them to the total after it,
     // unless the gap was long and the height held
     const int blended = d.gap_held ? 0 : d.gap_frames;

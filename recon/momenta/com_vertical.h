@@ -8,7 +8,7 @@
 // the boards (a foot on the floor), Eq. 2 no longer holds: the filter rewinds to the frame before
 // the low load began and holds the height until the load is back. Through a board's reporting gap
 // the pipeline's step (step_boards) takes the total before the gap and corrects the gap's frames
-// when it ends; an empty board's silence (a lifted foot) is no gap. Why each rule and how its default was measured: docs/algorithms.md, "Vertical COM".
+// when it ends. Why each rule and how its default was measured: docs/algorithms.md, "Vertical COM".
 //
 //   const ComVerticalModel model(params, mass_kg);   // constants
 //   ComVerticalData data;                            // state
@@ -16,7 +16,6 @@
 //   for each frame: model.step(data, fz_total);      // or step_boards(data, fz, age, first)
 #pragma once
 
-#include <algorithm>
 #include <array>
 #include <limits>
 
@@ -76,12 +75,6 @@ struct ComVerticalParams {
   // the resampler's stale_s and under the 0.73 s longest gap measured in quiet standing on the rig
   // (docs/sensors.md) only where nothing moves.
   double long_gap_s = 0.5;
-  // forcecap's addition: a board whose held load is under this fraction of the weight (the foot
-  // lifted off it) has no load to shed, so its silence is no reporting gap. Its held load counts
-  // as live, the other board's fresh load carries Eq. 2, and a change found when it reports again
-  // is spread over its silence as the linear blend of a gap (a silence longer than long_gap_s is
-  // not blended, as a lost link's end is not). 0: every silent board is a gap.
-  double empty_board_fraction = 0.05;
   // forcecap's weight bias state (not the paper's): a calibrated weight that is off by a fraction
   // e puts a constant e g into Eq. 2's acceleration, above the stillness band from e = 0.5 %
   // on, so the zero-velocity rule never fires and the leaks hold the height b tau_v tau_h low
@@ -138,12 +131,6 @@ struct ComVerticalData {
   int gap_frames = 0;        // frames of the current reporting gap
   bool was_silent = false;   // a board was in a reporting gap at the previous frame
   bool gap_held = false;     // the current gap outlasted long_gap_s: the height is held
-  // an empty board's silence (empty_board_fraction), per board: the load it held when it fell
-  // silent, N, the frames since (the frame it reports again included), and whether it reported
-  // in the last frame (its silence is blended in this one)
-  std::array<double, kNumBoards> quiet_load{};
-  std::array<int, kNumBoards> quiet_frames{};
-  std::array<bool, kNumBoards> quiet_returned{};
   // ring of the last frames' total loads, N, for the steadiness test of the weight bias
   std::array<double, kComVerticalHistory> totals{};
   int totals_next = 0;
@@ -187,8 +174,7 @@ class ComVerticalModel {
   // holds the stale load) the filter takes the total before the gap; when the gap ends its frames
   // are corrected to the linear blend between the totals before and after it. The first frame of
   // a sequence is never a gap frame. A gap longer than long_gap_s holds the height from then on
-  // (zero velocity) and its end is not blended: the filter resumes from the held height. A silent
-  // board whose held load is under empty_board_fraction of the weight is no gap (empty_board).
+  // (zero velocity) and its end is not blended: the filter resumes from the held height.
   void step_boards(ComVerticalData& d, const std::array<double, kNumBoards>& fz,
                    const std::array<double, kNumBoards>& age, bool first_frame) const;
 
@@ -196,21 +182,6 @@ class ComVerticalModel {
   // delta_acc (m/s^2). Moves the velocity by delta_acc * dt and the height by the double integral
   // up to now. Ignored while the height is held off the boards.
   void correct(ComVerticalData& d, double delta_acc, int frames_ago) const;
-
-  // Whether a board with this held load, N, counts as empty: its silence is no reporting gap.
-  bool empty_board(double fz_board) const {
-    return params_.empty_board_fraction > 0 &&
-           fz_board < params_.empty_board_fraction * mass_ * params_.g;
-  }
-  // The longest time since a report among the boards that are not empty, s (the reporting gap's
-  // age; the pipeline flags kPoseBoardGap beyond long_gap_s).
-  double gap_age(const std::array<double, kNumBoards>& fz,
-                 const std::array<double, kNumBoards>& age) const {
-    double longest = 0;
-    for (int b = 0; b < kNumBoards; ++b)
-      if (!empty_board(fz[b])) longest = std::max(longest, age[b]);
-    return longest;
-  }
 
   const ComVerticalParams& params() const { return params_; }
   double mass() const { return mass_; }

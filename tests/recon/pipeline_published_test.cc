@@ -67,9 +67,6 @@ TEST(PaperPublished, SetsEveryOptionOfThePaper) {
   EXPECT_TRUE(published.angular.decay);
   EXPECT_EQ(published.vertical.board_gap_s, paper_ik.vertical.board_gap_s);  // input conditioning
   EXPECT_EQ(published.vertical.long_gap_s, paper_ik.vertical.long_gap_s);
-  EXPECT_EQ(published.vertical.empty_board_fraction, paper_ik.vertical.empty_board_fraction);
-  EXPECT_GT(published.vertical.empty_board_fraction, 0);
-  EXPECT_EQ(parse_method("paper_published+empty_board_gaps").vertical.empty_board_fraction, 0);
   EXPECT_EQ(published.ik, PipelineOptions::Ik::kFibonacci);
   EXPECT_EQ(published.hands, PipelineOptions::Hands::kMove);
   EXPECT_TRUE(method_needs_com_nets(published));

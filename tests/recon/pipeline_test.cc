@@ -169,7 +169,7 @@ std::vector<std::string> help_words() {
 
 TEST(PipelineTest, EveryHelpWordParses) {
   const std::vector<std::string> words = help_words();
-  EXPECT_EQ(words.size(), 23u);
+  EXPECT_EQ(words.size(), 22u);
   for (const std::string& w : words) {
     EXPECT_NO_THROW(parse_method(w)) << w;
     EXPECT_NO_THROW(parse_method("paper_ik+" + w)) << w;

@@ -2,7 +2,6 @@
 
 #include <array>
 #include <cmath>
-#include <cstdio>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -255,131 +254,6 @@ TEST(ComVertical, LongGapHoldsTheHeightAndEndsWithoutABlend) {
   EXPECT_NEAR(d.state.v, 0.1 * kGVertical * p.dt, 1e-9);
 }
 
-// the loaded board of a one-leg stance: the whole weight plus a 2 Hz, 40 N oscillation (a body
-// balancing), frame k
-double stance_load(int k) { return kVerticalMass * kGVertical + 40.0 * std::sin(2 * M_PI * 2.0 * k * 0.01); }
-
-// the linear filter (pure(), no decay) with the empty-board rule and without it (every silent
-// board a reporting gap), and three filters' data at kC0: two on the rule, one on the old rule
-struct EmptyBoardRules {
-  ComVerticalParams p;
-  ComVerticalModel model, old_rule;
-  ComVerticalData a, b, old;
-  static ComVerticalParams linear(bool rule) {
-    ComVerticalParams q = pure();
-    q.decay = false;
-    if (!rule) q.empty_board_fraction = 0;
-    return q;
-  }
-  EmptyBoardRules()
-      : p(linear(true)), model(p, kVerticalMass), old_rule(linear(false), kVerticalMass) {
-    model.reset(a, kC0);
-    model.reset(b, kC0);
-    old_rule.reset(old, kC0);
-  }
-};
-
-TEST(ComVertical, AnEmptyBoardsSilenceIsNoGap) {
-  // one foot lifted: the left board carries the body, the right board 0.3 N and reports nothing
-  // for 2 s (a board whose reading does not change sends no report). The filter must integrate
-  // the left board's fresh load exactly as if the right board had kept reporting its 0.3 N; with
-  // the empty-board rule off, the right board's silence is a reporting gap, the total before it is
-  // held and, past long_gap_s, the height too (the trivial answer this beats)
-  EmptyBoardRules r;
-  const ComVerticalParams& p = r.p;
-  const ComVerticalModel &model = r.model, &old_rule = r.old_rule;
-  ComVerticalData &silent = r.a, &reporting = r.b, &held = r.old;
-  const double empty = 0.3;
-  double worst_old = 0;
-  for (int k = 0; k < 250; ++k) {
-    const std::array<double, kNumBoards> fz = {stance_load(k), empty};
-    const double right_age = k < 50 ? 0.0 : (k - 49) * p.dt;  // silent from frame 50 on
-    model.step_boards(silent, fz, {0.0, right_age}, k == 0);
-    model.step_boards(reporting, fz, {0.0, 0.0}, k == 0);
-    old_rule.step_boards(held, fz, {0.0, right_age}, k == 0);
-    ASSERT_NEAR(silent.state.c, reporting.state.c, 1e-12) << k;
-    ASSERT_NEAR(silent.state.v, reporting.state.v, 1e-12) << k;
-    EXPECT_EQ(silent.gap_frames, 0) << k;
-    EXPECT_FALSE(silent.gap_held) << k;
-    EXPECT_EQ(model.gap_age(fz, {0.0, right_age}), 0.0) << k;
-    worst_old = std::max(worst_old, std::abs(held.state.c - reporting.state.c));
-  }
-  // the old rule held the silence as a lost link (gap_age counts the empty board there)
-  EXPECT_TRUE(held.gap_held);
-  EXPECT_GT(old_rule.gap_age({stance_load(249), empty}, {0.0, 2.0}), p.long_gap_s);
-  std::printf("an empty board silent for 2 s beside a balancing stance: %.3g mm off with the rule, "
-              "%.2f mm as a reporting gap\n", 1e3 * std::abs(silent.state.c - reporting.state.c),
-              1e3 * worst_old);
-  EXPECT_GT(worst_old, 1e-3);
-}
-
-TEST(ComVertical, AFootDownDuringAnEmptyBoardsSilenceIsBlendedOverIt) {
-  // the lifted foot comes down while its empty board is silent: the board's true load ramps from
-  // 2 N up by 15 N a frame, and the filter sees 2 N until the frame after it reports again. The
-  // blend over the silence then gives the state of a filter that saw the ramp as it came (linear in
-  // the inputs: no leaks, no decay), while the stance board's fresh load carries its oscillation;
-  // taken as a reporting gap (the rule off), the oscillation is lost under the held total
-  EmptyBoardRules r;
-  const ComVerticalParams& p = r.p;
-  const ComVerticalModel &model = r.model, &old_rule = r.old_rule;
-  ComVerticalData &seen = r.a, &truth = r.b, &held = r.old;
-  const int last = 100;     // the right board's last report before the silence, frame
-  const int back = 130;     // it reports again in this frame (which still holds the stale load)
-  const double h0 = 2.0, slope = 15.0;
-  // the ramp starts in the first frame of the silence (the board silent for over board_gap_s)
-  const int first = last + 3;
-  auto right = [&](int k) { return k < first ? h0 : h0 + slope * (k - first + 1); };
-  for (int k = 0; k <= back + 20; ++k) {
-    const double left = stance_load(k);
-    const double age = k > last && k < back ? (k - last) * p.dt : 0.0;
-    const double held_right = k > last && k <= back ? h0 : right(k);
-    model.step_boards(seen, {left, held_right}, {0.0, age}, k == 0);
-    model.step_boards(truth, {left, right(k)}, {0.0, 0.0}, k == 0);
-    old_rule.step_boards(held, {left, held_right}, {0.0, age}, k == 0);
-  }
-  EXPECT_NEAR(seen.state.v, truth.state.v, 1e-9);
-  EXPECT_NEAR(seen.state.c, truth.state.c, 1e-9);
-  // the ramp moved the truth (so the blend did something) and the gap rule misses it
-  EXPECT_GT(std::abs(truth.state.c - kC0), 1e-3);
-  EXPECT_GT(std::abs(held.state.c - truth.state.c), 1e-4);
-}
-
-TEST(ComVertical, WithTheRuleOffEverySilentBoardIsAGap) {
-  // an empty board's tared load is below zero about half the time (the tare is the mean of the
-  // empty period): with the rule off (empty_board_fraction 0) its silence is a gap all the same
-  ComVerticalParams p = EmptyBoardRules::linear(false);
-  const ComVerticalModel model(p, kVerticalMass);
-  EXPECT_FALSE(model.empty_board(-0.5));
-  EXPECT_FALSE(model.empty_board(0.0));
-  EXPECT_EQ(model.gap_age({kVerticalMass * kGVertical, -0.5}, {0.0, 0.7}), 0.7);
-  ComVerticalData d;
-  model.reset(d, kC0);
-  for (int k = 0; k < 10; ++k) model.step_boards(d, {kVerticalMass * kGVertical, -0.5}, {0.0, k * 0.01}, k == 0);
-  EXPECT_GT(d.gap_frames, 0);
-  // and with the rule on, the same board is empty
-  const ComVerticalModel on(EmptyBoardRules::linear(true), kVerticalMass);
-  EXPECT_TRUE(on.empty_board(-0.5));
-  EXPECT_EQ(on.gap_age({kVerticalMass * kGVertical, -0.5}, {0.0, 0.7}), 0.0);
-}
-
-TEST(ComVertical, AnEmptyBoardsLongSilenceEndsWithoutABlend) {
-  // the right board empty and silent for 2 s, then reporting 50 N (a foot put down at the end of
-  // the silence, as a board that reports on change says): past long_gap_s the change is taken from
-  // the report on, not spread back over the 2 s (which would put about 0.7 m/s and 0.6 m into one
-  // frame, the jumps a lost link's blend made on the real board)
-  EmptyBoardRules r;
-  const double weight = kVerticalMass * kGVertical;
-  for (int k = 0; k < 20; ++k) r.model.step_boards(r.a, {weight, 0.3}, {0.0, 0.0}, k == 0);
-  for (int k = 1; k <= 200; ++k) r.model.step_boards(r.a, {weight, 0.3}, {0.0, k * r.p.dt}, false);
-  const double c_before = r.a.state.c, v_before = r.a.state.v;
-  r.model.step_boards(r.a, {weight - 50.0, 0.3}, {0.0, 0.001}, false);  // still holds the stale load
-  r.model.step_boards(r.a, {weight - 50.0, 50.3}, {0.0, 0.002}, false);
-  // the report frame's stale total (50 N short) and the fresh frame's (the 0.3 N the right board
-  // has carried all along), nothing of the silence
-  EXPECT_NEAR(r.a.state.v, v_before + (-50.0 + 0.3 + 0.3) / kVerticalMass * r.p.dt, 1e-12);
-  EXPECT_NEAR(r.a.state.c, c_before, 1e-3);
-}
-
 TEST(ComVertical, ZeroVelocityUpdateLeavesTheHeight) {
   // 0.2 s at 1 m/s^2 up, then zero acceleration: the body coasts at 0.2 m/s, the stillness rule
   // fires 0.05 s later and stops the velocity, but the height must not jump in that frame (a full
@@ -509,11 +383,6 @@ TEST(ComVertical, RejectsBadSettings) {
   ComVerticalParams q;
   q.off_boards_s = kComVerticalHistory * q.dt;
   EXPECT_THROW(ComVertical(q, kVerticalMass, 1.0), std::invalid_argument);
-  for (const double f : {-0.01, 0.5, std::nan("")}) {
-    ComVerticalParams e;
-    e.empty_board_fraction = f;
-    EXPECT_THROW(ComVertical(e, kVerticalMass, 1.0), std::invalid_argument) << f;
-  }
 }
 
 TEST(ComVertical, NoAllocationPerFrame) {
