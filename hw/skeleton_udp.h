@@ -52,8 +52,9 @@ std::string format_skeleton_packet(const SkeletonSample& sample);
 // is its send time plus a delay that is never negative, so the smallest difference is the offset
 // plus the smallest delay seen (on localhost tens of microseconds); unlike the bare arrival time it
 // keeps the sender's sample spacing through the jitter of the delays, and a mapped time is never
-// after its arrival, except where it is lifted to the previous mapped time (they never decrease). The arrival time is the kernel's stamp (SO_TIMESTAMPNS), so a receiver late
-// to read (a stalled consumer) still maps each packet to when it came. A sender clock that jumps
+// after its arrival, except where it is lifted to the previous mapped time (they never
+// decrease). The arrival time is the kernel's stamp (SO_TIMESTAMPNS), so a receiver late to read
+// (a stalled consumer) still maps each packet to when it came. A sender clock that jumps
 // forward is taken up at once (the difference drops); a drift is followed as old packets leave the
 // window. The mapped times never decrease, across reset() too. A sender restart (its clock going
 // back) is the caller's to detect: reset() forgets the offset.
