@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "recon/learn/training.h"
 
 
 
@@ -21,6 +22,7 @@ void print_help() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  forcecap::pin_eigen_blocking();  // the same sums on every machine (recon/learn/training.h)
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     print_help();
     return argc < 2 ? 2 : 0;

@@ -379,8 +379,13 @@ TrainingSet build_training_set(const std::vector<Session>& sessions, const Train
   return set;
 }
 
+void pin_eigen_blocking() {
+  Eigen::setCpuCacheSizes(kEigenBlockingCaches[0], kEigenBlockingCaches[1], kEigenBlockingCaches[2]);
+}
+
 TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
                         const std::function<void(const std::string&)>& progress) {
+  pin_eigen_blocking();
   const std::function<void(const std::string&)> say = [&](const std::string& line) {
     if (progress) progress(line);
   };

@@ -5,6 +5,8 @@
 // and options give the same bytes in every file.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -89,7 +91,18 @@ struct TrainedSet {
   nlohmann::json manifest;
 };
 
-// Trains every part. progress (may be empty) gets one line per stage.
+// Eigen's matrix products split their sums into blocks sized from the processor's cache sizes,
+// which it reads at run time, so the same training on a processor with other caches adds in
+// another order and gives other bits (found in session 22: a 48 KiB level-1 cache trained nets
+// that differed in the last digits from those of a 32 KiB one). This fixes the sizes Eigen plans
+// with to kEigenBlockingCaches for the whole process (a global setting, as Eigen's own is), so that
+// the products, and the models, are the same on every machine. The maths library's own functions
+// (tanh, exp, ...) still differ between processors with and without FMA (docs/learning.md).
+// train_models calls it; the forcecap command calls it before any command.
+inline constexpr std::array<std::ptrdiff_t, 3> kEigenBlockingCaches = {32 * 1024, 1024 * 1024, 32 * 1024 * 1024};
+void pin_eigen_blocking();
+
+// Trains every part. progress (may be empty) gets one line per stage. Calls pin_eigen_blocking.
 TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
                         const std::function<void(const std::string&)>& progress = {});
 

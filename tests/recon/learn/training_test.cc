@@ -1,12 +1,16 @@
 // Tests of the training data and the model files: the COM sequences line up with the truth one
 // frame back, the pose examples are truth poses, and the same sessions give the same bytes.
+#include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
 #include <gtest/gtest.h>
 
 #include "recon/learn/training.h"
@@ -93,6 +97,41 @@ TEST(TrainingTest, SequencesFollowTheTruthOneFrameBack) {
   }
 }
 
+// Eigen sizes the blocks of a product's sums from the cache sizes it reads off the processor, so
+// the same product gives other bits on a processor with other caches; pinned, it gives the same
+// bits whatever the caches are.
+TEST(TrainingTest, PinnedEigenBlockingMakesProductsIndependentOfTheCaches) {
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::MatrixXd a(200, 3000), b(3000, 50);
+  for (Eigen::Index i = 0; i < a.size(); ++i) a.data()[i] = u(rng);
+  for (Eigen::Index i = 0; i < b.size(); ++i) b.data()[i] = u(rng);
+  const auto product = [&](std::ptrdiff_t l1, std::ptrdiff_t l2, std::ptrdiff_t l3, bool pin) {
+    Eigen::setCpuCacheSizes(l1, l2, l3);  // a machine with these caches
+    if (pin) pin_eigen_blocking();
+    const Eigen::MatrixXd c = a * b;
+    return c;
+  };
+  const auto same_bits = [](const Eigen::MatrixXd& x, const Eigen::MatrixXd& y) {
+    return std::memcmp(x.data(), y.data(), sizeof(double) * static_cast<std::size_t>(x.size())) == 0;
+  };
+  // the two machines of session 22's finding, and a small one
+  const std::ptrdiff_t kib = 1024, mib = 1024 * kib;
+  const Eigen::MatrixXd old_machine = product(32 * kib, 1 * mib, 32 * mib, false);
+  const Eigen::MatrixXd new_machine = product(48 * kib, 1 * mib, 508 * mib, false);
+  const Eigen::MatrixXd small = product(16 * kib, 256 * kib, 4 * mib, false);
+  EXPECT_FALSE(same_bits(old_machine, new_machine));  // the finding: other caches, other bits
+  EXPECT_FALSE(same_bits(small, new_machine));
+  EXPECT_LT((old_machine - new_machine).cwiseAbs().maxCoeff(), 1e-11);  // rounding, no more
+  const Eigen::MatrixXd pinned_new = product(48 * kib, 1 * mib, 508 * mib, true);
+  const Eigen::MatrixXd pinned_small = product(16 * kib, 256 * kib, 4 * mib, true);
+  EXPECT_TRUE(same_bits(pinned_new, pinned_small));
+  EXPECT_TRUE(same_bits(pinned_new, old_machine));  // the pinned sizes are those of the first
+  EXPECT_EQ(Eigen::l1CacheSize(), kEigenBlockingCaches[0]);
+  EXPECT_EQ(Eigen::l2CacheSize(), kEigenBlockingCaches[1]);
+  EXPECT_EQ(Eigen::l3CacheSize(), kEigenBlockingCaches[2]);
+}
+
 TEST(TrainingTest, SameSessionsGiveSameBytes) {
   // two sessions: the Wiimote arm nets hold one out per hand to choose their gain
   const std::vector<Session> sessions = {short_session(5), short_session(6)};
@@ -102,7 +141,10 @@ TEST(TrainingTest, SameSessionsGiveSameBytes) {
   fs::remove_all(a);
   fs::remove_all(b);
   write_trained_models(train_models(build_training_set(sessions, options), options), a);
+  // the second time on a machine with other caches: train_models pins Eigen's blocking
+  Eigen::setCpuCacheSizes(16 * 1024, 256 * 1024, 4 * 1024 * 1024);
   write_trained_models(train_models(build_training_set(sessions, options), options), b);
+  EXPECT_EQ(Eigen::l1CacheSize(), kEigenBlockingCaches[0]);
   for (const char* name :
        {"com_nets.json", "com_ridge.json", "pose_space.json", "arm_nets.json", "manifest.json"}) {
     ASSERT_TRUE(fs::exists(a / name)) << name;
