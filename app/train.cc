@@ -38,7 +38,7 @@ void print_train_usage() {
       "the Move hands (ridge regression, each session's held-out error in the manifest).\n"
       "Writes com_nets.json, com_ridge.json, pose_space.json, arm_nets.json, com_height_prior.json and\n"
       "manifest.json. The same suite gives the same bytes, on any machine whose maths library\n"
-      "takes the same code path (docs/learning.md, \"Byte for byte\").\n\n"
+      "takes the same code paths (docs/learning.md, \"Byte for byte, and on which machines\").\n\n"
       "options:\n"
       "  --suite DIR    training scenarios; may be given several times (default scenarios/train and\n"
       "                 scenarios/real/train of the data directory; the real split needs the\n"

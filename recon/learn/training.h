@@ -2,7 +2,8 @@
 // horizontal COM nets (recon/momenta/com_horizontal_net.h), the PCA pose space from 90 s of example poses
 // (recon/ik/pose_space.h) and the Wiimote arm nets (recon/arms/arms.h). The board loads are resampled and
 // tared exactly as the pipeline does it, on the same frame clock. Deterministic: the same sessions
-// and options give the same bytes in every file.
+// and options give the same bytes in every file, on machines whose maths library takes the same
+// code paths (pin_eigen_blocking below; docs/learning.md).
 #pragma once
 
 #include <array>
@@ -96,13 +97,16 @@ struct TrainedSet {
 // another order and gives other bits (found in session 22: a 48 KiB level-1 cache trained nets
 // that differed in the last digits from those of a 32 KiB one). This fixes the sizes Eigen plans
 // with to kEigenBlockingCaches for the whole process (a global setting, as Eigen's own is), so that
-// the products, and the models, are the same on every machine. The maths library's own functions
+// the products, and the models, do not depend on the caches. The maths library's own functions
 // (tanh, exp, ...) still differ between processors with and without FMA (docs/learning.md).
-// train_models calls it; the forcecap command calls it before any command.
-inline constexpr std::array<std::ptrdiff_t, 3> kEigenBlockingCaches = {32 * 1024, 1024 * 1024, 32 * 1024 * 1024};
+// train_models calls it; the forcecap command calls it before any command. Not thread-safe (it
+// writes Eigen's process-wide settings): call it while no other thread computes Eigen products.
+inline constexpr std::array<std::ptrdiff_t, 3> kEigenBlockingCaches = {32 * 1024, 1024 * 1024,
+                                                                        32 * 1024 * 1024};
 void pin_eigen_blocking();
 
-// Trains every part. progress (may be empty) gets one line per stage. Calls pin_eigen_blocking.
+// Trains every part. progress (may be empty) gets one line per stage. Calls pin_eigen_blocking, so
+// it must not run while another thread computes Eigen products.
 TrainedSet train_models(const TrainingSet& set, const TrainingOptions& options,
                         const std::function<void(const std::string&)>& progress = {});
 

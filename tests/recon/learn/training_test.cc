@@ -1,5 +1,6 @@
 // Tests of the training data and the model files: the COM sequences line up with the truth one
-// frame back, the pose examples are truth poses, and the same sessions give the same bytes.
+// frame back, the pose examples are truth poses, and the same sessions give the same bytes, also
+// when Eigen's cache sizes are another machine's (its product blocking pinned).
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -117,6 +118,9 @@ TEST(TrainingTest, PinnedEigenBlockingMakesProductsIndependentOfTheCaches) {
   };
   // the two machines of session 22's finding, and a small one
   const std::ptrdiff_t kib = 1024, mib = 1024 * kib;
+  static_assert(kEigenBlockingCaches[0] == 32 * 1024 && kEigenBlockingCaches[1] == 1024 * 1024 &&
+                    kEigenBlockingCaches[2] == 32 * 1024 * 1024,
+                "the first machine below is the one pin_eigen_blocking pins");
   const Eigen::MatrixXd old_machine = product(32 * kib, 1 * mib, 32 * mib, false);
   const Eigen::MatrixXd new_machine = product(48 * kib, 1 * mib, 508 * mib, false);
   const Eigen::MatrixXd small = product(16 * kib, 256 * kib, 4 * mib, false);
