@@ -22,7 +22,7 @@ void print_help() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  forcecap::pin_eigen_blocking();  // the same sums on every machine (recon/learn/training.h)
+  forcecap::pin_eigen_blocking();  // the same sums whatever the processor's caches (recon/learn/training.h)
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     print_help();
     return argc < 2 ? 2 : 0;

@@ -116,12 +116,10 @@ TEST(TrainingTest, PinnedEigenBlockingMakesProductsIndependentOfTheCaches) {
   const auto same_bits = [](const Eigen::MatrixXd& x, const Eigen::MatrixXd& y) {
     return std::memcmp(x.data(), y.data(), sizeof(double) * static_cast<std::size_t>(x.size())) == 0;
   };
-  // the two machines of session 22's finding, and a small one
+  // the two machines of session 22's finding (the first has the pinned caches), and a small one
   const std::ptrdiff_t kib = 1024, mib = 1024 * kib;
-  static_assert(kEigenBlockingCaches[0] == 32 * 1024 && kEigenBlockingCaches[1] == 1024 * 1024 &&
-                    kEigenBlockingCaches[2] == 32 * 1024 * 1024,
-                "the first machine below is the one pin_eigen_blocking pins");
-  const Eigen::MatrixXd old_machine = product(32 * kib, 1 * mib, 32 * mib, false);
+  const auto& [l1, l2, l3] = kEigenBlockingCaches;
+  const Eigen::MatrixXd old_machine = product(l1, l2, l3, false);
   const Eigen::MatrixXd new_machine = product(48 * kib, 1 * mib, 508 * mib, false);
   const Eigen::MatrixXd small = product(16 * kib, 256 * kib, 4 * mib, false);
   EXPECT_FALSE(same_bits(old_machine, new_machine));  // the finding: other caches, other bits
