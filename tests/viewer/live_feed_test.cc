@@ -18,6 +18,7 @@
 #include "hw/live/replay_source.h"
 #include "recon/reconstruct.h"
 #include "tests/recon/small_session.h"
+#include "tests/test_scratch.h"
 
 namespace forcecap::app {
 namespace {
@@ -44,8 +45,8 @@ const Session& recorded() {
     cal.tare = kTare;
     sim.meta.calibration_json = calibration_to_json(cal);
     sim.poses = reconstruct_session(sim, models(), ReconstructOptions{}).poses;
-    const fs::path dir = fs::path(FORCECAP_TEST_TMP) / "live_feed" / "recorded";
-    fs::remove_all(dir);
+    // in the first caller's own folder (tests/test_scratch.h): the tests run in parallel
+    const fs::path dir = testing::test_scratch_dir("live_feed") / "recorded";
     write_session(dir, sim);
     return read_session(dir);
   }();

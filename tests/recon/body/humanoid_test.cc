@@ -19,6 +19,7 @@
 #include <mujoco/mujoco.h>
 
 #include "recon/contract/data_paths.h"
+#include "tests/test_scratch.h"
 
 namespace forcecap {
 namespace {
@@ -417,13 +418,15 @@ class MalformedTable : public ::testing::Test {
  protected:
   void write_with_line(int line, const std::string& replacement) {
     namespace fs = std::filesystem;
-    const fs::path dir = fs::path(FORCECAP_TEST_TMP) / "humanoid_table" / "models" / "anthropometry";
+    // this test's own data directory (tests/test_scratch.h): the four tests run in parallel
+    const fs::path root = testing::test_scratch_dir("humanoid_table");
+    const fs::path dir = root / "models" / "anthropometry";
     fs::create_directories(dir);
     std::ifstream in(fs::path(FORCECAP_SOURCE_DATA_DIR) / "models/anthropometry/deleva1996.csv");
     std::ofstream out(dir / "deleva1996.csv");
     std::string text;
     for (int n = 1; std::getline(in, text); ++n) out << (n == line ? replacement : text) << "\n";
-    setenv("FORCECAP_DATA_DIR", (fs::path(FORCECAP_TEST_TMP) / "humanoid_table").c_str(), 1);
+    setenv("FORCECAP_DATA_DIR", root.c_str(), 1);
   }
   void TearDown() override { unsetenv("FORCECAP_DATA_DIR"); }
 
