@@ -22,7 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // this test's own folder (tests/test_scratch.h): the tests run in parallel
-fs::path scratch() { return testing::test_scratch_dir("video", false); }
+fs::path video_scratch() { return testing::test_scratch_dir("video", false); }
 
 std::string read_bytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -37,15 +37,15 @@ TEST(Video, CodecsByExtension) {
   EXPECT_EQ(video_codecs("a.webm"), (std::vector<std::string>{"VP80"}));
   EXPECT_EQ(video_codecs("a.avi"), (std::vector<std::string>{"MJPG"}));
   EXPECT_TRUE(video_codecs("a.gif").empty());
-  EXPECT_THROW(VideoFile(scratch() / "a.gif", 25, cv::Size(64, 48)), std::runtime_error);
-  EXPECT_THROW(VideoFile(scratch() / "a.mp4", 0, cv::Size(64, 48)), std::runtime_error);
+  EXPECT_THROW(VideoFile(video_scratch() / "a.gif", 25, cv::Size(64, 48)), std::runtime_error);
+  EXPECT_THROW(VideoFile(video_scratch() / "a.mp4", 0, cv::Size(64, 48)), std::runtime_error);
 }
 
 // each codec's file holds the frames written, of the size written, and their content: a bright
 // square that moves one step per frame is found where it was put
 TEST(Video, EveryCodecReadsBackFrameByFrame) {
   for (const char* name : {"clip.mp4", "clip.webm", "clip.avi"}) {
-    const fs::path path = scratch() / name;
+    const fs::path path = video_scratch() / name;
     const int n = 12;
     {
       VideoFile file(path, 10, cv::Size(96, 64));
@@ -124,20 +124,20 @@ TEST(Video, ASessionWithoutTruthIsTheReconstructionAlone) {
   }
   ClipOptions o;
   o.fps = 10;
-  const VideoResult v = write_comparison_video(scratch() / "alone.avi", scene, renderer, {}, poses, "x", o);
+  const VideoResult v = write_comparison_video(video_scratch() / "alone.avi", scene, renderer, {}, poses, "x", o);
   EXPECT_EQ(v.frames, 11);
   EXPECT_EQ(v.size, cv::Size(80, 104));
   EXPECT_EQ(v.fourcc, "MJPG");
   // a render that fails part way (here its progress callback throws at frame 4) leaves the video
   // that was there as it was, and no partial file beside it
-  const std::string before = read_bytes(scratch() / "alone.avi");
-  EXPECT_THROW(write_comparison_video(scratch() / "alone.avi", scene, renderer, {}, poses, "x", o,
+  const std::string before = read_bytes(video_scratch() / "alone.avi");
+  EXPECT_THROW(write_comparison_video(video_scratch() / "alone.avi", scene, renderer, {}, poses, "x", o,
                                       [](int done, int) {
                                         if (done == 4) throw std::runtime_error("disk full");
                                       }),
                std::runtime_error);
-  EXPECT_EQ(read_bytes(scratch() / "alone.avi"), before);
-  EXPECT_FALSE(fs::exists(scratch() / "alone.partial.avi"));
+  EXPECT_EQ(read_bytes(video_scratch() / "alone.avi"), before);
+  EXPECT_FALSE(fs::exists(video_scratch() / "alone.partial.avi"));
 }
 
 // the fourcc OpenCV reads back (empty for WebM, whose Matroska entry has none)
@@ -160,8 +160,8 @@ TEST(Video, BrowserFormatsAreWrittenAsTheirCodec) {
   for (const auto& [fourcc, in_container] : want) {
     const BrowserVideoFormat* f = browser_video_format(fourcc);
     ASSERT_NE(f, nullptr) << fourcc;
-    EXPECT_EQ(first_browser_video_format(scratch(), {"mp4v", fourcc}).fourcc, fourcc);
-    const fs::path path = scratch() / (std::string("browser_") + fourcc + f->extension);
+    EXPECT_EQ(first_browser_video_format(video_scratch(), {"mp4v", fourcc}).fourcc, fourcc);
+    const fs::path path = video_scratch() / (std::string("browser_") + fourcc + f->extension);
     {
       VideoFile file(path, 10, cv::Size(96, 64), f->fourcc);
       for (int i = 0; i < 5; ++i) file.write(cv::Mat(64, 96, CV_8UC3, cv::Scalar(40 * i, 90, 160)));
@@ -178,20 +178,20 @@ TEST(Video, BrowserFormatsAreWrittenAsTheirCodec) {
     EXPECT_EQ(frames, 5) << path;
   }
   // the probe leaves no file behind
-  for (const auto& entry : fs::directory_iterator(scratch()))
+  for (const auto& entry : fs::directory_iterator(video_scratch()))
     EXPECT_EQ(entry.path().filename().string().find("codec_probe"), std::string::npos) << entry.path();
   try {
-    first_browser_video_format(scratch(), {"mp4v", "MJPG"});
+    first_browser_video_format(video_scratch(), {"mp4v", "MJPG"});
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("not played by browsers: mp4v, MJPG"), std::string::npos) << e.what();
   }
   // an mp4v file is what its name says too (the check above would see it)
   {
-    VideoFile file(scratch() / "mpeg4.mp4", 10, cv::Size(96, 64), "mp4v");
+    VideoFile file(video_scratch() / "mpeg4.mp4", 10, cv::Size(96, 64), "mp4v");
     file.write(cv::Mat(64, 96, CV_8UC3, cv::Scalar(1, 2, 3)));
   }
-  EXPECT_EQ(testing::container_codec(read_bytes(scratch() / "mpeg4.mp4")), "mp4v");
+  EXPECT_EQ(testing::container_codec(read_bytes(video_scratch() / "mpeg4.mp4")), "mp4v");
 }
 
 // render --time on a video is refused before the session is read, saying what to give instead
@@ -199,11 +199,11 @@ TEST(Video, RenderTimeForAVideoSaysToUseStart) {
   for (const app::Command& c : app::commands()) {
     if (std::string(c.name) != "render") continue;
     ::testing::internal::CaptureStderr();
-    const int code = c.run({"/nonexistent-session", "-o", (scratch() / "t.mp4").string(), "--time", "1.5"});
+    const int code = c.run({"/nonexistent-session", "-o", (video_scratch() / "t.mp4").string(), "--time", "1.5"});
     const std::string err = ::testing::internal::GetCapturedStderr();
     EXPECT_EQ(code, 2);
     EXPECT_NE(err.find("--start 1.5 for a video from 1.5 s"), std::string::npos) << err;
-    EXPECT_FALSE(fs::exists(scratch() / "t.mp4"));
+    EXPECT_FALSE(fs::exists(video_scratch() / "t.mp4"));
     return;
   }
   FAIL() << "no render command";
@@ -213,11 +213,11 @@ TEST(Video, RenderFrameAndTimeTogetherAreRefused) {
   for (const app::Command& c : app::commands()) {
     if (std::string(c.name) != "render") continue;
     ::testing::internal::CaptureStderr();
-    const int code = c.run({"/nonexistent-session", "-o", (scratch() / "t.png").string(), "--frame", "3", "--time", "1.5"});
+    const int code = c.run({"/nonexistent-session", "-o", (video_scratch() / "t.png").string(), "--frame", "3", "--time", "1.5"});
     const std::string err = ::testing::internal::GetCapturedStderr();
     EXPECT_EQ(code, 2);  // a usage error before the session is read
     EXPECT_NE(err.find("--frame and --time both pick the still: give one"), std::string::npos) << err;
-    EXPECT_FALSE(fs::exists(scratch() / "t.png"));
+    EXPECT_FALSE(fs::exists(video_scratch() / "t.png"));
     return;
   }
   FAIL() << "no render command";
