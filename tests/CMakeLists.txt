@@ -219,8 +219,8 @@ endforeach()
 file(WRITE ${asan_slow_file} "${asan_slow_text}")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${asan_slow_file})
 list(LENGTH asan_slow_tests asan_slow_count)
-add_test(NAME scripts.asan_slow_names COMMAND ${CMAKE_CTEST_COMMAND} -N -L asan_slow_named
-  WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+add_test(NAME scripts.asan_slow_names COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/list_labelled_tests.sh
+  ${CMAKE_CTEST_COMMAND} ${CMAKE_CURRENT_BINARY_DIR} asan_slow_named)
 set_tests_properties(scripts.asan_slow_names PROPERTIES LABELS scripts
   PASS_REGULAR_EXPRESSION "Total Tests: ${asan_slow_count}\n")
 

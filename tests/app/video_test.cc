@@ -21,8 +21,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// this test's own folder (tests/test_scratch.h): the tests run in parallel
-fs::path video_scratch() { return testing::test_scratch_dir("video", false); }
+// this test's own folder (tests/test_scratch.h), since the tests run in parallel; emptied at its
+// first use in each test, so that nothing of an earlier run is found there
+fs::path video_scratch() {
+  static std::string emptied_for;
+  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const bool first = test != emptied_for;
+  emptied_for = test;
+  return testing::test_scratch_dir("video", first);
+}
 
 std::string read_bytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -16,6 +16,7 @@
 #include "recon/contract/samples.h"
 #include "sim/bvh.h"
 #include "sim/reference_pose.h"
+#include "tests/test_scratch.h"
 
 namespace forcecap {
 namespace {
@@ -586,8 +587,8 @@ Scenario clip_scenario(const std::string& name, double seconds, const std::funct
     for (Eigen::Index i = 0; i < row.size(); ++i) out << (i ? " " : "") << row(i);
     out << "\n";
   }
-  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "reference_test";
-  std::filesystem::create_directories(dir);
+  // the test's own folder in the build tree (tests/test_scratch.h), not the machine's /tmp
+  const std::filesystem::path dir = testing::test_scratch_dir("reference_bvh", false);
   const std::filesystem::path clip = dir / (name + ".bvh");
   std::ofstream(clip) << out.str();
   const std::string text = std::string(kHead) + "motion:\n  - {type: bvh, file: " + clip.string() + ", map: " +
