@@ -203,6 +203,8 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 # 126 real clips through the BVH reader and the retargeting) joined them in issue 16: the same
 # reader and retargeting run under the sanitizers in bvh_test and bvh_conventions_test on shorter
 # clips, and the BVH fuzzer feeds the reader arbitrary bytes.
+# BvhClips.AnActiveClipStandsOnTheRigWithItsReferenceSmoothed (session 23) simulates one real clip
+# twice, unsmoothed and smoothed; the rig runs under the sanitizers in rig_test on shorter motions.
 set(asan_slow_tests
   PipelineTest.MovedModelGivesTheSamePoses
   PipelineTest.StepAllocatesNothing
@@ -210,7 +212,8 @@ set(asan_slow_tests
   Reference.EverySuiteScenarioBuilds
   ComHorizontalNet.TracksAnUnseenSwayInClosedLoop
   Arms.WiimoteNetClosedLoopOnUnseenMotionAndBaseline
-  BvhClips.EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck)
+  BvhClips.EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck
+  BvhClips.AnActiveClipStandsOnTheRigWithItsReferenceSmoothed)
 set(asan_slow_file ${CMAKE_CURRENT_BINARY_DIR}/asan_slow_labels.cmake)
 set(asan_slow_text "")
 foreach(name ${asan_slow_tests})

@@ -17,6 +17,8 @@
 #include "recon/body/humanoid.h"
 #include "recon/contract/data_paths.h"
 #include "sim/bvh.h"
+#include "sim/rig.h"
+#include "sim/scenario.h"
 
 namespace forcecap {
 namespace {
@@ -41,6 +43,36 @@ std::vector<std::filesystem::path> bandai2_clips() {
   EXPECT_EQ(clips.size(), 126u) << "expected the 126 Bandai Namco dataset-2 clips in " << dir
                                 << " (set FORCECAP_MOCAP_DIR to the folder holding bandai2/)";
   return clips;
+}
+
+// An energetic clip through the rig, as scenarios/real/train plays it: with the reference taken
+// from the 30 fps clip unsmoothed (smooth_s: 0) the simulated person fell (the trunk past 45
+// degrees within 1.2 s of the clip's start); with the default 40 ms smoothing it stands to the end
+// with a Newton residual under the evaluation's 1 % of body weight (docs/rig.md).
+TEST(BvhClips, AnActiveClipStandsOnTheRigWithItsReferenceSmoothed) {
+  try {
+    require_mocap_dir();
+  } catch (const std::exception& e) {
+    FAIL() << e.what();
+  }
+  const std::filesystem::path file = kSource / "scenarios/real/train/real_raise-up-left-hand_active_001.yaml";
+  std::ifstream in(file);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string raw = text.str();
+  const std::size_t close = raw.rfind('}');
+  ASSERT_NE(raw.find("type: bvh"), std::string::npos);
+  ASSERT_NE(close, std::string::npos);
+  raw.insert(close, ", smooth_s: 0");
+  const Session fell = simulate_scenario(parse_scenario(raw, file));
+  const Session stood = simulate_scenario(load_scenario(file));
+  std::printf("unsmoothed: %s; smoothed: Newton %.3f %% of body weight, %s\n", fell.meta.physics.failure.c_str(),
+              stood.meta.physics.newton_residual_pct_bw, stood.meta.physics.failure.c_str());
+  EXPECT_TRUE(fell.meta.physics.fell);
+  EXPECT_FALSE(stood.meta.physics.fell);
+  EXPECT_FALSE(stood.meta.physics.foot_slid);
+  EXPECT_LT(stood.meta.physics.newton_residual_pct_bw, 1.0);
+  EXPECT_NEAR(stood.truth.back().t, load_scenario(file).duration(), 0.02);
 }
 
 TEST(BvhClips, EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck) {

@@ -548,8 +548,10 @@ struct ClipFrame {
 };
 
 // Writes a 30 fps clip of `seconds` whose frame at time t is frame(t), next to a scenario playing
-// it whole with the cmu31 map; returns the scenario.
-Scenario clip_scenario(const std::string& name, double seconds, const std::function<ClipFrame(double)>& frame) {
+// it whole with the cmu31 map (and the segment's other keys, `extra`, such as ", smooth_s: 0");
+// returns the scenario.
+Scenario clip_scenario(const std::string& name, double seconds, const std::function<ClipFrame(double)>& frame,
+                       const std::string& extra = "") {
   static const Skeleton skeleton;
   const BvhClip& layout = skeleton.layout;
   const double dt = 1.0 / 30;
@@ -592,7 +594,8 @@ Scenario clip_scenario(const std::string& name, double seconds, const std::funct
   const std::filesystem::path clip = dir / (name + ".bvh");
   std::ofstream(clip) << out.str();
   const std::string text = std::string(kHead) + "motion:\n  - {type: bvh, file: " + clip.string() + ", map: " +
-                           (std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "models/bvh/cmu31.map").string() + "}\n";
+                           (std::filesystem::path(FORCECAP_SOURCE_DATA_DIR) / "models/bvh/cmu31.map").string() +
+                           extra + "}\n";
   return parse_scenario(text, dir / (name + ".yaml"));
 }
 
@@ -691,6 +694,50 @@ TEST(ReferenceBvh, ABodyThatRisesInTheClipKeepsBothFeetDown) {
     }
   }
   EXPECT_LT(worst, 1e-3);
+}
+
+// A 30 fps clip is slerped to the reference's 100 Hz, so its velocities jump at every clip frame.
+// A right elbow bending as a 0.5 Hz sine: unsmoothed (smooth_s: 0) the reference's largest second
+// difference is the kinks', several times the sine's own A w^2 h^2; smoothed by the default 40 ms
+// Gaussian it is the sine's to 25 %, and the swing keeps its amplitude to 1 % (the Gaussian passes
+// exp(-(w sigma)^2 / 2) = 0.9988 of a 0.5 Hz sine; the slerp's chords, under the sine near its
+// peaks, take a little more).
+TEST(ReferenceBvh, SmoothingTakesOutTheClipFramesKinksAndKeepsTheMotion) {
+  const auto elbow_sine = [](double t) {
+    ClipFrame c;
+    c.local["RightForeArm"] = Eigen::Quaterniond(
+        Eigen::AngleAxisd((40 + 30 * std::sin(2 * M_PI * 0.5 * t)) * kRefDeg, Eigen::Vector3d::UnitY()));
+    return c;
+  };
+  const Fixture raw(clip_scenario("elbow_raw", 6.0, elbow_sine, ", smooth_s: 0"));
+  const Fixture smooth(clip_scenario("elbow_smooth", 6.0, elbow_sine));
+  const int elbow = raw.model.qpos_index("relbow");
+  // the clip's middle: past the fade-in from the calibration T-pose (1 s) and a blend's reach
+  const auto stats = [&](const Fixture& f, double* d2_max, double* swing) {
+    double lo = 1e9, hi = -1e9;
+    *d2_max = 0;
+    for (std::size_t k = 300; k + 1 < 600; ++k) {
+      const double q = f.ref.qpos[k](elbow);
+      lo = std::min(lo, q);
+      hi = std::max(hi, q);
+      *d2_max = std::max(*d2_max, std::abs(f.ref.qpos[k + 1](elbow) - 2 * q + f.ref.qpos[k - 1](elbow)));
+    }
+    *swing = hi - lo;
+  };
+  double d2_raw = 0, swing_raw = 0, d2_smooth = 0, swing_smooth = 0;
+  stats(raw, &d2_raw, &swing_raw);
+  stats(smooth, &d2_smooth, &swing_smooth);
+  const double w = 2 * M_PI * 0.5, h = 0.01;
+  const double sine_d2 = 0.5 * swing_raw * w * w * h * h;  // the sine's largest second difference
+  std::printf("elbow swing %.2f deg raw, %.2f smoothed; largest second difference %.2e raw, %.2e smoothed, "
+              "the sine's %.2e rad\n",
+              swing_raw / kRefDeg, swing_smooth / kRefDeg, d2_raw, d2_smooth, sine_d2);
+  EXPECT_GT(swing_raw, 50 * kRefDeg);  // the elbow does follow the clip
+  EXPECT_GT(d2_raw, 2 * sine_d2);
+  EXPECT_NEAR(d2_smooth, sine_d2, 0.25 * sine_d2);
+  EXPECT_NEAR(swing_smooth, swing_raw, 0.01 * swing_raw);
+  // the root quaternion stays a unit quaternion through the averaging
+  for (const Eigen::VectorXd& q : smooth.ref.qpos) ASSERT_NEAR(q.segment<4>(3).norm(), 1.0, 1e-12);
 }
 
 // A pelvis turned 90 degrees over planted feet is past the hips' axial range: the retargeting
