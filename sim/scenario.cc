@@ -60,7 +60,7 @@ const std::vector<PrimitiveSpec>& motion_primitives() {
       {"step_off", 9.0, {},
        {{"side", "left", {"left", "right"}, false}, {"direction", "out", {"out", "back"}, false}}},
       {"freeform", 4.0, {{"segment_s", 3.0, 2.0, 6.0}}, {}},
-      {"bvh", 0.5, {{"smooth_s", 0.04, 0.0, 0.2}}, {{"file", "", {}, false}, {"map", "", {}, false}}},
+      {"bvh", 0.5, {{"smooth_s", 0.0, 0.0, 0.2}}, {{"file", "", {}, false}, {"map", "", {}, false}}},
   };
   return kPrimitives;
 }

@@ -45,10 +45,11 @@ std::vector<std::filesystem::path> bandai2_clips() {
   return clips;
 }
 
-// An energetic clip through the rig, as scenarios/real/train plays it: with the reference taken
-// from the 30 fps clip unsmoothed (smooth_s: 0) the simulated person fell (the trunk past 45
-// degrees within 1.2 s of the clip's start); with the default 40 ms smoothing it stands to the end
-// with a Newton residual under the evaluation's 1 % of body weight (docs/rig.md).
+// An energetic clip through the rig: as scenarios/real/train plays it, with the reference taken
+// from the 30 fps clip unsmoothed (the default), the simulated person falls (the trunk past 45
+// degrees within 1.2 s of the clip's start); with the reference smoothed by a 40 ms Gaussian
+// (smooth_s: 0.04) it stands to the end with a Newton residual under the evaluation's 1 % of body
+// weight (docs/rig.md, "Reference motions").
 TEST(BvhClips, AnActiveClipStandsOnTheRigWithItsReferenceSmoothed) {
   try {
     require_mocap_dir();
@@ -59,20 +60,21 @@ TEST(BvhClips, AnActiveClipStandsOnTheRigWithItsReferenceSmoothed) {
   std::ifstream in(file);
   std::stringstream text;
   text << in.rdbuf();
-  std::string raw = text.str();
-  const std::size_t close = raw.rfind('}');
-  ASSERT_NE(raw.find("type: bvh"), std::string::npos);
+  std::string smoothed = text.str();
+  const std::size_t close = smoothed.rfind('}');
+  ASSERT_NE(smoothed.find("type: bvh"), std::string::npos);
   ASSERT_NE(close, std::string::npos);
-  raw.insert(close, ", smooth_s: 0");
-  const Session fell = simulate_scenario(parse_scenario(raw, file));
-  const Session stood = simulate_scenario(load_scenario(file));
+  smoothed.insert(close, ", smooth_s: 0.04");
+  const Scenario scenario = parse_scenario(smoothed, file);
+  const Session fell = simulate_scenario(load_scenario(file));
+  const Session stood = simulate_scenario(scenario);
   std::printf("unsmoothed: %s; smoothed: Newton %.3f %% of body weight, %s\n", fell.meta.physics.failure.c_str(),
               stood.meta.physics.newton_residual_pct_bw, stood.meta.physics.failure.c_str());
   EXPECT_TRUE(fell.meta.physics.fell);
   EXPECT_FALSE(stood.meta.physics.fell);
   EXPECT_FALSE(stood.meta.physics.foot_slid);
   EXPECT_LT(stood.meta.physics.newton_residual_pct_bw, 1.0);
-  EXPECT_NEAR(stood.truth.back().t, load_scenario(file).duration(), 0.02);
+  EXPECT_NEAR(stood.truth.back().t, scenario.duration(), 0.02);
 }
 
 TEST(BvhClips, EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck) {

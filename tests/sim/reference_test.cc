@@ -548,7 +548,7 @@ struct ClipFrame {
 };
 
 // Writes a 30 fps clip of `seconds` whose frame at time t is frame(t), next to a scenario playing
-// it whole with the cmu31 map (and the segment's other keys, `extra`, such as ", smooth_s: 0");
+// it whole with the cmu31 map (and the segment's other keys, `extra`, such as ", smooth_s: 0.04");
 // returns the scenario.
 Scenario clip_scenario(const std::string& name, double seconds, const std::function<ClipFrame(double)>& frame,
                        const std::string& extra = "") {
@@ -697,9 +697,9 @@ TEST(ReferenceBvh, ABodyThatRisesInTheClipKeepsBothFeetDown) {
 }
 
 // A 30 fps clip is slerped to the reference's 100 Hz, so its velocities jump at every clip frame.
-// A right elbow bending as a 0.5 Hz sine: unsmoothed (smooth_s: 0) the reference's largest second
-// difference is the kinks', several times the sine's own A w^2 h^2; smoothed by the default 40 ms
-// Gaussian it is the sine's to 25 %, and the swing keeps its amplitude to 1 % (the Gaussian passes
+// A right elbow bending as a 0.5 Hz sine: unsmoothed (the default, smooth_s 0) the reference's
+// largest second difference is the kinks', several times the sine's own A w^2 h^2; smoothed by a
+// 40 ms Gaussian (smooth_s: 0.04) it is the sine's to 25 %, and the swing keeps its amplitude to 1 % (the Gaussian passes
 // exp(-(w sigma)^2 / 2) = 0.9988 of a 0.5 Hz sine; the slerp's chords, under the sine near its
 // peaks, take a little more).
 TEST(ReferenceBvh, SmoothingTakesOutTheClipFramesKinksAndKeepsTheMotion) {
@@ -709,8 +709,8 @@ TEST(ReferenceBvh, SmoothingTakesOutTheClipFramesKinksAndKeepsTheMotion) {
         Eigen::AngleAxisd((40 + 30 * std::sin(2 * M_PI * 0.5 * t)) * kRefDeg, Eigen::Vector3d::UnitY()));
     return c;
   };
-  const Fixture raw(clip_scenario("elbow_raw", 6.0, elbow_sine, ", smooth_s: 0"));
-  const Fixture smooth(clip_scenario("elbow_smooth", 6.0, elbow_sine));
+  const Fixture raw(clip_scenario("elbow_raw", 6.0, elbow_sine));
+  const Fixture smooth(clip_scenario("elbow_smooth", 6.0, elbow_sine, ", smooth_s: 0.04"));
   const int elbow = raw.model.qpos_index("relbow");
   // the clip's middle: past the fade-in from the calibration T-pose (1 s) and a blend's reach
   const auto stats = [&](const Fixture& f, double* d2_max, double* swing) {
