@@ -25,37 +25,6 @@ double site_heading(const BodyData& data, int site) {
   return std::atan2(r[3], r[0]);
 }
 
-// The retargeted frames low-passed in time by a Gaussian of standard deviation sigma_s (none for
-// 0): each coordinate averaged with the weights exp(-t^2 / (2 sigma^2)) over +-3 sigma, the ends
-// repeated past the clip, the root quaternion sign-aligned to the frame's own before averaging and
-// normalized after. A clip is sampled at its own frame rate (30 fps in many studio files) and
-// slerped to kDt, so its velocities jump at every clip frame; the controller's feed-forward
-// acceleration is their difference, and the energetic clips' jumps toppled the simulated person
-// (docs/rig.md, "Reference motions").
-void smooth_frames(std::vector<Eigen::VectorXd>* frames, double sigma_s) {
-  if (sigma_s <= 0 || frames->size() < 2) return;
-  const double sigma = sigma_s / kDt;
-  const int half = static_cast<int>(std::ceil(3 * sigma));
-  std::vector<double> w(static_cast<std::size_t>(2 * half + 1));
-  double total = 0;
-  for (int i = -half; i <= half; ++i) total += w[static_cast<std::size_t>(i + half)] = std::exp(-0.5 * i * i / (sigma * sigma));
-  for (double& v : w) v /= total;
-  const std::vector<Eigen::VectorXd> in = *frames;
-  const int n = static_cast<int>(in.size());
-  Eigen::VectorXd v;
-  for (int k = 0; k < n; ++k) {
-    Eigen::VectorXd& out = (*frames)[static_cast<std::size_t>(k)];
-    const Eigen::Vector4d q0 = in[static_cast<std::size_t>(k)].segment<4>(3);
-    out.setZero();
-    for (int i = -half; i <= half; ++i) {
-      v = in[static_cast<std::size_t>(std::clamp(k + i, 0, n - 1))];
-      if (v.segment<4>(3).dot(q0) < 0) v.segment<4>(3) *= -1;
-      out += w[static_cast<std::size_t>(i + half)] * v;
-    }
-    out.segment<4>(3).normalize();
-  }
-}
-
 }  // namespace
 
 std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& seg) {
@@ -170,6 +139,37 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
     track->poses.push_back(std::move(p));
   }
   return track;
+}
+
+// Why (docs/rig.md, "Reference motions"): a clip sampled at its own frame rate (30 fps in many
+// studio files) and slerped to kDt has its velocities jump at every clip frame; the controller's
+// feed-forward acceleration is their difference, and through energetic clips it topples the body.
+void smooth_frames(std::vector<Eigen::VectorXd>* frames, double sigma_s) {
+  if (sigma_s <= 0 || frames->size() < 2) return;
+  const double sigma = sigma_s / kDt;
+  const int half = static_cast<int>(std::ceil(3 * sigma));
+  std::vector<double> weight(static_cast<std::size_t>(2 * half + 1));
+  double total = 0;
+  for (int i = -half; i <= half; ++i) {
+    const double w = std::exp(-0.5 * i * i / (sigma * sigma));
+    weight[static_cast<std::size_t>(i + half)] = w;
+    total += w;
+  }
+  for (double& w : weight) w /= total;
+  const std::vector<Eigen::VectorXd> in = *frames;
+  const int n = static_cast<int>(in.size());
+  Eigen::VectorXd neighbour;
+  for (int k = 0; k < n; ++k) {
+    Eigen::VectorXd& out = (*frames)[static_cast<std::size_t>(k)];
+    const Eigen::Vector4d own = in[static_cast<std::size_t>(k)].segment<4>(3);
+    out.setZero();
+    for (int i = -half; i <= half; ++i) {
+      neighbour = in[static_cast<std::size_t>(std::clamp(k + i, 0, n - 1))];
+      if (neighbour.segment<4>(3).dot(own) < 0) neighbour.segment<4>(3) *= -1;
+      out += weight[static_cast<std::size_t>(i + half)] * neighbour;
+    }
+    out.segment<4>(3).normalize();
+  }
 }
 
 Pose track_pose(const BvhTrack& track, double u) {

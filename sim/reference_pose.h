@@ -127,6 +127,12 @@ struct BvhTrack {
 std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& seg);
 // The track's pose at time u into the segment (held at both ends).
 Pose track_pose(const BvhTrack& track, double u);
+// A bvh segment's `smooth_s`: frames of qpos at kDt (root position, root quaternion w x y z, then
+// the hinges) low-passed in time by a Gaussian of standard deviation sigma_s, nothing for 0. Each
+// coordinate is averaged with weights exp(-t^2 / (2 sigma^2)) over +-3 sigma, summing to 1, the ends
+// repeated past the clip; each neighbour's root quaternion is sign-aligned to the frame's own before
+// the average (q and -q are one rotation), and the average normalized.
+void smooth_frames(std::vector<Eigen::VectorXd>* frames, double sigma_s);
 
 }  // namespace reference
 }  // namespace forcecap

@@ -21,16 +21,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// this test's own folder (tests/test_scratch.h), since the tests run in parallel; emptied at its
-// first use in each test, so that nothing of an earlier run is found there
-fs::path video_scratch() {
-  static std::string emptied_for;
-  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  const bool first = test != emptied_for;
-  emptied_for = test;
-  return testing::test_scratch_dir("video", first);
-}
-
 std::string read_bytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream s;
@@ -39,20 +29,22 @@ std::string read_bytes(const fs::path& p) {
 }
 
 TEST(Video, CodecsByExtension) {
+  const fs::path video_dir = testing::test_scratch_dir("video");  // this test's own (tests/test_scratch.h)
   EXPECT_EQ(video_codecs("a.mp4"), (std::vector<std::string>{"avc1", "mp4v"}));
   EXPECT_EQ(video_codecs("a.MP4"), (std::vector<std::string>{"avc1", "mp4v"}));
   EXPECT_EQ(video_codecs("a.webm"), (std::vector<std::string>{"VP80"}));
   EXPECT_EQ(video_codecs("a.avi"), (std::vector<std::string>{"MJPG"}));
   EXPECT_TRUE(video_codecs("a.gif").empty());
-  EXPECT_THROW(VideoFile(video_scratch() / "a.gif", 25, cv::Size(64, 48)), std::runtime_error);
-  EXPECT_THROW(VideoFile(video_scratch() / "a.mp4", 0, cv::Size(64, 48)), std::runtime_error);
+  EXPECT_THROW(VideoFile(video_dir / "a.gif", 25, cv::Size(64, 48)), std::runtime_error);
+  EXPECT_THROW(VideoFile(video_dir / "a.mp4", 0, cv::Size(64, 48)), std::runtime_error);
 }
 
 // each codec's file holds the frames written, of the size written, and their content: a bright
 // square that moves one step per frame is found where it was put
 TEST(Video, EveryCodecReadsBackFrameByFrame) {
+  const fs::path video_dir = testing::test_scratch_dir("video");  // this test's own (tests/test_scratch.h)
   for (const char* name : {"clip.mp4", "clip.webm", "clip.avi"}) {
-    const fs::path path = video_scratch() / name;
+    const fs::path path = video_dir / name;
     const int n = 12;
     {
       VideoFile file(path, 10, cv::Size(96, 64));
@@ -107,6 +99,7 @@ TEST(Video, ClipTimesCoverTheSpanAtTheRate) {
 
 // without truth: one panel (the reconstruction), and the video has its frames
 TEST(Video, ASessionWithoutTruthIsTheReconstructionAlone) {
+  const fs::path video_dir = testing::test_scratch_dir("video");  // this test's own (tests/test_scratch.h)
   const Humanoid h = make_humanoid(Subject{});
   PoseComparisonScene scene(Subject{}, qpos_names(h));
   OffscreenRenderer renderer(80, 104);
@@ -131,20 +124,20 @@ TEST(Video, ASessionWithoutTruthIsTheReconstructionAlone) {
   }
   ClipOptions o;
   o.fps = 10;
-  const VideoResult v = write_comparison_video(video_scratch() / "alone.avi", scene, renderer, {}, poses, "x", o);
+  const VideoResult v = write_comparison_video(video_dir / "alone.avi", scene, renderer, {}, poses, "x", o);
   EXPECT_EQ(v.frames, 11);
   EXPECT_EQ(v.size, cv::Size(80, 104));
   EXPECT_EQ(v.fourcc, "MJPG");
   // a render that fails part way (here its progress callback throws at frame 4) leaves the video
   // that was there as it was, and no partial file beside it
-  const std::string before = read_bytes(video_scratch() / "alone.avi");
-  EXPECT_THROW(write_comparison_video(video_scratch() / "alone.avi", scene, renderer, {}, poses, "x", o,
+  const std::string before = read_bytes(video_dir / "alone.avi");
+  EXPECT_THROW(write_comparison_video(video_dir / "alone.avi", scene, renderer, {}, poses, "x", o,
                                       [](int done, int) {
                                         if (done == 4) throw std::runtime_error("disk full");
                                       }),
                std::runtime_error);
-  EXPECT_EQ(read_bytes(video_scratch() / "alone.avi"), before);
-  EXPECT_FALSE(fs::exists(video_scratch() / "alone.partial.avi"));
+  EXPECT_EQ(read_bytes(video_dir / "alone.avi"), before);
+  EXPECT_FALSE(fs::exists(video_dir / "alone.partial.avi"));
 }
 
 // the fourcc OpenCV reads back (empty for WebM, whose Matroska entry has none)
@@ -160,6 +153,7 @@ std::string capture_fourcc(const fs::path& p) {
 // every browser format is written here as what it says, read back two ways: the container's own
 // codec entry and OpenCV's reader; mp4v and MJPG are not browser formats
 TEST(Video, BrowserFormatsAreWrittenAsTheirCodec) {
+  const fs::path video_dir = testing::test_scratch_dir("video");  // this test's own (tests/test_scratch.h)
   EXPECT_EQ(browser_video_format("mp4v"), nullptr);
   EXPECT_EQ(browser_video_format("MJPG"), nullptr);
   const std::pair<const char*, const char*> want[] = {{"avc1", "avc1"}, {"VP80", "V_VP8"}, {"VP90", "V_VP9"}};
@@ -167,8 +161,8 @@ TEST(Video, BrowserFormatsAreWrittenAsTheirCodec) {
   for (const auto& [fourcc, in_container] : want) {
     const BrowserVideoFormat* f = browser_video_format(fourcc);
     ASSERT_NE(f, nullptr) << fourcc;
-    EXPECT_EQ(first_browser_video_format(video_scratch(), {"mp4v", fourcc}).fourcc, fourcc);
-    const fs::path path = video_scratch() / (std::string("browser_") + fourcc + f->extension);
+    EXPECT_EQ(first_browser_video_format(video_dir, {"mp4v", fourcc}).fourcc, fourcc);
+    const fs::path path = video_dir / (std::string("browser_") + fourcc + f->extension);
     {
       VideoFile file(path, 10, cv::Size(96, 64), f->fourcc);
       for (int i = 0; i < 5; ++i) file.write(cv::Mat(64, 96, CV_8UC3, cv::Scalar(40 * i, 90, 160)));
@@ -185,46 +179,49 @@ TEST(Video, BrowserFormatsAreWrittenAsTheirCodec) {
     EXPECT_EQ(frames, 5) << path;
   }
   // the probe leaves no file behind
-  for (const auto& entry : fs::directory_iterator(video_scratch()))
+  for (const auto& entry : fs::directory_iterator(video_dir))
     EXPECT_EQ(entry.path().filename().string().find("codec_probe"), std::string::npos) << entry.path();
   try {
-    first_browser_video_format(video_scratch(), {"mp4v", "MJPG"});
+    first_browser_video_format(video_dir, {"mp4v", "MJPG"});
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("not played by browsers: mp4v, MJPG"), std::string::npos) << e.what();
   }
   // an mp4v file is what its name says too (the check above would see it)
   {
-    VideoFile file(video_scratch() / "mpeg4.mp4", 10, cv::Size(96, 64), "mp4v");
+    VideoFile file(video_dir / "mpeg4.mp4", 10, cv::Size(96, 64), "mp4v");
     file.write(cv::Mat(64, 96, CV_8UC3, cv::Scalar(1, 2, 3)));
   }
-  EXPECT_EQ(testing::container_codec(read_bytes(video_scratch() / "mpeg4.mp4")), "mp4v");
+  EXPECT_EQ(testing::container_codec(read_bytes(video_dir / "mpeg4.mp4")), "mp4v");
 }
 
 // render --time on a video is refused before the session is read, saying what to give instead
 TEST(Video, RenderTimeForAVideoSaysToUseStart) {
+  const fs::path video_dir = testing::test_scratch_dir("video");  // this test's own (tests/test_scratch.h)
   for (const app::Command& c : app::commands()) {
     if (std::string(c.name) != "render") continue;
     ::testing::internal::CaptureStderr();
-    const int code = c.run({"/nonexistent-session", "-o", (video_scratch() / "t.mp4").string(), "--time", "1.5"});
+    const int code = c.run({"/nonexistent-session", "-o", (video_dir / "t.mp4").string(), "--time", "1.5"});
     const std::string err = ::testing::internal::GetCapturedStderr();
     EXPECT_EQ(code, 2);
     EXPECT_NE(err.find("--start 1.5 for a video from 1.5 s"), std::string::npos) << err;
-    EXPECT_FALSE(fs::exists(video_scratch() / "t.mp4"));
+    EXPECT_FALSE(fs::exists(video_dir / "t.mp4"));
     return;
   }
   FAIL() << "no render command";
 }
 
 TEST(Video, RenderFrameAndTimeTogetherAreRefused) {
+  const fs::path video_dir = testing::test_scratch_dir("video");  // this test's own (tests/test_scratch.h)
   for (const app::Command& c : app::commands()) {
     if (std::string(c.name) != "render") continue;
     ::testing::internal::CaptureStderr();
-    const int code = c.run({"/nonexistent-session", "-o", (video_scratch() / "t.png").string(), "--frame", "3", "--time", "1.5"});
+    const int code =
+        c.run({"/nonexistent-session", "-o", (video_dir / "t.png").string(), "--frame", "3", "--time", "1.5"});
     const std::string err = ::testing::internal::GetCapturedStderr();
     EXPECT_EQ(code, 2);  // a usage error before the session is read
     EXPECT_NE(err.find("--frame and --time both pick the still: give one"), std::string::npos) << err;
-    EXPECT_FALSE(fs::exists(video_scratch() / "t.png"));
+    EXPECT_FALSE(fs::exists(video_dir / "t.png"));
     return;
   }
   FAIL() << "no render command";

@@ -48,8 +48,10 @@ std::vector<std::filesystem::path> bandai2_clips() {
 // An energetic clip through the rig: as scenarios/real/train plays it, with the reference taken
 // from the 30 fps clip unsmoothed (the default), the simulated person falls (the trunk past 45
 // degrees within 1.2 s of the clip's start); with the reference smoothed by a 40 ms Gaussian
-// (smooth_s: 0.04) it stands to the end with a Newton residual under the evaluation's 1 % of body
-// weight (docs/rig.md, "Reference motions").
+// (smooth_s 0.04) it stands to the end with a Newton residual under the evaluation's 1 % of body
+// weight (docs/rig.md, "Reference motions"). The fall is today's controller's: a controller that
+// keeps this clip up unsmoothed fails the first expectation, and the clip is then to be replaced by
+// one that still falls (docs/metrics.md, "Clips the rig cannot play").
 TEST(BvhClips, AnActiveClipStandsOnTheRigWithItsReferenceSmoothed) {
   try {
     require_mocap_dir();
@@ -57,24 +59,19 @@ TEST(BvhClips, AnActiveClipStandsOnTheRigWithItsReferenceSmoothed) {
     FAIL() << e.what();
   }
   const std::filesystem::path file = kSource / "scenarios/real/train/real_raise-up-left-hand_active_001.yaml";
-  std::ifstream in(file);
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string smoothed = text.str();
-  const std::size_t close = smoothed.rfind('}');
-  ASSERT_NE(smoothed.find("type: bvh"), std::string::npos);
-  ASSERT_NE(close, std::string::npos);
-  smoothed.insert(close, ", smooth_s: 0.04");
-  const Scenario scenario = parse_scenario(smoothed, file);
-  const Session fell = simulate_scenario(load_scenario(file));
-  const Session stood = simulate_scenario(scenario);
+  const Scenario raw = load_scenario(file);
+  Scenario smoothed = raw;
+  ASSERT_EQ(smoothed.motion.back().type, "bvh");
+  smoothed.motion.back().params["smooth_s"] = 0.04;
+  const Session fell = simulate_scenario(raw);
+  const Session stood = simulate_scenario(smoothed);
   std::printf("unsmoothed: %s; smoothed: Newton %.3f %% of body weight, %s\n", fell.meta.physics.failure.c_str(),
               stood.meta.physics.newton_residual_pct_bw, stood.meta.physics.failure.c_str());
   EXPECT_TRUE(fell.meta.physics.fell);
   EXPECT_FALSE(stood.meta.physics.fell);
   EXPECT_FALSE(stood.meta.physics.foot_slid);
   EXPECT_LT(stood.meta.physics.newton_residual_pct_bw, 1.0);
-  EXPECT_NEAR(stood.truth.back().t, scenario.duration(), 0.02);
+  EXPECT_NEAR(stood.truth.back().t, smoothed.duration(), 0.02);
 }
 
 TEST(BvhClips, EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck) {

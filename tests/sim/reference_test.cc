@@ -696,12 +696,54 @@ TEST(ReferenceBvh, ABodyThatRisesInTheClipKeepsBothFeetDown) {
   EXPECT_LT(worst, 1e-3);
 }
 
+// smooth_frames on frames built here: a hinge sine comes out times the kernel's own gain
+// sum_i w_i cos(w i h), exactly, away from the ends; a constant hinge stays; a root quaternion
+// whose sign flips every frame (q and -q, one rotation) stays that rotation; sigma 0 changes nothing.
+TEST(ReferenceBvh, SmoothFramesPassesASineByTheKernelsGainAndKeepsTheRotation) {
+  const double sigma = 0.04, w = 2 * M_PI * 0.5, h = reference::kDt;
+  const Eigen::Quaterniond rot(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
+  std::vector<Eigen::VectorXd> frames;
+  for (int k = 0; k < 300; ++k) {
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+    q.head<3>() << 0.1, -0.2, 0.9;
+    const double sign = k % 2 == 0 ? 1.0 : -1.0;
+    q.segment<4>(3) << sign * rot.w(), sign * rot.x(), sign * rot.y(), sign * rot.z();
+    q(7) = std::sin(w * k * h);
+    q(8) = 0.3;
+    frames.push_back(q);
+  }
+  std::vector<Eigen::VectorXd> same = frames;
+  reference::smooth_frames(&same, 0);
+  for (std::size_t k = 0; k < frames.size(); ++k) ASSERT_EQ(same[k], frames[k]);
+
+  std::vector<Eigen::VectorXd> smooth = frames;
+  reference::smooth_frames(&smooth, sigma);
+  const int half = static_cast<int>(std::ceil(3 * sigma / h));
+  double sum = 0, gain = 0;
+  for (int i = -half; i <= half; ++i) sum += std::exp(-0.5 * i * i * h * h / (sigma * sigma));
+  for (int i = -half; i <= half; ++i)
+    gain += std::exp(-0.5 * i * i * h * h / (sigma * sigma)) / sum * std::cos(w * i * h);
+  std::printf("kernel gain at 0.5 Hz %.6f (continuous Gaussian %.6f)\n", gain,
+              std::exp(-0.5 * w * w * sigma * sigma));
+  EXPECT_NEAR(gain, std::exp(-0.5 * w * w * sigma * sigma), 5e-4);  // the discrete, truncated kernel
+  for (int k = 0; k < static_cast<int>(smooth.size()); ++k) {
+    const Eigen::VectorXd& q = smooth[static_cast<std::size_t>(k)];
+    const Eigen::Quaterniond got(q(3), q(4), q(5), q(6));
+    ASSERT_NEAR(got.norm(), 1.0, 1e-12) << k;
+    ASSERT_NEAR(got.angularDistance(rot), 0.0, 1e-7) << k;
+    ASSERT_NEAR(q(8), 0.3, 1e-14) << k;
+    ASSERT_NEAR((q.head<3>() - Eigen::Vector3d(0.1, -0.2, 0.9)).norm(), 0.0, 1e-14) << k;
+    if (k >= half && k + half < static_cast<int>(smooth.size())) {
+      ASSERT_NEAR(q(7), gain * std::sin(w * k * h), 1e-12) << k;
+    }
+  }
+}
+
 // A 30 fps clip is slerped to the reference's 100 Hz, so its velocities jump at every clip frame.
 // A right elbow bending as a 0.5 Hz sine: unsmoothed (the default, smooth_s 0) the reference's
 // largest second difference is the kinks', several times the sine's own A w^2 h^2; smoothed by a
-// 40 ms Gaussian (smooth_s: 0.04) it is the sine's to 25 %, and the swing keeps its amplitude to 1 % (the Gaussian passes
-// exp(-(w sigma)^2 / 2) = 0.9988 of a 0.5 Hz sine; the slerp's chords, under the sine near its
-// peaks, take a little more).
+// 40 ms Gaussian (smooth_s: 0.04) it is the sine's to 5 %, and the swing is the raw one times the
+// Gaussian's gain at 0.5 Hz, exp(-(w sigma)^2 / 2) = 0.9921, to 0.3 %.
 TEST(ReferenceBvh, SmoothingTakesOutTheClipFramesKinksAndKeepsTheMotion) {
   const auto elbow_sine = [](double t) {
     ClipFrame c;
@@ -727,17 +769,17 @@ TEST(ReferenceBvh, SmoothingTakesOutTheClipFramesKinksAndKeepsTheMotion) {
   double d2_raw = 0, swing_raw = 0, d2_smooth = 0, swing_smooth = 0;
   stats(raw, &d2_raw, &swing_raw);
   stats(smooth, &d2_smooth, &swing_smooth);
-  const double w = 2 * M_PI * 0.5, h = 0.01;
+  const double w = 2 * M_PI * 0.5, h = 0.01, sigma = 0.04;
   const double sine_d2 = 0.5 * swing_raw * w * w * h * h;  // the sine's largest second difference
-  std::printf("elbow swing %.2f deg raw, %.2f smoothed; largest second difference %.2e raw, %.2e smoothed, "
-              "the sine's %.2e rad\n",
-              swing_raw / kRefDeg, swing_smooth / kRefDeg, d2_raw, d2_smooth, sine_d2);
+  const double gain = std::exp(-0.5 * w * w * sigma * sigma);
+  std::printf("elbow swing %.2f deg raw, %.2f smoothed (gain %.4f, the Gaussian's %.4f); largest second "
+              "difference %.2e raw, %.2e smoothed, the sine's %.2e rad\n",
+              swing_raw / kRefDeg, swing_smooth / kRefDeg, swing_smooth / swing_raw, gain, d2_raw, d2_smooth,
+              sine_d2);
   EXPECT_GT(swing_raw, 50 * kRefDeg);  // the elbow does follow the clip
   EXPECT_GT(d2_raw, 2 * sine_d2);
-  EXPECT_NEAR(d2_smooth, sine_d2, 0.25 * sine_d2);
-  EXPECT_NEAR(swing_smooth, swing_raw, 0.01 * swing_raw);
-  // the root quaternion stays a unit quaternion through the averaging
-  for (const Eigen::VectorXd& q : smooth.ref.qpos) ASSERT_NEAR(q.segment<4>(3).norm(), 1.0, 1e-12);
+  EXPECT_NEAR(d2_smooth, gain * sine_d2, 0.05 * sine_d2);
+  EXPECT_NEAR(swing_smooth / swing_raw, gain, 0.003);
 }
 
 // A pelvis turned 90 degrees over planted feet is past the hips' axial range: the retargeting
