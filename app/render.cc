@@ -296,14 +296,14 @@ cv::Mat PoseComparisonScene::render(OffscreenRenderer& renderer, const Eigen::Ve
     cv::Mat image = renderer.render(model_, data_, camera, &option);
     cv::putText(image, p.name, cv::Point(8, 22), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(40, 40, 40), 1,
                 cv::LINE_AA);
-    if (images.empty()) {
-      cv::putText(image, caption, cv::Point(8, image.rows - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45,
-                  cv::Scalar(40, 40, 40), 1, cv::LINE_AA);
-    }
     images.push_back(image);
   }
   cv::Mat out;
   cv::hconcat(images, out);
+  // across the whole picture, not one panel: a long scenario name cut the time off at the
+  // first panel's edge
+  cv::putText(out, caption, cv::Point(8, out.rows - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(40, 40, 40), 1,
+              cv::LINE_AA);
   return out;
 }
 

@@ -116,6 +116,13 @@ TEST(Video, ASessionWithoutTruthIsTheReconstructionAlone) {
   cv::Mat diff;
   cv::absdiff(alone(cv::Rect(0, 30, 80, 45)), both(cv::Rect(80, 30, 80, 45)), diff);  // between label and caption
   EXPECT_LT(cv::norm(diff, cv::NORM_L1) / diff.total(), 1.0);
+  // the caption runs across the whole picture: a long one is drawn on into the second panel
+  const cv::Mat plain = scene.render(renderer, &q, &q, "");
+  const cv::Mat captioned = scene.render(renderer, &q, &q, "a_long_scenario_name  frame 700  t = 7.00 s");
+  const cv::Rect second_bottom(80, both.rows - 24, 80, 24);
+  cv::Mat caption_diff;
+  cv::absdiff(plain(second_bottom), captioned(second_bottom), caption_diff);
+  EXPECT_GT(cv::norm(caption_diff, cv::NORM_L1), 0.0);
 
   std::vector<PoseRecord> poses(11);
   for (int i = 0; i <= 10; ++i) {
