@@ -116,13 +116,6 @@ TEST(Video, ASessionWithoutTruthIsTheReconstructionAlone) {
   cv::Mat diff;
   cv::absdiff(alone(cv::Rect(0, 30, 80, 45)), both(cv::Rect(80, 30, 80, 45)), diff);  // between label and caption
   EXPECT_LT(cv::norm(diff, cv::NORM_L1) / diff.total(), 1.0);
-  // the caption runs across the whole picture: a long one is drawn on into the second panel
-  const cv::Mat plain = scene.render(renderer, &q, &q, "");
-  const cv::Mat captioned = scene.render(renderer, &q, &q, "a_long_scenario_name  frame 700  t = 7.00 s");
-  const cv::Rect second_bottom(80, both.rows - 24, 80, 24);
-  cv::Mat caption_diff;
-  cv::absdiff(plain(second_bottom), captioned(second_bottom), caption_diff);
-  EXPECT_GT(cv::norm(caption_diff, cv::NORM_L1), 0.0);
 
   std::vector<PoseRecord> poses(11);
   for (int i = 0; i <= 10; ++i) {
@@ -145,6 +138,24 @@ TEST(Video, ASessionWithoutTruthIsTheReconstructionAlone) {
                std::runtime_error);
   EXPECT_EQ(read_bytes(video_dir / "alone.avi"), before);
   EXPECT_FALSE(fs::exists(video_dir / "alone.partial.avi"));
+}
+
+// the caption runs across the whole picture, not one panel: a long one is drawn on into the second
+// panel (it used to be drawn into the first before the panels were joined, and cut at its edge)
+TEST(Video, TheCaptionRunsAcrossEveryPanel) {
+  const Humanoid h = make_humanoid(Subject{});
+  PoseComparisonScene scene(Subject{}, qpos_names(h));
+  OffscreenRenderer renderer(80, 104);
+  renderer.set_shadows(false);
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(scene.body_nq());
+  q(2) = h.standing_root_height;
+  q(3) = 1;
+  const cv::Mat plain = scene.render(renderer, &q, &q, "");
+  const cv::Mat captioned = scene.render(renderer, &q, &q, "a_long_scenario_name  frame 700  t = 7.00 s");
+  const cv::Rect second_bottom(80, plain.rows - 24, 80, 24);
+  cv::Mat diff;
+  cv::absdiff(plain(second_bottom), captioned(second_bottom), diff);
+  EXPECT_GT(cv::norm(diff, cv::NORM_L1), 0.0);
 }
 
 // the fourcc OpenCV reads back (empty for WebM, whose Matroska entry has none)

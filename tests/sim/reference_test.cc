@@ -697,17 +697,21 @@ TEST(ReferenceBvh, ABodyThatRisesInTheClipKeepsBothFeetDown) {
 }
 
 // smooth_frames on frames built here: a hinge sine comes out times the kernel's own gain
-// sum_i w_i cos(w i h), exactly, away from the ends; a constant hinge stays; a root quaternion
-// whose sign flips every frame (q and -q, one rotation) stays that rotation; sigma 0 changes nothing.
+// sum_i w_i cos(w i h), exactly, away from the ends; a constant hinge stays; a root turning at a
+// constant rate about a fixed axis, its quaternion's sign flipped on every third frame (q and -q
+// are one rotation), comes out as its own rotation away from the ends (the symmetric average of
+// such quaternions is the middle one scaled, once the signs agree); sigma 0 changes nothing.
 TEST(ReferenceBvh, SmoothFramesPassesASineByTheKernelsGainAndKeepsTheRotation) {
   const double sigma = 0.04, w = 2 * M_PI * 0.5, h = reference::kDt;
-  const Eigen::Quaterniond rot(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, 2, 3).normalized();
+  const auto rot = [&](int k) { return Eigen::Quaterniond(Eigen::AngleAxisd(0.7 + 1.0 * k * h, axis)); };
   std::vector<Eigen::VectorXd> frames;
   for (int k = 0; k < 300; ++k) {
     Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
     q.head<3>() << 0.1, -0.2, 0.9;
-    const double sign = k % 2 == 0 ? 1.0 : -1.0;
-    q.segment<4>(3) << sign * rot.w(), sign * rot.x(), sign * rot.y(), sign * rot.z();
+    const double sign = k % 3 == 0 ? -1.0 : 1.0;
+    const Eigen::Quaterniond r = rot(k);
+    q.segment<4>(3) << sign * r.w(), sign * r.x(), sign * r.y(), sign * r.z();
     q(7) = std::sin(w * k * h);
     q(8) = 0.3;
     frames.push_back(q);
@@ -730,11 +734,11 @@ TEST(ReferenceBvh, SmoothFramesPassesASineByTheKernelsGainAndKeepsTheRotation) {
     const Eigen::VectorXd& q = smooth[static_cast<std::size_t>(k)];
     const Eigen::Quaterniond got(q(3), q(4), q(5), q(6));
     ASSERT_NEAR(got.norm(), 1.0, 1e-12) << k;
-    ASSERT_NEAR(got.angularDistance(rot), 0.0, 1e-7) << k;
     ASSERT_NEAR(q(8), 0.3, 1e-14) << k;
     ASSERT_NEAR((q.head<3>() - Eigen::Vector3d(0.1, -0.2, 0.9)).norm(), 0.0, 1e-14) << k;
     if (k >= half && k + half < static_cast<int>(smooth.size())) {
       ASSERT_NEAR(q(7), gain * std::sin(w * k * h), 1e-12) << k;
+      ASSERT_NEAR(got.angularDistance(rot(k)), 0.0, 1e-9) << k;
     }
   }
 }

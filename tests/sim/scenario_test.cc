@@ -170,7 +170,7 @@ TEST(Scenario, MalformedInputNamesLineAndReason) {
        "motion[0] (bvh).smooth_s: 0.5 is outside [0, 0.2]"},
       {"bvh smoothing not a number",
        kScenarioHead + "motion:\n  - {type: bvh, duration: 2, file: a.bvh, map: m.map, smooth_s: much}\n", 4,
-       "smooth_s"},
+       "motion[0] (bvh).smooth_s: expected a finite number, got 'much'"},
       {"nan", kScenarioHead + "calibration: .nan\n" + kMotion, 3, "finite"},
       {"missing name", "subject: {height: 1.75, mass: 70, sex: male}\n" + kMotion, 1,
        "missing required key 'name'"},
