@@ -97,16 +97,26 @@ TEST(Video, ClipTimesCoverTheSpanAtTheRate) {
   EXPECT_EQ(nearest_record(poses, 9.0), 100u);
 }
 
+// the default subject standing with every joint at zero, and a small scene and renderer to draw it
+struct SmallComparison {
+  Humanoid h = make_humanoid(Subject{});
+  PoseComparisonScene scene{Subject{}, qpos_names(h)};
+  OffscreenRenderer renderer{80, 104};
+  Eigen::VectorXd q;
+  SmallComparison() : q(Eigen::VectorXd::Zero(scene.body_nq())) {
+    renderer.set_shadows(false);
+    q(2) = h.standing_root_height;
+    q(3) = 1;
+  }
+};
+
 // without truth: one panel (the reconstruction), and the video has its frames
 TEST(Video, ASessionWithoutTruthIsTheReconstructionAlone) {
   const fs::path video_dir = testing::test_scratch_dir("video");  // this test's own (tests/test_scratch.h)
-  const Humanoid h = make_humanoid(Subject{});
-  PoseComparisonScene scene(Subject{}, qpos_names(h));
-  OffscreenRenderer renderer(80, 104);
-  renderer.set_shadows(false);
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(scene.body_nq());
-  q(2) = h.standing_root_height;
-  q(3) = 1;
+  SmallComparison c;
+  PoseComparisonScene& scene = c.scene;
+  OffscreenRenderer& renderer = c.renderer;
+  const Eigen::VectorXd& q = c.q;
   const cv::Mat alone = scene.render(renderer, nullptr, &q, "no truth");
   EXPECT_EQ(alone.cols, 80);
   const cv::Mat both = scene.render(renderer, &q, &q, "both");
@@ -143,15 +153,9 @@ TEST(Video, ASessionWithoutTruthIsTheReconstructionAlone) {
 // the caption runs across the whole picture, not one panel: a long one is drawn on into the second
 // panel (it used to be drawn into the first before the panels were joined, and cut at its edge)
 TEST(Video, TheCaptionRunsAcrossEveryPanel) {
-  const Humanoid h = make_humanoid(Subject{});
-  PoseComparisonScene scene(Subject{}, qpos_names(h));
-  OffscreenRenderer renderer(80, 104);
-  renderer.set_shadows(false);
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(scene.body_nq());
-  q(2) = h.standing_root_height;
-  q(3) = 1;
-  const cv::Mat plain = scene.render(renderer, &q, &q, "");
-  const cv::Mat captioned = scene.render(renderer, &q, &q, "a_long_scenario_name  frame 700  t = 7.00 s");
+  SmallComparison c;
+  const cv::Mat plain = c.scene.render(c.renderer, &c.q, &c.q, "");
+  const cv::Mat captioned = c.scene.render(c.renderer, &c.q, &c.q, "a_long_scenario_name  frame 700  t = 7.00 s");
   const cv::Rect second_bottom(80, plain.rows - 24, 80, 24);
   cv::Mat diff;
   cv::absdiff(plain(second_bottom), captioned(second_bottom), diff);
