@@ -294,6 +294,21 @@ double BvhClip::rest_height(int up_axis) const {
   return rest.empty() ? 0.0 : hi - lo;
 }
 
+BvhClip clip_from(const BvhClip& clip, double start_s) {
+  if (!(start_s >= 0)) throw std::invalid_argument("clip_from: the start must be >= 0");
+  if (start_s == 0) return clip;
+  const long first = std::lround(start_s / clip.frame_time);
+  if (first > clip.num_frames() - 2) {
+    std::ostringstream os;
+    os << "the start " << start_s << " s leaves fewer than two frames of the " << clip.num_frames() << "-frame clip";
+    throw std::invalid_argument(os.str());
+  }
+  BvhClip out = clip;
+  out.frames = clip.frames.bottomRows(clip.num_frames() - first);
+  out.start_s = clip.start_s + static_cast<double>(first) * clip.frame_time;
+  return out;
+}
+
 BvhClip parse_bvh(const std::string& text, const std::string& file) {
   BvhClip clip;
   clip.file = file;

@@ -44,6 +44,7 @@ struct BvhClip {
   std::vector<BvhJoint> joints;
   double frame_time = 0;        // s
   Eigen::MatrixXd frames;       // one row per frame, one column per channel (degrees, file units)
+  double start_s = 0;           // clip time of the first frame in the file (clip_from), s
 
   int num_frames() const { return static_cast<int>(frames.rows()); }
   int num_channels() const { return static_cast<int>(frames.cols()); }
@@ -65,6 +66,10 @@ struct BvhClip {
 BvhClip parse_bvh(const std::string& text, const std::string& file);
 // Reads and parses a BVH file. Throws BvhError (line 0 when the file cannot be read).
 BvhClip load_bvh(const std::filesystem::path& path);
+// The clip from clip time start_s on: the frames from the one nearest start_s (a take that opens
+// mid-motion is played from where it settles). start_s 0 gives the clip unchanged. Throws
+// std::invalid_argument for a negative start or one that leaves fewer than two frames.
+BvhClip clip_from(const BvhClip& clip, double start_s);
 
 // Length units of a BVH file.
 enum class BvhUnits { kMetres, kCentimetres, kMillimetres, kInches };

@@ -584,7 +584,7 @@ std::vector<SegmentCheck> check_and_ground(const BvhClip& clip, Rig& rig, double
         double& worst = limited ? check.worst_deg : check.free_deg;
         if (deg > worst) {
           worst = deg;
-          (limited ? check.time_s : check.free_time_s) = static_cast<double>(k) * dt_out;
+          (limited ? check.time_s : check.free_time_s) = clip.start_s + static_cast<double>(k) * dt_out;
         }
       }
     }

@@ -391,7 +391,7 @@ struct Leaf {
   os << "at t = " << t << " s";
   if (active != nullptr && active->track) {
     const double u = std::clamp(t - active->start, 0.0, active->track->clip_s);
-    os << " (clip time " << u << " s of " << active->track->clip << ")";
+    os << " (clip time " << u + active->track->clip_start_s << " s of " << active->track->clip << ")";
   } else if (active != nullptr) {
     os << " (" << t - active->start << " s into the " << active->segment.type << " segment)";
   }

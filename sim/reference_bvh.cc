@@ -34,7 +34,9 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
   auto track = std::make_shared<BvhTrack>();
   track->clip = segment_word(seg, "file");
   try {
-    const BvhClip clip = load_bvh(resolve_clip_path(dir, segment_word(seg, "file")));
+    const BvhClip clip = clip_from(load_bvh(resolve_clip_path(dir, segment_word(seg, "file"))),
+                                   segment_param(seg, "start_s"));
+    track->clip_start_s = clip.start_s;
     const JointMap map = load_joint_map(resolve_clip_path(dir, segment_word(seg, "map")));
     RetargetInfo info;
     frames = retarget_bvh(clip, map, st.humanoid(), kDt, &info);

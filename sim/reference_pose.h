@@ -118,7 +118,8 @@ class PoseSolver {
 struct BvhTrack {
   std::vector<Pose> poses;
   std::string clip;        // the clip's path as the scenario names it, for messages
-  double clip_s = 0;       // clip duration, s
+  double clip_s = 0;       // duration of the part played (from clip_start_s to the clip's end), s
+  double clip_start_s = 0; // clip time of the track's first frame (`start_s`, to the nearest frame), s
   std::string note;        // "FILE:LINE: bvh clip C: " + what the retargeting chose and measured
 };
 

@@ -10,6 +10,7 @@
 #include <set>
 #include <tuple>
 #include <stdexcept>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -60,7 +61,7 @@ const std::vector<PrimitiveSpec>& motion_primitives() {
       {"step_off", 9.0, {},
        {{"side", "left", {"left", "right"}, false}, {"direction", "out", {"out", "back"}, false}}},
       {"freeform", 4.0, {{"segment_s", 3.0, 2.0, 6.0}}, {}},
-      {"bvh", 0.5, {{"smooth_s", 0.0, 0.0, 0.2}}, {{"file", "", {}, false}, {"map", "", {}, false}}},
+      {"bvh", 0.5, {{"smooth_s", 0.0, 0.0, 0.2}, {"start_s", 0.0, 0.0, 600.0}}, {{"file", "", {}, false}, {"map", "", {}, false}}},
   };
   return kPrimitives;
 }
@@ -403,19 +404,34 @@ void fit_bvh_duration(const Reader& r, const YAML::Node& node, const std::filesy
   const std::string clip_word = segment->text.at("file");
   double length = -1;
   std::string why;
+  std::optional<BvhClip> whole;
   try {
-    const BvhClip clip = load_bvh(resolve_clip_path(file.parent_path(), clip_word));
-    length = clip.frame_time * std::max(0, clip.num_frames() - 1);
+    whole = load_bvh(resolve_clip_path(file.parent_path(), clip_word));
   } catch (const std::exception& e) {
     why = e.what();
   }
   const std::string what = "bvh segment (clip " + clip_word + ")";
+  const double start_s = segment_param(*segment, "start_s");
+  std::string played = "clip";  // what is played: the clip, or its part from start_s
+  if (start_s > 0) {
+    std::ostringstream os;
+    os << "clip from " << start_s << " s";
+    played = os.str();
+  }
+  if (whole) {
+    try {
+      const BvhClip clip = clip_from(*whole, start_s);
+      length = clip.frame_time * std::max(0, clip.num_frames() - 1);
+    } catch (const std::invalid_argument& e) {
+      r.fail(node, what + ": start_s: " + e.what());
+    }
+  }
   if (!node["duration"]) {
     if (length < 0) r.fail(node, what + ": no duration is given and the clip cannot be read to play it whole: " + why);
     const double shortest = find_primitive("bvh")->min_duration;
     if (length < shortest || length > kMaxSegmentS) {
       std::ostringstream reason;
-      reason << what << ": the clip is " << length << " s long; a bvh segment lasts " << shortest << " to "
+      reason << what << ": the " << played << " is " << length << " s long; a bvh segment lasts " << shortest << " to "
              << kMaxSegmentS << " s (give a duration)";
       r.fail(node, reason.str());
     }
@@ -428,10 +444,10 @@ void fit_bvh_duration(const Reader& r, const YAML::Node& node, const std::filesy
   os.precision(4);  // 7.4 s, not 7.39999 s (the frame time is rounded in the file)
   os << file.string() << ":" << segment->line << ": " << what << ": ";
   if (segment->duration < length) {
-    os << "the duration " << segment->duration << " s cuts the " << length << " s clip (the rest is not played)";
+    os << "the duration " << segment->duration << " s cuts the " << length << " s " << played << " (the rest is not played)";
   } else {
     os << "the duration " << segment->duration << " s is longer than the " << length
-       << " s clip (its last frame is held for " << segment->duration - length << " s)";
+       << " s " << played << " (its last frame is held for " << segment->duration - length << " s)";
   }
   notes->push_back(os.str());
 }

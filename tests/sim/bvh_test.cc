@@ -652,6 +652,23 @@ TEST(BvhParse, SmallClipWithCrlfAndTabs) {
   EXPECT_LT((q.toRotationMatrix() - expected).norm(), 1e-12);
 }
 
+// clip_from keeps the frames from the one nearest the start: 0 is the clip itself, a start between
+// frames rounds to the nearer one, and one that leaves under two frames (or is negative) throws.
+TEST(BvhParse, ClipFromKeepsTheFramesFromTheNearestOne) {
+  const BvhClip a = parse_bvh(kSmall, "a.bvh");
+  ASSERT_EQ(a.num_frames(), 3);
+  EXPECT_EQ((clip_from(a, 0).frames - a.frames).norm(), 0.0);
+  const BvhClip b = clip_from(a, 0.6 * a.frame_time);  // nearer frame 1 than frame 0
+  ASSERT_EQ(b.num_frames(), 2);
+  EXPECT_EQ((b.frames - a.frames.bottomRows(2)).norm(), 0.0);
+  EXPECT_EQ(b.frame_time, a.frame_time);
+  EXPECT_EQ(b.joints.size(), a.joints.size());
+  EXPECT_EQ(clip_from(a, 0.4 * a.frame_time).num_frames(), 3);
+  EXPECT_THROW(clip_from(a, 1.6 * a.frame_time), std::invalid_argument);
+  EXPECT_THROW(clip_from(a, -0.01), std::invalid_argument);
+  EXPECT_THROW(clip_from(a, std::nan("")), std::invalid_argument);
+}
+
 TEST(BvhParse, EveryMalformedVariantNamesItsLine) {
   const std::string s = kSmall;
   expect_error_at("", 1, "empty file");

@@ -786,6 +786,51 @@ TEST(ReferenceBvh, SmoothingTakesOutTheClipFramesKinksAndKeepsTheMotion) {
   EXPECT_NEAR(swing_smooth / swing_raw, gain, 0.003);
 }
 
+// start_s plays the clip from that clip time: past the fade-in from the T-pose, the reference's
+// elbow at segment time u is the whole clip's at u + start_s (the 0.5 s start is clip frame 15 of
+// the 30 fps clip, so both are slerps between the same clip frames; the file's frame time is
+// written rounded, 0.0333333 s, which shifts the samples by 5e-7 s); an error's clip time counts
+// from the clip's own start.
+TEST(ReferenceBvh, AStartPlaysTheClipFromThatClipTime) {
+  const auto elbow_sine = [](double t) {
+    ClipFrame c;
+    c.local["RightForeArm"] = Eigen::Quaterniond(
+        Eigen::AngleAxisd((40 + 30 * std::sin(2 * M_PI * 0.5 * t)) * kRefDeg, Eigen::Vector3d::UnitY()));
+    return c;
+  };
+  const Fixture whole(clip_scenario("elbow_whole", 6.0, elbow_sine));
+  const Fixture late(clip_scenario("elbow_late", 6.0, elbow_sine, ", start_s: 0.5"));
+  const int elbow = whole.model.qpos_index("relbow");
+  EXPECT_EQ(late.ref.qpos.size() + 50, whole.ref.qpos.size());
+  double worst = 0, moved = 0;
+  for (std::size_t k = 300; k < 600; ++k) {
+    worst = std::max(worst, std::abs(late.ref.qpos[k](elbow) - whole.ref.qpos[k + 50](elbow)));
+    moved = std::max(moved, std::abs(late.ref.qpos[k](elbow) - whole.ref.qpos[k](elbow)));
+  }
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_GT(moved, 10 * kRefDeg);  // the shift is visible: the sine is 90 degrees of phase on
+
+  // the retargeting's joint-range check names the same clip time with the start as without it: a
+  // pelvis turn to 90 degrees and back, worst at its peak, t = 1 s of the clip
+  const auto refused_at = [](const std::string& name, const std::string& extra) {
+    const Scenario s = clip_scenario(
+        name, 2.0, [](double t) { return pelvis_over_planted_feet(90, 0, 0, 1 - std::abs(t - 1)); }, extra);
+    try {
+      make_reference(s, make_humanoid(s.subject));
+    } catch (const ScenarioError& e) {
+      const std::string why = e.reason();
+      const std::size_t at = why.find("at t = ");
+      if (at != std::string::npos) return std::stod(why.substr(at + 7));
+      ADD_FAILURE() << why;
+    }
+    ADD_FAILURE() << "a 90 degree pelvis turn over planted feet was accepted";
+    return -1.0;
+  };
+  const double from_start = refused_at("overturn_whole", ""), from_late = refused_at("overturn_late", ", start_s: 0.2");
+  EXPECT_NEAR(from_start, 1.0, 0.011);
+  EXPECT_NEAR(from_late, 1.0, 0.011);
+}
+
 // A pelvis turned 90 degrees over planted feet is past the hips' axial range: the retargeting
 // (which clamps the hips) turns the feet with the pelvis, away from the clip's planted feet, and
 // its joint-range check refuses the clip at the clip time it happens, naming the feet. (The

@@ -171,6 +171,9 @@ TEST(Scenario, MalformedInputNamesLineAndReason) {
       {"bvh smoothing not a number",
        kScenarioHead + "motion:\n  - {type: bvh, duration: 2, file: a.bvh, map: m.map, smooth_s: much}\n", 4,
        "motion[0] (bvh).smooth_s: expected a finite number, got 'much'"},
+      {"a bvh start before the clip",
+       kScenarioHead + "motion:\n  - {type: bvh, duration: 2, file: a.bvh, map: m.map, start_s: -0.1}\n", 4,
+       "motion[0] (bvh).start_s: -0.1 is outside [0, 600]"},
       {"nan", kScenarioHead + "calibration: .nan\n" + kMotion, 3, "finite"},
       {"missing name", "subject: {height: 1.75, mass: 70, sex: male}\n" + kMotion, 1,
        "missing required key 'name'"},
@@ -472,6 +475,27 @@ TEST(Scenario, BvhDurationThatCutsOrOutlastsTheClipSaysSo) {
   ASSERT_EQ(held.notes.size(), 1u);
   EXPECT_NE(held.notes[0].find("longer than the 4 s clip (its last frame is held for 3 s)"), std::string::npos)
       << held.notes[0];
+}
+
+// start_s plays the clip from that clip time: the segment then lasts the rest of the clip, the
+// notes compare a duration with that rest, and a start that leaves no clip names the line.
+TEST(Scenario, BvhStartPlaysTheRestOfTheClip) {
+  const Scenario s = bvh_scenario(", start_s: 1.5");
+  // the clip's frame time is written rounded (0.0333333 s), so frame 45 is 1.5 s to 1e-5
+  EXPECT_NEAR(s.motion[1].duration, arms_sway_length() - 1.5, 1e-5);
+  EXPECT_TRUE(s.notes.empty());
+  EXPECT_TRUE(bvh_scenario(", start_s: 1.5, duration: 2.5").notes.empty());
+  const Scenario cut = bvh_scenario(", start_s: 1.5, duration: 2");
+  ASSERT_EQ(cut.notes.size(), 1u);
+  EXPECT_NE(cut.notes[0].find("the duration 2 s cuts the 2.5 s clip from 1.5 s"), std::string::npos) << cut.notes[0];
+  try {
+    bvh_scenario(", start_s: 4");
+    ADD_FAILURE() << "a start at the clip's last frame was accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.line(), 6);
+    EXPECT_NE(std::string(e.what()).find("start_s: the start 4 s leaves fewer than two frames"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Scenario, BvhSegmentWithoutDurationNeedsItsClip) {
