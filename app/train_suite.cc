@@ -4,9 +4,11 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -44,11 +46,26 @@ std::optional<Session> usable(Session session, const Scenario& scenario, std::mu
   return std::nullopt;
 }
 
-// one scenario's session: from the cache when it holds this scenario and seed, else simulated
+// a file's bytes ("" when it cannot be read)
+std::string file_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return in ? out.str() : std::string();
+}
+
+// The copy of the scenario file kept beside a cached session: an edited scenario (a clip's start,
+// a segment's length) keeps its name and seed, so those alone would hand back the old session.
+constexpr const char* kCachedScenario = "scenario.yaml";
+
+// one scenario's session: from the cache when it holds this scenario file's text (and so its name
+// and seed), else simulated
 std::optional<Session> session_of(const Scenario& scenario, const fs::path& cache, const std::string& head,
                                   bool live_progress, std::mutex& print) {
   const fs::path dir = cache.empty() ? fs::path() : cache / scenario.name;
-  if (!cache.empty() && fs::exists(dir / "session.json")) {
+  const std::string text = file_bytes(scenario.file);
+  if (!cache.empty() && fs::exists(dir / "session.json") && !text.empty() &&
+      file_bytes(dir / kCachedScenario) == text) {
     Session cached = read_session(dir);
     if (cached.meta.scenario == scenario.name && cached.meta.seed == scenario.seed && !cached.imu.empty()) {
       {
@@ -80,7 +97,12 @@ std::optional<Session> session_of(const Scenario& scenario, const fs::path& cach
     std::fprintf(stderr, "%s %-28s simulated in %.0f s\n", head.c_str(), scenario.name.c_str(),
                  seconds_since(start));
   }
-  if (!cache.empty()) write_session(dir, session);
+  if (!cache.empty()) {
+    // the copy goes last: a write cut short leaves a session without it, simulated again next time
+    fs::remove(dir / kCachedScenario);
+    write_session(dir, session);
+    std::ofstream(dir / kCachedScenario, std::ios::binary) << text;
+  }
   return usable(std::move(session), scenario, print);
 }
 

@@ -1,9 +1,11 @@
 // The cross-validation halves of `forcecap evaluate --tables`: disjoint, covering the training
-// suites, no action-and-style group in both, every action and style in each.
+// suites, no action-and-style group in both, every action and style in each. The training
+// sessions' cache: reused for the same scenario text only.
 #include "app/train_suite.h"
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 #include <string>
@@ -12,11 +14,42 @@
 
 #include "recon/contract/data_paths.h"
 #include "sim/scenario.h"
+#include "tests/test_scratch.h"
 
 namespace forcecap::app {
 namespace {
 
 namespace fs = std::filesystem;
+
+// A cached session is reused while its scenario file is unchanged; an edit that keeps the name
+// and seed (here the quiet stand's length) is simulated again, and the session is the edited
+// scenario's: 2 s longer.
+TEST(TrainingCache, ReusesASessionOnlyForTheSameScenarioText) {
+  const fs::path dir = testing::test_scratch_dir("train_cache");
+  const fs::path file = dir / "cache_stand.yaml", cache = dir / "cache";
+  const auto write = [&](double stand_s) {
+    std::ofstream(file) << "name: cache_stand\nseed: 3\nsubject: {height: 1.75, mass: 70, sex: male}\n"
+                           "calibration: 1.0\nmotion:\n  - {type: quiet_stand, duration: "
+                        << stand_s << "}\n";
+  };
+  const auto run = [&](std::string* log) {
+    ::testing::internal::CaptureStderr();
+    const std::vector<Session> s = training_sessions({file}, cache, 1);
+    *log = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(s.size(), 1u) << *log;
+    return s.empty() ? 0.0 : s[0].truth.back().t - s[0].truth.front().t;
+  };
+  std::string log;
+  write(2);
+  const double first = run(&log);
+  EXPECT_NE(log.find("simulated"), std::string::npos) << log;
+  EXPECT_NEAR(run(&log), first, 1e-12);
+  EXPECT_NE(log.find("cached"), std::string::npos) << log;
+  write(4);
+  const double edited = run(&log);
+  EXPECT_NE(log.find("simulated"), std::string::npos) << log;
+  EXPECT_NEAR(edited - first, 2.0, 0.02);
+}
 
 TEST(CrossValidation, GroupsDropTheTakeOnly) {
   EXPECT_EQ(cross_validation_group("a/real_wave-left-hand_active_002.yaml"), "real_wave-left-hand_active");
