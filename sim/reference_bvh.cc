@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "recon/contract/data_paths.h"
 #include "sim/bvh.h"
@@ -40,10 +41,21 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
     const JointMap map = load_joint_map(resolve_clip_path(dir, segment_word(seg, "map")));
     RetargetInfo info;
     frames = retarget_bvh(clip, map, st.humanoid(), kDt, &info);
+    const ClipOpening opening = clip_opening(frames, kDt);
     smooth_frames(&frames, segment_param(seg, "smooth_s"));
     track->clip_s = clip.frame_time * std::max(0, clip.num_frames() - 1);
     track->note = scenario.file.string() + ":" + std::to_string(seg.line) + ": bvh clip " + track->clip +
                   ": " + info.describe();
+    if (opening.settles_s > 0) {
+      std::ostringstream os;
+      os.precision(3);
+      os << "; it opens mid-motion (the root moves at up to " << opening.peak_mps << " m/s in its first "
+         << kOpeningWindowS << " s";
+      if (clip.start_s > 0) os << " from start_s";
+      os << "), which the simulated person may not follow out of the previous segment: start_s: "
+         << clip.start_s + opening.settles_s << " plays it from where it settles";
+      track->note += os.str();
+    }
   } catch (const std::exception& e) {
     throw ScenarioError(scenario.file.string(), seg.line, std::string("bvh segment: ") + e.what());
   }
@@ -141,6 +153,26 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
     track->poses.push_back(std::move(p));
   }
   return track;
+}
+
+ClipOpening clip_opening(const std::vector<Eigen::VectorXd>& frames, double dt_s) {
+  ClipOpening out;
+  if (frames.size() < 2 || !(dt_s > 0)) return out;
+  const auto speed = [&](std::size_t k) { return std::abs(frames[k + 1](2) - frames[k](2)) / dt_s; };
+  const std::size_t steps = frames.size() - 1;
+  const std::size_t window = std::min(steps, static_cast<std::size_t>(std::lround(kOpeningWindowS / dt_s)));
+  const std::size_t hold = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(kSettledHoldS / dt_s)));
+  for (std::size_t k = 0; k < std::max<std::size_t>(window, 1); ++k) out.peak_mps = std::max(out.peak_mps, speed(k));
+  if (!(out.peak_mps > kOpeningMovingMps)) return out;
+  for (std::size_t k = 0; k + hold <= steps; ++k) {
+    bool settled = true;
+    for (std::size_t j = k; j < k + hold && settled; ++j) settled = speed(j) < kSettledMps;
+    if (settled) {
+      out.settles_s = static_cast<double>(k) * dt_s;
+      return out;
+    }
+  }
+  return out;
 }
 
 // Why (docs/rig.md, "Reference motions"): a clip sampled at its own frame rate (30 fps in many

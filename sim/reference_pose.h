@@ -135,5 +135,21 @@ Pose track_pose(const BvhTrack& track, double u);
 // the average (q and -q are one rotation), and the average normalized.
 void smooth_frames(std::vector<Eigen::VectorXd>* frames, double sigma_s);
 
+// How a clip opens, from its root height (coordinate 2 of frames at dt_s): the fastest vertical
+// root speed over the first kOpeningWindowS, and where a moving opening settles: the first time
+// from which the speed stays under kSettledMps for kSettledHoldS (0 when the opening is still, at
+// or under kOpeningMovingMps, or never settles). A take caught mid-motion (the Bandai "active"
+// takes rise 10-15 cm at up to 1 m/s in their first 0.3 s) asks the rig for a dip and spring out of
+// the quiet stand; the bvh segment's note then suggests `start_s` (docs/rig.md, "Reference motions").
+struct ClipOpening {
+  double peak_mps = 0;
+  double settles_s = 0;
+};
+inline constexpr double kOpeningWindowS = 0.2;
+inline constexpr double kOpeningMovingMps = 0.3;
+inline constexpr double kSettledMps = 0.2;
+inline constexpr double kSettledHoldS = 0.1;
+ClipOpening clip_opening(const std::vector<Eigen::VectorXd>& frames, double dt_s);
+
 }  // namespace reference
 }  // namespace forcecap

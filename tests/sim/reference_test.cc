@@ -831,6 +831,63 @@ TEST(ReferenceBvh, AStartPlaysTheClipFromThatClipTime) {
   EXPECT_NEAR(from_late, 1.0, 0.011);
 }
 
+// clip_opening on a root height that rises 12 cm in 0.3 s as a smoothstep (peak speed 1.5 x
+// 0.12 / 0.3 = 0.6 m/s) and then holds: the speed stays under 0.2 m/s from u(1 - u) < 1/12, u =
+// 0.908, t = 0.2725 s. A still opening (0.1 m/s drift) and one that never settles give no start.
+TEST(ReferenceBvh, ClipOpeningFindsWhereARisingOpeningSettles) {
+  const auto frames_of = [](const std::function<double(double)>& z) {
+    std::vector<Eigen::VectorXd> frames;
+    for (int k = 0; k <= 300; ++k) {
+      Eigen::VectorXd q = Eigen::VectorXd::Zero(7);
+      q(2) = z(k * 0.01);
+      q(3) = 1;
+      frames.push_back(q);
+    }
+    return frames;
+  };
+  const reference::ClipOpening rise = reference::clip_opening(
+      frames_of([](double t) { const double u = std::min(t / 0.3, 1.0); return 0.80 + 0.12 * u * u * (3 - 2 * u); }),
+      0.01);
+  EXPECT_NEAR(rise.peak_mps, 0.6, 0.01);
+  EXPECT_NEAR(rise.settles_s, 0.2725, 0.006);
+  const reference::ClipOpening fall = reference::clip_opening(
+      frames_of([](double t) { const double u = std::min(t / 0.3, 1.0); return 0.92 - 0.12 * u * u * (3 - 2 * u); }),
+      0.01);
+  EXPECT_EQ(fall.settles_s, rise.settles_s);
+  const reference::ClipOpening drift = reference::clip_opening(frames_of([](double t) { return 0.9 + 0.1 * t; }), 0.01);
+  EXPECT_NEAR(drift.peak_mps, 0.1, 1e-9);
+  EXPECT_EQ(drift.settles_s, 0.0);
+  EXPECT_EQ(reference::clip_opening(frames_of([](double t) { return 0.5 * t; }), 0.01).settles_s, 0.0);
+}
+
+// A clip whose root rises 12 cm in its first 0.3 s gets a note suggesting where to start it; the
+// same clip started there, or a clip that opens still, gets none.
+TEST(ReferenceBvh, AClipThatOpensMidMotionIsNoted) {
+  const auto rising = [](double t) {
+    ClipFrame c;
+    const double u = std::min(t / 0.3, 1.0);
+    c.root_position.y() = 0.83 + 0.12 * u * u * (3 - 2 * u);
+    return c;
+  };
+  const auto note_of = [](const Scenario& s) {
+    const ReferenceMotion ref = make_reference(s, make_humanoid(s.subject));
+    return ref.notes.empty() ? std::string() : ref.notes.back();
+  };
+  const std::string noted = note_of(clip_scenario("rising", 2.0, rising));
+  std::printf("%s\n", noted.c_str());
+  const std::size_t at = noted.find("opens mid-motion");
+  ASSERT_NE(at, std::string::npos) << noted;
+  const std::size_t start = noted.find("start_s: ", at);
+  ASSERT_NE(start, std::string::npos) << noted;
+  const double suggested = std::stod(noted.substr(start + 9));
+  EXPECT_GT(suggested, 0.2);
+  EXPECT_LT(suggested, 0.35);
+  EXPECT_EQ(note_of(clip_scenario("rising_late", 2.0, rising, ", start_s: 0.35")).find("opens mid-motion"),
+            std::string::npos);
+  EXPECT_EQ(note_of(clip_scenario("still", 2.0, [](double) { return ClipFrame{}; })).find("opens mid-motion"),
+            std::string::npos);
+}
+
 // A pelvis turned 90 degrees over planted feet is past the hips' axial range: the retargeting
 // (which clamps the hips) turns the feet with the pelvis, away from the clip's planted feet, and
 // its joint-range check refuses the clip at the clip time it happens, naming the feet. (The
