@@ -26,6 +26,20 @@ double site_heading(const BodyData& data, int site) {
   return std::atan2(r[3], r[0]);
 }
 
+// the note's words on a clip that opens mid-motion ("" for one that opens still); start_s is where
+// the segment already starts the clip
+std::string opening_note(const ClipOpening& opening, double start_s) {
+  if (!(opening.settles_s > 0)) return "";
+  std::ostringstream os;
+  os.precision(3);
+  os << "; it opens mid-motion (the root moves at up to " << opening.peak_mps << " m/s in its first "
+     << kOpeningWindowS << " s";
+  if (start_s > 0) os << " from start_s";
+  os << "), which the simulated person may not follow out of the previous segment: start_s: "
+     << start_s + opening.settles_s << " plays it from where it settles";
+  return os.str();
+}
+
 }  // namespace
 
 std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& seg) {
@@ -46,16 +60,7 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
     track->clip_s = clip.frame_time * std::max(0, clip.num_frames() - 1);
     track->note = scenario.file.string() + ":" + std::to_string(seg.line) + ": bvh clip " + track->clip +
                   ": " + info.describe();
-    if (opening.settles_s > 0) {
-      std::ostringstream os;
-      os.precision(3);
-      os << "; it opens mid-motion (the root moves at up to " << opening.peak_mps << " m/s in its first "
-         << kOpeningWindowS << " s";
-      if (clip.start_s > 0) os << " from start_s";
-      os << "), which the simulated person may not follow out of the previous segment: start_s: "
-         << clip.start_s + opening.settles_s << " plays it from where it settles";
-      track->note += os.str();
-    }
+    track->note += opening_note(opening, clip.start_s);
   } catch (const std::exception& e) {
     throw ScenarioError(scenario.file.string(), seg.line, std::string("bvh segment: ") + e.what());
   }
