@@ -46,8 +46,9 @@ void print_train_usage() {
       "                 the default is an error, --suite scenarios/train trains on the rest)\n"
       "  -o, --out DIR  output directory (default models/trained of the data directory)\n"
       "  --cache DIR    keep simulated sessions in DIR/<scenario>/ and reuse those whose scenario\n"
-      "                 file has not changed since (its text is kept beside the session) and that\n"
-      "                 have IMU samples (delete it after changing the rig's code)\n"
+      "                 file, clip and joint map have not changed since (a hash is kept beside\n"
+      "                 the session) and that have IMU samples (delete it after changing the\n"
+      "                 rig's code)\n"
       "  --jobs N       scenarios simulated in parallel (default: the number of cores)\n"
       "  -h, --help     this text\n");
 }

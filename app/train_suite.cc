@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -54,18 +55,47 @@ std::string file_bytes(const fs::path& path) {
   return in ? out.str() : std::string();
 }
 
-// The copy of the scenario file kept beside a cached session: an edited scenario (a clip's start,
-// a segment's length) keeps its name and seed, so those alone would hand back the old session.
-constexpr const char* kCachedScenario = "scenario.yaml";
+// FNV-1a, 64 bits, continued over the bytes
+std::uint64_t fnv1a(std::uint64_t h, const std::string& bytes) {
+  for (const unsigned char c : bytes) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
 
-// one scenario's session: from the cache when it holds this scenario file's text (and so its name
-// and seed), else simulated
-std::optional<Session> session_of(const Scenario& scenario, const fs::path& cache, const std::string& head,
-                                  bool live_progress, std::mutex& print) {
+// What a cached session was simulated from, kept beside it as kCacheKey: a hash of the scenario
+// file's text (read before it was parsed) and of the clip and joint map each bvh segment names,
+// with the files listed. An edited scenario (a clip's start, a segment's length) or clip keeps its
+// name and seed, so those alone would hand back the old session. The rig's code is not in it.
+constexpr const char* kCacheKey = "inputs.txt";
+
+std::string cache_key(const Scenario& scenario, const std::string& text) {
+  std::uint64_t h = fnv1a(0xcbf29ce484222325ULL, text);
+  std::string files = scenario.file.string() + "\n";
+  for (const MotionSegment& seg : scenario.motion) {
+    for (const char* key : {"file", "map"}) {
+      const auto it = seg.text.find(key);
+      if (seg.type != "bvh" || it == seg.text.end()) continue;
+      fs::path path;
+      try {
+        path = resolve_clip_path(scenario.file.parent_path(), it->second);
+      } catch (const std::exception&) {
+        path = it->second;  // unresolvable: its simulation names the reason
+      }
+      h = fnv1a(fnv1a(h, path.string()), file_bytes(path));
+      files += path.string() + "\n";
+    }
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return std::string("fnv1a64 ") + hex + "\n" + files;
+}
+
+// one scenario's session: from the cache when it was simulated from the same inputs (cache_key),
+// else simulated
+std::optional<Session> session_of(const Scenario& scenario, const std::string& text, const fs::path& cache,
+                                  const std::string& head, bool live_progress, std::mutex& print) {
   const fs::path dir = cache.empty() ? fs::path() : cache / scenario.name;
-  const std::string text = file_bytes(scenario.file);
-  if (!cache.empty() && fs::exists(dir / "session.json") && !text.empty() &&
-      file_bytes(dir / kCachedScenario) == text) {
+  const std::string key = cache_key(scenario, text);
+  if (!cache.empty() && fs::exists(dir / "session.json") && file_bytes(dir / kCacheKey) == key) {
     Session cached = read_session(dir);
     if (cached.meta.scenario == scenario.name && cached.meta.seed == scenario.seed && !cached.imu.empty()) {
       {
@@ -99,9 +129,9 @@ std::optional<Session> session_of(const Scenario& scenario, const fs::path& cach
   }
   if (!cache.empty()) {
     // the copy goes last: a write cut short leaves a session without it, simulated again next time
-    fs::remove(dir / kCachedScenario);
+    fs::remove(dir / kCacheKey);
     write_session(dir, session);
-    std::ofstream(dir / kCachedScenario, std::ios::binary) << text;
+    std::ofstream(dir / kCacheKey, std::ios::binary) << key;
   }
   return usable(std::move(session), scenario, print);
 }
@@ -124,11 +154,12 @@ std::vector<Session> training_sessions(const std::vector<fs::path>& files, const
     for (std::size_t i = next++; i < files.size(); i = next++) {
       try {
         // the scenario as written, observed by the Wiimote IMUs too (its own noise settings)
+        const std::string text = file_bytes(files[i]);  // before the parse, for the cache's key
         Scenario scenario = load_scenario(files[i]);
         scenario.sensors.imu.enabled = true;
         const std::string head = (progress_label.empty() ? "" : progress_label + " ") + "[" +
                                  std::to_string(i + 1) + "/" + std::to_string(files.size()) + "]";
-        found[i] = session_of(scenario, cache, head, live, print);
+        found[i] = session_of(scenario, text, cache, head, live, print);
       } catch (const ScenarioError& e) {
         errors[i] = e.file() + ":" + std::to_string(e.line()) + ": " + e.reason();
       } catch (const SessionError& e) {

@@ -17,10 +17,11 @@ namespace forcecap::app {
 std::vector<std::filesystem::path> default_training_suites();
 
 // Each scenario file simulated as `forcecap train` does (the scenario as written, observed by the
-// Wiimote IMUs too), or read from cache/<scenario>/ when that holds a session simulated from a
-// scenario file of the same text (a copy, scenario.yaml, is kept beside it), name and seed, with
-// IMU samples (no cache when empty; new sessions are written there). The rig's code is not in the
-// comparison: a cache is to be deleted after changing the rig. Runs on `jobs`
+// Wiimote IMUs too), or read from cache/<scenario>/ when that holds a session with IMU samples
+// simulated from the same inputs: the scenario file's text and the clip and joint map its bvh
+// segments name (their hash, inputs.txt, is kept beside the session; no cache when empty; new
+// sessions are written there). The rig's code is not in the comparison: a cache is to be deleted
+// after changing the rig. Runs on `jobs`
 // threads; the sessions keep the order of the files. A session that fell or slid is left out
 // with a note on stderr; a simulation that throws stops everything (std::runtime_error naming
 // the file). A line per scenario on stderr, after `progress_label` when it is not empty.

@@ -3,6 +3,7 @@
 // world frame (z up, x forward). Formats, variants and the retargeting method: docs/bvh.md.
 #pragma once
 
+#include <algorithm>
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
@@ -47,6 +48,8 @@ struct BvhClip {
   double start_s = 0;           // clip time of the first frame in the file (clip_from), s
 
   int num_frames() const { return static_cast<int>(frames.rows()); }
+  // Length, s: (frames - 1) x frame time.
+  double duration_s() const { return frame_time * std::max(0, num_frames() - 1); }
   int num_channels() const { return static_cast<int>(frames.cols()); }
   // Index of the joint with this name, or -1.
   int find_joint(const std::string& name) const;
@@ -67,7 +70,8 @@ BvhClip parse_bvh(const std::string& text, const std::string& file);
 // Reads and parses a BVH file. Throws BvhError (line 0 when the file cannot be read).
 BvhClip load_bvh(const std::filesystem::path& path);
 // The clip from clip time start_s on: the frames from the one nearest start_s (a take that opens
-// mid-motion is played from where it settles). start_s 0 gives the clip unchanged. Throws
+// mid-motion is played from where it settles), as if the file began there: a joint map's
+// `reference: frame N` then counts from that frame. start_s 0 gives the clip unchanged. Throws
 // std::invalid_argument for a negative start or one that leaves fewer than two frames.
 BvhClip clip_from(const BvhClip& clip, double start_s);
 

@@ -647,12 +647,13 @@ std::vector<Eigen::VectorXd> retarget_bvh(const BvhClip& clip, const JointMap& m
   }
   const int nf = clip.num_frames();
   if (nf == 0) throw BvhError(clip.file, 0, "the clip has no frames");
-  const double duration = clip.frame_time * (nf - 1);
+  const double duration = clip.duration_s();
   if (duration / dt_out > 1e7) throw std::invalid_argument("retarget_bvh: too many output frames");
   if (!map.reference.rest && map.reference.frame >= nf) {
     throw BvhError(map.file, map.reference.line,
                    "reference frame " + std::to_string(map.reference.frame) + " is outside " +
-                       clip.file + ", whose frames are 0 to " + std::to_string(nf - 1));
+                       clip.file + ", whose frames are 0 to " + std::to_string(nf - 1) +
+                       (clip.start_s > 0 ? " from the segment's start_s" : ""));
   }
   RetargetInfo info;
   Reference ref;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 
 #include "recon/contract/data_paths.h"
@@ -26,17 +27,30 @@ double site_heading(const BodyData& data, int site) {
   return std::atan2(r[3], r[0]);
 }
 
+// the note's words on where the clip is played from ("" from its first frame)
+std::string played_from(double start_s) {
+  if (!(start_s > 0)) return "";
+  std::ostringstream os;
+  os << "played from clip time " << std::fixed << std::setprecision(3) << start_s << " s (its frames, and the map's reference frame, count from there); ";
+  return os.str();
+}
+
 // the note's words on a clip that opens mid-motion ("" for one that opens still); start_s is where
 // the segment already starts the clip
 std::string opening_note(const ClipOpening& opening, double start_s) {
-  if (!(opening.settles_s > 0)) return "";
+  if (!opening.moving) return "";
   std::ostringstream os;
   os.precision(3);
   os << "; it opens mid-motion (the root moves at up to " << opening.peak_mps << " m/s in its first "
      << kOpeningWindowS << " s";
   if (start_s > 0) os << " from start_s";
-  os << "), which the simulated person may not follow out of the previous segment: start_s: "
-     << start_s + opening.settles_s << " plays it from where it settles";
+  os << "), which the simulated person may not follow out of the previous segment: ";
+  if (opening.settles_s > 0) {
+    os << "start_s: " << std::fixed << std::setprecision(2) << start_s + opening.settles_s
+       << " plays it from where it settles";
+  } else {
+    os << "its root does not settle within the clip";
+  }
   return os.str();
 }
 
@@ -57,9 +71,9 @@ std::shared_ptr<const BvhTrack> bvh_track(const Stage& st, const MotionSegment& 
     frames = retarget_bvh(clip, map, st.humanoid(), kDt, &info);
     const ClipOpening opening = clip_opening(frames, kDt);
     smooth_frames(&frames, segment_param(seg, "smooth_s"));
-    track->clip_s = clip.frame_time * std::max(0, clip.num_frames() - 1);
+    track->clip_s = clip.duration_s();
     track->note = scenario.file.string() + ":" + std::to_string(seg.line) + ": bvh clip " + track->clip +
-                  ": " + info.describe();
+                  ": " + played_from(clip.start_s) + info.describe();
     track->note += opening_note(opening, clip.start_s);
   } catch (const std::exception& e) {
     throw ScenarioError(scenario.file.string(), seg.line, std::string("bvh segment: ") + e.what());
@@ -167,9 +181,14 @@ ClipOpening clip_opening(const std::vector<Eigen::VectorXd>& frames, double dt_s
   const std::size_t steps = frames.size() - 1;
   const std::size_t window = std::min(steps, static_cast<std::size_t>(std::lround(kOpeningWindowS / dt_s)));
   const std::size_t hold = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(kSettledHoldS / dt_s)));
-  for (std::size_t k = 0; k < std::max<std::size_t>(window, 1); ++k) out.peak_mps = std::max(out.peak_mps, speed(k));
-  if (!(out.peak_mps > kOpeningMovingMps)) return out;
-  for (std::size_t k = 0; k + hold <= steps; ++k) {
+  std::size_t last_fast = 0;  // the window's last step over kOpeningMovingMps
+  for (std::size_t k = 0; k < std::max<std::size_t>(window, 1); ++k) {
+    out.peak_mps = std::max(out.peak_mps, speed(k));
+    if (speed(k) > kOpeningMovingMps) last_fast = k;
+  }
+  out.moving = out.peak_mps > kOpeningMovingMps;
+  if (!out.moving) return out;
+  for (std::size_t k = last_fast + 1; k + hold <= steps; ++k) {
     bool settled = true;
     for (std::size_t j = k; j < k + hold && settled; ++j) settled = speed(j) < kSettledMps;
     if (settled) {

@@ -136,13 +136,15 @@ Pose track_pose(const BvhTrack& track, double u);
 void smooth_frames(std::vector<Eigen::VectorXd>* frames, double sigma_s);
 
 // How a clip opens, from its root height (coordinate 2 of frames at dt_s): the fastest vertical
-// root speed over the first kOpeningWindowS, and where a moving opening settles: the first time
-// from which the speed stays under kSettledMps for kSettledHoldS (0 when the opening is still, at
-// or under kOpeningMovingMps, or never settles). A take caught mid-motion (the Bandai "active"
-// takes rise 10-15 cm at up to 1 m/s in their first 0.3 s) asks the rig for a dip and spring out of
-// the quiet stand; the bvh segment's note then suggests `start_s` (docs/rig.md, "Reference motions").
+// root speed over the first kOpeningWindowS; the opening is moving when that is over
+// kOpeningMovingMps, and then it settles at the first time, after the window's last step that
+// fast, from which the speed stays under kSettledMps for kSettledHoldS (0 when it never does). A
+// take caught mid-motion (the Bandai "active" takes rise 7-15 cm at up to 1 m/s in their first
+// 0.3 s) asks the rig for a dip and spring out of the quiet stand; the bvh segment's note then
+// suggests `start_s` (docs/rig.md, "Reference motions").
 struct ClipOpening {
   double peak_mps = 0;
+  bool moving = false;
   double settles_s = 0;
 };
 inline constexpr double kOpeningWindowS = 0.2;

@@ -7,11 +7,11 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
-#include <set>
-#include <tuple>
-#include <stdexcept>
 #include <optional>
+#include <set>
 #include <sstream>
+#include <stdexcept>
+#include <tuple>
 #include <utility>
 
 #include <yaml-cpp/yaml.h>
@@ -61,7 +61,8 @@ const std::vector<PrimitiveSpec>& motion_primitives() {
       {"step_off", 9.0, {},
        {{"side", "left", {"left", "right"}, false}, {"direction", "out", {"out", "back"}, false}}},
       {"freeform", 4.0, {{"segment_s", 3.0, 2.0, 6.0}}, {}},
-      {"bvh", 0.5, {{"smooth_s", 0.0, 0.0, 0.2}, {"start_s", 0.0, 0.0, 600.0}}, {{"file", "", {}, false}, {"map", "", {}, false}}},
+      {"bvh", 0.5, {{"smooth_s", 0.0, 0.0, 0.2}, {"start_s", 0.0, 0.0, 600.0}},
+       {{"file", "", {}, false}, {"map", "", {}, false}}},
   };
   return kPrimitives;
 }
@@ -413,15 +414,15 @@ void fit_bvh_duration(const Reader& r, const YAML::Node& node, const std::filesy
   const std::string what = "bvh segment (clip " + clip_word + ")";
   const double start_s = segment_param(*segment, "start_s");
   std::string played = "clip";  // what is played: the clip, or its part from start_s
-  if (start_s > 0) {
-    std::ostringstream os;
-    os << "clip from " << start_s << " s";
-    played = os.str();
-  }
   if (whole) {
     try {
       const BvhClip clip = clip_from(*whole, start_s);
-      length = clip.frame_time * std::max(0, clip.num_frames() - 1);
+      length = clip.duration_s();
+      if (clip.start_s > 0) {
+        std::ostringstream os;  // the clip frame the segment starts at, not the time as written
+        os << "clip from " << clip.start_s << " s";
+        played = os.str();
+      }
     } catch (const std::invalid_argument& e) {
       r.fail(node, what + ": start_s: " + e.what());
     }
@@ -444,7 +445,8 @@ void fit_bvh_duration(const Reader& r, const YAML::Node& node, const std::filesy
   os.precision(4);  // 7.4 s, not 7.39999 s (the frame time is rounded in the file)
   os << file.string() << ":" << segment->line << ": " << what << ": ";
   if (segment->duration < length) {
-    os << "the duration " << segment->duration << " s cuts the " << length << " s " << played << " (the rest is not played)";
+    os << "the duration " << segment->duration << " s cuts the " << length << " s " << played
+       << " (the rest is not played)";
   } else {
     os << "the duration " << segment->duration << " s is longer than the " << length
        << " s " << played << " (its last frame is held for " << segment->duration - length << " s)";

@@ -49,6 +49,35 @@ TEST(TrainingCache, ReusesASessionOnlyForTheSameScenarioText) {
   const double edited = run(&log);
   EXPECT_NE(log.find("simulated"), std::string::npos) << log;
   EXPECT_NEAR(edited - first, 2.0, 0.02);
+  // a session without its inputs' hash beside it (a write cut short) is simulated again
+  ASSERT_TRUE(fs::remove(cache / "cache_stand" / "inputs.txt"));
+  EXPECT_NEAR(run(&log), edited, 1e-12);
+  EXPECT_NE(log.find("simulated"), std::string::npos) << log;
+}
+
+// The clip a bvh segment names is one of the cache's inputs: the same scenario text with the clip
+// file changed under it is simulated again.
+TEST(TrainingCache, AChangedClipIsSimulatedAgain) {
+  const fs::path dir = testing::test_scratch_dir("train_cache");
+  const fs::path root(FORCECAP_SOURCE_DATA_DIR);
+  fs::copy_file(root / "scenarios/clips/arms_sway.bvh", dir / "clip.bvh");
+  const fs::path file = dir / "cache_clip.yaml", cache = dir / "cache";
+  std::ofstream(file) << "name: cache_clip\nseed: 3\nsubject: {height: 1.75, mass: 70, sex: male}\n"
+                         "calibration: 1.0\nmotion:\n  - {type: bvh, file: clip.bvh, map: "
+                      << (root / "models/bvh/cmu31.map").string() << ", duration: 1}\n";
+  std::string log;
+  const auto run = [&]() {
+    ::testing::internal::CaptureStderr();
+    const std::vector<Session> s = training_sessions({file}, cache, 1);
+    log = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(s.size(), 1u) << log;
+  };
+  run();
+  run();
+  EXPECT_NE(log.find("cached"), std::string::npos) << log;
+  std::ofstream(dir / "clip.bvh", std::ios::app) << "\n";  // the same motion, other bytes
+  run();
+  EXPECT_NE(log.find("simulated"), std::string::npos) << log;
 }
 
 TEST(CrossValidation, GroupsDropTheTakeOnly) {

@@ -662,6 +662,8 @@ TEST(BvhParse, ClipFromKeepsTheFramesFromTheNearestOne) {
   ASSERT_EQ(b.num_frames(), 2);
   EXPECT_EQ((b.frames - a.frames.bottomRows(2)).norm(), 0.0);
   EXPECT_EQ(b.frame_time, a.frame_time);
+  EXPECT_EQ(b.start_s, a.frame_time);  // the frame's own time, not the start as asked
+  EXPECT_EQ(clip_from(a, 0.4 * a.frame_time).start_s, 0.0);
   EXPECT_EQ(b.joints.size(), a.joints.size());
   EXPECT_EQ(clip_from(a, 0.4 * a.frame_time).num_frames(), 3);
   EXPECT_THROW(clip_from(a, 1.6 * a.frame_time), std::invalid_argument);

@@ -809,6 +809,14 @@ TEST(ReferenceBvh, AStartPlaysTheClipFromThatClipTime) {
   }
   EXPECT_LT(worst, 1e-5);
   EXPECT_GT(moved, 10 * kRefDeg);  // the shift is visible: the sine is 90 degrees of phase on
+  // smoothing a started clip smooths what is played: the same shift, away from the ends (the
+  // 40 ms Gaussian reaches 0.12 s)
+  const Fixture whole_smooth(clip_scenario("elbow_whole_smooth", 6.0, elbow_sine, ", smooth_s: 0.04"));
+  const Fixture late_smooth(clip_scenario("elbow_late_smooth", 6.0, elbow_sine, ", start_s: 0.5, smooth_s: 0.04"));
+  double worst_smooth = 0;
+  for (std::size_t k = 300; k < 600; ++k)
+    worst_smooth = std::max(worst_smooth, std::abs(late_smooth.ref.qpos[k](elbow) - whole_smooth.ref.qpos[k + 50](elbow)));
+  EXPECT_LT(worst_smooth, 1e-5);
 
   // the retargeting's joint-range check names the same clip time with the start as without it: a
   // pelvis turn to 90 degrees and back, worst at its peak, t = 1 s of the clip
@@ -857,7 +865,25 @@ TEST(ReferenceBvh, ClipOpeningFindsWhereARisingOpeningSettles) {
   const reference::ClipOpening drift = reference::clip_opening(frames_of([](double t) { return 0.9 + 0.1 * t; }), 0.01);
   EXPECT_NEAR(drift.peak_mps, 0.1, 1e-9);
   EXPECT_EQ(drift.settles_s, 0.0);
-  EXPECT_EQ(reference::clip_opening(frames_of([](double t) { return 0.5 * t; }), 0.01).settles_s, 0.0);
+  const reference::ClipOpening endless = reference::clip_opening(frames_of([](double t) { return 0.5 * t; }), 0.01);
+  EXPECT_TRUE(endless.moving);
+  EXPECT_EQ(endless.settles_s, 0.0);
+  // at 0.25 m/s the opening is not moving, however it goes on
+  const reference::ClipOpening slow = reference::clip_opening(
+      frames_of([](double t) { return 0.8 + 0.25 * std::min(t, 0.4); }), 0.01);
+  EXPECT_NEAR(slow.peak_mps, 0.25, 1e-9);
+  EXPECT_FALSE(slow.moving);
+  // still for the first 0.2 s, then a fast squat at 1 s: not an opening
+  EXPECT_FALSE(reference::clip_opening(frames_of([](double t) { return t < 1 ? 0.9 : 0.9 - std::min(t - 1, 0.1); }), 0.01)
+                   .moving);
+  // a jolt, 0.1 s still, then the rise within the window: it settles after the rise, not in the lull
+  const reference::ClipOpening late_rise = reference::clip_opening(frames_of([](double t) {
+    const double jolt = t < 0.02 ? 0.5 * t : 0.01;
+    const double u = std::clamp((t - 0.13) / 0.3, 0.0, 1.0);
+    return 0.8 + jolt + 0.12 * u * u * (3 - 2 * u);
+  }), 0.01);
+  EXPECT_TRUE(late_rise.moving);
+  EXPECT_NEAR(late_rise.settles_s, 0.13 + 0.2725, 0.006);
 }
 
 // A clip whose root rises 12 cm in its first 0.3 s gets a note suggesting where to start it; the
@@ -884,6 +910,12 @@ TEST(ReferenceBvh, AClipThatOpensMidMotionIsNoted) {
   EXPECT_LT(suggested, 0.35);
   EXPECT_EQ(note_of(clip_scenario("rising_late", 2.0, rising, ", start_s: 0.35")).find("opens mid-motion"),
             std::string::npos);
+  // started inside the rise, the suggestion is still the clip's own settling time
+  const std::string inside = note_of(clip_scenario("rising_inside", 2.0, rising, ", start_s: 0.1"));
+  const std::size_t again = inside.find("start_s: ", inside.find("opens mid-motion"));
+  ASSERT_NE(again, std::string::npos) << inside;
+  EXPECT_NEAR(std::stod(inside.substr(again + 9)), suggested, 0.035) << inside;
+  EXPECT_NE(inside.find("played from clip time 0.100 s"), std::string::npos) << inside;
   EXPECT_EQ(note_of(clip_scenario("still", 2.0, [](double) { return ClipFrame{}; })).find("opens mid-motion"),
             std::string::npos);
 }
