@@ -61,14 +61,18 @@ std::uint64_t fnv1a(std::uint64_t h, const std::string& bytes) {
   return h;
 }
 
-// What a cached session was simulated from, kept beside it as kCacheKey: a hash of the scenario
-// file's text (read before it was parsed) and of the clip and joint map each bvh segment names,
-// with the files listed. An edited scenario (a clip's start, a segment's length) or clip keeps its
-// name and seed, so those alone would hand back the old session. The rig's code is not in it.
+// What a cached session was simulated from, kept beside it as kCacheKey: a hash of the bytes of
+// the scenario file's text (read before it was parsed) and of the clip and joint map each bvh
+// segment names, each after its length, then the files listed (for a reader; the list is not
+// compared). An edited scenario (a clip's start, a segment's length) or clip keeps its name and
+// seed, so those alone would hand back the old session. The rig's code is not in it.
 constexpr const char* kCacheKey = "inputs.txt";
 
 std::string cache_key(const Scenario& scenario, const std::string& text) {
-  std::uint64_t h = fnv1a(0xcbf29ce484222325ULL, text);
+  const auto add = [](std::uint64_t h, const std::string& bytes) {
+    return fnv1a(fnv1a(h, std::to_string(bytes.size()) + ":"), bytes);
+  };
+  std::uint64_t h = add(0xcbf29ce484222325ULL, text);
   std::string files = scenario.file.string() + "\n";
   for (const MotionSegment& seg : scenario.motion) {
     for (const char* key : {"file", "map"}) {
@@ -80,7 +84,7 @@ std::string cache_key(const Scenario& scenario, const std::string& text) {
       } catch (const std::exception&) {
         path = it->second;  // unresolvable: its simulation names the reason
       }
-      h = fnv1a(fnv1a(h, path.string()), file_bytes(path));
+      h = add(h, file_bytes(path));
       files += path.string() + "\n";
     }
   }
@@ -89,13 +93,17 @@ std::string cache_key(const Scenario& scenario, const std::string& text) {
   return std::string("fnv1a64 ") + hex + "\n" + files;
 }
 
+// the hash line of a key (the list of files after it is not compared)
+std::string key_hash(const std::string& key) { return key.substr(0, key.find('\n')); }
+
 // one scenario's session: from the cache when it was simulated from the same inputs (cache_key),
 // else simulated
 std::optional<Session> session_of(const Scenario& scenario, const std::string& text, const fs::path& cache,
                                   const std::string& head, bool live_progress, std::mutex& print) {
   const fs::path dir = cache.empty() ? fs::path() : cache / scenario.name;
   const std::string key = cache_key(scenario, text);
-  if (!cache.empty() && fs::exists(dir / "session.json") && file_bytes(dir / kCacheKey) == key) {
+  if (!cache.empty() && fs::exists(dir / "session.json") &&
+      key_hash(file_bytes(dir / kCacheKey)) == key_hash(key)) {
     Session cached = read_session(dir);
     if (cached.meta.scenario == scenario.name && cached.meta.seed == scenario.seed && !cached.imu.empty()) {
       {
@@ -128,7 +136,7 @@ std::optional<Session> session_of(const Scenario& scenario, const std::string& t
                  seconds_since(start));
   }
   if (!cache.empty()) {
-    // the copy goes last: a write cut short leaves a session without it, simulated again next time
+    // the key goes last: a write cut short leaves a session without it, simulated again next time
     fs::remove(dir / kCacheKey);
     write_session(dir, session);
     std::ofstream(dir / kCacheKey, std::ios::binary) << key;
@@ -155,7 +163,8 @@ std::vector<Session> training_sessions(const std::vector<fs::path>& files, const
       try {
         // the scenario as written, observed by the Wiimote IMUs too (its own noise settings)
         const std::string text = file_bytes(files[i]);  // before the parse, for the cache's key
-        Scenario scenario = load_scenario(files[i]);
+        // the text the key hashes is the text parsed (an unreadable file: load_scenario's error)
+        Scenario scenario = text.empty() ? load_scenario(files[i]) : parse_scenario(text, files[i]);
         scenario.sensors.imu.enabled = true;
         const std::string head = (progress_label.empty() ? "" : progress_label + " ") + "[" +
                                  std::to_string(i + 1) + "/" + std::to_string(files.size()) + "]";

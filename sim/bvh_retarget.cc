@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -18,6 +19,14 @@
 namespace forcecap {
 
 namespace {
+
+// a time for a message: 1.5, 0.133 (four significant digits)
+std::string seconds_text(double s) {
+  std::ostringstream os;
+  os.precision(4);
+  os << s;
+  return os.str();
+}
 
 using bvh_detail::axis_rotation;
 using bvh_detail::decompose;
@@ -652,8 +661,11 @@ std::vector<Eigen::VectorXd> retarget_bvh(const BvhClip& clip, const JointMap& m
   if (!map.reference.rest && map.reference.frame >= nf) {
     throw BvhError(map.file, map.reference.line,
                    "reference frame " + std::to_string(map.reference.frame) + " is outside " +
-                       clip.file + ", whose frames are 0 to " + std::to_string(nf - 1) +
-                       (clip.start_s > 0 ? " from the segment's start_s" : ""));
+                       clip.file + ", whose frames " +
+                       (clip.start_s > 0
+                            ? "from the segment's start_s (clip time " + seconds_text(clip.start_s) + " s) "
+                            : "") +
+                       "are 0 to " + std::to_string(nf - 1));
   }
   RetargetInfo info;
   Reference ref;

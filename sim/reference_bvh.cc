@@ -31,7 +31,8 @@ double site_heading(const BodyData& data, int site) {
 std::string played_from(double start_s) {
   if (!(start_s > 0)) return "";
   std::ostringstream os;
-  os << "played from clip time " << std::fixed << std::setprecision(3) << start_s << " s (its frames, and the map's reference frame, count from there); ";
+  os << "played from clip time " << std::fixed << std::setprecision(3) << start_s
+     << " s (a map's `reference: frame N` counts from there; the times below count from the file's first frame); ";
   return os.str();
 }
 
@@ -46,7 +47,7 @@ std::string opening_note(const ClipOpening& opening, double start_s) {
   if (start_s > 0) os << " from start_s";
   os << "), which the simulated person may not follow out of the previous segment: ";
   if (opening.settles_s > 0) {
-    os << "start_s: " << std::fixed << std::setprecision(2) << start_s + opening.settles_s
+    os << "start_s: " << std::fixed << std::setprecision(3) << start_s + opening.settles_s
        << " plays it from where it settles";
   } else {
     os << "its root does not settle within the clip";

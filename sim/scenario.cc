@@ -420,6 +420,7 @@ void fit_bvh_duration(const Reader& r, const YAML::Node& node, const std::filesy
       length = clip.duration_s();
       if (clip.start_s > 0) {
         std::ostringstream os;  // the clip frame the segment starts at, not the time as written
+        os.precision(4);
         os << "clip from " << clip.start_s << " s";
         played = os.str();
       }

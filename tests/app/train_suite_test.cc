@@ -1,6 +1,6 @@
 // The cross-validation halves of `forcecap evaluate --tables`: disjoint, covering the training
 // suites, no action-and-style group in both, every action and style in each. The training
-// sessions' cache: reused for the same scenario text only.
+// sessions' cache: reused for the same inputs only (the scenario's text, its clip and joint map).
 #include "app/train_suite.h"
 
 #include <algorithm>
@@ -55,16 +55,16 @@ TEST(TrainingCache, ReusesASessionOnlyForTheSameScenarioText) {
   EXPECT_NE(log.find("simulated"), std::string::npos) << log;
 }
 
-// The clip a bvh segment names is one of the cache's inputs: the same scenario text with the clip
-// file changed under it is simulated again.
+// The clip and the joint map a bvh segment names are cache inputs: the same scenario text with the
+// clip or the map file changed under it is simulated again.
 TEST(TrainingCache, AChangedClipIsSimulatedAgain) {
   const fs::path dir = testing::test_scratch_dir("train_cache");
   const fs::path root(FORCECAP_SOURCE_DATA_DIR);
   fs::copy_file(root / "scenarios/clips/arms_sway.bvh", dir / "clip.bvh");
+  fs::copy_file(root / "models/bvh/cmu31.map", dir / "joints.map");
   const fs::path file = dir / "cache_clip.yaml", cache = dir / "cache";
   std::ofstream(file) << "name: cache_clip\nseed: 3\nsubject: {height: 1.75, mass: 70, sex: male}\n"
-                         "calibration: 1.0\nmotion:\n  - {type: bvh, file: clip.bvh, map: "
-                      << (root / "models/bvh/cmu31.map").string() << ", duration: 1}\n";
+                         "calibration: 1.0\nmotion:\n  - {type: bvh, file: clip.bvh, map: joints.map, duration: 1}\n";
   std::string log;
   const auto run = [&]() {
     ::testing::internal::CaptureStderr();
@@ -76,6 +76,11 @@ TEST(TrainingCache, AChangedClipIsSimulatedAgain) {
   run();
   EXPECT_NE(log.find("cached"), std::string::npos) << log;
   std::ofstream(dir / "clip.bvh", std::ios::app) << "\n";  // the same motion, other bytes
+  run();
+  EXPECT_NE(log.find("simulated"), std::string::npos) << log;
+  run();
+  EXPECT_NE(log.find("cached"), std::string::npos) << log;
+  std::ofstream(dir / "joints.map", std::ios::app) << "# the same map, other bytes\n";
   run();
   EXPECT_NE(log.find("simulated"), std::string::npos) << log;
 }

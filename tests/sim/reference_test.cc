@@ -815,7 +815,8 @@ TEST(ReferenceBvh, AStartPlaysTheClipFromThatClipTime) {
   const Fixture late_smooth(clip_scenario("elbow_late_smooth", 6.0, elbow_sine, ", start_s: 0.5, smooth_s: 0.04"));
   double worst_smooth = 0;
   for (std::size_t k = 300; k < 600; ++k)
-    worst_smooth = std::max(worst_smooth, std::abs(late_smooth.ref.qpos[k](elbow) - whole_smooth.ref.qpos[k + 50](elbow)));
+    worst_smooth =
+        std::max(worst_smooth, std::abs(late_smooth.ref.qpos[k](elbow) - whole_smooth.ref.qpos[k + 50](elbow)));
   EXPECT_LT(worst_smooth, 1e-5);
 
   // the retargeting's joint-range check names the same clip time with the start as without it: a
@@ -874,8 +875,8 @@ TEST(ReferenceBvh, ClipOpeningFindsWhereARisingOpeningSettles) {
   EXPECT_NEAR(slow.peak_mps, 0.25, 1e-9);
   EXPECT_FALSE(slow.moving);
   // still for the first 0.2 s, then a fast squat at 1 s: not an opening
-  EXPECT_FALSE(reference::clip_opening(frames_of([](double t) { return t < 1 ? 0.9 : 0.9 - std::min(t - 1, 0.1); }), 0.01)
-                   .moving);
+  const auto squat_at_1s = [](double t) { return t < 1 ? 0.9 : 0.9 - std::min(t - 1, 0.1); };
+  EXPECT_FALSE(reference::clip_opening(frames_of(squat_at_1s), 0.01).moving);
   // a jolt, 0.1 s still, then the rise within the window: it settles after the rise, not in the lull
   const reference::ClipOpening late_rise = reference::clip_opening(frames_of([](double t) {
     const double jolt = t < 0.02 ? 0.5 * t : 0.01;
@@ -914,10 +915,18 @@ TEST(ReferenceBvh, AClipThatOpensMidMotionIsNoted) {
   const std::string inside = note_of(clip_scenario("rising_inside", 2.0, rising, ", start_s: 0.1"));
   const std::size_t again = inside.find("start_s: ", inside.find("opens mid-motion"));
   ASSERT_NE(again, std::string::npos) << inside;
-  EXPECT_NEAR(std::stod(inside.substr(again + 9)), suggested, 0.035) << inside;
+  EXPECT_NEAR(std::stod(inside.substr(again + 9)), suggested, 0.011) << inside;
   EXPECT_NE(inside.find("played from clip time 0.100 s"), std::string::npos) << inside;
   EXPECT_EQ(note_of(clip_scenario("still", 2.0, [](double) { return ClipFrame{}; })).find("opens mid-motion"),
             std::string::npos);
+  // a root that bobs 5 cm at 2 Hz throughout (up to 0.63 m/s) never settles, and the note says so
+  const std::string bobbing = note_of(clip_scenario("bobbing", 2.0, [](double t) {
+    ClipFrame c;
+    c.root_position.y() = 0.9 + 0.05 * std::sin(2 * M_PI * 2 * t);
+    return c;
+  }));
+  EXPECT_NE(bobbing.find("opens mid-motion"), std::string::npos) << bobbing;
+  EXPECT_NE(bobbing.find("its root does not settle within the clip"), std::string::npos) << bobbing;
 }
 
 // A pelvis turned 90 degrees over planted feet is past the hips' axial range: the retargeting

@@ -488,6 +488,10 @@ TEST(Scenario, BvhStartPlaysTheRestOfTheClip) {
   const Scenario cut = bvh_scenario(", start_s: 1.5, duration: 2");
   ASSERT_EQ(cut.notes.size(), 1u);
   EXPECT_NE(cut.notes[0].find("the duration 2 s cuts the 2.5 s clip from 1.5 s"), std::string::npos) << cut.notes[0];
+  // the start is the clip frame's (1.51 s is nearest frame 45, 1.5 s), not the time as written
+  const Scenario near = bvh_scenario(", start_s: 1.51, duration: 2");
+  ASSERT_EQ(near.notes.size(), 1u);
+  EXPECT_NE(near.notes[0].find("cuts the 2.5 s clip from 1.5 s"), std::string::npos) << near.notes[0];
   try {
     bvh_scenario(", start_s: 4");
     ADD_FAILURE() << "a start at the clip's last frame was accepted";
