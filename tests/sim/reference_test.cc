@@ -743,20 +743,22 @@ TEST(ReferenceBvh, SmoothFramesPassesASineByTheKernelsGainAndKeepsTheRotation) {
   }
 }
 
+// a right elbow bending as a 0.5 Hz sine, 40 +- 30 degrees
+ClipFrame elbow_sine_half_hz(double t) {
+  ClipFrame c;
+  c.local["RightForeArm"] = Eigen::Quaterniond(
+      Eigen::AngleAxisd((40 + 30 * std::sin(2 * M_PI * 0.5 * t)) * kRefDeg, Eigen::Vector3d::UnitY()));
+  return c;
+}
+
 // A 30 fps clip is slerped to the reference's 100 Hz, so its velocities jump at every clip frame.
 // A right elbow bending as a 0.5 Hz sine: unsmoothed (the default, smooth_s 0) the reference's
 // largest second difference is the kinks', several times the sine's own A w^2 h^2; smoothed by a
 // 40 ms Gaussian (smooth_s: 0.04) it is the sine's to 5 %, and the swing is the raw one times the
 // Gaussian's gain at 0.5 Hz, exp(-(w sigma)^2 / 2) = 0.9921, to 0.3 %.
 TEST(ReferenceBvh, SmoothingTakesOutTheClipFramesKinksAndKeepsTheMotion) {
-  const auto elbow_sine = [](double t) {
-    ClipFrame c;
-    c.local["RightForeArm"] = Eigen::Quaterniond(
-        Eigen::AngleAxisd((40 + 30 * std::sin(2 * M_PI * 0.5 * t)) * kRefDeg, Eigen::Vector3d::UnitY()));
-    return c;
-  };
-  const Fixture raw(clip_scenario("elbow_raw", 6.0, elbow_sine));
-  const Fixture smooth(clip_scenario("elbow_smooth", 6.0, elbow_sine, ", smooth_s: 0.04"));
+  const Fixture raw(clip_scenario("elbow_raw", 6.0, elbow_sine_half_hz));
+  const Fixture smooth(clip_scenario("elbow_smooth", 6.0, elbow_sine_half_hz, ", smooth_s: 0.04"));
   const int elbow = raw.model.qpos_index("relbow");
   // the clip's middle: past the fade-in from the calibration T-pose (1 s) and a blend's reach
   const auto stats = [&](const Fixture& f, double* d2_max, double* swing) {
@@ -792,14 +794,8 @@ TEST(ReferenceBvh, SmoothingTakesOutTheClipFramesKinksAndKeepsTheMotion) {
 // written rounded, 0.0333333 s, which shifts the samples by 5e-7 s); an error's clip time counts
 // from the clip's own start.
 TEST(ReferenceBvh, AStartPlaysTheClipFromThatClipTime) {
-  const auto elbow_sine = [](double t) {
-    ClipFrame c;
-    c.local["RightForeArm"] = Eigen::Quaterniond(
-        Eigen::AngleAxisd((40 + 30 * std::sin(2 * M_PI * 0.5 * t)) * kRefDeg, Eigen::Vector3d::UnitY()));
-    return c;
-  };
-  const Fixture whole(clip_scenario("elbow_whole", 6.0, elbow_sine));
-  const Fixture late(clip_scenario("elbow_late", 6.0, elbow_sine, ", start_s: 0.5"));
+  const Fixture whole(clip_scenario("elbow_whole", 6.0, elbow_sine_half_hz));
+  const Fixture late(clip_scenario("elbow_late", 6.0, elbow_sine_half_hz, ", start_s: 0.5"));
   const int elbow = whole.model.qpos_index("relbow");
   EXPECT_EQ(late.ref.qpos.size() + 50, whole.ref.qpos.size());
   double worst = 0, moved = 0;
@@ -811,8 +807,9 @@ TEST(ReferenceBvh, AStartPlaysTheClipFromThatClipTime) {
   EXPECT_GT(moved, 10 * kRefDeg);  // the shift is visible: the sine is 90 degrees of phase on
   // smoothing a started clip smooths what is played: the same shift, away from the ends (the
   // 40 ms Gaussian reaches 0.12 s)
-  const Fixture whole_smooth(clip_scenario("elbow_whole_smooth", 6.0, elbow_sine, ", smooth_s: 0.04"));
-  const Fixture late_smooth(clip_scenario("elbow_late_smooth", 6.0, elbow_sine, ", start_s: 0.5, smooth_s: 0.04"));
+  const Fixture whole_smooth(clip_scenario("elbow_whole_smooth", 6.0, elbow_sine_half_hz, ", smooth_s: 0.04"));
+  const Fixture late_smooth(
+      clip_scenario("elbow_late_smooth", 6.0, elbow_sine_half_hz, ", start_s: 0.5, smooth_s: 0.04"));
   double worst_smooth = 0;
   for (std::size_t k = 300; k < 600; ++k)
     worst_smooth =
