@@ -101,7 +101,8 @@ std::string key_hash(const std::string& key) { return key.substr(0, key.find('\n
 std::optional<Session> session_of(const Scenario& scenario, const std::string& text, const fs::path& cache,
                                   const std::string& head, bool live_progress, std::mutex& print) {
   const fs::path dir = cache.empty() ? fs::path() : cache / scenario.name;
-  const std::string key = cache_key(scenario, text);
+  // the key reads the clip and map files too: only when there is a cache to compare it with
+  const std::string key = cache.empty() ? std::string() : cache_key(scenario, text);
   if (!cache.empty() && fs::exists(dir / "session.json") &&
       key_hash(file_bytes(dir / kCacheKey)) == key_hash(key)) {
     Session cached = read_session(dir);

@@ -39,7 +39,7 @@ std::string played_from(double start_s) {
 // the note's words on a clip that opens mid-motion ("" for one that opens still); start_s is where
 // the segment already starts the clip
 std::string opening_note(const ClipOpening& opening, double start_s) {
-  if (!opening.moving) return "";
+  if (!opening.moving()) return "";
   std::ostringstream os;
   os.precision(3);
   os << "; it opens mid-motion (the root moves at up to " << opening.peak_mps << " m/s in its first "
@@ -184,11 +184,11 @@ ClipOpening clip_opening(const std::vector<Eigen::VectorXd>& frames, double dt_s
   const std::size_t hold = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(kSettledHoldS / dt_s)));
   std::size_t last_fast = 0;  // the window's last step over kOpeningMovingMps
   for (std::size_t k = 0; k < std::max<std::size_t>(window, 1); ++k) {
-    out.peak_mps = std::max(out.peak_mps, speed(k));
-    if (speed(k) > kOpeningMovingMps) last_fast = k;
+    const double v = speed(k);
+    out.peak_mps = std::max(out.peak_mps, v);
+    if (v > kOpeningMovingMps) last_fast = k;
   }
-  out.moving = out.peak_mps > kOpeningMovingMps;
-  if (!out.moving) return out;
+  if (!out.moving()) return out;
   for (std::size_t k = last_fast + 1; k + hold <= steps; ++k) {
     bool settled = true;
     for (std::size_t j = k; j < k + hold && settled; ++j) settled = speed(j) < kSettledMps;

@@ -142,13 +142,13 @@ void smooth_frames(std::vector<Eigen::VectorXd>* frames, double sigma_s);
 // take caught mid-motion (the Bandai "active" takes rise 7-15 cm at up to 1 m/s in their first
 // 0.3 s) asks the rig for a dip and spring out of the quiet stand; the bvh segment's note then
 // suggests `start_s` (docs/rig.md, "Reference motions").
-struct ClipOpening {
-  double peak_mps = 0;
-  bool moving = false;
-  double settles_s = 0;
-};
 inline constexpr double kOpeningWindowS = 0.2;
 inline constexpr double kOpeningMovingMps = 0.3;
+struct ClipOpening {
+  double peak_mps = 0;
+  double settles_s = 0;
+  bool moving() const { return peak_mps > kOpeningMovingMps; }
+};
 inline constexpr double kSettledMps = 0.2;
 inline constexpr double kSettledHoldS = 0.1;
 ClipOpening clip_opening(const std::vector<Eigen::VectorXd>& frames, double dt_s);

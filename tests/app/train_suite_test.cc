@@ -21,6 +21,16 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// training_sessions on one scenario file with a cache, its stderr (which says "cached" or
+// "simulated") into *log; expects one session back
+std::vector<Session> train_one_logged(const fs::path& file, const fs::path& cache, std::string* log) {
+  ::testing::internal::CaptureStderr();
+  std::vector<Session> s = training_sessions({file}, cache, 1);
+  *log = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(s.size(), 1u) << *log;
+  return s;
+}
+
 // A cached session is reused while its scenario file is unchanged; an edit that keeps the name
 // and seed (here the quiet stand's length) is simulated again, and the session is the edited
 // scenario's: 2 s longer.
@@ -33,10 +43,7 @@ TEST(TrainingCache, ReusesASessionOnlyForTheSameScenarioText) {
                         << stand_s << "}\n";
   };
   const auto run = [&](std::string* log) {
-    ::testing::internal::CaptureStderr();
-    const std::vector<Session> s = training_sessions({file}, cache, 1);
-    *log = ::testing::internal::GetCapturedStderr();
-    EXPECT_EQ(s.size(), 1u) << *log;
+    const std::vector<Session> s = train_one_logged(file, cache, log);
     return s.empty() ? 0.0 : s[0].truth.back().t - s[0].truth.front().t;
   };
   std::string log;
@@ -66,12 +73,7 @@ TEST(TrainingCache, AChangedClipIsSimulatedAgain) {
   std::ofstream(file) << "name: cache_clip\nseed: 3\nsubject: {height: 1.75, mass: 70, sex: male}\n"
                          "calibration: 1.0\nmotion:\n  - {type: bvh, file: clip.bvh, map: joints.map, duration: 1}\n";
   std::string log;
-  const auto run = [&]() {
-    ::testing::internal::CaptureStderr();
-    const std::vector<Session> s = training_sessions({file}, cache, 1);
-    log = ::testing::internal::GetCapturedStderr();
-    EXPECT_EQ(s.size(), 1u) << log;
-  };
+  const auto run = [&]() { train_one_logged(file, cache, &log); };
   run();
   run();
   EXPECT_NE(log.find("cached"), std::string::npos) << log;

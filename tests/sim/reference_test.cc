@@ -864,23 +864,23 @@ TEST(ReferenceBvh, ClipOpeningFindsWhereARisingOpeningSettles) {
   EXPECT_NEAR(drift.peak_mps, 0.1, 1e-9);
   EXPECT_EQ(drift.settles_s, 0.0);
   const reference::ClipOpening endless = reference::clip_opening(frames_of([](double t) { return 0.5 * t; }), 0.01);
-  EXPECT_TRUE(endless.moving);
+  EXPECT_TRUE(endless.moving());
   EXPECT_EQ(endless.settles_s, 0.0);
   // at 0.25 m/s the opening is not moving, however it goes on
   const reference::ClipOpening slow = reference::clip_opening(
       frames_of([](double t) { return 0.8 + 0.25 * std::min(t, 0.4); }), 0.01);
   EXPECT_NEAR(slow.peak_mps, 0.25, 1e-9);
-  EXPECT_FALSE(slow.moving);
+  EXPECT_FALSE(slow.moving());
   // still for the first 0.2 s, then a fast squat at 1 s: not an opening
   const auto squat_at_1s = [](double t) { return t < 1 ? 0.9 : 0.9 - std::min(t - 1, 0.1); };
-  EXPECT_FALSE(reference::clip_opening(frames_of(squat_at_1s), 0.01).moving);
+  EXPECT_FALSE(reference::clip_opening(frames_of(squat_at_1s), 0.01).moving());
   // a jolt, 0.1 s still, then the rise within the window: it settles after the rise, not in the lull
   const reference::ClipOpening late_rise = reference::clip_opening(frames_of([](double t) {
     const double jolt = t < 0.02 ? 0.5 * t : 0.01;
     const double u = std::clamp((t - 0.13) / 0.3, 0.0, 1.0);
     return 0.8 + jolt + 0.12 * u * u * (3 - 2 * u);
   }), 0.01);
-  EXPECT_TRUE(late_rise.moving);
+  EXPECT_TRUE(late_rise.moving());
   EXPECT_NEAR(late_rise.settles_s, 0.13 + 0.2725, 0.006);
 }
 
