@@ -59,10 +59,10 @@ ScenarioEvaluation score_one(const Scenario& scenario, const Session& session,
 // why the rig's run is not a motion to score, or "" when it is
 std::string rig_failure(const PhysicsChecks& c) {
   if (c.fell || c.foot_slid) return "the rig failed: " + (c.failure.empty() ? std::string(c.fell ? "fell" : "a foot slid") : c.failure);
-  if (!(c.newton_residual_pct_bw < kMaxNewtonResidualPctBw)) {
-    char why[120];
-    std::snprintf(why, sizeof why, "the rig's Newton residual is %.2f %% of body weight (limit %.0f %%)",
-                  c.newton_residual_pct_bw, kMaxNewtonResidualPctBw);
+  if (!(c.newton_residual_pct_bw < kSoundNewtonResidualPctBw)) {
+    char why[160];
+    std::snprintf(why, sizeof why, "the rig's Newton residual is %.2f %% of body weight (limit %.0f %%) at a %g ms step",
+                  c.newton_residual_pct_bw, kSoundNewtonResidualPctBw, 1000 * c.timestep_s);
     return why;
   }
   return "";

@@ -49,7 +49,7 @@ struct RunSettings {
 };
 
 // One evaluation per method, in order; each either scored or failed with its reason (the
-// simulation threw, the rig fell or slid, the Newton residual reached kMaxNewtonResidualPctBw,
+// simulation threw, the rig fell or slid, the Newton residual reached kSoundNewtonResidualPctBw,
 // the reconstruction or the scoring threw).
 std::vector<ScenarioEvaluation> run_task(const Task& task, const RunSettings& settings);
 

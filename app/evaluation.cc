@@ -78,6 +78,8 @@ json scenario_json(const ScenarioEvaluation& e, const fs::path& session) {
           {"session", session.generic_string()},
           {"failure", e.failure.empty() ? json(nullptr) : json(e.failure)},
           {"scored_from_s", std::isfinite(e.scored_from_s) ? json(e.scored_from_s) : json("all")}};
+  // the rig's step, when the run got far enough to have one
+  if (e.physics.timestep_s > 0) out["physics"]["timestep_s"] = e.physics.timestep_s;
   if (!e.table.empty()) out["table"] = e.table;
   return out;
 }
@@ -140,6 +142,7 @@ ScenarioEvaluation scenario_from_json(const json& s, const std::string& file, st
   e.physics.fell = r.boolean(physics, "fell");
   if (physics.contains("foot_slid")) e.physics.foot_slid = r.boolean(physics, "foot_slid");
   if (physics.contains("failure")) e.physics.failure = r.text(physics, "failure");
+  if (physics.contains("timestep_s")) e.physics.timestep_s = r.num(physics, "timestep_s");
   const json& metrics = r.at(s, "metrics");
   e.metrics.frames = e.frames;
   for (const MetricColumn& c : metric_columns()) e.metrics.*c.field = r.dotted(metrics, c.key);

@@ -43,7 +43,7 @@ struct ScenarioEvaluation {
   std::vector<BoardSample> board_samples;
   std::string calibration_json;
   // Why this scenario has no scores (the simulation threw, the rig fell or slid, its Newton
-  // residual reached kMaxNewtonResidualPctBw, the reconstruction threw); empty when it was scored.
+  // residual reached kSoundNewtonResidualPctBw (sim/rig.h), the reconstruction threw); empty when it was scored.
   // A failed scenario's metrics are NaN; it is counted in the mean rows, never averaged.
   std::string failure;
   // The frames scored are those at or after this time, s (the end of the calibration T-pose by
@@ -53,10 +53,6 @@ struct ScenarioEvaluation {
   // real_heldout, cv_train); empty otherwise.
   std::string table;
 };
-
-// A rig run whose Newton residual (RMS, percent of body weight) reaches this is not a motion the
-// rig performed faithfully: the scenario fails rather than scoring a reconstruction of it.
-constexpr double kMaxNewtonResidualPctBw = 1.0;
 
 // A failed entry: name, method and reason, every metric NaN.
 ScenarioEvaluation failed_evaluation(const std::string& name, const std::string& method,

@@ -91,8 +91,11 @@ bool run_one(const fs::path& file, const fs::path& out, bool in_suite, int index
   write_session(in_suite ? out / scenario.name : out, session);
   const PhysicsChecks& c = session.meta.physics;
   const bool sound = !c.fell && !c.foot_slid;
-  std::printf("%s: frames %zu, newton %.4f %%, euler %.4f %%, fell %s, slid %s%s%s\n",
-              scenario.name.c_str(), session.truth.size(), c.newton_residual_pct_bw,
+  // the step, when the rig ran finer than the scenario's (its Newton residual was too large there)
+  char step[48] = "";
+  if (c.timestep_s != scenario.timestep) std::snprintf(step, sizeof step, " at a %g ms step", 1000 * c.timestep_s);
+  std::printf("%s: frames %zu, newton %.4f %%%s, euler %.4f %%, fell %s, slid %s%s%s\n",
+              scenario.name.c_str(), session.truth.size(), c.newton_residual_pct_bw, step,
               c.euler_residual_pct, c.fell ? "YES" : "no", c.foot_slid ? "YES" : "no",
               sound ? "" : "  FAILED: ", c.failure.c_str());
   std::fflush(stdout);

@@ -34,12 +34,12 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 // residual of 1 % of body weight or more (its truth is not a motion to learn from)
 std::optional<Session> usable(Session session, const Scenario& scenario, std::mutex& print) {
   const PhysicsChecks& c = session.meta.physics;
-  const bool newton = !(c.newton_residual_pct_bw < 1.0);
+  const bool newton = !(c.newton_residual_pct_bw < kSoundNewtonResidualPctBw);
   if (!c.fell && !c.foot_slid && !newton) return session;
   std::lock_guard<std::mutex> lock(print);
   if (newton && !c.fell && !c.foot_slid) {
-    std::fprintf(stderr, "forcecap train: %s: skipped, the rig's Newton residual is %.2f %% of body weight (limit 1 %%)\n",
-                 scenario.file.c_str(), c.newton_residual_pct_bw);
+    std::fprintf(stderr, "forcecap train: %s: skipped, the rig's Newton residual is %.2f %% of body weight (limit %.0f %%) at a %g ms step\n",
+                 scenario.file.c_str(), c.newton_residual_pct_bw, kSoundNewtonResidualPctBw, 1000 * c.timestep_s);
   } else {
     std::fprintf(stderr, "forcecap train: %s: skipped, the simulation failed (%s)\n", scenario.file.c_str(),
                  c.failure.c_str());

@@ -232,21 +232,16 @@ Humanoid simulated_humanoid(const Scenario& scenario) {
   return varied_humanoid(scenario.subject, scenario.variation, variation);
 }
 
-Session simulate_scenario(const Scenario& scenario, const SimulateOptions& options) {
-  if (!(options.truth_rate_hz > 0)) throw std::invalid_argument("truth rate must be > 0");
-  // the person and the room as they are: their own body, the boards where they really stand
-  const BodyVariation variation = draw_body_variation(scenario.variation, scenario.seed, scenario.boards);
-  const Humanoid humanoid = varied_humanoid(scenario.subject, scenario.variation, variation);
-  Scenario physical = scenario;
-  physical.boards = variation.boards;
-  ReferenceMotion reference = make_reference(physical, humanoid);
-  if (options.note)
-    for (const std::string& n : reference.notes) options.note(n);
-  const ModelPtr model = compile_mjcf(scene_mjcf(humanoid, physical));
-  const mjModel* m = model.get();
-  seat_reference(m, &reference);
+namespace {
+
+// One run of the rig at the model's timestep: the varied person (humanoid) on the boards where
+// they really stand (variation.boards), following the seated reference, observed by the
+// scenario's devices.
+Session run_rig(const mjModel* m, const Scenario& scenario, const Humanoid& humanoid,
+                const ReferenceMotion& reference, const BodyVariation& variation,
+                const SimulateOptions& options) {
   TrackingController controller(m, humanoid, reference);
-  const BoardStaticsModel statics = make_board_statics(m, physical.boards);
+  const BoardStaticsModel statics = make_board_statics(m, variation.boards);
   SensorRig sensors(scenario.sensors, scenario.camera, scenario.seed);
   const RigIds ids = find_ids(m);
   const int pelvis = ids.pelvis;
@@ -345,8 +340,66 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
       residual_steps > 0 ? 100 * std::sqrt(newton_sq / residual_steps) / weight : 0;
   checks.euler_residual_pct =
       residual_steps > 0 ? 100 * std::sqrt(euler_sq / residual_steps) / (weight * scenario.subject.height) : 0;
+  checks.timestep_s = h;
   if (options.progress) options.progress(1.0);
   return session;
+}
+
+// a number with as few digits as it needs (1, 0.5)
+std::string plain_number(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+// a step in milliseconds ("2 ms", "0.5 ms")
+std::string step_text(double h) { return plain_number(1000 * h) + " ms"; }
+
+}  // namespace
+
+Session simulate_scenario(const Scenario& scenario, const SimulateOptions& options) {
+  if (!(options.truth_rate_hz > 0)) throw std::invalid_argument("truth rate must be > 0");
+  if (options.max_step_halvings < 0) throw std::invalid_argument("max_step_halvings must be >= 0");
+  // the person and the room as they are: their own body, the boards where they really stand
+  const BodyVariation variation = draw_body_variation(scenario.variation, scenario.seed, scenario.boards);
+  const Humanoid humanoid = varied_humanoid(scenario.subject, scenario.variation, variation);
+  Scenario physical = scenario;
+  physical.boards = variation.boards;
+  ReferenceMotion reference = make_reference(physical, humanoid);
+  if (options.note)
+    for (const std::string& n : reference.notes) options.note(n);
+  // a run that stood but whose momentum does not follow its contact forces (the contacts chatter
+  // at that step) is run again at half the step, from the start
+  std::string coarser;  // the steps tried before, with their residuals
+  for (int halving = 0;; ++halving) {
+    const ModelPtr model = compile_mjcf(scene_mjcf(humanoid, physical));
+    if (halving == 0) seat_reference(model.get(), &reference);
+    Session session = run_rig(model.get(), scenario, humanoid, reference, variation, options);
+    const PhysicsChecks& c = session.meta.physics;
+    const bool coarse = !(c.newton_residual_pct_bw < kSoundNewtonResidualPctBw);
+    if (coarse && (c.fell || c.foot_slid)) {
+      // not run again (the controller failed, and its failure is chaotic in the step), but said
+      session.meta.physics.failure += "; the Newton residual was " + format_time(c.newton_residual_pct_bw) +
+                                      " % of body weight at a " + step_text(c.timestep_s) +
+                                      " step (the contacts chattered: a finer timestep may hold it)";
+    }
+    if (!coarse || c.fell || c.foot_slid || halving == options.max_step_halvings) {
+      if (halving > 0) {
+        session.meta.notes = "the rig ran at a " + step_text(c.timestep_s) + " step: its Newton residual was " +
+                             coarser + " (limit " + plain_number(kSoundNewtonResidualPctBw) + " % of body weight)";
+      }
+      return session;
+    }
+    const std::string residual = format_time(c.newton_residual_pct_bw) + " %";
+    coarser += (coarser.empty() ? residual + " of body weight" : ", " + residual) + " at " + step_text(c.timestep_s);
+    if (options.note) {
+      options.note("the rig's Newton residual is " + residual + " of body weight at a " + step_text(c.timestep_s) +
+                   " step (limit " + plain_number(kSoundNewtonResidualPctBw) +
+                   " %: the step is too coarse for this motion's contacts); simulating again at " +
+                   step_text(c.timestep_s / 2));
+    }
+    physical.timestep /= 2;
+  }
 }
 
 }  // namespace forcecap

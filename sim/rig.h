@@ -11,17 +11,31 @@
 
 namespace forcecap {
 
+// A run whose Newton residual (RMS of the momentum change against gravity and the contact forces,
+// percent of body weight) reaches this is not a sound truth: its contact forces do not move the
+// body as they say. forcecap evaluate does not score it and forcecap train does not learn from it.
+inline constexpr double kSoundNewtonResidualPctBw = 1.0;
+
 struct SimulateOptions {
   double truth_rate_hz = 100;                           // truth.csv rows per second
   std::function<void(double done_fraction)> progress;   // called about every 1 % (may be empty)
   // called once per note of the reference motion (ReferenceMotion::notes; may be empty)
   std::function<void(const std::string& note)> note;
+  // how often a run that stood (no fall, no slide) with a Newton residual of
+  // kSoundNewtonResidualPctBw or more is run again from the start at half the timestep
+  int max_step_halvings = 2;
 };
 
 // Runs one scenario for scenario.duration() and returns the session: sensor streams from
 // sim/sensor_models.h, truth records at truth_rate_hz, and meta with the physics checks (Newton and
-// Euler residuals, fall, foot slide; docs/rig.md "Physics checks"). A fall stops the run early;
-// meta.physics.failure then says what happened and when. Throws ScenarioError for a bad motion
+// Euler residuals, fall, foot slide, the step it ran at; docs/rig.md "Physics checks"). A fall
+// stops the run early; meta.physics.failure then says what happened and when. A run that stood
+// but whose Newton residual is kSoundNewtonResidualPctBw or more (the contacts chattering at the
+// scenario's timestep) is run again at half the step, up to options.max_step_halvings times; the
+// session is the last run's, meta.physics.timestep_s its step, and meta.notes says which steps were
+// tried with which residual (options.note is told before each new run). Falls and slides are not
+// run again; when such a run's residual was that large too, meta.physics.failure says so and that
+// a finer timestep may hold it. Throws ScenarioError for a bad motion
 // segment and std::invalid_argument for an impossible rig (e.g. overlapping boards).
 // The scenario's subject and rig differ from what the session says (scenario.variation, drawn from
 // the seed; docs/rig.md "Body variation"): the physics runs the varied body on the boards' true

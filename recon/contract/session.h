@@ -45,6 +45,7 @@ struct PhysicsChecks {
   bool fell = false;
   bool foot_slid = false;
   std::string failure;                // empty when the run is sound
+  double timestep_s = 0;              // the MuJoCo step the run used, s (0: not recorded)
 };
 
 // Calibration stances: the subject's pose during the calibration period.

@@ -302,6 +302,7 @@ std::string format_session_json(const SessionMeta& meta) {
                     {"fell", meta.physics.fell},
                     {"foot_slid", meta.physics.foot_slid},
                     {"failure", meta.physics.failure}};
+    if (meta.physics.timestep_s > 0) j["physics"]["timestep_s"] = number_json(meta.physics.timestep_s);
   }
   j["calibration"] = std::move(calibration);
   // invalid UTF-8 in a string is replaced rather than thrown on
@@ -412,6 +413,11 @@ void parse_simulator_fields(const JsonFields& f, const Json& j, bool v1, Session
   m->physics.fell = f.boolean(physics, "fell", "physics");
   m->physics.foot_slid = f.boolean(physics, "foot_slid", "physics");
   m->physics.failure = f.string(physics, "failure", "physics");
+  if (f.has(physics, "timestep_s")) {
+    const double h = f.finite(physics, "timestep_s", "physics");
+    if (!(h > 0)) f.fail("field 'physics.timestep_s': not a step (" + format_double(h) + " s)");
+    m->physics.timestep_s = h;
+  }
 }
 
 }  // namespace

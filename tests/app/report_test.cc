@@ -169,6 +169,7 @@ TEST(EvaluationJson, RoundTripsThroughTheFile) {
   std::vector<ScenarioEvaluation> in = {synthetic("squat", "fibonacci", 1.5), synthetic("lean", "fibonacci", 2.5)};
   in[0].physics.fell = true;
   in[0].physics.failure = "pelvis below 0.5 m";
+  in[1].physics.timestep_s = 0.0005;  // the rig ran finer than the scenario's step; in[0]'s is unknown
   in[1].metrics.jitter = NAN;  // written as null, read back as NaN
   in[1].subject = {1.62, 55.0, Sex::kFemale};
   in[1].session = dir / "sessions" / "lean";
@@ -176,6 +177,7 @@ TEST(EvaluationJson, RoundTripsThroughTheFile) {
   write_evaluation_json(dir / "evaluation.json", in);
   const std::string text = report_slurp(dir / "evaluation.json");
   EXPECT_NE(text.find("\"session\": \"sessions/lean\""), std::string::npos) << "stored relative";
+  EXPECT_EQ(text.find("timestep_s"), text.rfind("timestep_s")) << "written for the run that has a step only";
 
   const auto out = read_evaluation_json(dir / "evaluation.json");
   ASSERT_EQ(out.size(), 2u);
@@ -185,6 +187,7 @@ TEST(EvaluationJson, RoundTripsThroughTheFile) {
     EXPECT_EQ(out[i].frames, in[i].frames);
     EXPECT_EQ(out[i].physics.fell, in[i].physics.fell);
     EXPECT_EQ(out[i].physics.failure, in[i].physics.failure);
+    EXPECT_EQ(out[i].physics.timestep_s, in[i].physics.timestep_s);
     EXPECT_DOUBLE_EQ(out[i].physics.newton_residual_pct_bw, in[i].physics.newton_residual_pct_bw);
     EXPECT_DOUBLE_EQ(out[i].physics.euler_residual_pct, in[i].physics.euler_residual_pct);
     for (const MetricColumn& c : metric_columns()) {

@@ -68,10 +68,93 @@ TEST(BvhClips, AnActiveClipStandsOnTheRigWithItsReferenceSmoothed) {
   std::printf("unsmoothed: %s; smoothed: Newton %.3f %% of body weight, %s\n", fell.meta.physics.failure.c_str(),
               stood.meta.physics.newton_residual_pct_bw, stood.meta.physics.failure.c_str());
   EXPECT_TRUE(fell.meta.physics.fell);
+  EXPECT_EQ(fell.meta.physics.timestep_s, raw.timestep) << "a fall is not run again at a finer step";
   EXPECT_FALSE(stood.meta.physics.fell);
   EXPECT_FALSE(stood.meta.physics.foot_slid);
   EXPECT_LT(stood.meta.physics.newton_residual_pct_bw, 1.0);
   EXPECT_NEAR(stood.truth.back().t, smoothed.duration(), 0.02);
+}
+
+// A clip whose fast arm raise makes the feet's contacts chatter at the scenario's 2 ms step (the
+// contacts' 5 ms time constant is 2.5 such steps): 0.36 to 0.47 s into the clip the vertical
+// contact force on the body jumps between about 70 and 1640 N from step to step, and the momentum
+// does not follow it (Newton residual 1.15 % of body weight). The rig runs it again at 1 ms, where the residual is 0.14 %; the session
+// is then bit for bit the one the same scenario gives with a 1 ms step of its own, and says so.
+TEST(BvhClips, AClipWhoseContactsChatterAtItsStepIsRunAgainAtHalfTheStep) {
+  try {
+    require_mocap_dir();
+  } catch (const std::exception& e) {
+    FAIL() << e.what();
+  }
+  const Scenario scenario =
+      load_scenario(kSource / "scenarios/real/heldout/real_raise-up-both-hands_youthful_002.yaml");
+  ASSERT_EQ(scenario.timestep, 0.002);
+  SimulateOptions once;
+  once.max_step_halvings = 0;
+  const Session coarse = simulate_scenario(scenario, once);
+  std::vector<std::string> notes;
+  SimulateOptions options;
+  options.note = [&](const std::string& n) { notes.push_back(n); };
+  const Session refined = simulate_scenario(scenario, options);
+  Scenario fine = scenario;
+  fine.timestep = 0.001;
+  const Session direct = simulate_scenario(fine);
+  const PhysicsChecks& c = coarse.meta.physics;
+  const PhysicsChecks& r = refined.meta.physics;
+  std::printf("2 ms: Newton %.3f %%; refined: %.3f %% at %g ms; %s\n", c.newton_residual_pct_bw,
+              r.newton_residual_pct_bw, 1000 * r.timestep_s, refined.meta.notes.c_str());
+  // at 2 ms it stands, but its truth is not sound
+  EXPECT_FALSE(c.fell || c.foot_slid) << c.failure;
+  EXPECT_EQ(c.timestep_s, 0.002);
+  EXPECT_GE(c.newton_residual_pct_bw, kSoundNewtonResidualPctBw);
+  // one halving makes it sound
+  EXPECT_FALSE(r.fell || r.foot_slid) << r.failure;
+  EXPECT_EQ(r.timestep_s, 0.001);
+  EXPECT_LT(r.newton_residual_pct_bw, 0.5 * kSoundNewtonResidualPctBw);
+  ASSERT_FALSE(notes.empty());
+  EXPECT_NE(notes.back().find("simulating again at 1 ms"), std::string::npos) << notes.back();
+  char coarse_text[64];
+  std::snprintf(coarse_text, sizeof coarse_text, "%.3f %% of body weight at 2 ms", c.newton_residual_pct_bw);
+  EXPECT_NE(refined.meta.notes.find("the rig ran at a 1 ms step"), std::string::npos) << refined.meta.notes;
+  EXPECT_NE(refined.meta.notes.find(coarse_text), std::string::npos) << refined.meta.notes;
+  // the same session as a scenario set to 1 ms gives, the note aside
+  EXPECT_EQ(direct.meta.notes, "");
+  EXPECT_EQ(direct.meta.physics.newton_residual_pct_bw, r.newton_residual_pct_bw);
+  ASSERT_EQ(direct.truth.size(), refined.truth.size());
+  for (std::size_t i = 0; i < direct.truth.size(); ++i) {
+    ASSERT_EQ(direct.truth[i].qpos, refined.truth[i].qpos) << "row " << i;
+    ASSERT_EQ(direct.truth[i].lgrf, refined.truth[i].lgrf) << "row " << i;
+  }
+  ASSERT_EQ(direct.boards.size(), refined.boards.size());
+  for (std::size_t i = 0; i < direct.boards.size(); ++i) {
+    ASSERT_EQ(direct.boards[i].t, refined.boards[i].t) << "report " << i;
+    ASSERT_EQ(direct.boards[i].load, refined.boards[i].load) << "report " << i;
+  }
+}
+
+// An energetic wave whose simulated person falls 0.7 s into the clip, the feet's contacts
+// chattering before it (Newton residual 3.05 % of body weight up to the fall): a fall is not run
+// again (which step holds such a clip is chaotic: at 1 ms this one still falls, three others of the
+// eleven that fall stand), but the failure says what the residual was.
+TEST(BvhClips, AFallWhoseContactsChatteredIsNotRunAgainButSaysSo) {
+  try {
+    require_mocap_dir();
+  } catch (const std::exception& e) {
+    FAIL() << e.what();
+  }
+  const Scenario scenario = load_scenario(kSource / "scenarios/real/train/real_wave-left-hand_active_003.yaml");
+  const Session session = simulate_scenario(scenario);
+  const PhysicsChecks& c = session.meta.physics;
+  std::printf("%s\n", c.failure.c_str());
+  ASSERT_TRUE(c.fell);
+  EXPECT_EQ(c.timestep_s, scenario.timestep);
+  EXPECT_GE(c.newton_residual_pct_bw, kSoundNewtonResidualPctBw);
+  char said[96];
+  std::snprintf(said, sizeof said, "; the Newton residual was %.3f %% of body weight at a 2 ms step",
+                c.newton_residual_pct_bw);
+  EXPECT_NE(c.failure.find(said), std::string::npos) << c.failure;
+  EXPECT_EQ(c.failure.substr(0, 6), "fell: ") << c.failure;
+  EXPECT_EQ(session.meta.notes, "");
 }
 
 TEST(BvhClips, EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck) {

@@ -101,6 +101,9 @@ TEST(Rig, QuietStandIsSoundAndCornerLoadsSumToTheTruth) {
   options.truth_rate_hz = 1000;  // one truth row per step, to pair with every board report
   const Session session = simulate_scenario(scenario, options);
   expect_sound(session);
+  // sound at the scenario's step: run once, at that step
+  EXPECT_EQ(session.meta.physics.timestep_s, scenario.timestep);
+  EXPECT_EQ(session.meta.notes, "");
   const Humanoid humanoid = make_humanoid(scenario.subject);
   double mass = 0;
   for (const Segment& s : humanoid.segments) mass += s.mass;
@@ -283,6 +286,9 @@ TEST(Rig, InfeasibleMotionFallsAndSaysWhen) {
   ASSERT_TRUE(c.fell);
   EXPECT_NE(c.failure.find("fell: "), std::string::npos) << c.failure;
   EXPECT_NE(c.failure.find(" at t = "), std::string::npos) << c.failure;
+  // a fall is the controller's, not the step's: the run is not repeated at a finer one
+  EXPECT_EQ(c.timestep_s, scenario.timestep);
+  EXPECT_EQ(session.meta.notes, "");
   // the run stops at the fall
   ASSERT_FALSE(session.truth.empty());
   EXPECT_LT(session.truth.back().t, scenario.duration() - 0.1);

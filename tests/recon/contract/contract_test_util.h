@@ -89,7 +89,7 @@ inline SessionMeta full_meta() {
   m.seed = 18446744073709551615ull;
   m.qpos_names = {"root_x", "root_y", "root_z", "root_qw", "root_qx", "root_qy", "root_qz",
                   "q_lhip_x", "q_lknee"};
-  m.physics = {0.4375, 1.0 / 3.0, true, false, "fell at t=3.2 s"};
+  m.physics = {0.4375, 1.0 / 3.0, true, false, "fell at t=3.2 s", 0.0005};
   m.calibration_json = nlohmann::ordered_json{{"weight_n", 686.7}, {"tare", {0.5, 1e-9, -2.0}}}.dump();
   m.calibration_start_s = 0.25;
   m.calibration_end_s = 1.5;
@@ -182,6 +182,7 @@ inline void expect_same_meta(const SessionMeta& a, const SessionMeta& b) {
   EXPECT_EQ(a.physics.fell, b.physics.fell);
   EXPECT_EQ(a.physics.foot_slid, b.physics.foot_slid);
   EXPECT_EQ(a.physics.failure, b.physics.failure);
+  EXPECT_EQ(a.physics.timestep_s, b.physics.timestep_s);
   EXPECT_EQ(a.calibration_json, b.calibration_json);
   EXPECT_EQ(a.subject_mass_given, b.subject_mass_given);
   EXPECT_EQ(a.board_present, b.board_present);

@@ -98,6 +98,8 @@ TEST(SessionJson, VersionOneReadsAndNewerVersionIsRefused) {
   EXPECT_EQ(m.boards[1].y, -0.17);
   EXPECT_TRUE(m.has_rig_fields);
   EXPECT_EQ(m.stance, kStanceTpose);
+  EXPECT_EQ(m.physics.timestep_s, 0);  // a session written before the step was recorded
+  EXPECT_EQ(format_session_json(m).find("timestep_s"), std::string::npos);
   SessionMeta back = parse_session_json(format_session_json(m), "v2.json");
   EXPECT_EQ(back.format_version, 2);
   back.format_version = 1;
@@ -148,6 +150,8 @@ TEST(SessionJson, BadSessionJsonNamesTheProblem) {
       // found by fuzzing: nlohmann throws out_of_range, not parse_error, for a huge number
       {edit("\"height\": 1.8312345678901234", "\"height\": 1.8e78901234"), 0,
        "invalid JSON: [json.exception.out_of_range.406] number overflow"},
+      {edit("\"timestep_s\": 0.0005", "\"timestep_s\": 0"), 0, "field 'physics.timestep_s': not a step (0 s)"},
+      {edit("\"timestep_s\": 0.0005", "\"timestep_s\": \"nan\""), 0, "field 'physics.timestep_s': not finite (nan)"},
       {"[1, 2]", 0, "top level is not a JSON object"},
       {"", 1, "invalid JSON: "},
       {std::string(100, '[') + std::string(100, ']'), 0, "JSON nests deeper than 64 levels"},
