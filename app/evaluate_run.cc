@@ -61,8 +61,8 @@ std::string rig_failure(const PhysicsChecks& c) {
   if (c.fell || c.foot_slid) return "the rig failed: " + (c.failure.empty() ? std::string(c.fell ? "fell" : "a foot slid") : c.failure);
   if (!(c.newton_residual_pct_bw < kSoundNewtonResidualPctBw)) {
     char why[160];
-    std::snprintf(why, sizeof why, "the rig's Newton residual is %.2f %% of body weight (limit %.0f %%) at a %g ms step",
-                  c.newton_residual_pct_bw, kSoundNewtonResidualPctBw, 1000 * c.timestep_s);
+    std::snprintf(why, sizeof why, "the rig's Newton residual is %.2f %% of body weight (limit %g %%)%s",
+                  c.newton_residual_pct_bw, kSoundNewtonResidualPctBw, step_words(c).c_str());
     return why;
   }
   return "";
@@ -100,13 +100,18 @@ std::vector<ScenarioEvaluation> run_task(const Task& task, const RunSettings& se
     scenario.sensors.kinect.enabled = true;
   }
   Session session;
+  std::vector<std::string> notes;  // the reference's, and the rig's before a finer step
+  SimulateOptions options;
+  options.note = [&notes](const std::string& note) { notes.push_back(note); };
   try {
-    session = simulate_scenario(scenario, SimulateOptions{});
+    session = simulate_scenario(scenario, options);
   } catch (const std::exception& e) {
     return all_failed(scenario.name, task, settings, std::string("the simulation failed: ") + e.what(), nullptr);
   }
   if (const std::string why = rig_failure(session.meta.physics); !why.empty()) {
-    return all_failed(scenario.name, task, settings, why, &session.meta.physics);
+    std::vector<ScenarioEvaluation> out = all_failed(scenario.name, task, settings, why, &session.meta.physics);
+    for (ScenarioEvaluation& ev : out) ev.rig_notes = notes;
+    return out;
   }
   if (task.variant.modify_session) task.variant.modify_session(session, nominal);
   const Humanoid humanoid = make_humanoid(session.meta.subject);
@@ -166,9 +171,11 @@ std::vector<std::vector<ScenarioEvaluation>> run_tasks(const std::vector<Task>& 
         results[i] = all_failed(tasks[i].file.stem().string(), tasks[i], settings, e.what(), nullptr);
       }
       std::string status = "done";
+      const std::vector<std::string>* notes = nullptr;
       for (const auto& ev : results[i]) {
         if (!ev.failure.empty()) {
           status = (results[i].size() > 1 ? "FAILED (" + ev.method + "): " : "FAILED: ") + ev.failure;
+          notes = &ev.rig_notes;
           break;
         }
       }
@@ -178,6 +185,8 @@ std::vector<std::vector<ScenarioEvaluation>> run_tasks(const std::vector<Task>& 
       std::fprintf(stderr, "%s[%d/%zu] %-40s %s  (%.0f s)\n",
                    settings.progress_label.empty() ? "" : (settings.progress_label + " ").c_str(), n,
                    tasks.size(), name.c_str(), status.c_str(), wall);
+      if (notes != nullptr)
+        for (const std::string& note : *notes) std::fprintf(stderr, "    note: %s\n", note.c_str());
     }
   };
   std::vector<std::thread> threads;

@@ -142,7 +142,10 @@ ScenarioEvaluation scenario_from_json(const json& s, const std::string& file, st
   e.physics.fell = r.boolean(physics, "fell");
   if (physics.contains("foot_slid")) e.physics.foot_slid = r.boolean(physics, "foot_slid");
   if (physics.contains("failure")) e.physics.failure = r.text(physics, "failure");
-  if (physics.contains("timestep_s")) e.physics.timestep_s = r.num(physics, "timestep_s");
+  if (physics.contains("timestep_s")) {
+    e.physics.timestep_s = r.num(physics, "timestep_s");
+    if (!(std::isfinite(e.physics.timestep_s) && e.physics.timestep_s > 0)) r.fail("physics.timestep_s", "not a step");
+  }
   const json& metrics = r.at(s, "metrics");
   e.metrics.frames = e.frames;
   for (const MetricColumn& c : metric_columns()) e.metrics.*c.field = r.dotted(metrics, c.key);

@@ -15,6 +15,7 @@
 #include "app/plot_svg.h"
 #include "app/render.h"
 #include "app/video.h"
+#include "sim/rig.h"
 
 namespace forcecap::app {
 
@@ -282,11 +283,12 @@ ScenarioSection scenario_section(const ScenarioEvaluation& e, const ReportOption
   std::ostringstream head;
   head << "<section id=\"" << anchor(e) << "\">\n<h2>" << xml_escape(e.name)
        << (e.method.empty() ? "" : " (" + xml_escape(e.method) + ")") << "</h2>\n";
-  char physics[200];
+  const std::string step = step_words(e.physics);  // the rig's step, when known
+  char physics[240];
   std::snprintf(physics, sizeof physics,
-                "%d frames; subject %.2f m, %.0f kg; rig Newton residual %.3f %% of body weight, Euler "
+                "%d frames; subject %.2f m, %.0f kg; rig Newton residual %.3f %% of body weight%s, Euler "
                 "residual %.3f %%; %s",
-                e.frames, e.subject.height, e.subject.mass, e.physics.newton_residual_pct_bw,
+                e.frames, e.subject.height, e.subject.mass, e.physics.newton_residual_pct_bw, step.c_str(),
                 e.physics.euler_residual_pct, e.physics.fell ? "FELL" : "did not fall");
   head << "<p class=\"physics\">" << xml_escape(physics);
   if (!e.physics.failure.empty()) head << " (" << xml_escape(e.physics.failure) << ")";

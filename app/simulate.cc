@@ -95,10 +95,9 @@ bool run_one(const fs::path& file, const fs::path& out, bool in_suite, int index
   const PhysicsChecks& c = session.meta.physics;
   const bool sound = !c.fell && !c.foot_slid;
   // the step, when the rig ran finer than the scenario's (its Newton residual was too large there)
-  char step[48] = "";
-  if (c.timestep_s != scenario.timestep) std::snprintf(step, sizeof step, " at a %g ms step", 1000 * c.timestep_s);
+  const std::string step = c.timestep_s != scenario.timestep ? step_words(c) : std::string();
   std::printf("%s: frames %zu, newton %.4f %%%s, euler %.4f %%, fell %s, slid %s%s%s\n",
-              scenario.name.c_str(), session.truth.size(), c.newton_residual_pct_bw, step,
+              scenario.name.c_str(), session.truth.size(), c.newton_residual_pct_bw, step.c_str(),
               c.euler_residual_pct, c.fell ? "YES" : "no", c.foot_slid ? "YES" : "no",
               sound ? "" : "  FAILED: ", c.failure.c_str());
   std::fflush(stdout);

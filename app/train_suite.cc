@@ -38,8 +38,8 @@ std::optional<Session> usable(Session session, const Scenario& scenario, std::mu
   if (!c.fell && !c.foot_slid && !newton) return session;
   std::lock_guard<std::mutex> lock(print);
   if (newton && !c.fell && !c.foot_slid) {
-    std::fprintf(stderr, "forcecap train: %s: skipped, the rig's Newton residual is %.2f %% of body weight (limit %.0f %%) at a %g ms step\n",
-                 scenario.file.c_str(), c.newton_residual_pct_bw, kSoundNewtonResidualPctBw, 1000 * c.timestep_s);
+    std::fprintf(stderr, "forcecap train: %s: skipped, the rig's Newton residual is %.2f %% of body weight (limit %g %%)%s\n",
+                 scenario.file.c_str(), c.newton_residual_pct_bw, kSoundNewtonResidualPctBw, step_words(c).c_str());
   } else {
     std::fprintf(stderr, "forcecap train: %s: skipped, the simulation failed (%s)\n", scenario.file.c_str(),
                  c.failure.c_str());
@@ -133,8 +133,10 @@ std::optional<Session> session_of(const Scenario& scenario, const std::string& t
   {
     std::lock_guard<std::mutex> lock(print);
     if (live_progress) std::fprintf(stderr, "\r");
-    std::fprintf(stderr, "%s %-28s simulated in %.0f s\n", head.c_str(), scenario.name.c_str(),
-                 seconds_since(start));
+    // a run the rig repeated at a finer step says so (SessionMeta::notes)
+    std::fprintf(stderr, "%s %-28s simulated in %.0f s%s%s%s\n", head.c_str(), scenario.name.c_str(),
+                 seconds_since(start), session.meta.notes.empty() ? "" : " (", session.meta.notes.c_str(),
+                 session.meta.notes.empty() ? "" : ")");
   }
   if (!cache.empty()) {
     // the key goes last: a write cut short leaves a session without it, simulated again next time

@@ -56,7 +56,10 @@ void time_runs(benchmark::State& state, const Scenario& scenario) {
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
     const double cpu_start = thread_cpu_seconds();
-    Session session = simulate_scenario(scenario);
+    // the scenario's own step only: a run at a finer one would time another step than the label's
+    SimulateOptions options;
+    options.max_step_halvings = 0;
+    Session session = simulate_scenario(scenario, options);
     benchmark::DoNotOptimize(session);
     cpu += thread_cpu_seconds() - cpu_start;
     wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -345,6 +345,9 @@ Session run_rig(const mjModel* m, const Scenario& scenario, const Humanoid& huma
   return session;
 }
 
+// a number with three decimals (1.148)
+std::string three_decimals(double v) { return format_time(v); }
+
 // a number with as few digits as it needs (1, 0.5)
 std::string plain_number(double v) {
   std::ostringstream s;
@@ -357,9 +360,16 @@ std::string step_text(double h) { return plain_number(1000 * h) + " ms"; }
 
 }  // namespace
 
+std::string step_words(const PhysicsChecks& checks) {
+  return checks.timestep_s > 0 ? " at a " + step_text(checks.timestep_s) + " step" : std::string();
+}
+
 Session simulate_scenario(const Scenario& scenario, const SimulateOptions& options) {
   if (!(options.truth_rate_hz > 0)) throw std::invalid_argument("truth rate must be > 0");
-  if (options.max_step_halvings < 0) throw std::invalid_argument("max_step_halvings must be >= 0");
+  if (!(options.max_step_halvings >= 0 && options.max_step_halvings <= kMaxStepHalvings))
+    throw std::invalid_argument("max_step_halvings must be in 0.." + std::to_string(kMaxStepHalvings));
+  if (!(options.sound_newton_residual_pct_bw > 0))
+    throw std::invalid_argument("sound_newton_residual_pct_bw must be > 0");
   // the person and the room as they are: their own body, the boards where they really stand
   const BodyVariation variation = draw_body_variation(scenario.variation, scenario.seed, scenario.boards);
   const Humanoid humanoid = varied_humanoid(scenario.subject, scenario.variation, variation);
@@ -370,32 +380,37 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
     for (const std::string& n : reference.notes) options.note(n);
   // a run that stood but whose momentum does not follow its contact forces (the contacts chatter
   // at that step) is run again at half the step, from the start
+  const double limit = options.sound_newton_residual_pct_bw;
+  const std::string limit_text = "(limit " + plain_number(limit) + " % of body weight)";
   std::string coarser;  // the steps tried before, with their residuals
   for (int halving = 0;; ++halving) {
     const ModelPtr model = compile_mjcf(scene_mjcf(humanoid, physical));
     if (halving == 0) seat_reference(model.get(), &reference);
     Session session = run_rig(model.get(), scenario, humanoid, reference, variation, options);
-    const PhysicsChecks& c = session.meta.physics;
-    const bool coarse = !(c.newton_residual_pct_bw < kSoundNewtonResidualPctBw);
-    if (coarse && (c.fell || c.foot_slid)) {
-      // not run again (the controller failed, and its failure is chaotic in the step), but said
-      session.meta.physics.failure += "; the Newton residual was " + format_time(c.newton_residual_pct_bw) +
-                                      " % of body weight at a " + step_text(c.timestep_s) +
-                                      " step (the contacts chattered: a finer timestep may hold it)";
+    PhysicsChecks& c = session.meta.physics;
+    const std::string residual = three_decimals(c.newton_residual_pct_bw) + " %";
+    const bool coarse = !(c.newton_residual_pct_bw < limit);
+    const bool failed = c.fell || c.foot_slid;
+    if (failed && halving > 0) {
+      // the finer step fell where the coarser stood: both are said
+      c.failure += "; at a " + step_text(c.timestep_s) + " step, run there because its Newton residual was " +
+                   coarser + " " + limit_text;
+    } else if (failed && coarse) {
+      // not run again (the controller failed; which step holds it is chaotic), but said
+      c.failure += "; its Newton residual was " + residual + " of body weight at the scenario's " +
+                   step_text(c.timestep_s) + " step " + limit_text + ": the step may be too coarse for its contacts";
     }
-    if (!coarse || c.fell || c.foot_slid || halving == options.max_step_halvings) {
+    if (!coarse || failed || halving == options.max_step_halvings) {
       if (halving > 0) {
         session.meta.notes = "the rig ran at a " + step_text(c.timestep_s) + " step: its Newton residual was " +
-                             coarser + " (limit " + plain_number(kSoundNewtonResidualPctBw) + " % of body weight)";
+                             coarser + " " + limit_text;
       }
       return session;
     }
-    const std::string residual = format_time(c.newton_residual_pct_bw) + " %";
     coarser += (coarser.empty() ? residual + " of body weight" : ", " + residual) + " at " + step_text(c.timestep_s);
     if (options.note) {
       options.note("the rig's Newton residual is " + residual + " of body weight at a " + step_text(c.timestep_s) +
-                   " step (limit " + plain_number(kSoundNewtonResidualPctBw) +
-                   " %: the step is too coarse for this motion's contacts); simulating again at " +
+                   " step " + limit_text + ": the step is too coarse for this motion's contacts; simulating again at " +
                    step_text(c.timestep_s / 2));
     }
     physical.timestep /= 2;

@@ -16,15 +16,30 @@ namespace forcecap {
 // body as they say. forcecap evaluate does not score it and forcecap train does not learn from it.
 inline constexpr double kSoundNewtonResidualPctBw = 1.0;
 
+// At most this many halvings of the scenario's step (SimulateOptions::max_step_halvings).
+inline constexpr int kMaxStepHalvings = 4;
+
 struct SimulateOptions {
-  double truth_rate_hz = 100;                           // truth.csv rows per second
-  std::function<void(double done_fraction)> progress;   // called about every 1 % (may be empty)
-  // called once per note of the reference motion (ReferenceMotion::notes; may be empty)
+  // truth.csv rows per second; at most one per step (a rate above 1 / timestep gives one row per
+  // step, so a run at a finer step writes more of them)
+  double truth_rate_hz = 100;
+  // called about every 1 % of a run (may be empty); a run at a finer step starts again from 0
+  std::function<void(double done_fraction)> progress;
+  // called once per note of the reference motion (ReferenceMotion::notes), and before each run at
+  // a finer step (may be empty)
   std::function<void(const std::string& note)> note;
-  // how often a run that stood (no fall, no slide) with a Newton residual of
-  // kSoundNewtonResidualPctBw or more is run again from the start at half the timestep
+  // how often (0..kMaxStepHalvings) a run that stood (no fall, no slide) with a Newton residual of
+  // sound_newton_residual_pct_bw or more is run again from the start at half the timestep; 0
+  // runs the scenario's step alone. Each halving doubles the cost of the next run: a scenario
+  // halved twice costs 1 + 2 + 4 = 7 runs at its own step.
   int max_step_halvings = 2;
+  // the residual from which a run is not sound (tests lower it to reach the halvings cheaply)
+  double sound_newton_residual_pct_bw = kSoundNewtonResidualPctBw;
 };
+
+// " at a 1 ms step" for a run whose step is known (PhysicsChecks::timestep_s > 0), else "": for
+// messages about a run's residual.
+std::string step_words(const PhysicsChecks& checks);
 
 // Runs one scenario for scenario.duration() and returns the session: sensor streams from
 // sim/sensor_models.h, truth records at truth_rate_hz, and meta with the physics checks (Newton and
@@ -35,7 +50,7 @@ struct SimulateOptions {
 // session is the last run's, meta.physics.timestep_s its step, and meta.notes says which steps were
 // tried with which residual (options.note is told before each new run). Falls and slides are not
 // run again; when such a run's residual was that large too, meta.physics.failure says so and that
-// a finer timestep may hold it. Throws ScenarioError for a bad motion
+// the step may be too coarse, and a finer run that fell says which coarser steps stood. Throws ScenarioError for a bad motion
 // segment and std::invalid_argument for an impossible rig (e.g. overlapping boards).
 // The scenario's subject and rig differ from what the session says (scenario.variation, drawn from
 // the seed; docs/rig.md "Body variation"): the physics runs the varied body on the boards' true

@@ -205,6 +205,9 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 # clips, and the BVH fuzzer feeds the reader arbitrary bytes.
 # BvhClips.AnActiveClipStandsOnTheRigWithItsReferenceSmoothed (session 23) simulates one real clip
 # twice, unsmoothed and smoothed; the rig runs under the sanitizers in rig_test on shorter motions.
+# BvhClips.AClipWhoseContactsChatterAtItsStepIsRunAgainAtHalfTheStep (session 25) simulates one real
+# clip four times (2 ms, 2 and 1 ms, 1 ms); the halving itself runs under the sanitizers in
+# rig_step_test on a short stand.
 set(asan_slow_tests
   PipelineTest.MovedModelGivesTheSamePoses
   PipelineTest.StepAllocatesNothing
@@ -213,7 +216,8 @@ set(asan_slow_tests
   ComHorizontalNet.TracksAnUnseenSwayInClosedLoop
   Arms.WiimoteNetClosedLoopOnUnseenMotionAndBaseline
   BvhClips.EveryBandai2ClipImportsWithTheMapAloneAndPassesTheCheck
-  BvhClips.AnActiveClipStandsOnTheRigWithItsReferenceSmoothed)
+  BvhClips.AnActiveClipStandsOnTheRigWithItsReferenceSmoothed
+  BvhClips.AClipWhoseContactsChatterAtItsStepIsRunAgainAtHalfTheStep)
 set(asan_slow_file ${CMAKE_CURRENT_BINARY_DIR}/asan_slow_labels.cmake)
 set(asan_slow_text "")
 foreach(name ${asan_slow_tests})

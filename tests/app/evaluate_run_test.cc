@@ -117,6 +117,41 @@ TEST(RunTask, ASimulationThatFailsIsAFailedRowPerMethod) {
   EXPECT_EQ(summarize(results[0]).failed, 2);
 }
 
+// A real clip the rig cannot play: its FAILED row keeps what the rig said of it, the reference's
+// notes (the retargeting, and that the clip opens mid-motion with the start that settles it), for
+// the progress line to print under the row; the failure names the fall and the chattering contacts.
+TEST(RunTask, ARigFailureKeepsTheRigsNotes) {
+  try {
+    require_mocap_dir();
+  } catch (const std::exception& e) {
+    FAIL() << e.what();
+  }
+  const TrainedModels models = load_trained_models(data_dir() / "models" / "trained");
+  RunSettings settings;
+  settings.methods = {"forcecap", "gauss_newton"};
+  settings.models = &models;
+  const fs::path file = data_dir() / "scenarios/real/train/real_wave-left-hand_active_003.yaml";
+  const auto results = run_tasks({{file, Variant{}}}, settings);
+  ASSERT_EQ(results.size(), 1u);
+  ASSERT_EQ(results[0].size(), 2u);
+  for (const ScenarioEvaluation& e : results[0]) {
+    EXPECT_EQ(e.failure.substr(0, 22), "the rig failed: fell: ") << e.failure;
+    EXPECT_NE(e.failure.find("; its Newton residual was "), std::string::npos) << e.failure;
+    ASSERT_EQ(e.rig_notes.size(), 1u);  // the clip's one note, the opening in it
+    const std::string& note = e.rig_notes[0];
+    EXPECT_NE(note.find("real_wave-left-hand_active_003.yaml:14: bvh clip "), std::string::npos) << note;
+    EXPECT_NE(note.find("; it opens mid-motion"), std::string::npos) << note;
+    EXPECT_NE(note.find("start_s: 0.230 plays it from where it settles"), std::string::npos) << note;
+  }
+  // a scored scenario carries none
+  const auto sound = run_tasks({{data_dir() / "scenarios/ci/ci_squat.yaml", Variant{}}}, settings);
+  ASSERT_EQ(sound.size(), 1u);
+  for (const ScenarioEvaluation& e : sound[0]) {
+    EXPECT_EQ(e.failure, "");
+    EXPECT_TRUE(e.rig_notes.empty());
+  }
+}
+
 // the action and style of a real scenario's clip, from its bvh segment
 std::pair<std::string, std::string> action_style(const Scenario& s) {
   static const std::regex clip(R"(^mocap:bandai2/dataset-2_([a-z-]+)_([a-z]+)_(\d+)\.bvh$)");

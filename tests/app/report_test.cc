@@ -177,6 +177,7 @@ TEST(EvaluationJson, RoundTripsThroughTheFile) {
   write_evaluation_json(dir / "evaluation.json", in);
   const std::string text = report_slurp(dir / "evaluation.json");
   EXPECT_NE(text.find("\"session\": \"sessions/lean\""), std::string::npos) << "stored relative";
+  EXPECT_NE(text.find("\"timestep_s\": 0.0005"), std::string::npos) << text;
   EXPECT_EQ(text.find("timestep_s"), text.rfind("timestep_s")) << "written for the run that has a step only";
 
   const auto out = read_evaluation_json(dir / "evaluation.json");
@@ -230,6 +231,12 @@ TEST(EvaluationJson, ErrorsNameTheFileAndKey) {
   j = evaluation_json({synthetic("squat", "m", 1)});
   j["scenarios"][0]["frames"] = "many";
   EXPECT_NE(message("typed.json", j.dump()).find("frames: not an integer"), std::string::npos);
+  for (const nlohmann::json& bad : {nlohmann::json(0.0), nlohmann::json(-0.001), nlohmann::json(nullptr)}) {
+    j = evaluation_json({synthetic("squat", "m", 1)});
+    j["scenarios"][0]["physics"]["timestep_s"] = bad;
+    const std::string step = message("step.json", j.dump());
+    EXPECT_NE(step.find("scenario squat: physics.timestep_s: not a step"), std::string::npos) << step;
+  }
   EXPECT_NE(message("absent.json", "").find("not valid JSON"), std::string::npos);
   EXPECT_THROW(read_evaluation_json(dir / "no_such.json"), std::runtime_error);
 }

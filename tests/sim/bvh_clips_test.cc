@@ -117,19 +117,26 @@ TEST(BvhClips, AClipWhoseContactsChatterAtItsStepIsRunAgainAtHalfTheStep) {
   std::snprintf(coarse_text, sizeof coarse_text, "%.3f %% of body weight at 2 ms", c.newton_residual_pct_bw);
   EXPECT_NE(refined.meta.notes.find("the rig ran at a 1 ms step"), std::string::npos) << refined.meta.notes;
   EXPECT_NE(refined.meta.notes.find(coarse_text), std::string::npos) << refined.meta.notes;
-  // the same session as a scenario set to 1 ms gives, the note aside
+  // the same session as a scenario set to 1 ms gives, file for file, the note aside
   EXPECT_EQ(direct.meta.notes, "");
-  EXPECT_EQ(direct.meta.physics.newton_residual_pct_bw, r.newton_residual_pct_bw);
-  ASSERT_EQ(direct.truth.size(), refined.truth.size());
-  for (std::size_t i = 0; i < direct.truth.size(); ++i) {
-    ASSERT_EQ(direct.truth[i].qpos, refined.truth[i].qpos) << "row " << i;
-    ASSERT_EQ(direct.truth[i].lgrf, refined.truth[i].lgrf) << "row " << i;
+  const std::filesystem::path root = std::filesystem::path(FORCECAP_TEST_TMP) / "bvh_clips_step";
+  std::filesystem::remove_all(root);
+  Session unnoted = refined;
+  unnoted.meta.notes = "";
+  write_session(root / "refined", unnoted);
+  write_session(root / "direct", direct);
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(root / "direct")) {
+    const std::filesystem::path other = root / "refined" / entry.path().filename();
+    ASSERT_TRUE(std::filesystem::exists(other)) << other;
+    std::ifstream a(entry.path(), std::ios::binary), b(other, std::ios::binary);
+    std::ostringstream ta, tb;
+    ta << a.rdbuf();
+    tb << b.rdbuf();
+    EXPECT_TRUE(ta.str() == tb.str()) << entry.path().filename();
+    ++files;
   }
-  ASSERT_EQ(direct.boards.size(), refined.boards.size());
-  for (std::size_t i = 0; i < direct.boards.size(); ++i) {
-    ASSERT_EQ(direct.boards[i].t, refined.boards[i].t) << "report " << i;
-    ASSERT_EQ(direct.boards[i].load, refined.boards[i].load) << "report " << i;
-  }
+  EXPECT_GE(files, 4);  // session.json, truth.csv, boards.csv, hands.csv
 }
 
 // An energetic wave whose simulated person falls 0.7 s into the clip, the feet's contacts
@@ -149,8 +156,8 @@ TEST(BvhClips, AFallWhoseContactsChatteredIsNotRunAgainButSaysSo) {
   ASSERT_TRUE(c.fell);
   EXPECT_EQ(c.timestep_s, scenario.timestep);
   EXPECT_GE(c.newton_residual_pct_bw, kSoundNewtonResidualPctBw);
-  char said[96];
-  std::snprintf(said, sizeof said, "; the Newton residual was %.3f %% of body weight at a 2 ms step",
+  char said[128];
+  std::snprintf(said, sizeof said, "; its Newton residual was %.3f %% of body weight at the scenario's 2 ms step",
                 c.newton_residual_pct_bw);
   EXPECT_NE(c.failure.find(said), std::string::npos) << c.failure;
   EXPECT_EQ(c.failure.substr(0, 6), "fell: ") << c.failure;

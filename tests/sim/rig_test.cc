@@ -68,7 +68,7 @@ void expect_sound(const Session& session) {
   EXPECT_FALSE(c.fell) << c.failure;
   EXPECT_FALSE(c.foot_slid) << c.failure;
   EXPECT_TRUE(c.failure.empty()) << c.failure;
-  EXPECT_LT(c.newton_residual_pct_bw, 1.0);
+  EXPECT_LT(c.newton_residual_pct_bw, kSoundNewtonResidualPctBw);
   EXPECT_LT(c.euler_residual_pct, 1.0);
   EXPECT_GT(c.newton_residual_pct_bw, 0.0);
   std::printf("%s: newton %.5f %%, euler %.5f %%\n", session.meta.scenario.c_str(),
