@@ -110,7 +110,10 @@ std::vector<ScenarioEvaluation> run_task(const Task& task, const RunSettings& se
   }
   if (const std::string why = rig_failure(session.meta.physics); !why.empty()) {
     std::vector<ScenarioEvaluation> out = all_failed(scenario.name, task, settings, why, &session.meta.physics);
-    for (ScenarioEvaluation& ev : out) ev.rig_notes = notes;
+    for (ScenarioEvaluation& ev : out) {
+      ev.rig_notes = notes;
+      ev.subject = session.meta.subject;
+    }
     return out;
   }
   if (task.variant.modify_session) task.variant.modify_session(session, nominal);

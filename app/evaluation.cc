@@ -144,7 +144,7 @@ ScenarioEvaluation scenario_from_json(const json& s, const std::string& file, st
   if (physics.contains("failure")) e.physics.failure = r.text(physics, "failure");
   if (physics.contains("timestep_s")) {
     e.physics.timestep_s = r.num(physics, "timestep_s");
-    if (!(std::isfinite(e.physics.timestep_s) && e.physics.timestep_s > 0)) r.fail("physics.timestep_s", "not a step");
+    if (!(std::isfinite(e.physics.timestep_s) && e.physics.timestep_s > 0)) r.fail("timestep_s", "not a step");
   }
   const json& metrics = r.at(s, "metrics");
   e.metrics.frames = e.frames;

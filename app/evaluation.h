@@ -46,10 +46,10 @@ struct ScenarioEvaluation {
   // residual reached kSoundNewtonResidualPctBw (sim/rig.h), the reconstruction threw); empty when it was scored.
   // A failed scenario's metrics are NaN; it is counted in the mean rows, never averaged.
   std::string failure;
-  // What the rig said of a run it failed: its reference motion's notes (the clip's retargeting,
-  // an opening mid-motion with the start that settles it, a duration that cuts the clip; as
-  // forcecap simulate prints them), so that a FAILED row can be looked into without simulating
-  // again. Printed under the FAILED line; not in the JSON.
+  // What the rig said of a run it failed (SimulateOptions::note, as forcecap simulate prints it):
+  // the reference motion's notes (each clip's retargeting, an opening mid-motion with the start
+  // that settles it) and each run again at a finer step, so that a FAILED row can be looked into
+  // without simulating again. Printed under the FAILED line; not in the JSON.
   std::vector<std::string> rig_notes;
   // The frames scored are those at or after this time, s (the end of the calibration T-pose by
   // default; minus infinity when every frame is scored).

@@ -37,6 +37,13 @@
 namespace forcecap {
 namespace {
 
+// the scenario's own step only: the figures are for the step it names (no run at a finer one)
+SimulateOptions at_its_step() {
+  SimulateOptions o;
+  o.max_step_halvings = 0;
+  return o;
+}
+
 constexpr const char* kScenario = "train/train_freeform_b.yaml";
 // The method whose pipeline gives the IK benchmarks their targets.
 constexpr const char* kDefaultMethod = "forcecap";
@@ -84,7 +91,7 @@ void take(const std::vector<T>& v, double t, std::size_t* next, const T** first,
 // Everything the benchmarks read, built once: the session, its frames on the pipeline's clock, the
 // shipped models, and the default method's IK targets and poses.
 struct SpeedData {
-  SpeedData() : scenario(bench_scenario()), session(simulate_scenario(scenario)) {
+  SpeedData() : scenario(bench_scenario()), session(simulate_scenario(scenario, at_its_step())) {
     if (session.meta.physics.fell) {
       throw std::runtime_error("benchmark session fell: " + session.meta.physics.failure);
     }
@@ -243,7 +250,7 @@ void BM_Rig(benchmark::State& state) {
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
     const double cpu_start = thread_cpu_seconds();
-    Session session = simulate_scenario(d.scenario);
+    Session session = simulate_scenario(d.scenario, at_its_step());
     benchmark::DoNotOptimize(session);
     cpu += thread_cpu_seconds() - cpu_start;
     wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

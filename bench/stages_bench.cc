@@ -41,6 +41,13 @@
 namespace forcecap {
 namespace {
 
+// the scenario's own step only: the figures are for the step it names (no run at a finer one)
+SimulateOptions at_its_step() {
+  SimulateOptions o;
+  o.max_step_halvings = 0;
+  return o;
+}
+
 constexpr double kRateHz = 100.0;
 constexpr double kDt = 1.0 / kRateHz;
 constexpr double kCalibrationS = 2.0;
@@ -89,7 +96,7 @@ struct Recording {
       : scenario(bench_scenario()),
         humanoid(make_humanoid(scenario.subject)),
         body(humanoid),
-        session(simulate_scenario(scenario)) {
+        session(simulate_scenario(scenario, at_its_step())) {
     if (session.meta.physics.fell) {
       throw std::runtime_error("benchmark session fell: " + session.meta.physics.failure);
     }

@@ -404,6 +404,7 @@ Session simulate_scenario(const Scenario& scenario, const SimulateOptions& optio
       if (halving > 0) {
         session.meta.notes = "the rig ran at a " + step_text(c.timestep_s) + " step: its Newton residual was " +
                              coarser + " " + limit_text;
+        if (coarse && !failed) session.meta.notes += ", and is " + residual + " there, still over it";
       }
       return session;
     }

@@ -131,7 +131,13 @@ TEST(RunTask, ARigFailureKeepsTheRigsNotes) {
   settings.methods = {"forcecap", "gauss_newton"};
   settings.models = &models;
   const fs::path file = data_dir() / "scenarios/real/train/real_wave-left-hand_active_003.yaml";
+  testing::internal::CaptureStderr();
   const auto results = run_tasks({{file, Variant{}}}, settings);
+  const std::string progress = testing::internal::GetCapturedStderr();
+  // the row, then its note, indented under it
+  const std::size_t row = progress.find("FAILED (forcecap): the rig failed: fell: ");
+  ASSERT_NE(row, std::string::npos) << progress;
+  EXPECT_NE(progress.find("\n    note: " + file.string() + ":14: bvh clip ", row), std::string::npos) << progress;
   ASSERT_EQ(results.size(), 1u);
   ASSERT_EQ(results[0].size(), 2u);
   for (const ScenarioEvaluation& e : results[0]) {

@@ -235,7 +235,7 @@ TEST(EvaluationJson, ErrorsNameTheFileAndKey) {
     j = evaluation_json({synthetic("squat", "m", 1)});
     j["scenarios"][0]["physics"]["timestep_s"] = bad;
     const std::string step = message("step.json", j.dump());
-    EXPECT_NE(step.find("scenario squat: physics.timestep_s: not a step"), std::string::npos) << step;
+    EXPECT_NE(step.find("scenario squat: timestep_s: not a step"), std::string::npos) << step;
   }
   EXPECT_NE(message("absent.json", "").find("not valid JSON"), std::string::npos);
   EXPECT_THROW(read_evaluation_json(dir / "no_such.json"), std::runtime_error);

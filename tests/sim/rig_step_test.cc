@@ -68,11 +68,12 @@ TEST(RigStep, AnUnsoundRunIsRunAgainAtHalfTheStepUpToTheLimit) {
     EXPECT_EQ(s.meta.notes, "");
     residual.push_back(s.meta.physics.newton_residual_pct_bw);
   }
-  char want[200];
+  // and the last run is still over this limit, which the note says too
+  char want[240];
   std::snprintf(want, sizeof want,
                 "the rig ran at a 0.5 ms step: its Newton residual was %.3f %% of body weight at 2 ms, "
-                "%.3f %% at 1 ms (limit 1e-09 %% of body weight)",
-                residual[0], residual[1]);
+                "%.3f %% at 1 ms (limit 1e-09 %% of body weight), and is %.3f %% there, still over it",
+                residual[0], residual[1], residual[2]);
   EXPECT_EQ(refined.meta.notes, want);
   EXPECT_EQ(refined.meta.physics.newton_residual_pct_bw, residual[2]);
   EXPECT_EQ(step_words(refined.meta.physics), " at a 0.5 ms step");
