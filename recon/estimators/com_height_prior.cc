@@ -15,7 +15,7 @@ namespace forcecap {
 namespace {
 
 constexpr const char* kHeightPriorFormat = "forcecap.com_height_prior";
-constexpr int kHeightPriorVersion = 4;
+constexpr int kHeightPriorVersion = 3;
 
 nlohmann::json array_json(const HeightFeatures& a) { return numbers_to_json(a.data(), a.size()); }
 
@@ -124,7 +124,6 @@ std::string height_prior_checksum(const HeightPrior& prior) {
   h.add(prior.residual_rms);
   h.add(prior.ridge);
   h.add(static_cast<std::int64_t>(prior.rows));
-  if (prior.over_arms) h.add(static_cast<std::int64_t>(1));
   return h.hex();
 }
 
@@ -133,7 +132,6 @@ void save_height_prior(const HeightPrior& prior, const std::filesystem::path& fi
   j["format"] = kHeightPriorFormat;
   j["version"] = kHeightPriorVersion;
   j["description"] = prior.description;
-  j["target"] = prior.over_arms ? "over_arms" : "com_height";
   j["weight"] = array_json(prior.weight);
   j["feature_min"] = array_json(prior.feature_min);
   j["feature_max"] = array_json(prior.feature_max);
@@ -162,15 +160,8 @@ HeightPrior load_height_prior(const std::filesystem::path& file) {
                                  "pipeline now takes " + std::to_string(kHeightPriorFeatures) +
                                      " (quadratic) features: retrain with forcecap train");
     }
-    if (version != 3 && version != kHeightPriorVersion)
-      throw ModelFileError(file, "unsupported version " + j.at("version").dump());
+    if (version != kHeightPriorVersion) throw ModelFileError(file, "unsupported version " + j.at("version").dump());
     prior.description = j.at("description").get<std::string>();
-    if (version == kHeightPriorVersion) {
-      const std::string target = j.at("target").get<std::string>();
-      if (target != "com_height" && target != "over_arms")
-        throw ModelFileError(file, "'target' must be \"com_height\" or \"over_arms\", not \"" + target + "\"");
-      prior.over_arms = target == "over_arms";
-    }
     prior.weight = json_array(j, "weight", file);
     prior.feature_min = json_array(j, "feature_min", file);
     prior.feature_max = json_array(j, "feature_max", file);
@@ -211,10 +202,6 @@ HeightTargetModel::HeightTargetModel(const BodyModel& body, const Eigen::VectorX
     }
   }
   BodyData data(body);
-  Eigen::VectorXd hanging = initial_pose;
-  for (const int i : arm_qpos_) hanging(i) = 0;
-  set_state(body, data, hanging);
-  hanging_com_z_ = com(body, data).z();
   set_state(body, data, initial_pose);
   tpose_com_z_ = com(body, data).z();
   const std::array<const char*, 2> shoulder = {"kin_lshoulder", "kin_rshoulder"};
@@ -235,14 +222,12 @@ HeightTarget HeightTargetModel::step(const BodyModel& body, HeightTargetData& da
   const bool hands = left_hand != nullptr && right_hand != nullptr;
   const bool use_prior = o.use_prior && prior_ && hands;
   // the standing height with the IK's arms: the target without the prior, and the upper bound
-  const bool need_arms = o.bounds || (!use_prior && o.arm_rest_height) || (use_prior && prior_->over_arms);
+  const bool need_arms = o.bounds || (!use_prior && o.arm_rest_height);
   const double arms = need_arms ? arms_standing_height(body, data, last_pose) : standing_height_m_;
   HeightTarget t;
   if (use_prior) {
     const HeightFeatures f = height_prior_features(*left_hand, *right_hand, feet_[0], feet_[1], subject_height_m_);
-    // the arms' lift from the standing height with them (the same kinematics, computed once)
-    const double lift = prior_->over_arms ? arms - standing_height_m_ + tpose_com_z_ - hanging_com_z_ : 0.0;
-    t = {prior_->predict(f, subject_height_m_) + lift, o.prior_leak_s, o.prior_velocity_leak_s};
+    t = {prior_->predict(f, subject_height_m_), o.prior_leak_s, o.prior_velocity_leak_s};
   } else {
     t = {o.arm_rest_height ? arms : standing_height_m_, o.leak_s, o.velocity_leak_s};
   }
@@ -262,11 +247,6 @@ double HeightTargetModel::reach_lower_bound(const Eigen::Vector3d& left, const E
   const double shoulder_min = std::max(left.z() - reach_[0], right.z() - reach_[1]);
   const double shoulder_standing = standing_height_m_ + shoulder_over_com_;
   return rest_m - (shoulder_standing - shoulder_min);
-}
-
-double HeightTargetModel::arms_lift(const BodyModel& body, HeightTargetData& data,
-                                    const Eigen::VectorXd& pose) const {
-  return arms_standing_height(body, data, pose) - standing_height_m_ + tpose_com_z_ - hanging_com_z_;
 }
 
 double HeightTargetModel::arms_standing_height(const BodyModel& body, HeightTargetData& data,

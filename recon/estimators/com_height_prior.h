@@ -58,11 +58,7 @@ HeightFeatures height_prior_features(const Eigen::Vector3d& left, const Eigen::V
 
 // The fitted prior. Constant after training.
 struct HeightPrior {
-  // y = weight . clamp(features, feature_min, feature_max), with y the COM height / H, or, when
-  // over_arms, the COM height less the arms' lift (arms_lift_m: what the arm joints alone raise the
-  // COM over the arms hanging, by the body model's kinematics) / H. The lift is the part of the
-  // COM's height that the IK's arms give exactly; the prior then learns only the trunk and legs
-  // (forcecap's, session 25; docs/algorithms.md, "Vertical COM", item 6).
+  // COM height / H = weight . clamp(features, feature_min, feature_max)
   HeightFeatures weight{};
   HeightFeatures feature_min{};
   HeightFeatures feature_max{};
@@ -71,11 +67,10 @@ struct HeightPrior {
   // ridge strength used, and the number of training rows (0: no prior)
   double ridge = 0;
   long rows = 0;
-  bool over_arms = false;
   std::string description;
 
   bool empty() const { return rows == 0; }
-  // y times H, m: the COM height of one frame, or (over_arms) the COM height less the arms' lift.
+  // The COM height of one frame, m.
   double predict(const HeightFeatures& f, double subject_height_m) const;
 };
 
@@ -86,18 +81,15 @@ struct HeightPrior {
 HeightPrior fit_height_prior(const std::vector<HeightFeatures>& features,
                              const std::vector<double>& targets, double ridge);
 
-// Checksum of the numbers (FNV-1a over their bytes, as the other model files), and of over_arms
-// when it is set (a prior of the COM height alone keeps the checksum of version 3).
+// Checksum of the numbers (FNV-1a over their bytes, as the other model files).
 std::string height_prior_checksum(const HeightPrior& prior);
 
-// Writes {"format": "forcecap.com_height_prior", "version": 4, "description", "target" ("com_height"
-// or "over_arms"), "weight", "feature_min", "feature_max", "residual_rms", "ridge", "rows",
-// "checksum"}.
+// Writes {"format": "forcecap.com_height_prior", "version": 3, "description", "weight",
+// "feature_min", "feature_max", "residual_rms", "ridge", "rows", "checksum"}.
 void save_height_prior(const HeightPrior& prior, const std::filesystem::path& file);
-// Reads such a file, or one of version 3 (no "target": the COM height); throws ModelFileError naming
-// the file on I/O failure, malformed content, wrong sizes, a min above a max, an unknown target, a
-// bad checksum, or an older version (1: the six features of session 3; 2: the linear eight of
-// session 4's first version), which the error says to retrain.
+// Reads such a file; throws ModelFileError naming the file on I/O failure, malformed content,
+// wrong sizes, a min above a max, a bad checksum, or an older version (1: the six features of
+// session 3; 2: the linear eight of session 4's first version), which the error says to retrain.
 HeightPrior load_height_prior(const std::filesystem::path& file);
 
 // Where the vertical COM's height leak pulls, the leaks' time constants, s, and the bounds the
@@ -155,10 +147,6 @@ class HeightTargetModel {
   HeightTarget step(const BodyModel& body, HeightTargetData& data, const Eigen::Vector3d* left_hand,
                     const Eigen::Vector3d* right_hand, const Eigen::VectorXd& last_pose) const;
 
-  // What the arm joints of `pose` alone raise the COM over the arms hanging (every arm joint 0), m,
-  // the rest of the body in the initial pose: the lift of HeightPrior::over_arms. Touches data.
-  double arms_lift(const BodyModel& body, HeightTargetData& data, const Eigen::VectorXd& pose) const;
-
   // The prior, or null when there is none.
   const HeightPrior* prior() const { return prior_ ? &*prior_ : nullptr; }
   const HeightTargetOptions& options() const { return options_; }
@@ -183,7 +171,6 @@ class HeightTargetModel {
   std::array<Eigen::Vector2d, 2> feet_{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
   std::array<int, 2 * kArmJoints> arm_qpos_{};  // the arm joints' qpos indices, left arm first
   double tpose_com_z_ = 0;
-  double hanging_com_z_ = 0;  // the initial pose's COM height with every arm joint 0
   // the shoulder's height over the T-pose's COM, and each arm's reach from the shoulder to the
   // Move sphere, straight (T-pose), m
   double shoulder_over_com_ = 0;

@@ -12,7 +12,6 @@
 #include "recon/learn/cascor.h"
 #include "recon/estimators/com_horizontal_physics.h"
 #include "recon/body/humanoid.h"
-#include "recon/estimators/com_height_prior.h"
 #include "recon/momenta/resample.h"
 
 namespace forcecap {
@@ -68,44 +67,6 @@ void write_text(const fs::path& file, const std::string& text) {
   if (!out) throw ModelFileError(file, "cannot write");
 }
 
-// What a session's true arms lift the COM by (HeightTargetModel::arms_lift), on the body the
-// reconstruction builds for its subject, standing in the zero pose: the target of a prior trained
-// over the arms. The truth's joints are found by name.
-struct ArmsLift {
-  explicit ArmsLift(const Session& s)
-      : humanoid(make_humanoid(s.meta.subject)),
-        body(humanoid),
-        pose(zero_pose(body, humanoid)),
-        model(body, pose, HeightTargetOptions{}, std::nullopt, 0.0, s.meta.subject.height, {}),
-        data(body, pose) {
-    const std::vector<std::string> names = qpos_names(humanoid);
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      const auto it = std::find(s.meta.qpos_names.begin(), s.meta.qpos_names.end(), names[i]);
-      column.push_back(it == s.meta.qpos_names.end() ? -1 : static_cast<int>(it - s.meta.qpos_names.begin()));
-      if (column.back() < 0 && names[i].rfind("q_", 0) == 0 && names[i].find("shoulder") != std::string::npos)
-        throw std::invalid_argument("session '" + s.meta.scenario + "': its truth has no " + names[i]);
-    }
-  }
-  static Eigen::VectorXd zero_pose(const BodyModel& b, const Humanoid& h) {
-    Eigen::VectorXd q = Eigen::VectorXd::Zero(b.nq());
-    q(2) = h.standing_root_height;
-    q(3) = 1;
-    return q;
-  }
-  // the lift of one truth row's arms, m
-  double of(const Eigen::VectorXd& truth_qpos) {
-    for (std::size_t i = 0; i < column.size(); ++i)
-      if (column[i] >= 0 && column[i] < truth_qpos.size()) pose(static_cast<Eigen::Index>(i)) = truth_qpos(column[i]);
-    return model.arms_lift(body, data, pose);
-  }
-  Humanoid humanoid;
-  BodyModel body;
-  Eigen::VectorXd pose;
-  HeightTargetModel model;
-  HeightTargetData data;
-  std::vector<int> column;  // each body qpos' column in the truth's qpos (-1: none)
-};
-
 // One pass over a session's frames, each read through the calibration once, for three training
 // sets:
 // - the nets' COM sequence: the loads of frame k with the true COM of frame k - 1;
@@ -113,17 +74,12 @@ struct ArmsLift {
 //   pipeline builds it (ridge_input) but on the true COM height and its second difference (the
 //   pipeline's own estimate is within 2 cm), the target the true COM of frame k;
 // - the COM height prior's rows: the frames with both Move hands fresh, the latest valid Move
-//   sample as the pipeline takes it; the target the COM height over H, less the true arms' lift
-//   when the prior is trained over the arms.
+//   sample as the pipeline takes it.
 // truth holds the truth of every frame (the ZMP filter takes the next frame's height too).
 void frame_rows(const Session& s, const Calibration& cal, const std::vector<ResampledFrame>& frames,
                 const std::vector<const TruthRecord*>& truth, const TrainingOptions& options, double dt,
                 ComSequence* seq, ComRidgeData* rd, std::vector<HeightFeatures>* hf,
                 std::vector<double>* ht) {
-  // the true arms' lift, by the reconstruction's body for this subject (the pipeline's
-  // HeightTargetModel::arms_lift on the IK's arms at run time)
-  std::optional<ArmsLift> lift;
-  if (options.height_prior_over_arms) lift.emplace(s);
   const double height = s.meta.subject.height;
   const Eigen::Vector2d feet_mid = cal.feet_midpoint();
   ComHorizontalPhysicsParams pp = options.reconstruct.pipeline.physics;
@@ -169,7 +125,7 @@ void frame_rows(const Session& s, const Calibration& cal, const std::vector<Resa
     if (!fresh || !(height > 0)) continue;
     hf->push_back(height_prior_features(latest->left, latest->right, cal.foot_world[0].head<2>(),
                                         cal.foot_world[1].head<2>(), height));
-    ht->push_back((tr.com.z() - (lift ? lift->of(tr.qpos) : 0.0)) / height);
+    ht->push_back(tr.com.z() / height);
   }
 }
 
@@ -256,7 +212,6 @@ nlohmann::json train_height_prior(const TrainingSet& set, const TrainingOptions&
   if (hx.size() < static_cast<std::size_t>(4 * kHeightPriorFeatures)) return held_out;
   say("COM height prior: " + std::to_string(hx.size()) + " frames with Move hands");
   out->height_prior = fit_height_prior(hx, hy, options.height_prior_ridge);
-  out->height_prior->over_arms = options.height_prior_over_arms;  // what its targets were
   out->height_prior->description = "COM height prior from the Move hands, trained on " + suite;
   for (std::size_t i = 0; i < set.height_features.size() && set.height_features.size() > 1; ++i) {
     if (set.height_features[i].empty()) continue;

@@ -46,9 +46,6 @@ struct TrainingOptions {
   // a frame takes, s (the pipeline's PipelineOptions::height_prior_max_age_s).
   double height_prior_ridge = 1e-4;
   double height_prior_max_age_s = 0.1;
-  // The prior's target: the COM height less what the true arms lift it by (HeightPrior::over_arms),
-  // or the COM height itself (false, the prior before session 25).
-  bool height_prior_over_arms = true;
   // The horizontal COM ridge (recon/estimators/com_horizontal_ridge.h): ridge strength relative to the
   // mean diagonal of the normal equations, chosen by leave-one-session-out (docs/learning.md).
   double com_ridge_ridge = 1e-3;

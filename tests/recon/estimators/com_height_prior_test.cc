@@ -178,43 +178,10 @@ TEST(HeightPrior, FileRoundTripAndErrors) {
       EXPECT_NE(std::string(e.what()).find(bad.filename().string()), std::string::npos) << e.what();
     }
   }
-  // a prior over the arms keeps its target through the file, and its checksum differs
-  HeightPrior over = p;
-  over.over_arms = true;
-  EXPECT_NE(height_prior_checksum(over), height_prior_checksum(p));
-  save_height_prior(over, dir / "over.json");
-  EXPECT_TRUE(load_height_prior(dir / "over.json").over_arms);
-  EXPECT_FALSE(q.over_arms);
-  {
-    // an unknown target is refused, naming it
-    std::string t = text;
-    const std::size_t at = t.find("\"target\": \"com_height\"");
-    ASSERT_NE(at, std::string::npos);
-    t.replace(at, 22, "\"target\": \"elbows\"");
-    std::ofstream(dir / "target.json") << t;
-    try {
-      load_height_prior(dir / "target.json");
-      ADD_FAILURE() << "an unknown target accepted";
-    } catch (const ModelFileError& e) {
-      EXPECT_NE(std::string(e.what()).find("not \"elbows\""), std::string::npos) << e.what();
-    }
-  }
-  {
-    // a version 3 file (no target, its checksum as before) is the COM height's prior
-    std::string t = text;
-    t.replace(t.find("\"version\": 4"), 12, "\"version\": 3");
-    const std::size_t at = t.find("\"target\": \"com_height\",");
-    ASSERT_NE(at, std::string::npos);
-    t.erase(at, std::string("\"target\": \"com_height\",").size());
-    std::ofstream(dir / "v3.json") << t;
-    const HeightPrior v3 = load_height_prior(dir / "v3.json");
-    EXPECT_FALSE(v3.over_arms);
-    EXPECT_EQ(v3.weight, p.weight);
-  }
   // an older file (version 1: six features, version 2: eight linear ones) says to retrain
   for (const char* old_version : {"1", "2"}) {
     std::string t = text;
-    const std::size_t at = t.find("\"version\": 4");
+    const std::size_t at = t.find("\"version\": 3");
     ASSERT_NE(at, std::string::npos);
     t.replace(at, 12, std::string("\"version\": ") + old_version);
     const fs::path old = dir / "old.json";
@@ -259,11 +226,6 @@ TEST(HeightPrior, TrainedOnOneSquatHelpsAnother) {
   options.com.cascor.candidate_epochs = 40;
   const TrainedSet trained = train_models(build_training_set({train}, options), options);
   ASSERT_TRUE(trained.height_prior.has_value());
-  // trained over the arms by default, and the prior says so (its run-time use depends on it)
-  EXPECT_TRUE(trained.height_prior->over_arms);
-  TrainingOptions absolute = options;
-  absolute.height_prior_over_arms = false;
-  EXPECT_FALSE(train_models(build_training_set({train}, absolute), absolute).height_prior->over_arms);
   TrainedModels models;
   models.com_nets = trained.com_nets;
   models.pose_space = trained.pose_space;
@@ -372,61 +334,6 @@ TEST(HeightTarget, KinematicBoundsHoldForAStandingBodyWithItsArmsOverhead) {
   EXPECT_TRUE(std::isinf(blind.lower_m));
   EXPECT_NEAR(blind.height_m, up_com, 1e-9);
   EXPECT_FALSE(std::isfinite(unbounded.step(body, scratch, nullptr, nullptr, up).upper_m));
-}
-
-// A prior over the arms adds what the IK's arms lift the COM by, by the body's kinematics: for arms
-// raised straight to 170 degrees, each arm's mass times the distance of its COM from the shoulder
-// times (1 - cos 170 deg), over the body's mass, from the humanoid's segment table.
-TEST(HeightTarget, APriorOverTheArmsAddsTheLiftOfTheIKsArms) {
-  const BodyModel body(make_humanoid(Subject{}));
-  const Humanoid& humanoid = body.humanoid();
-  const Eigen::VectorXd q0 = tpose(body);
-  double total = 0, moment = 0;  // the body's mass; both arms' mass times their COM's distance
-  for (const Segment& s : humanoid.segments) total += s.mass;
-  auto segment = [&](const std::string& name) -> const Segment& {
-    for (const Segment& s : humanoid.segments)
-      if (s.body == name) return s;
-    throw std::runtime_error("no segment " + name);
-  };
-  for (const char* side : {"l", "r"}) {
-    const Segment& upper = segment(std::string(side) + "upperarm");
-    const Segment& fore = segment(std::string(side) + "forearm");
-    const Segment& hand = segment(std::string(side) + "hand");
-    moment += upper.mass * -upper.com_local.z() + fore.mass * (upper.length - fore.com_local.z()) +
-              hand.mass * (upper.length + fore.length - hand.com_local.z());
-  }
-  const double theta = 170 * M_PI / 180;
-  const double lift_up = moment * (1 - std::cos(theta)) / total;
-  const double lift_tpose = moment * (1 - std::cos(M_PI / 2)) / total;
-
-  HeightPrior half;  // y = 0.5 whatever the hands
-  half.weight[0] = 0.5;
-  half.feature_min.fill(-1e9);
-  half.feature_max.fill(1e9);
-  half.rows = kHeightPriorFeatures;
-  HeightPrior over = half;
-  over.over_arms = true;
-  const std::array<Eigen::Vector2d, 2> feet = {Eigen::Vector2d(0, 0.1), Eigen::Vector2d(0, -0.1)};
-  HeightTargetOptions options;
-  options.bounds = false;
-  const double h = humanoid.subject.height;
-  const HeightTargetModel plain(body, q0, options, half, 0.95, h, feet);
-  const HeightTargetModel lifted(body, q0, options, over, 0.95, h, feet);
-
-  Eigen::VectorXd up = q0;
-  up(body.qpos_index("lshoulder_x")) = theta;
-  up(body.qpos_index("rshoulder_x")) = -theta;
-  BodyData data(body);
-  set_state(body, data, up);
-  const Eigen::Vector3d lhand = site_position(body, data, body.site("lhand_move"));
-  const Eigen::Vector3d rhand = site_position(body, data, body.site("rhand_move"));
-  HeightTargetData scratch(body, q0);
-  EXPECT_NEAR(lifted.arms_lift(body, scratch, up), lift_up, 1e-9);
-  EXPECT_NEAR(lifted.arms_lift(body, scratch, q0), lift_tpose, 1e-9);
-  EXPECT_GT(lift_up, 0.04);  // both arms overhead raise the COM by over 4 cm
-  EXPECT_NEAR(plain.step(body, scratch, &lhand, &rhand, up).height_m, 0.5 * h, 1e-12);
-  EXPECT_NEAR(lifted.step(body, scratch, &lhand, &rhand, up).height_m, 0.5 * h + lift_up, 1e-9);
-  EXPECT_NEAR(lifted.step(body, scratch, &lhand, &rhand, q0).height_m, 0.5 * h + lift_tpose, 1e-9);
 }
 
 }  // namespace
