@@ -56,17 +56,6 @@ ScenarioEvaluation score_one(const Scenario& scenario, const Session& session,
   return ev;
 }
 
-// why the rig's run is not a motion to score, or "" when it is
-std::string rig_failure(const PhysicsChecks& c) {
-  if (c.fell || c.foot_slid) return "the rig failed: " + (c.failure.empty() ? std::string(c.fell ? "fell" : "a foot slid") : c.failure);
-  if (!(c.newton_residual_pct_bw < kSoundNewtonResidualPctBw)) {
-    char why[160];
-    std::snprintf(why, sizeof why, "the rig's Newton residual is %.2f %% of body weight (limit %g %%)%s",
-                  c.newton_residual_pct_bw, kSoundNewtonResidualPctBw, step_words(c).c_str());
-    return why;
-  }
-  return "";
-}
 
 std::vector<ScenarioEvaluation> all_failed(const std::string& name, const Task& task,
                                            const RunSettings& settings, const std::string& reason,

@@ -30,20 +30,13 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-// none when the rig failed as forcecap evaluate counts it: a fall, a foot slid, or a Newton
-// residual of 1 % of body weight or more (its truth is not a motion to learn from)
+// none when the rig failed as forcecap evaluate counts it (rig_failure: a fall, a foot slid, or a
+// Newton residual of 1 % of body weight or more; its truth is not a motion to learn from)
 std::optional<Session> usable(Session session, const Scenario& scenario, std::mutex& print) {
-  const PhysicsChecks& c = session.meta.physics;
-  const bool newton = !(c.newton_residual_pct_bw < kSoundNewtonResidualPctBw);
-  if (!c.fell && !c.foot_slid && !newton) return session;
+  const std::string why = rig_failure(session.meta.physics);
+  if (why.empty()) return session;
   std::lock_guard<std::mutex> lock(print);
-  if (newton && !c.fell && !c.foot_slid) {
-    std::fprintf(stderr, "forcecap train: %s: skipped, the rig's Newton residual is %.2f %% of body weight (limit %g %%)%s\n",
-                 scenario.file.c_str(), c.newton_residual_pct_bw, kSoundNewtonResidualPctBw, step_words(c).c_str());
-  } else {
-    std::fprintf(stderr, "forcecap train: %s: skipped, the simulation failed (%s)\n", scenario.file.c_str(),
-                 c.failure.c_str());
-  }
+  std::fprintf(stderr, "forcecap train: %s: skipped, %s\n", scenario.file.c_str(), why.c_str());
   return std::nullopt;
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -362,6 +363,18 @@ std::string step_text(double h) { return plain_number(1000 * h) + " ms"; }
 
 std::string step_words(const PhysicsChecks& checks) {
   return checks.timestep_s > 0 ? " at a " + step_text(checks.timestep_s) + " step" : std::string();
+}
+
+std::string rig_failure(const PhysicsChecks& c) {
+  if (c.fell || c.foot_slid)
+    return "the rig failed: " + (c.failure.empty() ? std::string(c.fell ? "fell" : "a foot slid") : c.failure);
+  if (!(c.newton_residual_pct_bw < kSoundNewtonResidualPctBw)) {
+    char why[160];
+    std::snprintf(why, sizeof why, "the rig's Newton residual is %.2f %% of body weight (limit %g %%)%s",
+                  c.newton_residual_pct_bw, kSoundNewtonResidualPctBw, step_words(c).c_str());
+    return why;
+  }
+  return "";
 }
 
 Session simulate_scenario(const Scenario& scenario, const SimulateOptions& options) {

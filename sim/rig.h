@@ -37,6 +37,11 @@ struct SimulateOptions {
   double sound_newton_residual_pct_bw = kSoundNewtonResidualPctBw;
 };
 
+// Why a run is not a motion to score or learn from (forcecap evaluate and train), or "" when it
+// is: "the rig failed: <failure>" for a fall or a slide, else "the rig's Newton residual is
+// 1.15 % of body weight (limit 1 %) at a 2 ms step" at or over kSoundNewtonResidualPctBw.
+std::string rig_failure(const PhysicsChecks& checks);
+
 // " at a 1 ms step" for a run whose step is known (PhysicsChecks::timestep_s > 0), else "": for
 // messages about a run's residual.
 std::string step_words(const PhysicsChecks& checks);
